@@ -1,0 +1,159 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * fish.h - the momentum-wheel fish robots A-D (reduced-order plant).
+ *
+ * A NACA 0030 hydrofoil body (36.5 cm, 14 cm wide) with an internal momentum
+ * wheel driven by a DC motor, and 0, 1 or 2 unsprung passive tail segments
+ * with hinge stops.  Planar motion in the horizontal plane of the NED world
+ * frame: x north, y east, heading theta about +z (down), so positive theta is
+ * a turn to starboard; body frame x forward, y starboard, origin at the rotor
+ * centre.  Tail hinge angles beta are positive to starboard of the segment
+ * ahead.  SI units throughout.
+ *
+ * Dynamics are a planar multibody (body, segments, rotor) written in momentum
+ * form: the world linear momentum and the angular momentum about the world
+ * origin are state variables whose rates are only the fluid forces, so with
+ * the fluid off they are conserved bit for bit.  Added mass enters the kinetic
+ * energy (Kirchhoff), drag and the trailing-edge shedding term enter as
+ * generalised forces.  See MODEL.md.
+ */
+#ifndef FISH_FISH_H
+#define FISH_FISH_H
+
+#include "plant.h"
+
+#include <stddef.h>
+
+#define FISH_MAX_SEG 2   /* passive tail segments */
+#define FISH_NQ 6        /* generalised coordinates: x, y, theta, beta1, beta2, psi */
+
+typedef enum fish_robot { FISH_A = 0, FISH_B, FISH_C, FISH_D, FISH_N_ROBOTS } fish_robot;
+
+/* One passive tail segment: a vertical plate hinged at its root. */
+typedef struct fish_seg {
+	double len_m;        /* root hinge to tip */
+	double mass_kg;
+	double xc_m;         /* centre of mass aft of the root hinge */
+	double j_root_kgm2;  /* yaw inertia about the root hinge */
+	double h_root_m;     /* submerged depth at the root */
+	double h_tip_m;      /* submerged depth at the tip (linear in between) */
+	double beta_max_rad; /* hinge stop, symmetric (+-) */
+} fish_seg;
+
+/* Extension terms: each one's neutral value turns it off (see fish_extensions()). */
+typedef struct fish_ext {
+	double tail_free;        /* passive_tail.free: 1 hinges free, 0 locked (rigid foil) */
+	double wake_tau_s;       /* wake_memory.tau_s: 0 = quasi-steady shedding */
+	double added_mass_scale; /* added_mass.scale: 0 = no added mass */
+	double rotor_err_frac;   /* rotor_speed_error.frac: actual = commanded * (1 + frac) */
+	double gyro_bias_body_radps;
+	double gyro_bias_tail_radps;
+	double gyro_noise_radps; /* gyro_noise.sd_radps: white noise of each gyro sample */
+} fish_ext;
+
+typedef struct fish_params {
+	fish_robot robot;
+	const char *name;       /* "A".."D" */
+	double mass_total_kg;   /* Table I */
+	double length_total_m;  /* Table I */
+	/* main body */
+	double body_len_m;      /* nose to body trailing edge / hinge */
+	double body_width_m;
+	double x_nose_m;        /* nose ahead of the rotor centre */
+	double body_mass_kg;    /* without rotor and tail */
+	double body_xc_m;       /* body centre of mass ahead of the rotor centre */
+	double body_j_kgm2;     /* body yaw inertia about the rotor centre (rotor excluded) */
+	double body_h_m;        /* effective submerged depth of the body */
+	/* rotor and motor */
+	double rotor_mass_kg;
+	double rotor_j_kgm2;    /* 14.661 kg cm^2 */
+	double rotor_max_radps; /* 825 deg/s at full duty */
+	double motor_ke_vs;     /* back-emf constant at the wheel [V s/rad] (= kt [N m/A]) */
+	double motor_r_ohm;
+	double motor_vbat_v;
+	double rotor_fric_nms;  /* viscous bearing friction [N m s/rad] */
+	double speed_kp;        /* speed-mode proportional gain [1/(rad/s)] on duty */
+	/* tail */
+	int n_seg;
+	fish_seg seg[FISH_MAX_SEG];
+	double tail_rot_max_rad; /* degree of rotation of the tail assembly (27, 50, 80 deg) */
+	double hinge_damp_nms;   /* hinge friction */
+	double restitution;      /* hinge stop restitution in [0, 1] */
+	/* fluid */
+	int fluid_on;            /* 0: vacuum (no added mass, drag or shedding) */
+	double rho_kgm3;
+	double cd_normal_body;   /* body lateral drag coefficient */
+	double cd_normal_tail;   /* tail plate normal drag coefficient */
+	double cd_axial;         /* body axial drag on the frontal area */
+	double cf_skin;          /* tangential skin friction on the wetted sides */
+	double am_axial_frac;    /* body axial added mass as a fraction of the lateral */
+	double shed_gain;        /* trailing-edge shedding force coefficient */
+	double shed_speed_gain;  /* weight of the tangential TE speed in the shedding rate */
+	double thrust_gain;      /* Lighthill reactive thrust coefficient at the TE */
+	fish_ext ext;
+} fish_params;
+
+/* Wheel drive: duty in [-1, 1] of the battery voltage, or a wheel speed command. */
+typedef enum fish_drive { FISH_DRIVE_DUTY = 0, FISH_DRIVE_SPEED } fish_drive;
+
+typedef struct fish_inputs {
+	fish_drive mode;
+	double duty;            /* FISH_DRIVE_DUTY */
+	double wheel_cmd_radps; /* FISH_DRIVE_SPEED: wheel rate relative to the body */
+} fish_inputs;
+
+typedef struct fish_outputs {
+	double wheel_angle_rad;  /* encoder: wheel angle relative to the body */
+	double wheel_rate_radps; /* encoder rate */
+	double gyro_body_radps;  /* yaw rate of the body (+ bias, noise) */
+	double gyro_tail_radps[FISH_MAX_SEG]; /* absolute yaw rate of each segment */
+	/* truth */
+	double x_m, y_m, theta_rad;
+	double u_mps, v_mps, r_radps; /* body-frame velocity of the rotor centre, yaw rate */
+	double beta_rad[FISH_MAX_SEG], beta_rate_radps[FISH_MAX_SEG];
+	double wake_force_n;     /* wake-memory force at the shedding edge */
+	double motor_torque_nm;
+	double duty;
+} fish_outputs;
+
+typedef struct fish_state {
+	fish_params p;
+	double t_s;
+	double q[FISH_NQ];       /* x, y, theta, beta1, beta2, psi (wheel rel. to body) */
+	double mom[FISH_NQ];     /* Px, Py, L about world origin, p_beta1, p_beta2, p_psi */
+	double wake_n;           /* wake-memory force state [N] */
+	double duty;             /* last applied duty */
+	double tau_m_nm;         /* last motor torque */
+	unsigned long contacts;  /* hinge stop events so far */
+	plant_rng rng;           /* gyro noise */
+} fish_state;
+
+/* Parameters of robot A..D with the calibrated extension values. */
+void fish_params_default(fish_params *p, fish_robot r);
+/* Robot by letter "A".."D" (case-insensitive); -1 if unknown. */
+int fish_robot_from_name(const char *s);
+
+/* At rest at the origin, heading 0, wheel at rest.  seed drives the gyro noise. */
+int fish_init(fish_state *s, const fish_params *p, uint64_t seed);
+/* Set a forward speed (body x) with the fluid at rest, momentum consistent. */
+void fish_set_velocity(fish_state *s, double u_mps, double v_mps, double r_radps);
+
+/* Advance by dt [s] (internally RK4, one stage set; no allocation, no I/O). */
+int fish_step(fish_state *s, const fish_inputs *in, double dt);
+void fish_outputs_get(fish_state *s, fish_outputs *o);
+
+/* Generalised velocities qdot (same order as q). */
+void fish_qdot(const fish_state *s, double qd[FISH_NQ]);
+/* Mechanical kinetic energy (bodies, rotor, added mass) [J]. */
+double fish_energy(const fish_state *s);
+/* Angular momentum about the world origin [kg m^2/s] (a state variable). */
+double fish_ang_mom(const fish_state *s);
+
+/* Extension terms. */
+const plant_ext_desc *fish_extensions(size_t *n);
+int fish_ext_set(fish_params *p, const char *ext, const char *param, double v);
+int fish_ext_get(const fish_params *p, const char *ext, const char *param, double *v);
+/* All extensions at their neutral values (the base model). */
+void fish_ext_neutral(fish_params *p);
+
+#endif

@@ -1,0 +1,64 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * manta_linkage.h - the crank-rocker group that flaps one edge of a manta fin.
+ *
+ * Planar four-bar in the fin's flapping plane (u spanwise outward, w up):
+ * crank b of radius a turns about O2 (position g relative to the hinge O4 of
+ * rod f); the coupler runs from the crank pin P to the tip A of rod f (length
+ * L1) and continues, bent by a fixed bias, as the long supporting rod i.
+ * So f swings about O4 and i swings about A: two-stage oscillation from one
+ * motor turning one way.  Solved exactly (circle-circle intersection) with
+ * exact derivatives by implicit differentiation.  Derivation in MODEL.md.
+ */
+#ifndef MANTA_LINKAGE_H
+#define MANTA_LINKAGE_H
+
+typedef struct manta_linkage {
+	double crank_m;     /* a: crank radius [m] */
+	double coupler_m;   /* c: crank pin P to tip A of rod f [m] */
+	double rocker_m;    /* L1: rod f, hinge O4 to A [m] */
+	double ground_u_m;  /* crank pivot O2 relative to O4, spanwise [m] */
+	double ground_w_m;  /* crank pivot O2 relative to O4, up [m] */
+	double bias_rad;    /* bend of rod i from the coupler line [rad] */
+	double phase0_rad;  /* crank angle of the motor's zero [rad] */
+	double mount_rad;   /* installation angle of the group: theta_bias,s of Eq. (1) */
+	int branch;         /* +1 or -1: assembly mode of the four-bar */
+} manta_linkage;
+
+/* The solved pose of one group at one crank angle. */
+typedef struct manta_linkage_pose {
+	double theta_s_rad;   /* rod f from horizontal, up positive: theta_2 of Eq. (10) */
+	double theta_l_rad;   /* rod i relative to rod f: theta_3 of Eq. (11) */
+	double dtheta_s;      /* d theta_s / d crank [1] */
+	double dtheta_l;      /* d theta_l / d crank [1] */
+	double mu_rad;        /* transmission angle between coupler and rocker */
+	double closure_m;     /* loop-closure residual |A - P| - c [m] */
+} manta_linkage_pose;
+
+/* The default group geometry (see MODEL.md, "Linkage"). */
+manta_linkage manta_linkage_default(void);
+
+/* Solve the group at motor crank angle phi_rad; returns 0, or -EDOM if the
+ * linkage cannot close (never for a Grashof crank-rocker). */
+int manta_linkage_solve(const manta_linkage *lk, double phi_rad, manta_linkage_pose *out);
+
+/* Vertical height [m] of tip A (rod f, length l1) and tip B (rod i, length l2). */
+double manta_linkage_tip_a(const manta_linkage_pose *p, double l1_m);
+double manta_linkage_tip_b(const manta_linkage_pose *p, double l1_m, double l2_m);
+
+/* Properties over one crank turn, sampled at n points (n >= 64). */
+typedef struct manta_linkage_props {
+	double up_fraction;   /* upstroke time of tip B over the period */
+	double sigma_rad;     /* lag of B behind A, fundamental harmonic */
+	double swing_s_rad;   /* peak-to-peak swing of rod f */
+	double swing_b_m;     /* peak-to-peak height of tip B */
+	double mu_min_rad, mu_max_rad;
+	double mean_l_rad;    /* mean of theta_l over the turn */
+	double mean_s_rad;    /* mean of theta_s over the turn */
+	double closure_max_m;
+} manta_linkage_props;
+
+int manta_linkage_props_eval(const manta_linkage *lk, double l1_m, double l2_m, int n,
+			     manta_linkage_props *out);
+
+#endif

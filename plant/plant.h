@@ -1,0 +1,44 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * plant.h - what every plant model shares: the extension-term table that tools
+ * enumerate, and the seeded random generator that every random draw comes from.
+ *
+ * plant/ knows nothing of CAN, DDS, threads or clocks.  Units are SI.
+ */
+#ifndef PLANT_H
+#define PLANT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* One parameter of an extension term. */
+typedef struct plant_ext_param {
+	const char *name;     /* e.g. "tau_s" */
+	const char *unit;     /* e.g. "s", "kg", "1" */
+	double neutral;       /* the value at which the term has no effect */
+	double lo, hi;        /* the physically meaningful range, for fitting */
+	int smooth;           /* 0 for non-smooth parameters (delay, backlash): grid first */
+} plant_ext_param;
+
+/* One named extension term: base model + this term = extended model. */
+typedef struct plant_ext_desc {
+	const char *name;         /* e.g. "added_mass" */
+	const char *doc;          /* one line: what physical effect it models */
+	size_t n_params;
+	const plant_ext_param *params;
+} plant_ext_desc;
+
+/*
+ * Seeded generator (xoshiro256** seeded through splitmix64).  Each component
+ * owns its own state, so adding a draw in one place never shifts another's.
+ */
+typedef struct plant_rng {
+	uint64_t s[4];
+} plant_rng;
+
+void plant_rng_seed(plant_rng *r, uint64_t seed);
+uint64_t plant_rng_next(plant_rng *r);
+double plant_rng_uniform(plant_rng *r);  /* in [0, 1) */
+double plant_rng_normal(plant_rng *r);   /* standard normal */
+
+#endif

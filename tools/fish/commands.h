@@ -1,0 +1,2 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* hil subcommands of the fish plant, as X-macro rows: HIL_CMD(name, function, summary). */

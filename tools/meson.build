@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# tools/: the command-line faces.  `hil` is the one executable users meet.
+hil_cmd_src = files('hil.c', 'cmd_dbc.c')
+hil_cmd_deps = [can_dep]
+subdir('manta')
+subdir('fish')
+hil_exe = executable('hil', hil_cmd_src,
+  c_args: ['-DHIL_VERSION="' + meson.project_version() + '"'],
+  include_directories: include_directories('.'),
+  dependencies: hil_cmd_deps,
+  install: true)
