@@ -544,15 +544,14 @@ static int parse_receivers(parser *ps, can_sigdef *s, int line)
 	}
 	s->receivers = r;
 	if (n == 0)
-		return expected(ps, "a receiving node (or Vector__XXX)");
+		return fail_at(ps, ps->lx.prev_line, ps->lx.prev_col,
+			       "expected a receiving node (or Vector__XXX) at the end of the SG_ line");
 	return 0;
 }
 
 static int parse_sg(parser *ps, can_msgdef *m)
 {
 	int line = tok(ps)->line;
-	if (!m)
-		return fail_at(ps, line, tok(ps)->col, "SG_ outside a message (no BO_ before it)");
 	int nl = tok(ps)->line, nc = tok(ps)->col;
 	char *name = NULL;
 	int rc = take_ident(ps, &name, "a signal name after SG_");
@@ -898,6 +897,8 @@ static int parse_statement(parser *ps, can_msgdef **cur)
 		return fail_at(ps, t.line, t.col,
 			       "extended multiplexing (SG_MUL_VAL_) is not supported");
 	next(ps);
+	if (dbc_tok_is(&t, TOK_IDENT, "SG_") && !*cur)
+		return fail_at(ps, t.line, t.col, "SG_ outside a message (no BO_ before it)");
 	if (dbc_tok_is(&t, TOK_IDENT, "SG_"))
 		return parse_sg(ps, *cur);
 	*cur = NULL; /* any other statement ends the message's signal list */

@@ -132,6 +132,8 @@ static void lex_string(dbc_lex *lx, dbc_tok *t)
 void dbc_lex_next(dbc_lex *lx)
 {
 	dbc_tok *t = &lx->tok;
+	lx->prev_line = lx->line;
+	lx->prev_col = lx->col;
 	skip_space(lx);
 	memset(t, 0, sizeof *t);
 	t->p = lx->cur;

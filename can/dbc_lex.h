@@ -30,6 +30,7 @@ typedef struct dbc_lex {
 	int line, col;
 	const char *file;
 	dbc_tok tok;    /* the current (look-ahead) token */
+	int prev_line, prev_col; /* just past the token before it */
 } dbc_lex;
 
 void dbc_lex_init(dbc_lex *lx, const char *text, size_t n, const char *file);
