@@ -22,9 +22,10 @@ enum {
 	CAN_MSG_FD = 1u << 3,  /* CAN FD frame */
 	CAN_MSG_BRS = 1u << 4, /* FD bit-rate switch */
 	CAN_MSG_ESI = 1u << 5, /* FD error-state indicator */
+	CAN_MSG_FDF = 1u << 6, /* FD format bit as newer kernels report it (CANFD_FDF) */
 };
 
-#define CAN_MAX_DLEN 64
+#define CAN_MSG_MAXLEN 64
 
 /* One frame, classic or FD, with its time stamp. */
 typedef struct can_msg {
@@ -32,7 +33,7 @@ typedef struct can_msg {
 	uint32_t id;      /* 11- or 29-bit identifier, without flag bits */
 	uint8_t flags;    /* CAN_MSG_* */
 	uint8_t len;      /* payload length [bytes]: 0..8 classic, FD lengths up to 64 */
-	uint8_t data[CAN_MAX_DLEN];
+	uint8_t data[CAN_MSG_MAXLEN];
 } can_msg;
 
 /* Is len a valid payload length for a classic (fd=0) or FD (fd=1) frame? */

@@ -6,7 +6,7 @@
  *   (1699999999.123456) vcan0 1F334455#11        classic, 29-bit id (8 digits)
  *   (1699999999.123456) vcan0 123#R  / 123#R4    remote frame (with its DLC)
  *   (1699999999.123456) vcan0 123##311223344     FD: '##', a flags nibble
- *                                                 (1 BRS, 2 ESI), then data
+ *                                                 (1 BRS, 2 ESI, 4 FDF), then data
  *   (1699999999.123456) vcan0 20000004#000C...   error frame (CAN_ERR_FLAG set)
  *
  * so that logs move between this project and can-utils unchanged.
@@ -24,7 +24,7 @@ static const char hexd[] = "0123456789ABCDEF";
 
 int can_frame_format(const can_msg *f, char *buf, size_t n)
 {
-	char tmp[16 + 3 + 2 * CAN_MAX_DLEN + 4];
+	char tmp[16 + 3 + 2 * CAN_MSG_MAXLEN + 4];
 	size_t k = 0;
 	int w;
 	if (f->flags & CAN_MSG_ERR)
@@ -37,7 +37,8 @@ int can_frame_format(const can_msg *f, char *buf, size_t n)
 	tmp[k++] = '#';
 	if (f->flags & CAN_MSG_FD) {
 		tmp[k++] = '#';
-		tmp[k++] = hexd[((f->flags & CAN_MSG_BRS) ? 1 : 0) | ((f->flags & CAN_MSG_ESI) ? 2 : 0)];
+		tmp[k++] = hexd[((f->flags & CAN_MSG_BRS) ? 1 : 0) | ((f->flags & CAN_MSG_ESI) ? 2 : 0) |
+				((f->flags & CAN_MSG_FDF) ? 4 : 0)];
 	} else if (f->flags & CAN_MSG_RTR) {
 		tmp[k++] = 'R';
 		if (f->len > 0 && f->len <= 8)
@@ -45,7 +46,7 @@ int can_frame_format(const can_msg *f, char *buf, size_t n)
 		tmp[k] = 0;
 		goto done;
 	}
-	for (unsigned i = 0; i < f->len && i < CAN_MAX_DLEN; i++) {
+	for (unsigned i = 0; i < f->len && i < CAN_MSG_MAXLEN; i++) {
 		tmp[k++] = hexd[f->data[i] >> 4];
 		tmp[k++] = hexd[f->data[i] & 15];
 	}
@@ -59,7 +60,7 @@ done:
 
 int can_log_format(const can_msg *f, const char *iface, char *buf, size_t n)
 {
-	char frame[16 + 3 + 2 * CAN_MAX_DLEN + 4];
+	char frame[16 + 3 + 2 * CAN_MSG_MAXLEN + 4];
 	int rc = can_frame_format(f, frame, sizeof frame);
 	if (rc < 0)
 		return rc;
@@ -176,10 +177,10 @@ static int parse_frame_at(const char *s, size_t i, can_msg *f, can_diag *d)
 	i++;
 	if (s[i] == '#') {
 		int fl = nibble(s[i + 1]);
-		if (fl < 0 || fl > 3)
-			return bad(d, (int)i + 2, "expected an FD flags nibble (0..3) after '##'");
+		if (fl < 0 || fl > 7)
+			return bad(d, (int)i + 2, "expected an FD flags nibble (0..7) after '##'");
 		f->flags |= (uint8_t)(CAN_MSG_FD | ((fl & 1) ? CAN_MSG_BRS : 0) |
-				      ((fl & 2) ? CAN_MSG_ESI : 0));
+				      ((fl & 2) ? CAN_MSG_ESI : 0) | ((fl & 4) ? CAN_MSG_FDF : 0));
 		i += 2;
 		int rc = parse_data(s, &i, f, 64, 1, d);
 		if (rc)

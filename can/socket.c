@@ -66,7 +66,9 @@ static int configure(int fd, const can_sock_opts *o)
 		rc = set_opt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
 	if (!rc)
 		rc = set_opt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one);
-	if (!rc && o->rcvbuf > 0)
+	/* past rmem_max only with CAP_NET_ADMIN: try the forced size first */
+	if (!rc && o->rcvbuf > 0 &&
+	    set_opt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &o->rcvbuf, sizeof o->rcvbuf) < 0)
 		rc = set_opt(fd, SOL_SOCKET, SO_RCVBUF, &o->rcvbuf, sizeof o->rcvbuf);
 	return rc;
 }
@@ -183,8 +185,10 @@ static void from_kernel(const struct canfd_frame *k, int fd_mtu, can_msg *f)
 			f->flags |= CAN_MSG_BRS;
 		if (k->flags & CANFD_ESI)
 			f->flags |= CAN_MSG_ESI;
+		if (k->flags & 0x04) /* CANFD_FDF, set by kernels since 6.x */
+			f->flags |= CAN_MSG_FDF;
 	}
-	f->len = k->len > CAN_MAX_DLEN ? CAN_MAX_DLEN : k->len;
+	f->len = k->len > CAN_MSG_MAXLEN ? CAN_MSG_MAXLEN : k->len;
 	if (!(f->flags & CAN_MSG_RTR))
 		memcpy(f->data, k->data, f->len);
 }
@@ -257,7 +261,8 @@ static int to_kernel(const can_sock *s, const can_msg *f, struct canfd_frame *k,
 	k->len = f->len;
 	if (fd)
 		k->flags = (uint8_t)(((f->flags & CAN_MSG_BRS) ? CANFD_BRS : 0) |
-				     ((f->flags & CAN_MSG_ESI) ? CANFD_ESI : 0));
+				     ((f->flags & CAN_MSG_ESI) ? CANFD_ESI : 0) |
+				     ((f->flags & CAN_MSG_FDF) ? 0x04 : 0));
 	memcpy(k->data, f->data, f->len);
 	*mtu = fd ? CANFD_MTU : CAN_MTU;
 	return 0;

@@ -1,4 +1,22 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
+#
+# Suites: can, plant (unit and validation, on the host), sandbox and vcan
+# (real SocketCAN inside tools/vcan-sandbox, with can-utils as the peer).
+#
+# AddressSanitizer cannot run inside user-mode-linux (the guest's address
+# space ends below ASan's shadow range), so an ASan build leaves out the
+# suites that run in the sandbox; `.ci/run` runs them in an UBSan build.
+vcan_sandbox = find_program(meson.project_source_root() / 'tools' / 'vcan-sandbox')
+in_sandbox_ok = not get_option('b_sanitize').contains('address')
+
 subdir('can')
 subdir('plant_manta')
 subdir('plant_fish')
+if in_sandbox_ok
+  subdir('sandbox')
+  test('vcan_interop', vcan_sandbox,
+    args: ['--timeout', '240', '--', files('can/test_vcan_interop.sh'), hil_exe,
+           meson.project_source_root()],
+    workdir: meson.project_source_root(),
+    suite: 'vcan', timeout: 300, is_parallel: false)
+endif

@@ -56,7 +56,7 @@ static void golden(const can_dbc *dbc, const char *msg, const double *vals, cons
 	int bad = -1;
 	int rc = can_msg_encode(m, vals, CAN_RANGE_REJECT, &f, &bad);
 	CHECK(rc == 0, "%s: encode rc %d at signal %d", msg, rc, bad);
-	char got[2 * CAN_MAX_DLEN + 1] = "";
+	char got[2 * CAN_MSG_MAXLEN + 1] = "";
 	hex(f.data, f.len, got);
 	CHECK(!strcmp(got, want_hex), "%s: encoded %s, want %s", msg, got, want_hex);
 	can_msg g = f;

@@ -92,6 +92,7 @@ int main(void)
 	refused("(1.0) vcan0 123#GG", 17, "hex data");
 	refused("(1.0) vcan0 123#001122334455667788", 33, "more than 8");
 	refused("(1.0) vcan0 123##9", 18, "flags nibble");
+	round_trip("(3.000000) vcan0 123##7AA");
 	refused("(1.0) vcan0 123##0112233445566778899", 37, "not a CAN FD length");
 	refused("(1.x) vcan0 123#00", 1, "time stamp");
 	refused("(1.0) vcan0 123#00 junk", 20, "unexpected text");
