@@ -204,6 +204,7 @@ int cmd_dbc_list(int argc, char **argv)
 
 static const char encode_help[] =
 	"usage: hil dbc encode FILE.dbc MESSAGE SIGNAL=VALUE... [--clamp] [--iface IF]\n"
+	"       hil dbc encode FILE.dbc --batch [--clamp] [--log-iface NAME] < SCRIPT\n"
 	"\n"
 	"Builds one frame of MESSAGE from physical signal values and prints it in\n"
 	"candump's notation ID#HEXDATA (FD frames as ID##FDATA), ready for cansend.\n"
@@ -214,6 +215,11 @@ static const char encode_help[] =
 	"  --clamp      clamp out-of-range values to the signal's range (reported\n"
 	"               on stderr) instead of rejecting them\n"
 	"  --iface IF   also send the frame on CAN interface IF\n"
+	"  --batch      read one frame per line from stdin, \"[TIME] MESSAGE SIGNAL=VALUE...\"\n"
+	"               (TIME in seconds), and write a candump -L log to stdout for\n"
+	"               canplayer or `hil can play`; bad lines are reported as\n"
+	"               <stdin>:LINE and make the exit status 2\n"
+	"  --log-iface NAME  the interface the --batch log names (default vcan0)\n"
 	"\n"
 	"example:  hil dbc encode configs/manta.dbc MotorCmd_L1 L1_SpeedRef=60 \\\n"
 	"              L1_Mode=SPEED L1_Alive=3 L1_Tick=0\n";
@@ -329,10 +335,74 @@ static int encode_frame(const can_msgdef *m, const double *vals, int clamp, cons
 	return 0;
 }
 
+/* One --batch line: "[TIME] MESSAGE SIGNAL=VALUE...". */
+static int batch_line(const can_dbc *dbc, char *line, int clamp, const char *iface, double *vals,
+		      uint8_t *given, const char *where)
+{
+	char *tokv[128];
+	int n = 0;
+	for (char *t = strtok(line, " \t\r\n"); t && n < 128; t = strtok(NULL, " \t\r\n"))
+		tokv[n++] = t;
+	if (n == 0 || tokv[0][0] == '#')
+		return 0;
+	int k = 0;
+	char *end;
+	double t_s = strtod(tokv[0], &end);
+	int has_t = end != tokv[0] && !*end;
+	k = has_t ? 1 : 0;
+	if (k >= n) {
+		fprintf(stderr, "%s: error: a time but no MESSAGE\n", where);
+		return HIL_EXIT_BADINPUT;
+	}
+	const can_msgdef *m = can_dbc_find_name(dbc, tokv[k]);
+	if (!m) {
+		fprintf(stderr, "%s: error: no message '%s' in the catalog\n", where, tokv[k]);
+		return HIL_EXIT_BADINPUT;
+	}
+	memset(given, 0, m->n_sigs);
+	int rc = 0;
+	for (int i = k + 1; i < n && !rc; i++)
+		rc = assign(m, tokv[i], vals, given, where);
+	if (!rc)
+		rc = check_given(m, vals, given, where);
+	can_msg f;
+	if (!rc)
+		rc = encode_frame(m, vals, clamp, where, &f);
+	if (rc)
+		return rc;
+	f.t_ns = has_t && t_s >= 0 ? (int64_t)llround(t_s * 1e9) : 0;
+	char buf[256];
+	can_log_format(&f, iface, buf, sizeof buf);
+	puts(buf);
+	return 0;
+}
+
+static int encode_batch(const can_dbc *dbc, int clamp, const char *iface)
+{
+	size_t maxsig = 1;
+	for (size_t i = 0; i < can_dbc_n_msgs(dbc); i++)
+		if (can_dbc_msg(dbc, i)->n_sigs > maxsig)
+			maxsig = can_dbc_msg(dbc, i)->n_sigs;
+	double *vals = calloc(maxsig, sizeof *vals);
+	uint8_t *given = calloc(maxsig, 1);
+	char line[4096], where[64];
+	int lineno = 0, bad = 0;
+	while (vals && given && fgets(line, sizeof line, stdin)) {
+		snprintf(where, sizeof where, "<stdin>:%d", ++lineno);
+		bad += batch_line(dbc, line, clamp, iface, vals, given, where) != 0;
+	}
+	free(vals);
+	free(given);
+	if (bad)
+		fprintf(stderr, "hil dbc encode: %d line(s) rejected\n", bad);
+	return bad ? HIL_EXIT_BADINPUT : HIL_EXIT_OK;
+}
+
 int cmd_dbc_encode(int argc, char **argv)
 {
 	const char *pos[2] = {0}, *iface = NULL;
-	int npos = 0, clamp = 0, rc, first_sig = 0;
+	const char *log_iface = "vcan0";
+	int npos = 0, clamp = 0, rc, first_sig = 0, batch = 0;
 	if (wants_help(argc, argv)) {
 		fputs(encode_help, stdout);
 		return HIL_EXIT_OK;
@@ -342,6 +412,10 @@ int cmd_dbc_encode(int argc, char **argv)
 			clamp = 1;
 		else if (!strcmp(argv[i], "--iface") && i + 1 < argc)
 			iface = argv[++i];
+		else if (!strcmp(argv[i], "--batch"))
+			batch = 1;
+		else if (!strcmp(argv[i], "--log-iface") && i + 1 < argc)
+			log_iface = argv[++i];
 		else if (argv[i][0] == '-') {
 			fprintf(stderr, "%s: unknown option '%s'\n\n%s", argv[0], argv[i], encode_help);
 			return HIL_EXIT_BADINPUT;
@@ -350,13 +424,19 @@ int cmd_dbc_encode(int argc, char **argv)
 		else
 			first_sig = i;
 	}
-	if (npos < 2) {
-		fprintf(stderr, "%s: give FILE.dbc and MESSAGE\n\n%s", argv[0], encode_help);
+	if (npos < (batch ? 1 : 2) || (batch && (npos > 1 || first_sig))) {
+		fprintf(stderr, "%s: give FILE.dbc and MESSAGE (or FILE.dbc --batch)\n\n%s", argv[0],
+			encode_help);
 		return HIL_EXIT_BADINPUT;
 	}
 	can_dbc *dbc;
 	if ((rc = load(pos[0], &dbc)))
 		return rc;
+	if (batch) {
+		rc = encode_batch(dbc, clamp, log_iface);
+		can_dbc_free(dbc);
+		return rc;
+	}
 	const can_msgdef *m = can_dbc_find_name(dbc, pos[1]);
 	double *vals = m ? calloc(m->n_sigs + 1, sizeof *vals) : NULL;
 	uint8_t *given = m ? calloc(m->n_sigs + 1, 1) : NULL;
