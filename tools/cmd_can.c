@@ -37,10 +37,13 @@ static int64_t now_ns(clockid_t c)
 	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
 
-static int open_iface(can_sock *s, const char *iface, int fd, const char *me, can_tx_policy pol)
+static int open_iface_f(can_sock *s, const char *iface, int fd, const char *me, can_tx_policy pol,
+			const can_idfilter *flt, size_t n_flt)
 {
 	can_sock_opts o;
 	can_sock_opts_default(&o);
+	memcpy(o.filters, flt, n_flt * sizeof *flt);
+	o.n_filters = n_flt;
 	o.fd_frames = fd;
 	o.tx_policy = pol;
 	o.rcvbuf = 4 << 20;
@@ -48,6 +51,32 @@ static int open_iface(can_sock *s, const char *iface, int fd, const char *me, ca
 	if (rc)
 		fprintf(stderr, "%s: cannot open CAN interface %s: %s\n", me, iface, strerror(-rc));
 	return rc;
+}
+
+static int open_iface(can_sock *s, const char *iface, int fd, const char *me, can_tx_policy pol)
+{
+	return open_iface_f(s, iface, fd, me, pol, NULL, 0);
+}
+
+/* "ID:MASK" in hex; 8 digits of ID make it a 29-bit filter. */
+static int parse_filter(const char *arg, can_idfilter *f)
+{
+	const char *colon = strchr(arg, ':');
+	char *end;
+	if (!colon)
+		return -EINVAL;
+	unsigned long id = strtoul(arg, &end, 16);
+	if (end != colon)
+		return -EINVAL;
+	unsigned long mask = strtoul(colon + 1, &end, 16);
+	if (*end || colon == arg)
+		return -EINVAL;
+	f->ext = (colon - arg) == 8 || id > 0x7ff;
+	if (id > 0x1fffffff || mask > 0x1fffffff)
+		return -EINVAL;
+	f->id = (uint32_t)id;
+	f->mask = (uint32_t)mask;
+	return 0;
 }
 
 static void print_stats(const char *me, const can_sock *s)
@@ -65,7 +94,7 @@ static void print_stats(const char *me, const can_sock *s)
 /* ----------------------------------------------------------------- dump */
 
 static const char dump_help[] =
-	"usage: hil can dump IFACE [--count N] [--timeout S] [--stats]\n"
+	"usage: hil can dump IFACE [--filter ID:MASK]... [--count N] [--timeout S] [--stats]\n"
 	"\n"
 	"Prints every frame received on CAN interface IFACE as a candump -L line\n"
 	"(\"(sec.usec) IFACE ID#DATA\") with the kernel's receive time stamp, so the\n"
@@ -74,6 +103,10 @@ static const char dump_help[] =
 	"error-passive, bus-off) and of the link (down, up) is reported on stderr.\n"
 	"Frames the kernel dropped because the socket queue was full are counted.\n"
 	"\n"
+	"  --filter ID:MASK  receive only frames with (id & MASK) == (ID & MASK), in\n"
+	"                hex as candump's vcan0,ID:MASK; an 8-digit ID is a 29-bit id.\n"
+	"                Up to 64 filters; a frame passes when any matches.  Error\n"
+	"                frames always pass.\n"
 	"  --count N     stop after N frames\n"
 	"  --timeout S   stop after S seconds without a frame (default: never)\n"
 	"  --stats       print the socket's counters on stderr at the end\n"
@@ -104,6 +137,8 @@ int cmd_can_dump(int argc, char **argv)
 	long count = 0;
 	double timeout_s = 0;
 	int stats = 0;
+	can_idfilter flt[CAN_MAX_FILTERS];
+	size_t n_flt = 0;
 	if (wants_help(argc, argv)) {
 		fputs(dump_help, stdout);
 		return HIL_EXIT_OK;
@@ -115,7 +150,13 @@ int cmd_can_dump(int argc, char **argv)
 			timeout_s = strtod(argv[++i], NULL);
 		else if (!strcmp(argv[i], "--stats"))
 			stats = 1;
-		else if (argv[i][0] != '-' && !iface)
+		else if (!strcmp(argv[i], "--filter") && i + 1 < argc) {
+			if (n_flt == CAN_MAX_FILTERS || parse_filter(argv[++i], &flt[n_flt++])) {
+				fprintf(stderr, "%s: --filter '%s': want hex ID:MASK (at most %d)\n", argv[0],
+					argv[i], CAN_MAX_FILTERS);
+				return HIL_EXIT_BADINPUT;
+			}
+		} else if (argv[i][0] != '-' && !iface)
 			iface = argv[i];
 		else {
 			fprintf(stderr, "%s: unexpected argument '%s'\n\n%s", argv[0], argv[i], dump_help);
@@ -127,7 +168,7 @@ int cmd_can_dump(int argc, char **argv)
 		return HIL_EXIT_BADINPUT;
 	}
 	can_sock s;
-	if (open_iface(&s, iface, 1, argv[0], CAN_TX_DROP))
+	if (open_iface_f(&s, iface, 1, argv[0], CAN_TX_DROP, flt, n_flt))
 		return HIL_EXIT_RUNTIME;
 	signal(SIGINT, on_signal);
 	signal(SIGTERM, on_signal);

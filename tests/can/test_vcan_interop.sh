@@ -133,6 +133,24 @@ else
 	fail "error frames:"; cat "$W/err.txt"
 fi
 
+# 8. id filters, and live decoding from the interface
+"$HIL" can dump vcan0 --filter 120:7F0 --filter 18FF0000:1FFF0000 --count 3 --timeout 3 > "$W/flt.log" &
+"$HIL" dbc decode "$MANTA" --iface vcan0 --count 2 --json > "$W/live.jsonl" &
+settle
+cansend vcan0 "$frame"
+cansend vcan0 123#0011223344556677
+cansend vcan0 18FF0102#01
+cansend vcan0 130#00
+cansend vcan0 18FE0102#02
+cansend vcan0 12A#03
+wait
+if [ "$(cut -d' ' -f3 "$W/flt.log" | tr '\n' ' ')" = "123#0011223344556677 18FF0102#01 12A#03 " ] &&
+   grep -q '"R2_VoltageCmd":-7.25' "$W/live.jsonl" && grep -q '"message":"ServoCmd_B2"' "$W/live.jsonl"; then
+	pass "id filters (standard and extended) pass exactly the matching frames; live decode on vcan0"
+else
+	fail "filters or live decode:"; cat "$W/flt.log" "$W/live.jsonl"
+fi
+
 # 7. link down and up, and the interface removed and re-created: seen and recovered
 "$HIL" can dump vcan0 --count 2 > "$W/link.log" 2> "$W/link.txt" &
 settle
