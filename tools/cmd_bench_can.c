@@ -218,7 +218,8 @@ int cmd_bench_vcan(int argc, char **argv)
 	uint64_t sent = 0, retries = 0;
 	int64_t t0 = mono_ns(), period = 1000000;
 	for (int64_t k = 1; sent < total; k++) {
-		uint64_t due = (uint64_t)llround(rate * (double)(k * period) * 1e-9);
+		/* what is due by now, not by the k-th wake-up: a late wake-up catches up */
+		uint64_t due = (uint64_t)llround(rate * (double)(mono_ns() - t0) * 1e-9);
 		if (due > total)
 			due = total;
 		retries += send_burst(&tx, (uint32_t)sent, (unsigned)(due - sent));
