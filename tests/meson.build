@@ -12,6 +12,7 @@ in_sandbox_ok = not get_option('b_sanitize').contains('address')
 subdir('can')
 subdir('plant_manta')
 subdir('plant_fish')
+subdir('controllers')
 if in_sandbox_ok
   subdir('sandbox')
   test('vcan_interop', vcan_sandbox,
