@@ -59,8 +59,8 @@ typedef struct manta_fin_params {
 	double l1_m;           /* short supporting rod f, L1 */
 	double l2_m;           /* long supporting rod i at G1, L2 */
 	double k_per_m;        /* l2(s) = L2 - k s^2 */
-	double pivot_b_m[3];   /* left fin: horizontal-DOF pivot on the hinge, mid-chord;
-				  the right fin is its mirror (y negated) */
+	double pivot_b_m[3];   /* right fin's horizontal-DOF pivot, on the hinge at
+				  mid-chord; the left fin's is its mirror (y negated) */
 	int n_strips;          /* film strips across W */
 	double cn[2], cp[2], ce[2], cr[2];  /* Eqs. (22)-(23), i = 1 inner, 2 outer film */
 } manta_fin_params;
@@ -151,24 +151,28 @@ typedef struct manta_x {
 } manta_x;
 #define MANTA_NX (sizeof(manta_x) / sizeof(double))
 
+/* Everything a step reads and writes (no pointers: copyable, recordable). */
 typedef struct manta_state {
-	manta_params p;
-	manta_x x;
-	double t_s;
-	double motor_i_a[MANTA_N_MOTORS];
+	manta_params p;                        /* a copy: steps never see the caller's */
+	manta_x x;                             /* integrated state */
+	double t_s;                            /* simulated time */
+	double motor_i_a[MANTA_N_MOTORS];      /* armature currents */
 	double servo_rad[MANTA_N_SERVOS], servo_radps[MANTA_N_SERVOS];
-	manta_inputs delay[MANTA_DELAY_MAX];
+	manta_inputs delay[MANTA_DELAY_MAX];   /* transport-delay line */
 	unsigned delay_head;
-	int64_t enc_prev[MANTA_N_MOTORS];
-	plant_rng imu_rng, baro_rng;
-	double acc_bias[3], gyro_bias[3];
-	manta_outputs y;
+	int delay_primed;
+	int64_t enc_prev[MANTA_N_MOTORS];      /* counts at the previous tick */
+	plant_rng imu_rng, baro_rng;           /* each sensor's own generator */
+	double acc_bias[3], gyro_bias[3];      /* drawn at init from the seed */
+	manta_outputs y;                       /* the outputs of the last step */
 } manta_state;
 
 /* Defaults: the prototype as documented in MODEL.md, calibrated coefficients. */
 void manta_params_default(manta_params *p);
 
-/* Start at rest, level, at depth_m, fins at crank angle 0, reservoirs nominal. */
+/* Start at rest, level, at depth_m, fins at crank angle 0, reservoirs nominal.
+ * Returns 0, or -EINVAL for a strip count outside 1..MANTA_N_STRIPS_MAX or a
+ * linkage that does not close over a whole crank turn. */
 int manta_init(manta_state *s, const manta_params *p, double depth_m);
 
 /* Advance by dt_s (one RK4 step; 1e-3 s is the design tick).  Returns 0, or

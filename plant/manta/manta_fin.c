@@ -26,6 +26,7 @@ typedef struct strip_geo {
 	double dm[2][3];   /* d m / d phi(s) */
 	double rod[2][3];  /* rod vectors L1 e1, l2 e2 */
 	double t[3][3];    /* tangents of I0, I1, I2 along s */
+	double tu[3][3];   /* the same, unit */
 } strip_geo;
 
 /* Normal-force coefficient with the film-slack extension (neutral: gain 0). */
@@ -39,16 +40,14 @@ static double slack_factor(const manta_ext_params *e, double beta)
 
 /* Build the strip's rods, mid points, their crank derivatives and tangents. */
 static void strip_build(const manta_fin_params *f, double side_y, double s,
-			const manta_linkage_pose *lp, double dphi_ds, strip_geo *g)
+			const manta_linkage_vec *lp, double dphi_ds, strip_geo *g)
 {
-	double c2 = cos(lp->theta_s_rad), s2 = sin(lp->theta_s_rad);
-	double a23 = lp->theta_s_rad + lp->theta_l_rad;
-	double c23 = cos(a23), s23 = sin(a23);
+	double c2 = lp->cs, s2 = lp->ss, c23 = lp->ci, s23 = lp->si;
 	double l2 = f->l2_m - f->k_per_m * s * s, dl2 = -2.0 * f->k_per_m * s;
 	double e1[3] = {0, side_y * c2, -s2}, d1[3] = {0, -side_y * s2, -c2};
 	double e2[3] = {0, side_y * c23, -s23}, d2[3] = {0, -side_y * s23, -c23};
 	double h[3] = {0.5 * f->w_m - s, 0, 0};
-	double da = lp->dtheta_s, db = lp->dtheta_s + lp->dtheta_l;
+	double da = lp->ds, db = lp->di;
 	double a[3];
 	v3_axpy(h, f->l1_m, e1, a);
 	v3_axpy(h, 0.5 * f->l1_m, e1, g->m[0]);
@@ -63,14 +62,15 @@ static void strip_build(const manta_fin_params *f, double side_y, double s,
 	v3_axpy(g->t[0], f->l1_m * da * dphi_ds, d1, g->t[1]);
 	for (int j = 0; j < 3; j++)
 		g->t[2][j] = g->t[1][j] + dl2 * e2[j] + l2 * d2[j] * db * dphi_ds;
+	for (int i = 0; i < 3; i++)
+		v3_unit(g->t[i], g->tu[i]);
 }
 
 /* Film normal of Eq. (23) and element area l_i ds / cos(gamma_i) per unit ds. */
 static double element_normal(const strip_geo *g, int i, double cr, double ce, double n[3])
 {
-	double tr[3], te[3], mix[3], tm[3], a[3];
-	v3_unit(g->t[i], tr);
-	v3_unit(g->t[i + 1], te);
+	const double *tr = g->tu[i], *te = g->tu[i + 1];
+	double mix[3], tm[3], a[3];
 	for (int j = 0; j < 3; j++) {
 		mix[j] = cr * tr[j] + ce * te[j];
 		tm[j] = 0.5 * (g->t[i][j] + g->t[i + 1][j]);
@@ -112,8 +112,9 @@ static double element_force(const manta_params *p, const side_ctx *c, const stri
 	return v3_dot(df, dmr);
 }
 
-void manta_fin_side(const manta_params *p, int side, const manta_x *x, double psi_rad,
-		    double psi_radps, double f_b[3], double m_b[3], double q_crank[2])
+void manta_fin_side(const manta_params *p, const manta_linkage_rot *rot, int side,
+		    const manta_x *x, double psi_rad, double psi_radps, double f_b[3], double m_b[3],
+		    double q_crank[2])
 {
 	const manta_fin_params *fp = &p->fin;
 	double sy = side ? 1.0 : -1.0;
@@ -125,13 +126,20 @@ void manta_fin_side(const manta_params *p, int side, const manta_x *x, double ps
 	double slack = slack_factor(&p->ext, beta);
 	int n = fp->n_strips;
 	double ds = fp->w_m / n;
+	/* strip crank angles phi1 - (k + 1/2) beta / n + phase0, stepped by rotation */
+	double a0 = phi[0] - 0.5 * beta / n + p->link.phase0_rad;
+	double cp = cos(a0), sp = sin(a0), cd = cos(beta / n), sd = sin(beta / n);
 	v3_set(f_b, 0, 0, 0);
 	v3_set(m_b, 0, 0, 0);
 	q_crank[0] = q_crank[1] = 0;
 	for (int k = 0; k < n; k++) {
 		double w = (k + 0.5) / n, s = w * fp->w_m;
-		manta_linkage_pose lp;
-		manta_linkage_solve(&p->link, phi[0] - w * beta, &lp);
+		manta_linkage_vec lp;
+		int rc = manta_linkage_eval_cs(&p->link, rot, cp, sp, &lp);
+		double t = cp * cd + sp * sd;   /* rotate by -beta / n */
+		sp = sp * cd - cp * sd, cp = t;
+		if (rc)   /* a linkage that cannot close (bad parameters): no film there */
+			continue;
 		strip_geo g;
 		strip_build(fp, sy, s, &lp, -beta / fp->w_m, &g);
 		double phis = (1.0 - w) * phid[0] + w * phid[1];
@@ -147,11 +155,13 @@ void manta_fin_wrench(const manta_params *p, const manta_x *x, const double psi_
 		      const double psi_radps[2], double f_b_n[3], double m_b_nm[3],
 		      double q_crank_nm[MANTA_N_MOTORS])
 {
+	manta_linkage_rot rot;
+	manta_linkage_prepare(&p->link, &rot);
 	v3_set(f_b_n, 0, 0, 0);
 	v3_set(m_b_nm, 0, 0, 0);
 	for (int side = 0; side < 2; side++) {
 		double f[3], m[3];
-		manta_fin_side(p, side, x, psi_rad[side], psi_radps[side], f, m,
+		manta_fin_side(p, &rot, side, x, psi_rad[side], psi_radps[side], f, m,
 			       &q_crank_nm[2 * side]);
 		v3_axpy(f_b_n, 1.0, f, f_b_n);
 		v3_axpy(m_b_nm, 1.0, m, m_b_nm);

@@ -5,15 +5,11 @@
 
 #include "manta/manta.h"
 
-/* Horizontal-DOF angle and rate of each fin over one step, held linear. */
-typedef struct manta_psi {
-	double psi_rad[2], psi_radps[2];
-} manta_psi;
-
 /* Wrench of one fin (side 0 left, 1 right) in the body frame about the CM, and
  * the generalized forces on its two cranks. */
-void manta_fin_side(const manta_params *p, int side, const manta_x *x, double psi_rad,
-		    double psi_radps, double f_b[3], double m_b[3], double q_crank[2]);
+void manta_fin_side(const manta_params *p, const manta_linkage_rot *rot, int side,
+		    const manta_x *x, double psi_rad, double psi_radps, double f_b[3], double m_b[3],
+		    double q_crank[2]);
 
 /* Body hydrodynamics of Eq. (25): drag force and drag moment. */
 void manta_body_drag(const manta_params *p, const double v_b[3], const double w_b[3],

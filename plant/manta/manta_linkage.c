@@ -24,40 +24,75 @@ manta_linkage manta_linkage_default(void)
 	return lk;
 }
 
-/* Rotate a 2-vector derivative helper: cross product z of two plane vectors. */
+/* z component of the cross product of two plane vectors. */
 static double cross2(double ax, double ay, double bx, double by)
 {
 	return ax * by - ay * bx;
 }
 
-int manta_linkage_solve(const manta_linkage *lk, double phi_rad, manta_linkage_pose *out)
+void manta_linkage_prepare(const manta_linkage *lk, manta_linkage_rot *r)
+{
+	r->cm = cos(lk->mount_rad), r->sm = sin(lk->mount_rad);
+	r->cbm = cos(lk->bias_rad + lk->mount_rad), r->sbm = sin(lk->bias_rad + lk->mount_rad);
+}
+
+/*
+ * Circle-circle intersection: A lies at L1 from O4 and at c from the crank
+ * pin P.  With d = P - O4, D = |d|, cos(lambda) = (L1^2 + D^2 - c^2) / (2 L1 D)
+ * and theta_s = atan2(d) + branch * lambda, written with the angle-sum
+ * identities so that no inverse trigonometry is needed.  Implicit
+ * differentiation of |A - P|^2 = c^2 gives d theta_s / d phi; the coupler
+ * angle gamma's rate follows from e x e_dot / |e|^2 with e = A - P.
+ */
+int manta_linkage_eval(const manta_linkage *lk, const manta_linkage_rot *r, double phi_rad,
+		       manta_linkage_vec *out)
 {
 	double ph = phi_rad + lk->phase0_rad;
-	double cp = cos(ph), sp = sin(ph);
-	double pu = lk->ground_u_m + lk->crank_m * cp;   /* crank pin P */
+	return manta_linkage_eval_cs(lk, r, cos(ph), sin(ph), out);
+}
+
+int manta_linkage_eval_cs(const manta_linkage *lk, const manta_linkage_rot *r, double cp, double sp,
+			  manta_linkage_vec *out)
+{
+	double pu = lk->ground_u_m + lk->crank_m * cp;
 	double pw = lk->ground_w_m + lk->crank_m * sp;
 	double l1 = lk->rocker_m, c = lk->coupler_m;
 	double d2 = pu * pu + pw * pw, d = sqrt(d2);
 	double cl = (l1 * l1 + d2 - c * c) / (2.0 * l1 * d);
 	if (!(cl >= -1.0 && cl <= 1.0))
 		return -EDOM;
-	double th = atan2(pw, pu) + (double)lk->branch * acos(cl);
-	double ct = cos(th), st = sin(th);
-	double eu = l1 * ct - pu, ew = l1 * st - pw;     /* coupler P -> A */
+	double sl = lk->branch * sqrt(1.0 - cl * cl), ca = pu / d, sa = pw / d;
+	double ct = ca * cl - sa * sl, st = sa * cl + ca * sl;   /* theta in the mechanism frame */
+	double eu = l1 * ct - pu, ew = l1 * st - pw;
 	double dpu = -lk->crank_m * sp, dpw = lk->crank_m * cp;
 	double dau = -l1 * st, daw = l1 * ct;
 	double dth = (eu * dpu + ew * dpw) / (eu * dau + ew * daw);
-	double deu = dau * dth - dpu, dew = daw * dth - dpw;
-	double e2 = eu * eu + ew * ew;
-	double gam = atan2(ew, eu);
-	double dgam = cross2(eu, ew, deu, dew) / e2;
-	out->theta_s_rad = th + lk->mount_rad;
-	out->theta_l_rad = gam + lk->bias_rad - th;
-	out->theta_l_rad = remainder(out->theta_l_rad, TWO_PI);
-	out->dtheta_s = dth;
-	out->dtheta_l = dgam - dth;
-	out->mu_rad = acos(fmax(-1.0, fmin(1.0, (eu * ct + ew * st) / sqrt(e2))));
-	out->closure_m = sqrt(e2) - c;
+	double e = sqrt(eu * eu + ew * ew), ku = eu / e, kw = ew / e;
+	out->cs = r->cm * ct - r->sm * st, out->ss = r->sm * ct + r->cm * st;
+	out->ci = r->cbm * ku - r->sbm * kw, out->si = r->sbm * ku + r->cbm * kw;
+	out->ds = dth;
+	out->di = cross2(eu, ew, dau * dth - dpu, daw * dth - dpw) / (e * e);
+	return 0;
+}
+
+int manta_linkage_solve(const manta_linkage *lk, double phi_rad, manta_linkage_pose *out)
+{
+	manta_linkage_rot r;
+	manta_linkage_vec v;
+	manta_linkage_prepare(lk, &r);
+	int rc = manta_linkage_eval(lk, &r, phi_rad, &v);
+	if (rc)
+		return rc;
+	double ph = phi_rad + lk->phase0_rad, th = atan2(v.ss, v.cs);
+	double pu = lk->ground_u_m + lk->crank_m * cos(ph), pw = lk->ground_w_m + lk->crank_m * sin(ph);
+	double th0 = th - lk->mount_rad;
+	double eu = lk->rocker_m * cos(th0) - pu, ew = lk->rocker_m * sin(th0) - pw;
+	out->theta_s_rad = th;
+	out->theta_l_rad = remainder(atan2(v.si, v.ci) - th, TWO_PI);
+	out->dtheta_s = v.ds;
+	out->dtheta_l = v.di - v.ds;
+	out->mu_rad = acos(fmax(-1.0, fmin(1.0, (eu * cos(th0) + ew * sin(th0)) / hypot(eu, ew))));
+	out->closure_m = hypot(eu, ew) - lk->coupler_m;
 	return 0;
 }
 

@@ -35,6 +35,30 @@ typedef struct manta_linkage_pose {
 	double closure_m;     /* loop-closure residual |A - P| - c [m] */
 } manta_linkage_pose;
 
+/* Rod directions in the flapping plane (u outward, w up), for the film:
+ * rod f at angle theta_s, rod i at theta_s + theta_l, and the derivatives of
+ * those two angles with respect to the crank angle.  Exact, trig-free apart
+ * from the crank's own sine and cosine. */
+typedef struct manta_linkage_vec {
+	double cs, ss;   /* cos, sin of theta_s */
+	double ci, si;   /* cos, sin of theta_s + theta_l */
+	double ds, di;   /* d theta_s / d phi, d (theta_s + theta_l) / d phi */
+} manta_linkage_vec;
+
+/* The fixed rotations of a group, computed once per use. */
+typedef struct manta_linkage_rot {
+	double cm, sm;   /* mount */
+	double cbm, sbm; /* bias + mount */
+} manta_linkage_rot;
+
+void manta_linkage_prepare(const manta_linkage *lk, manta_linkage_rot *r);
+int manta_linkage_eval(const manta_linkage *lk, const manta_linkage_rot *r, double phi_rad,
+		       manta_linkage_vec *out);
+/* The same with cos and sin of (phi + phase0) given, for callers that step
+ * the crank angle by rotation. */
+int manta_linkage_eval_cs(const manta_linkage *lk, const manta_linkage_rot *r, double cp, double sp,
+			  manta_linkage_vec *out);
+
 /* The default group geometry (see MODEL.md, "Linkage"). */
 manta_linkage manta_linkage_default(void);
 

@@ -1,1 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
+# tests/plant_manta: the manta plant's tests (suite 'plant') and its benchmark.
+foreach t : ['linkage', 'invariants', 'symmetry', 'convergence', 'ext', 'sensors', 'paper']
+  test('manta_' + t,
+    executable('test_manta_' + t, 'test_' + t + '.c', dependencies: plant_dep),
+    suite: 'plant', timeout: 120)
+endforeach
+# Not a test: `bench_manta [sim-seconds]` prints us per step and the real-time factor.
+executable('bench_manta', 'bench_manta.c', dependencies: plant_dep)

@@ -1,0 +1,110 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * manta_ext.c - the extension terms of the manta plant: the table tools
+ * enumerate, and access to each parameter by "term.param".
+ */
+#include "manta/manta.h"
+
+#include <errno.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+static const plant_ext_param added_mass_p[] = {
+	{"X_udot_kg", "kg", 0, 0, 5, 1},
+	{"Y_vdot_kg", "kg", 0, 0, 10, 1},
+	{"Z_wdot_kg", "kg", 0, 0, 20, 1},
+	{"K_pdot_kgm2", "kg m^2", 0, 0, 0.1, 1},
+	{"M_qdot_kgm2", "kg m^2", 0, 0, 0.1, 1},
+	{"N_rdot_kgm2", "kg m^2", 0, 0, 0.1, 1},
+};
+static const plant_ext_param buoyancy_p[] = {
+	{"cb_x_m", "m", 0, -0.03, 0.03, 1},
+	{"cb_y_m", "m", 0, -0.03, 0.03, 1},
+	{"cb_z_m", "m", 0, -0.03, 0.03, 1},
+	{"excess", "1", 0, -0.05, 0.05, 1},
+};
+static const plant_ext_param delay_p[] = {
+	{"delay_s", "s", 0, 0, 0.2, 0},
+};
+static const plant_ext_param torque_sat_p[] = {
+	{"tau_max_Nm", "N m", 1e3, 0.05, 5, 0},
+};
+static const plant_ext_param slack_p[] = {
+	{"gain", "1", 0, 0, 1, 1},
+	{"beta_rad", "rad", 0.26, 0.05, 1.0, 1},
+};
+
+static const plant_ext_desc table[] = {
+	{"added_mass", "Fossen's diagonal added mass of the body, in the mass matrix with its Coriolis terms",
+	 6, added_mass_p},
+	{"buoyancy", "centre-of-buoyancy offset beyond the base arm and non-neutral buoyancy (restoring moment)",
+	 4, buoyancy_p},
+	{"delay", "transport delay of every actuator command (motors and servos)", 1, delay_p},
+	{"torque_sat", "saturation of each gearbox output torque", 1, torque_sat_p},
+	{"film_slack", "loose film at small phase difference beta: normal force lost as gain*exp(-(beta/beta_rad)^2)",
+	 2, slack_p},
+};
+#define N_EXT (sizeof table / sizeof table[0])
+
+const plant_ext_desc *manta_extensions(size_t *n)
+{
+	*n = N_EXT;
+	return table;
+}
+
+/* Where "term.param" lives in the parameter struct, or NULL. */
+static double *ext_field(manta_ext_params *e, const char *name)
+{
+	static const struct {
+		const char *name;
+		size_t off;
+	} map[] = {
+		{"added_mass.X_udot_kg", offsetof(manta_ext_params, added_mass[0])},
+		{"added_mass.Y_vdot_kg", offsetof(manta_ext_params, added_mass[1])},
+		{"added_mass.Z_wdot_kg", offsetof(manta_ext_params, added_mass[2])},
+		{"added_mass.K_pdot_kgm2", offsetof(manta_ext_params, added_mass[3])},
+		{"added_mass.M_qdot_kgm2", offsetof(manta_ext_params, added_mass[4])},
+		{"added_mass.N_rdot_kgm2", offsetof(manta_ext_params, added_mass[5])},
+		{"buoyancy.cb_x_m", offsetof(manta_ext_params, cb_off_m[0])},
+		{"buoyancy.cb_y_m", offsetof(manta_ext_params, cb_off_m[1])},
+		{"buoyancy.cb_z_m", offsetof(manta_ext_params, cb_off_m[2])},
+		{"buoyancy.excess", offsetof(manta_ext_params, buoy_excess)},
+		{"delay.delay_s", offsetof(manta_ext_params, delay_s)},
+		{"torque_sat.tau_max_Nm", offsetof(manta_ext_params, tau_max_nm)},
+		{"film_slack.gain", offsetof(manta_ext_params, slack_gain)},
+		{"film_slack.beta_rad", offsetof(manta_ext_params, slack_beta_rad)},
+	};
+	for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
+		if (!strcmp(map[i].name, name))
+			return (double *)((char *)e + map[i].off);
+	return NULL;
+}
+
+int manta_ext_set(manta_params *p, const char *name, double value)
+{
+	double *f = ext_field(&p->ext, name);
+	if (!f)
+		return -ENOENT;
+	*f = value;
+	return 0;
+}
+
+int manta_ext_get(const manta_params *p, const char *name, double *value)
+{
+	double *f = ext_field((manta_ext_params *)&p->ext, name);
+	if (!f)
+		return -ENOENT;
+	*value = *f;
+	return 0;
+}
+
+void manta_ext_neutral(manta_params *p)
+{
+	char name[96];
+	for (size_t i = 0; i < N_EXT; i++)
+		for (size_t j = 0; j < table[i].n_params; j++) {
+			snprintf(name, sizeof name, "%s.%s", table[i].name, table[i].params[j].name);
+			manta_ext_set(p, name, table[i].params[j].neutral);
+		}
+}
