@@ -43,7 +43,8 @@ typedef struct fish_seg {
 /* Extension terms: each one's neutral value turns it off (see fish_extensions()). */
 typedef struct fish_ext {
 	double tail_free;        /* passive_tail.free: 1 hinges free, 0 locked (rigid foil) */
-	double wake_tau_s;       /* wake_memory.tau_s: 0 = quasi-steady shedding */
+	double wake_tau_s;       /* wake_memory.tau_s: time constant of the near wake (0: off) */
+	double wake_entrain;     /* wake_memory.entrain: share of the TE velocity the near wake takes up */
 	double added_mass_scale; /* added_mass.scale: 0 = no added mass */
 	double rotor_err_frac;   /* rotor_speed_error.frac: actual = commanded * (1 + frac) */
 	double gyro_bias_body_radps;
@@ -111,8 +112,10 @@ typedef struct fish_outputs {
 	double x_m, y_m, theta_rad;
 	double u_mps, v_mps, r_radps; /* body-frame velocity of the rotor centre, yaw rate */
 	double beta_rad[FISH_MAX_SEG], beta_rate_radps[FISH_MAX_SEG];
-	double wake_force_n;     /* wake-memory force at the shedding edge */
-	double motor_torque_nm;
+	double wake_force_n;     /* shedding force at the trailing edge */
+	double wake_v_mps;       /* near-wake lateral velocity (wake memory) */
+	double motor_torque_nm;  /* on the wheel, after bearing friction */
+	double motor_current_a;  /* armature current */
 	double duty;
 } fish_outputs;
 
@@ -121,7 +124,8 @@ typedef struct fish_state {
 	double t_s;
 	double q[FISH_NQ];       /* x, y, theta, beta1, beta2, psi (wheel rel. to body) */
 	double mom[FISH_NQ];     /* Px, Py, L about world origin, p_beta1, p_beta2, p_psi */
-	double wake_n;           /* wake-memory force state [N] */
+	double wake_v;           /* near-wake lateral fluid velocity at the TE [m/s] */
+	double shed_n;           /* last shedding force [N] */
 	double duty;             /* last applied duty */
 	double tau_m_nm;         /* last motor torque */
 	unsigned long contacts;  /* hinge stop events so far */
@@ -151,6 +155,7 @@ double fish_ang_mom(const fish_state *s);
 
 /* Extension terms. */
 const plant_ext_desc *fish_extensions(size_t *n);
+/* 0, -ENOENT (no such term/parameter) or -ERANGE (outside the table's lo..hi). */
 int fish_ext_set(fish_params *p, const char *ext, const char *param, double v);
 int fish_ext_get(const fish_params *p, const char *ext, const char *param, double *v);
 /* All extensions at their neutral values (the base model). */

@@ -1,1 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
+test('fish_panel', executable('test_fish_panel', 'test_panel.c', dependencies: plant_dep),
+  suite: 'plant', timeout: 120)
+test('fish_plant', executable('test_fish_plant', 'test_fish.c', dependencies: plant_dep),
+  suite: 'plant', timeout: 60)
+test('fish_targets', executable('test_fish_targets', 'test_targets.c', dependencies: plant_dep),
+  suite: 'plant', timeout: 120)
+# benchmark, not a test: `build/tests/plant_fish/bench_fish`
+executable('bench_fish', 'bench_fish.c', dependencies: plant_dep)
