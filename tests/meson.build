@@ -13,6 +13,7 @@ subdir('can')
 subdir('plant_manta')
 subdir('plant_fish')
 subdir('controllers')
+subdir('hil')
 if in_sandbox_ok
   subdir('sandbox')
   test('vcan_interop', vcan_sandbox,

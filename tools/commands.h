@@ -4,12 +4,15 @@
  * summary).  A name of two words ("reproduce manta") is matched against the
  * first two arguments.  Each plant's tools add their rows in their own file.
  */
+HIL_CMD("run", cmd_run, "run the bridge: a plant against a CAN bus (realtime, lockstep, replay)")
 HIL_CMD("dbc list", cmd_dbc_list, "list a DBC catalog: messages, signals, units, cycle times")
 HIL_CMD("dbc encode", cmd_dbc_encode, "encode physical signal values into a frame ID#HEXDATA")
 HIL_CMD("dbc decode", cmd_dbc_decode, "decode candump lines (file, stdin or a live interface)")
 HIL_CMD("can dump", cmd_can_dump, "print frames from a CAN interface as candump -L lines")
 HIL_CMD("can send", cmd_can_send, "send ID#DATA frames on a CAN interface, as cansend")
 HIL_CMD("can play", cmd_can_play, "send the frames of a candump log, as canplayer")
+HIL_CMD("plot", cmd_plot, "SVG plots of a recording's state.csv")
+HIL_CMD("bench loop", cmd_bench_loop, "measure the loop: wake-up latency beside cyclictest, compute time, lockstep speed")
 HIL_CMD("bench codec", cmd_bench_codec, "measure DBC encode+decode rate on a catalog")
 HIL_CMD("bench vcan", cmd_bench_vcan, "measure sustained loss-free send/receive on a CAN interface")
 #include "manta/commands.h"

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* manta_repro.c - the paper's experiments, their checks and figures. */
 #include "manta_repro.h"
-#include "manta_svg.h"
+#include "svg.h"
 #include "manta/manta_exp.h"
 #include "manta/manta_fit.h"
 

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* manta_svg.h - internal: line plots written as standalone SVG files. */
-#ifndef MANTA_SVG_H
-#define MANTA_SVG_H
+/* svg.h - line plots written as standalone SVG files. */
+#ifndef HIL_SVG_H
+#define HIL_SVG_H
 
 typedef struct svg_series {
 	const char *label;

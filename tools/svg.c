@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* manta_svg.c - a small SVG line-plot writer, no dependencies. */
-#include "manta_svg.h"
+/* svg.c - a small SVG line-plot writer, no dependencies. */
+#include "svg.h"
 
 #include <errno.h>
 #include <math.h>

@@ -1,0 +1,196 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * hil.h - the bridge: a robot config (YAML) binding DBC signals to the
+ * plant's ports, and the loop that runs the plant against a CAN bus.
+ *
+ * One tick:  CAN RX -> decode -> bind to plant inputs -> [fault seam] ->
+ *            plant step -> outputs -> [fault seam] -> bind to signals ->
+ *            encode -> CAN TX on each frame's cycle -> record.
+ */
+#ifndef HIL_H
+#define HIL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "can.h"
+#include "plant.h"
+
+/* ------------------------------------------------------------- plants */
+
+typedef struct hil_port {
+	const char *name; /* "motor_v.L1" */
+	const char *unit; /* "V", "rad", "rad/s", "counts", ... */
+} hil_port;
+
+/* What the bridge needs of a plant: named ports and a pure step. */
+typedef struct hil_plant_ops {
+	const char *name;
+	size_t n_in, n_out;
+	const hil_port *in, *out;
+	/* Allocate and initialise; params are (name, value) pairs applied first.
+	 * variant selects a robot of the family ("A".."D"), NULL for the default. */
+	int (*create)(void **plant, const char *variant, uint64_t seed, size_t n_params,
+		      const char *const *names, const double *values, char *err, size_t errn);
+	void (*destroy)(void *plant);
+	/* The plant's extension terms (TERM.PARAM names for plant.params). */
+	const plant_ext_desc *(*extensions)(size_t *n);
+	/* Is (name, value) a parameter this plant takes?  0 or -EINVAL. */
+	int (*check_param)(const char *name, double value);
+	int (*step)(void *plant, const double *in, double dt_s);
+	void (*outputs)(void *plant, double *out);
+	/* The inputs that hold the plant where it starts (servos where they are,
+	 * motors unpowered): what the bridge applies before any command. */
+	void (*inputs0)(void *plant, double *in);
+	/* The ports that go to zero under the "coast" safe response. */
+	const char *coast_prefix;
+} hil_plant_ops;
+
+const hil_plant_ops *hil_plant_find(const char *name);
+int hil_port_index(const hil_port *ports, size_t n, const char *name);
+
+/* Factor and offset from a DBC unit to a port unit ("deg" -> "rad"):
+ * port = sig * scale + offset.  -EINVAL when they do not convert. */
+int hil_unit_convert(const char *from, const char *to, double *scale, double *offset);
+
+/* ------------------------------------------------------------- config */
+
+typedef enum hil_mode { HIL_REALTIME = 0, HIL_LOCKSTEP, HIL_REPLAY } hil_mode;
+typedef enum hil_stale_resp { HIL_STALE_HOLD = 0, HIL_STALE_ZERO, HIL_STALE_COAST } hil_stale_resp;
+typedef enum hil_overrun { HIL_OVERRUN_SKIP = 0, HIL_OVERRUN_CATCHUP } hil_overrun;
+
+#define HIL_MAX_BIND 16
+#define HIL_MAX_MSGS 32
+#define HIL_MAX_PARAMS 64
+
+/* One signal <-> port pair, resolved against the catalog and the plant. */
+typedef struct hil_bind {
+	int sig;              /* index in the message */
+	int port;             /* index in the plant's ports */
+	double scale, offset; /* port = sig * scale + offset */
+} hil_bind;
+
+/* A command frame from the controller: its signals drive plant inputs. */
+typedef struct hil_rx_msg {
+	const can_msgdef *msg;
+	int alive_sig, tick_sig;   /* -1 when absent */
+	size_t n;
+	hil_bind b[HIL_MAX_BIND];
+} hil_rx_msg;
+
+/* A frame to the controller, built from plant outputs on its cycle. */
+typedef struct hil_tx_msg {
+	const can_msgdef *msg;
+	int alive_sig;
+	size_t n, n_const;
+	hil_bind b[HIL_MAX_BIND];
+	int const_sig[HIL_MAX_BIND];
+	double const_val[HIL_MAX_BIND];
+	int period_ticks, phase_ticks;
+} hil_tx_msg;
+
+typedef struct hil_config {
+	char path[256];
+	char robot[32], plant[32], variant[8];
+	char dbc_path[512], iface[32];
+	hil_mode mode;
+	double rate_hz;
+	hil_overrun overrun;
+	int cpu;                     /* -1: no affinity */
+	uint64_t seed;
+	double duration_s;
+	double stale_window_s;       /* a command frame missing this long is stale */
+	int stale_alive_frames;      /* ... or its alive counter frozen this many frames */
+	hil_stale_resp stale_resp;
+	double lockstep_timeout_s;   /* lockstep: wait this long for tick N's commands */
+	double state_rate_hz;        /* state CSV rate */
+	size_t n_params;
+	char param_name[HIL_MAX_PARAMS][64];
+	double param_value[HIL_MAX_PARAMS];
+	/* resolved */
+	const hil_plant_ops *ops;
+	can_dbc *dbc;
+	size_t n_rx, n_tx;
+	hil_rx_msg rx[HIL_MAX_MSGS];
+	hil_tx_msg tx[HIL_MAX_MSGS];
+	const can_msgdef *sync_msg;  /* PlantSync: tick, period, alive */
+	int sync_tick_sig, sync_period_sig, sync_alive_sig;
+	int sync_period_ticks;
+} hil_config;
+
+typedef struct hil_cdiag {
+	char file[256];
+	int line, col;
+	char msg[320];
+} hil_cdiag;
+
+/* Load and check a robot config: every field, every binding against the
+ * catalog and the plant's ports (units included).  On failure d names the
+ * file, line, column and field. */
+int hil_config_load(const char *path, hil_config *c, hil_cdiag *d);
+void hil_config_free(hil_config *c);
+const char *hil_mode_name(hil_mode m);
+
+/* ------------------------------------------------------------ the bridge */
+
+/* Why a received frame was not applied. */
+typedef enum hil_reject {
+	HIL_REJ_UNKNOWN_ID = 0,
+	HIL_REJ_WRONG_DLC,
+	HIL_REJ_OUT_OF_RANGE,
+	HIL_REJ_NAN,
+	HIL_REJ_NOT_COMMAND, /* a frame of the catalog the bridge does not take */
+	HIL_REJ_ERROR_FRAME,
+	HIL_REJ_N
+} hil_reject;
+const char *hil_reject_name(hil_reject r);
+
+#define HIL_LAT_BUCKETS 1000 /* 1 us buckets up to 1 ms, then an overflow bucket */
+
+typedef struct hil_histo {
+	uint64_t n, over;            /* samples; samples past the last bucket */
+	int64_t max_ns, sum_ns;
+	uint32_t b[HIL_LAT_BUCKETS];
+} hil_histo;
+
+void hil_histo_add(hil_histo *h, int64_t ns);
+int64_t hil_histo_pct(const hil_histo *h, double p); /* [ns], p in [0, 1] */
+
+typedef struct hil_stats {
+	uint64_t ticks, overruns, skipped_ticks;
+	uint64_t rx_frames, rx_applied, tx_frames;
+	uint64_t rejects[HIL_REJ_N];
+	uint64_t stale_events, lockstep_timeouts;
+	hil_histo wake;              /* wake-up latency */
+	hil_histo compute;           /* compute time per tick */
+	hil_histo response;          /* controller RX->TX: our sync sent -> its command in */
+} hil_stats;
+
+/* Seams where faults bite (the fault-injection capability fills them). */
+typedef struct hil_faults {
+	void *ctx;
+	int (*rx_frame)(void *ctx, int64_t tick, can_msg *f);          /* 0 drop, 1 pass */
+	int (*tx_frame)(void *ctx, int64_t tick, can_msg *f);
+	void (*inputs)(void *ctx, int64_t tick, double *u, size_t n);
+	void (*outputs)(void *ctx, int64_t tick, double *y, size_t n);
+	void (*params)(void *ctx, int64_t tick, void *plant);
+} hil_faults;
+
+typedef struct hil_run_opts {
+	const char *out_dir;     /* recording directory (created) */
+	const char *iface;       /* overrides the config's */
+	const char *replay_dir;  /* HIL_REPLAY: a recording to take inputs from */
+	double duration_s;       /* overrides the config's when > 0 */
+	int mode_set;
+	hil_mode mode;
+	int progress;            /* print a live line on stderr (not from the loop thread) */
+	int bus_fd;              /* > 0: a datagram socket carrying CAN frames instead of
+				    the interface (benchmarks on hosts without CAN) */
+	int quiet;
+} hil_run_opts;
+
+/* Run the bridge to the end of the duration.  Returns 0, or <0 with a
+ * message on stderr. */
+int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st);
+
+#endif

@@ -1,0 +1,780 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * loop.c - the bridge's loop.  Simulation time is an integer count of
+ * ticks; iteration k advances the plant from k*T to (k+1)*T:
+ *
+ *   apply the frames received during the previous tick, in kernel time-stamp
+ *   order -> stale check -> [inputs seam] -> plant step -> [outputs seam]
+ *   -> feedback frames due at tick k+1 -> PlantSync(k+1) on its cycle
+ *   -> record -> receive (lockstep: wait for the commands that echo k+1;
+ *   realtime: sleep to the absolute start of the next tick).
+ *
+ * The loop thread never allocates, never prints and never blocks on a file:
+ * the recording goes through a ring to its own thread.
+ */
+#include "hil.h"
+#include "record.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <sched.h>
+#include <signal.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#define PEND_MAX 512
+#define EV_STALE 0
+#define EV_FRESH 1
+#define EV_LOCKSTEP_TIMEOUT 2
+#define EV_REJECT 3
+#define EV_OVERRUN 4
+
+typedef struct rx_track {
+	int64_t last_tick;   /* tick of the last frame applied */
+	int64_t last_cmd;    /* its Tick signal */
+	int last_alive, same_alive;
+	int seen, stale;
+} rx_track;
+
+/* What the progress view shows, published by the loop with a sequence lock. */
+typedef struct snapshot {
+	_Atomic unsigned seq;
+	double t_s, speed_mps, depth_m, att_rad[3];
+	uint64_t rx, tx, rejects, stale;
+	int64_t wake_max_ns;
+} snapshot;
+
+typedef struct bridge {
+	hil_config *c;
+	const hil_run_opts *o;
+	const hil_plant_ops *ops;
+	void *plant;
+	double u[64], y[64];
+	can_sock sock;
+	rx_track trk[HIL_MAX_MSGS];
+	uint8_t tx_alive[HIL_MAX_MSGS], sync_alive;
+	int64_t period_ns, n_ticks;
+	int64_t sync_sent_rt_ns;  /* CLOCK_REALTIME of the last sync sent */
+	int64_t sync_tick;        /* its tick */
+	int response_seen;
+	hil_stats *st;
+	recorder rec;
+	can_msg pend[PEND_MAX];
+	size_t n_pend;
+	uint64_t pend_overflow;
+	double vals[64];
+	uint8_t act[64];
+	int state_every;
+	hil_faults faults;
+	snapshot snap;
+	int port_speed, port_depth, port_att[3];
+	FILE *replay_log, *replay_applied;
+	can_msg replay_next;
+	int64_t replay_next_tick;
+	long replay_line;
+	int replay_eof;
+} bridge;
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int s)
+{
+	(void)s;
+	g_stop = 1;
+}
+
+static int64_t now_ns(clockid_t c)
+{
+	struct timespec ts;
+	clock_gettime(c, &ts);
+	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+const char *hil_reject_name(hil_reject r)
+{
+	static const char *const n[] = {"unknown_id", "wrong_dlc", "out_of_range", "nan",
+					"not_a_command", "error_frame"};
+	return r < HIL_REJ_N ? n[r] : "?";
+}
+
+void hil_histo_add(hil_histo *h, int64_t ns)
+{
+	if (ns < 0)
+		ns = 0;
+	h->n++;
+	h->sum_ns += ns;
+	if (ns > h->max_ns)
+		h->max_ns = ns;
+	int64_t us = ns / 1000;
+	if (us >= HIL_LAT_BUCKETS)
+		h->over++;
+	else
+		h->b[us]++;
+}
+
+int64_t hil_histo_pct(const hil_histo *h, double p)
+{
+	if (!h->n)
+		return 0;
+	uint64_t want = (uint64_t)ceil(p * (double)h->n), acc = 0;
+	if (want == 0)
+		want = 1;
+	for (int i = 0; i < HIL_LAT_BUCKETS; i++) {
+		acc += h->b[i];
+		if (acc >= want)
+			return (int64_t)i * 1000 + 500;
+	}
+	return h->max_ns;
+}
+
+static void event(bridge *b, int64_t tick, int code, int arg)
+{
+	rec_item it = {.kind = REC_EVENT, .tick = tick, .code = code, .arg = arg};
+	rec_push(&b->rec, &it);
+}
+
+/* ------------------------------------------------------------- receive */
+
+static void reject(bridge *b, int64_t tick, hil_reject why)
+{
+	if (b->st->rejects[why]++ == 0)
+		event(b, tick, EV_REJECT, (int)why);
+}
+
+static int find_rx(const bridge *b, const can_msg *f)
+{
+	for (size_t i = 0; i < b->c->n_rx; i++) {
+		const can_msgdef *m = b->c->rx[i].msg;
+		if (m->id == f->id && m->ext == !!(f->flags & CAN_MSG_EFF))
+			return (int)i;
+	}
+	return -1;
+}
+
+/* Validate a command frame and write its values to the plant inputs. */
+static int apply_frame(bridge *b, int64_t tick, const can_msg *f)
+{
+	if (f->flags & CAN_MSG_ERR) {
+		reject(b, tick, HIL_REJ_ERROR_FRAME);
+		return 0;
+	}
+	int i = find_rx(b, f);
+	if (i < 0) {
+		reject(b, tick, can_dbc_find_id(b->c->dbc, f->id, !!(f->flags & CAN_MSG_EFF))
+					? HIL_REJ_NOT_COMMAND : HIL_REJ_UNKNOWN_ID);
+		return 0;
+	}
+	const hil_rx_msg *r = &b->c->rx[i];
+	if (f->len != r->msg->dlc || (f->flags & CAN_MSG_RTR)) {
+		reject(b, tick, HIL_REJ_WRONG_DLC);
+		return 0;
+	}
+	if (can_msg_decode(r->msg, f, b->vals, b->act) != 0) {
+		reject(b, tick, HIL_REJ_OUT_OF_RANGE);
+		return 0;
+	}
+	for (size_t k = 0; k < r->n; k++)
+		if (!isfinite(b->vals[r->b[k].sig])) {
+			reject(b, tick, HIL_REJ_NAN);
+			return 0;
+		}
+	for (size_t k = 0; k < r->n; k++)
+		b->u[r->b[k].port] = b->vals[r->b[k].sig] * r->b[k].scale + r->b[k].offset;
+	rx_track *t = &b->trk[i];
+	if (r->alive_sig >= 0) {
+		int a = (int)b->vals[r->alive_sig];
+		t->same_alive = t->seen && a == t->last_alive ? t->same_alive + 1 : 0;
+		t->last_alive = a;
+	}
+	if (r->tick_sig >= 0)
+		t->last_cmd = (int64_t)b->vals[r->tick_sig];
+	t->last_tick = tick;
+	t->seen = 1;
+	b->st->rx_applied++;
+	return 1;
+}
+
+/* Insertion sort by time stamp: the list is short and nearly sorted, and
+ * unlike qsort it never allocates. */
+static void sort_by_stamp(can_msg *f, size_t n)
+{
+	for (size_t i = 1; i < n; i++) {
+		can_msg x = f[i];
+		size_t j = i;
+		while (j > 0 && f[j - 1].t_ns > x.t_ns) {
+			f[j] = f[j - 1];
+			j--;
+		}
+		f[j] = x;
+	}
+}
+
+/* Frames received during the last tick, applied now in time-stamp order. */
+static void apply_pending(bridge *b, int64_t tick)
+{
+	/* a replay feeds them in the order they were applied already */
+	if (b->n_pend > 1 && b->c->mode != HIL_REPLAY)
+		sort_by_stamp(b->pend, b->n_pend);
+	for (size_t i = 0; i < b->n_pend; i++) {
+		can_msg f = b->pend[i];
+		int pass = b->faults.rx_frame ? b->faults.rx_frame(b->faults.ctx, tick, &f) : 1;
+		int ok = pass ? apply_frame(b, tick, &f) : 0;
+		rec_item it = {.kind = REC_RX, .tick = tick, .code = ok, .f = b->pend[i]};
+		rec_push(&b->rec, &it);
+	}
+	b->n_pend = 0;
+}
+
+/* Drain the socket into the pending list (non-blocking). */
+static void receive(bridge *b)
+{
+	can_msg f;
+	int rc;
+	while ((rc = can_sock_recv(&b->sock, &f)) == 1) {
+		b->st->rx_frames++;
+		if (b->n_pend == PEND_MAX) {
+			b->pend_overflow++;
+			continue;
+		}
+		b->pend[b->n_pend++] = f;
+		if (!b->response_seen && find_rx(b, &f) >= 0) {
+			b->response_seen = 1;
+			hil_histo_add(&b->st->response, f.t_ns - b->sync_sent_rt_ns);
+		}
+	}
+	if (rc < 0 && b->o->bus_fd <= 0)
+		can_sock_check_link(&b->sock);
+}
+
+/* --------------------------------------------------------------- stale */
+
+static void safe_response(bridge *b, const hil_rx_msg *r)
+{
+	if (b->c->stale_resp == HIL_STALE_HOLD)
+		return;
+	for (size_t k = 0; k < r->n; k++) {
+		const char *name = b->ops->in[r->b[k].port].name;
+		if (b->c->stale_resp == HIL_STALE_ZERO ||
+		    !strncmp(name, b->ops->coast_prefix, strlen(b->ops->coast_prefix)))
+			b->u[r->b[k].port] = 0;
+	}
+}
+
+static void check_stale(bridge *b, int64_t tick)
+{
+	int64_t window = (int64_t)llround(b->c->stale_window_s * b->c->rate_hz);
+	for (size_t i = 0; i < b->c->n_rx; i++) {
+		rx_track *t = &b->trk[i];
+		const hil_rx_msg *r = &b->c->rx[i];
+		int missing = t->seen ? tick - t->last_tick > window : tick > window;
+		int frozen = r->alive_sig >= 0 && t->same_alive >= b->c->stale_alive_frames;
+		int stale = missing || frozen;
+		if (stale && !t->stale) {
+			b->st->stale_events++;
+			event(b, tick, EV_STALE, (int)i);
+		} else if (!stale && t->stale) {
+			event(b, tick, EV_FRESH, (int)i);
+		}
+		t->stale = stale;
+		if (stale)
+			safe_response(b, r);
+	}
+}
+
+/* ---------------------------------------------------------------- send */
+
+static void send_frame(bridge *b, int64_t tick, can_msg *f)
+{
+	if (b->faults.tx_frame && !b->faults.tx_frame(b->faults.ctx, tick, f))
+		return;
+	f->t_ns = now_ns(CLOCK_REALTIME);
+	can_sock_send(&b->sock, f);
+	b->st->tx_frames++;
+	rec_item it = {.kind = REC_TX, .tick = tick, .f = *f};
+	rec_push(&b->rec, &it);
+}
+
+static void send_feedback(bridge *b, int64_t tick)
+{
+	for (size_t i = 0; i < b->c->n_tx; i++) {
+		const hil_tx_msg *t = &b->c->tx[i];
+		if (tick % t->period_ticks != t->phase_ticks)
+			continue;
+		for (size_t k = 0; k < t->n_const; k++)
+			b->vals[t->const_sig[k]] = t->const_val[k];
+		for (size_t k = 0; k < t->n; k++)
+			b->vals[t->b[k].sig] = (b->y[t->b[k].port] - t->b[k].offset) / t->b[k].scale;
+		if (t->alive_sig >= 0)
+			b->vals[t->alive_sig] = b->tx_alive[i]++ & 15;
+		can_msg f;
+		if (can_msg_encode(t->msg, b->vals, CAN_RANGE_CLAMP, &f, NULL) >= 0)
+			send_frame(b, tick, &f);
+	}
+}
+
+static void send_sync(bridge *b, int64_t tick)
+{
+	const hil_config *c = b->c;
+	memset(b->vals, 0, sizeof b->vals);
+	b->vals[c->sync_tick_sig] = (double)(tick & 0xffffffff);
+	if (c->sync_period_sig >= 0)
+		b->vals[c->sync_period_sig] = 1e6 / c->rate_hz * c->sync_period_ticks;
+	if (c->sync_alive_sig >= 0)
+		b->vals[c->sync_alive_sig] = b->sync_alive++ & 15;
+	can_msg f;
+	if (can_msg_encode(c->sync_msg, b->vals, CAN_RANGE_CLAMP, &f, NULL) >= 0) {
+		send_frame(b, tick, &f);
+		b->sync_sent_rt_ns = f.t_ns;
+		b->sync_tick = tick;
+		b->response_seen = 0;
+	}
+}
+
+/* --------------------------------------------------------------- modes */
+
+/* Lockstep: have all command frames that carry a tick echoed `tick`? */
+static int commands_in(const bridge *b, int64_t tick)
+{
+	for (size_t i = 0; i < b->c->n_rx; i++) {
+		const hil_rx_msg *r = &b->c->rx[i];
+		if (r->tick_sig < 0)
+			continue;
+		int found = 0;
+		for (size_t k = 0; k < b->n_pend && !found; k++) {
+			const can_msg *f = &b->pend[k];
+			if (f->id != r->msg->id || f->len < r->msg->dlc)
+				continue;
+			uint64_t raw;
+			if (can_sig_get_raw(&r->msg->sigs[r->tick_sig], f->data, f->len, &raw) == 0 &&
+			    (int64_t)can_sig_raw_to_phys(&r->msg->sigs[r->tick_sig], raw) == (tick & 0xffffffff))
+				found = 1;
+		}
+		if (!found)
+			return 0;
+	}
+	return 1;
+}
+
+static void wait_lockstep(bridge *b, int64_t tick)
+{
+	int64_t deadline = now_ns(CLOCK_MONOTONIC) + (int64_t)(b->c->lockstep_timeout_s * 1e9);
+	receive(b);
+	while (!commands_in(b, tick) && !g_stop) {
+		int64_t left = deadline - now_ns(CLOCK_MONOTONIC);
+		if (left <= 0) {
+			b->st->lockstep_timeouts++;
+			event(b, tick, EV_LOCKSTEP_TIMEOUT, 0);
+			return;
+		}
+		can_sock_wait(&b->sock, (int)(left / 1000000) + 1);
+		receive(b);
+	}
+}
+
+static int open_replay(bridge *b, const char *dir)
+{
+	char p[600];
+	snprintf(p, sizeof p, "%s/can.log", dir);
+	b->replay_log = fopen(p, "r");
+	snprintf(p, sizeof p, "%s/applied.csv", dir);
+	b->replay_applied = fopen(p, "r");
+	if (!b->replay_log || !b->replay_applied)
+		return -ENOENT;
+	char hdr[128];
+	if (!fgets(hdr, sizeof hdr, b->replay_applied))
+		return -EINVAL;
+	b->replay_next_tick = -1;
+	/* as many ticks as the recording ran, unless told otherwise */
+	snprintf(p, sizeof p, "%s/manifest.json", dir);
+	FILE *m = fopen(p, "r");
+	char line[256];
+	long long ticks;
+	while (m && fgets(line, sizeof line, m))
+		if (sscanf(line, " \"ticks\": %lld", &ticks) == 1 && b->o->duration_s <= 0)
+			b->n_ticks = ticks;
+	if (m)
+		fclose(m);
+	return 0;
+}
+
+/* The next received frame of the recording and the tick it was applied at. */
+static int replay_advance(bridge *b)
+{
+	char a[128], line[512];
+	long want_line, tick;
+	char res[32];
+	if (!fgets(a, sizeof a, b->replay_applied) ||
+	    sscanf(a, "%ld,%ld,%31s", &want_line, &tick, res) != 3)
+		return -1;
+	while (b->replay_line < want_line) {
+		if (!fgets(line, sizeof line, b->replay_log))
+			return -1;
+		b->replay_line++;
+	}
+	char iface[32];
+	can_diag d;
+	if (can_log_parse(line, &b->replay_next, iface, sizeof iface, &d))
+		return -1;
+	b->replay_next_tick = tick;
+	return 0;
+}
+
+static void replay_feed(bridge *b, int64_t tick)
+{
+	if (b->replay_eof)
+		return;
+	if (b->replay_next_tick < 0 && replay_advance(b)) {
+		b->replay_eof = 1;
+		return;
+	}
+	while (b->replay_next_tick == tick && b->n_pend < PEND_MAX) {
+		b->pend[b->n_pend++] = b->replay_next;
+		b->st->rx_frames++;
+		if (replay_advance(b)) {
+			b->replay_eof = 1;
+			return;
+		}
+	}
+}
+
+/* ------------------------------------------------------------ realtime */
+
+static void realtime_setup(bridge *b, char *warn, size_t n)
+{
+	struct sched_param sp = {.sched_priority = 80};
+	warn[0] = 0;
+	if (b->c->cpu >= 0) {
+		cpu_set_t set;
+		CPU_ZERO(&set);
+		CPU_SET(b->c->cpu, &set);
+		if (sched_setaffinity(0, sizeof set, &set))
+			snprintf(warn + strlen(warn), n - strlen(warn), "cannot pin to CPU %d: %s; ", b->c->cpu,
+				 strerror(errno));
+	}
+	if (sched_setscheduler(0, SCHED_FIFO, &sp))
+		snprintf(warn + strlen(warn), n - strlen(warn),
+			 "no SCHED_FIFO (%s): wake-up latency will suffer; ", strerror(errno));
+	if (mlockall(MCL_CURRENT | MCL_FUTURE))
+		snprintf(warn + strlen(warn), n - strlen(warn), "no mlockall (%s); ", strerror(errno));
+	volatile char stack[256 * 1024]; /* prefault the stack the loop will use */
+	memset((char *)stack, 0, sizeof stack);
+}
+
+static void sleep_abs(int64_t t)
+{
+	struct timespec ts = {.tv_sec = t / 1000000000, .tv_nsec = t % 1000000000};
+	while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR && !g_stop)
+		;
+}
+
+/* ---------------------------------------------------------------- run */
+
+static void record_state(bridge *b, int64_t tick)
+{
+	if (tick % b->state_every)
+		return;
+	rec_item it = {.kind = REC_STATE, .tick = tick};
+	memcpy(it.v, b->y, sizeof(double) * (b->ops->n_out < REC_MAX_VALS ? b->ops->n_out : REC_MAX_VALS));
+	rec_push(&b->rec, &it);
+}
+
+/* Outputs of tick `tick` out on the bus, then the sync (lockstep waits). */
+static void publish(bridge *b, int64_t tick)
+{
+	b->ops->outputs(b->plant, b->y);
+	if (b->faults.outputs)
+		b->faults.outputs(b->faults.ctx, tick, b->y, b->ops->n_out);
+	if (b->c->mode != HIL_REPLAY) {
+		send_feedback(b, tick);
+		if (tick % b->c->sync_period_ticks == 0)
+			send_sync(b, tick);
+	}
+	record_state(b, tick);
+}
+
+static double port_or_nan(const bridge *b, int i)
+{
+	return i >= 0 ? b->y[i] : NAN;
+}
+
+/* Publish the progress snapshot (a sequence lock: the reader retries). */
+static void snap_publish(bridge *b, int64_t k)
+{
+	snapshot *s = &b->snap;
+	unsigned q = atomic_load_explicit(&s->seq, memory_order_relaxed);
+	atomic_store_explicit(&s->seq, q + 1, memory_order_relaxed);
+	atomic_thread_fence(memory_order_release);
+	s->t_s = (double)k / b->c->rate_hz;
+	s->speed_mps = port_or_nan(b, b->port_speed);
+	s->depth_m = port_or_nan(b, b->port_depth);
+	for (int i = 0; i < 3; i++)
+		s->att_rad[i] = port_or_nan(b, b->port_att[i]);
+	s->rx = b->st->rx_frames;
+	s->tx = b->st->tx_frames;
+	s->rejects = 0;
+	for (int r = 0; r < HIL_REJ_N; r++)
+		s->rejects += b->st->rejects[r];
+	s->stale = b->st->stale_events;
+	s->wake_max_ns = b->st->wake.max_ns;
+	atomic_thread_fence(memory_order_release);
+	atomic_store_explicit(&s->seq, q + 2, memory_order_relaxed);
+}
+
+static void snap_read(bridge *b, snapshot *out)
+{
+	unsigned q1, q2;
+	do {
+		q1 = atomic_load_explicit(&b->snap.seq, memory_order_acquire);
+		out->t_s = b->snap.t_s;
+		out->speed_mps = b->snap.speed_mps;
+		out->depth_m = b->snap.depth_m;
+		memcpy(out->att_rad, b->snap.att_rad, sizeof out->att_rad);
+		out->rx = b->snap.rx;
+		out->tx = b->snap.tx;
+		out->rejects = b->snap.rejects;
+		out->stale = b->snap.stale;
+		out->wake_max_ns = b->snap.wake_max_ns;
+		atomic_thread_fence(memory_order_acquire);
+		q2 = atomic_load_explicit(&b->snap.seq, memory_order_relaxed);
+	} while (q1 != q2 || (q1 & 1));
+}
+
+static int one_tick(bridge *b, int64_t k)
+{
+	if (b->c->mode == HIL_REPLAY)
+		replay_feed(b, k);
+	apply_pending(b, k);
+	check_stale(b, k);
+	if (b->faults.inputs)
+		b->faults.inputs(b->faults.ctx, k, b->u, b->ops->n_in);
+	if (b->faults.params)
+		b->faults.params(b->faults.ctx, k, b->plant);
+	int rc = b->ops->step(b->plant, b->u, (double)b->period_ns * 1e-9);
+	publish(b, k + 1);
+	return rc;
+}
+
+static void run_loop(bridge *b, atomic_llong *progress)
+{
+	int64_t t0 = now_ns(CLOCK_MONOTONIC) + 2 * b->period_ns, next = t0;
+	hil_config *c = b->c;
+	if (c->mode == HIL_LOCKSTEP)
+		wait_lockstep(b, 0);
+	for (int64_t k = 0; k < b->n_ticks && !g_stop; k++) {
+		if (c->mode == HIL_REALTIME) {
+			sleep_abs(next);
+			int64_t woke = now_ns(CLOCK_MONOTONIC);
+			hil_histo_add(&b->st->wake, woke - next);
+			receive(b);
+		}
+		int64_t c0 = now_ns(CLOCK_MONOTONIC);
+		one_tick(b, k);
+		hil_histo_add(&b->st->compute, now_ns(CLOCK_MONOTONIC) - c0);
+		b->st->ticks++;
+		if ((k + 1) % 50 == 0)
+			snap_publish(b, k + 1);
+		atomic_store(progress, k + 1);
+		if (c->mode == HIL_LOCKSTEP && (k + 1) % c->sync_period_ticks == 0)
+			wait_lockstep(b, k + 1);
+		if (c->mode == HIL_REALTIME) {
+			next += b->period_ns;
+			int64_t now = now_ns(CLOCK_MONOTONIC);
+			if (now > next) {
+				b->st->overruns++;
+				event(b, k + 1, EV_OVERRUN, 0);
+				if (c->overrun == HIL_OVERRUN_SKIP) {
+					int64_t behind = (now - next) / b->period_ns + 1;
+					b->st->skipped_ticks += (uint64_t)behind;
+					next += behind * b->period_ns; /* resume on the grid */
+				}
+			}
+		}
+	}
+}
+
+/* ------------------------------------------------------------ progress */
+
+typedef struct progress_ctx {
+	bridge *b;
+	atomic_llong done;
+	atomic_int stop;
+} progress_ctx;
+
+static void *progress_thread(void *arg)
+{
+	progress_ctx *p = arg;
+	int64_t t0 = now_ns(CLOCK_MONOTONIC);
+	uint64_t rx0 = 0, tx0 = 0;
+	double w0 = 0;
+	while (!atomic_load(&p->stop)) {
+		struct timespec ts = {0, 500000000};
+		nanosleep(&ts, NULL);
+		snapshot s;
+		snap_read(p->b, &s);
+		double w = (double)(now_ns(CLOCK_MONOTONIC) - t0) * 1e-9, dw = w - w0 > 0 ? w - w0 : 1;
+		fprintf(stderr,
+			"\rhil run: t %6.2f s | speed %6.3f m/s | depth %6.3f m | roll %6.1f pitch %6.1f "
+			"yaw %6.1f deg | rx %5.0f/s tx %5.0f/s | rejects %llu stale %llu | wake max %.2f ms ",
+			s.t_s, s.speed_mps, s.depth_m, s.att_rad[0] * 57.29578, s.att_rad[1] * 57.29578,
+			s.att_rad[2] * 57.29578, (double)(s.rx - rx0) / dw, (double)(s.tx - tx0) / dw,
+			(unsigned long long)s.rejects, (unsigned long long)s.stale, s.wake_max_ns / 1e6);
+		rx0 = s.rx;
+		tx0 = s.tx;
+		w0 = w;
+	}
+	fprintf(stderr, "\n");
+	return NULL;
+}
+
+static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
+{
+	char err[256] = "";
+	const char *names[HIL_MAX_PARAMS];
+	memset(b, 0, sizeof *b);
+	memset(st, 0, sizeof *st);
+	b->c = c;
+	b->o = o;
+	b->st = st;
+	b->ops = c->ops;
+	b->period_ns = (int64_t)llround(1e9 / c->rate_hz);
+	double dur = o->duration_s > 0 ? o->duration_s : c->duration_s;
+	b->n_ticks = (int64_t)llround(dur * c->rate_hz);
+	b->port_speed = hil_port_index(b->ops->out, b->ops->n_out, "vel.u");
+	b->port_depth = hil_port_index(b->ops->out, b->ops->n_out, "depth");
+	b->port_att[0] = hil_port_index(b->ops->out, b->ops->n_out, "att.roll");
+	b->port_att[1] = hil_port_index(b->ops->out, b->ops->n_out, "att.pitch");
+	b->port_att[2] = hil_port_index(b->ops->out, b->ops->n_out, "att.yaw");
+	if (b->port_att[2] < 0)
+		b->port_att[2] = hil_port_index(b->ops->out, b->ops->n_out, "heading");
+	b->state_every = (int)lround(c->rate_hz / c->state_rate_hz);
+	if (b->state_every < 1)
+		b->state_every = 1;
+	for (size_t i = 0; i < c->n_params; i++)
+		names[i] = c->param_name[i];
+	int rc = b->ops->create(&b->plant, c->variant, c->seed, c->n_params, names, c->param_value, err,
+				sizeof err);
+	if (rc) {
+		fprintf(stderr, "%s: %s\n", c->path, err);
+		return rc;
+	}
+	b->ops->inputs0(b->plant, b->u);
+	const char *iface = o->iface ? o->iface : c->iface;
+	if (c->mode != HIL_REPLAY && o->bus_fd > 0) {
+		memset(&b->sock, 0, sizeof b->sock);
+		b->sock.fd = o->bus_fd;
+		b->sock.link_up = 1;
+		snprintf(b->sock.ifname, sizeof b->sock.ifname, "pair");
+		can_sock_opts_default(&b->sock.opts);
+		b->sock.opts.tx_policy = CAN_TX_QUEUE;
+	} else if (c->mode != HIL_REPLAY) {
+		can_sock_opts so;
+		can_sock_opts_default(&so);
+		so.tx_policy = CAN_TX_QUEUE;
+		so.rcvbuf = 1 << 20;
+		rc = can_sock_open(&b->sock, iface, &so);
+		if (rc) {
+			fprintf(stderr, "hil run: cannot open CAN interface %s: %s\n", iface, strerror(-rc));
+			return rc;
+		}
+	} else {
+		b->sock.fd = -1;
+		if (!o->replay_dir || open_replay(b, o->replay_dir)) {
+			fprintf(stderr, "hil run: replay needs a recording (--replay DIR with can.log and "
+				"applied.csv)\n");
+			return -ENOENT;
+		}
+	}
+	rc = rec_open(&b->rec, o->out_dir, b->ops, iface, 1.0 / c->rate_hz);
+	if (rc) {
+		fprintf(stderr, "hil run: cannot write the recording in %s: %s\n", o->out_dir, strerror(-rc));
+		return rc;
+	}
+	return 0;
+}
+
+static void write_manifest(bridge *b, const char *dir)
+{
+	char p[600];
+	snprintf(p, sizeof p, "%s/manifest.json", dir);
+	FILE *f = fopen(p, "w");
+	if (!f)
+		return;
+	const hil_stats *st = b->st;
+	fprintf(f, "{\n  \"version\": \"%s\",\n  \"config\": \"%s\",\n  \"robot\": \"%s\",\n"
+		   "  \"plant\": \"%s\",\n  \"variant\": \"%s\",\n  \"catalog\": \"%s\",\n"
+		   "  \"catalog_hash\": \"%016llx\",\n  \"seed\": %llu,\n  \"mode\": \"%s\",\n"
+		   "  \"rate_hz\": %.17g,\n  \"ticks\": %llu,\n",
+		HIL_VERSION_STR, b->c->path, b->c->robot, b->c->plant, b->c->variant, b->c->dbc_path,
+		(unsigned long long)can_dbc_hash(b->c->dbc), (unsigned long long)b->c->seed,
+		hil_mode_name(b->c->mode), b->c->rate_hz, (unsigned long long)st->ticks);
+	fprintf(f, "  \"params\": {");
+	for (size_t i = 0; i < b->c->n_params; i++)
+		fprintf(f, "%s\"%s\": %.17g", i ? ", " : "", b->c->param_name[i], b->c->param_value[i]);
+	fprintf(f, "},\n  \"rx_frames\": %llu,\n  \"rx_applied\": %llu,\n  \"tx_frames\": %llu,\n"
+		   "  \"rejects\": {", (unsigned long long)st->rx_frames, (unsigned long long)st->rx_applied,
+		(unsigned long long)st->tx_frames);
+	for (int r = 0; r < HIL_REJ_N; r++)
+		fprintf(f, "%s\"%s\": %llu", r ? ", " : "", hil_reject_name((hil_reject)r),
+			(unsigned long long)st->rejects[r]);
+	fprintf(f, "},\n  \"stale_events\": %llu,\n  \"lockstep_timeouts\": %llu,\n"
+		   "  \"overruns\": %llu,\n  \"recording_dropped\": %llu,\n  \"pending_overflow\": %llu,\n"
+		   "  \"wake_p50_us\": %.1f,\n  \"wake_p99_us\": %.1f,\n  \"wake_max_us\": %.1f,\n"
+		   "  \"compute_p99_us\": %.1f,\n  \"response_p50_us\": %.1f\n}\n",
+		(unsigned long long)st->stale_events, (unsigned long long)st->lockstep_timeouts,
+		(unsigned long long)st->overruns, (unsigned long long)atomic_load(&b->rec.dropped),
+		(unsigned long long)b->pend_overflow, hil_histo_pct(&st->wake, 0.5) / 1e3,
+		hil_histo_pct(&st->wake, 0.99) / 1e3, st->wake.max_ns / 1e3,
+		hil_histo_pct(&st->compute, 0.99) / 1e3, hil_histo_pct(&st->response, 0.5) / 1e3);
+	fclose(f);
+}
+
+int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st)
+{
+	static bridge b; /* large: not on the loop's stack */
+	if (o->mode_set)
+		c->mode = o->mode;
+	int rc = setup(&b, c, o, st);
+	if (rc)
+		goto out;
+	char warn[512] = "";
+	if (c->mode == HIL_REALTIME)
+		realtime_setup(&b, warn, sizeof warn);
+	if (warn[0] && !o->quiet)
+		fprintf(stderr, "hil run: warning: %s\n", warn);
+	signal(SIGINT, on_signal);
+	signal(SIGTERM, on_signal);
+	g_stop = 0;
+	static progress_ctx pc;
+	pthread_t pth;
+	int have_progress = 0;
+	pc.b = &b;
+	atomic_store(&pc.done, 0);
+	atomic_store(&pc.stop, 0);
+	if (o->progress)
+		have_progress = pthread_create(&pth, NULL, progress_thread, &pc) == 0;
+	publish(&b, 0);
+	run_loop(&b, &pc.done);
+	if (have_progress) {
+		atomic_store(&pc.stop, 1);
+		pthread_join(pth, NULL);
+	}
+	rec_close(&b.rec);
+	write_manifest(&b, o->out_dir);
+out:
+	if (b.plant)
+		b.ops->destroy(b.plant);
+	b.plant = NULL;
+	if (b.sock.fd > 0 && o->bus_fd <= 0)
+		can_sock_close(&b.sock);
+	if (b.replay_log)
+		fclose(b.replay_log);
+	if (b.replay_applied)
+		fclose(b.replay_applied);
+	b.replay_log = b.replay_applied = NULL;
+	return rc;
+}

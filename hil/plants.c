@@ -1,0 +1,325 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * plants.c - the plants as the bridge sees them: named input and output
+ * ports with units, over the manta and fish models of plant/.  The ports
+ * are the only place where a plant's structs meet the bridge.
+ */
+#include "hil.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fish/fish.h"
+#include "manta/manta.h"
+
+#define PI 3.14159265358979323846
+
+int hil_port_index(const hil_port *ports, size_t n, const char *name)
+{
+	for (size_t i = 0; i < n; i++)
+		if (!strcmp(ports[i].name, name))
+			return (int)i;
+	return -1;
+}
+
+int hil_unit_convert(const char *from, const char *to, double *scale, double *offset)
+{
+	static const struct {
+		const char *a, *b;
+		double scale;
+	} conv[] = {
+		{"deg", "rad", PI / 180}, {"deg/s", "rad/s", PI / 180}, {"mm", "m", 1e-3},
+		{"cm/s", "m/s", 1e-2}, {"mV", "V", 1e-3}, {"mA", "A", 1e-3}, {"ms", "s", 1e-3},
+		{"us", "s", 1e-6}, {"hPa", "Pa", 100}, {"kPa", "Pa", 1000}, {"rpm", "rad/s", PI / 30},
+	};
+	*offset = 0;
+	if (!strcmp(from, to)) {
+		*scale = 1;
+		return 0;
+	}
+	for (size_t i = 0; i < sizeof conv / sizeof conv[0]; i++) {
+		if (!strcmp(from, conv[i].a) && !strcmp(to, conv[i].b)) {
+			*scale = conv[i].scale;
+			return 0;
+		}
+		if (!strcmp(from, conv[i].b) && !strcmp(to, conv[i].a)) {
+			*scale = 1 / conv[i].scale;
+			return 0;
+		}
+	}
+	return -EINVAL;
+}
+
+/* ---------------------------------------------------------------- manta */
+
+static const hil_port manta_in[] = {
+	{"motor_v.L1", "V"}, {"motor_v.L2", "V"}, {"motor_v.R1", "V"}, {"motor_v.R2", "V"},
+	{"servo.P1", "rad"}, {"servo.P2", "rad"}, {"servo.B1", "rad"}, {"servo.B2", "rad"},
+	{"servo.T", "rad"},
+};
+
+enum { MO_ENC = 0, MO_VEL = 4, MO_CUR = 8, MO_SERVO = 12, MO_ACC = 17, MO_GYRO = 20, MO_ATT = 23,
+       MO_PRESS = 26, MO_DEPTH, MO_T, MO_POS, MO_VB = MO_POS + 3, MO_WB = MO_VB + 3,
+       MO_CRANK = MO_WB + 3, MO_N = MO_CRANK + 4 };
+
+static const hil_port manta_out[] = {
+	{"enc_counts.L1", "counts"}, {"enc_counts.L2", "counts"}, {"enc_counts.R1", "counts"},
+	{"enc_counts.R2", "counts"},
+	{"enc_vel.L1", "rad/s"}, {"enc_vel.L2", "rad/s"}, {"enc_vel.R1", "rad/s"}, {"enc_vel.R2", "rad/s"},
+	{"motor_i.L1", "A"}, {"motor_i.L2", "A"}, {"motor_i.R1", "A"}, {"motor_i.R2", "A"},
+	{"servo_pos.P1", "rad"}, {"servo_pos.P2", "rad"}, {"servo_pos.B1", "rad"},
+	{"servo_pos.B2", "rad"}, {"servo_pos.T", "rad"},
+	{"imu_f.x", "m/s^2"}, {"imu_f.y", "m/s^2"}, {"imu_f.z", "m/s^2"},
+	{"imu_w.x", "rad/s"}, {"imu_w.y", "rad/s"}, {"imu_w.z", "rad/s"},
+	{"att.roll", "rad"}, {"att.pitch", "rad"}, {"att.yaw", "rad"},
+	{"pressure", "Pa"}, {"depth", "m"}, {"t", "s"},
+	{"pos.n", "m"}, {"pos.e", "m"}, {"pos.d", "m"},
+	{"vel.u", "m/s"}, {"vel.v", "m/s"}, {"vel.w", "m/s"},
+	{"rate.p", "rad/s"}, {"rate.q", "rad/s"}, {"rate.r", "rad/s"},
+	{"crank.L1", "rad"}, {"crank.L2", "rad"}, {"crank.R1", "rad"}, {"crank.R2", "rad"},
+};
+
+_Static_assert(sizeof manta_out / sizeof manta_out[0] == MO_N, "manta ports");
+
+static int manta_create(void **plant, const char *variant, uint64_t seed, size_t n,
+			const char *const *names, const double *values, char *err, size_t errn)
+{
+	(void)variant;
+	manta_params p;
+	manta_params_default(&p);
+	p.sensor.seed = seed;
+	for (size_t i = 0; i < n; i++) {
+		if (manta_ext_set(&p, names[i], values[i])) {
+			snprintf(err, errn, "plant.params: the manta has no parameter '%s' or %g is out of "
+				 "its range (`hil run --ports manta` lists them)", names[i], values[i]);
+			return -EINVAL;
+		}
+	}
+	manta_state *s = malloc(sizeof *s);
+	if (!s)
+		return -ENOMEM;
+	int rc = manta_init(s, &p, 0.5);
+	if (rc) {
+		free(s);
+		snprintf(err, errn, "manta_init failed (%d)", rc);
+		return rc;
+	}
+	*plant = s;
+	return 0;
+}
+
+static int manta_check_param(const char *name, double value)
+{
+	manta_params p;
+	manta_params_default(&p);
+	return manta_ext_set(&p, name, value) ? -EINVAL : 0;
+}
+
+static void manta_destroy(void *plant)
+{
+	free(plant);
+}
+
+static int manta_step_port(void *plant, const double *in, double dt_s)
+{
+	manta_inputs u;
+	memcpy(u.motor_v, in, sizeof u.motor_v);
+	memcpy(u.servo_cmd_rad, in + MANTA_N_MOTORS, sizeof u.servo_cmd_rad);
+	return manta_step(plant, &u, dt_s);
+}
+
+static void manta_outputs_port(void *plant, double *o)
+{
+	const manta_outputs *y = &((const manta_state *)plant)->y;
+	for (int i = 0; i < MANTA_N_MOTORS; i++) {
+		o[MO_ENC + i] = (double)y->enc_counts[i];
+		o[MO_VEL + i] = y->enc_vel_radps[i];
+		o[MO_CUR + i] = y->motor_i_a[i];
+		o[MO_CRANK + i] = y->crank_rad[i];
+	}
+	for (int i = 0; i < MANTA_N_SERVOS; i++)
+		o[MO_SERVO + i] = y->servo_pos_rad[i];
+	for (int i = 0; i < 3; i++) {
+		o[MO_ACC + i] = y->imu_f_b_mps2[i];
+		o[MO_GYRO + i] = y->imu_w_b_radps[i];
+		o[MO_ATT + i] = y->rpy_rad[i];
+		o[MO_POS + i] = y->p_w_m[i];
+		o[MO_VB + i] = y->v_b_mps[i];
+		o[MO_WB + i] = y->w_b_radps[i];
+	}
+	o[MO_PRESS] = y->pressure_pa;
+	o[MO_DEPTH] = y->depth_m;
+	o[MO_T] = y->t_s;
+}
+
+static void manta_inputs0(void *plant, double *in)
+{
+	const manta_state *s = plant;
+	for (int i = 0; i < MANTA_N_MOTORS; i++)
+		in[i] = 0;
+	for (int i = 0; i < MANTA_N_SERVOS; i++)
+		in[MANTA_N_MOTORS + i] = s->servo_rad[i];
+}
+
+static const hil_plant_ops manta_ops = {
+	.name = "manta",
+	.n_in = sizeof manta_in / sizeof manta_in[0],
+	.n_out = MO_N,
+	.in = manta_in,
+	.out = manta_out,
+	.create = manta_create,
+	.destroy = manta_destroy,
+	.check_param = manta_check_param,
+	.extensions = manta_extensions,
+	.step = manta_step_port,
+	.outputs = manta_outputs_port,
+	.inputs0 = manta_inputs0,
+	.coast_prefix = "motor_v.",
+};
+
+/* ----------------------------------------------------------------- fish */
+
+#define FISH_CPR 4096.0
+
+static const hil_port fish_in[] = {{"motor_v.Wheel", "V"}};
+
+enum { FO_ENC = 0, FO_VEL, FO_CUR, FO_GYRO, FO_TAIL1, FO_TAIL2, FO_BETA1, FO_BETA2, FO_T, FO_X,
+       FO_Y, FO_THETA, FO_U, FO_V, FO_R, FO_N };
+
+static const hil_port fish_out[] = {
+	{"enc_counts.Wheel", "counts"}, {"enc_vel.Wheel", "rad/s"}, {"motor_i.Wheel", "A"},
+	{"gyro.body", "rad/s"}, {"gyro.tail1", "rad/s"}, {"gyro.tail2", "rad/s"},
+	{"hinge.tail1", "rad"}, {"hinge.tail2", "rad"}, {"t", "s"},
+	{"pos.x", "m"}, {"pos.y", "m"}, {"heading", "rad"},
+	{"vel.u", "m/s"}, {"vel.v", "m/s"}, {"rate.r", "rad/s"},
+};
+
+_Static_assert(sizeof fish_out / sizeof fish_out[0] == FO_N, "fish ports");
+
+typedef struct fish_plant {
+	fish_state s;
+	fish_outputs y;
+} fish_plant;
+
+static int fish_create(void **plant, const char *variant, uint64_t seed, size_t n,
+		       const char *const *names, const double *values, char *err, size_t errn)
+{
+	int r = fish_robot_from_name(variant && *variant ? variant : "D");
+	if (r < 0) {
+		snprintf(err, errn, "plant.variant: no fish robot '%s' (A, B, C, D)", variant);
+		return -EINVAL;
+	}
+	fish_params p;
+	fish_params_default(&p, (fish_robot)r);
+	for (size_t i = 0; i < n; i++) {
+		char ext[64];
+		const char *dot = strchr(names[i], '.');
+		if (!dot || (size_t)(dot - names[i]) >= sizeof ext) {
+			snprintf(err, errn, "plant.params: '%s' is not TERM.PARAM", names[i]);
+			return -EINVAL;
+		}
+		snprintf(ext, sizeof ext, "%.*s", (int)(dot - names[i]), names[i]);
+		if (fish_ext_set(&p, ext, dot + 1, values[i])) {
+			snprintf(err, errn, "plant.params: the fish has no parameter '%s' or %g is out of "
+				 "its range", names[i], values[i]);
+			return -EINVAL;
+		}
+	}
+	fish_plant *f = calloc(1, sizeof *f);
+	if (!f)
+		return -ENOMEM;
+	int rc = fish_init(&f->s, &p, seed);
+	if (rc) {
+		free(f);
+		snprintf(err, errn, "fish_init failed (%d)", rc);
+		return rc;
+	}
+	fish_outputs_get(&f->s, &f->y);
+	*plant = f;
+	return 0;
+}
+
+static int fish_check_param(const char *name, double value)
+{
+	fish_params p;
+	char ext[64];
+	const char *dot = strchr(name, '.');
+	if (!dot || (size_t)(dot - name) >= sizeof ext)
+		return -EINVAL;
+	snprintf(ext, sizeof ext, "%.*s", (int)(dot - name), name);
+	fish_params_default(&p, FISH_D);
+	return fish_ext_set(&p, ext, dot + 1, value) ? -EINVAL : 0;
+}
+
+static void fish_destroy(void *plant)
+{
+	free(plant);
+}
+
+static int fish_step_port(void *plant, const double *in, double dt_s)
+{
+	fish_plant *f = plant;
+	fish_inputs u = {.mode = FISH_DRIVE_DUTY};
+	double vbat = f->s.p.motor_vbat_v;
+	u.duty = vbat > 0 ? in[0] / vbat : 0;
+	u.duty = u.duty > 1 ? 1 : u.duty < -1 ? -1 : u.duty;
+	int rc = fish_step(&f->s, &u, dt_s);
+	fish_outputs_get(&f->s, &f->y);
+	return rc;
+}
+
+static void fish_outputs_port(void *plant, double *o)
+{
+	fish_plant *f = plant;
+	const fish_outputs *y = &f->y;
+	double ke = f->s.p.motor_ke_vs;
+	o[FO_ENC] = floor(y->wheel_angle_rad * FISH_CPR / (2 * PI));
+	o[FO_VEL] = y->wheel_rate_radps;
+	o[FO_CUR] = y->motor_current_a;
+	o[FO_GYRO] = y->gyro_body_radps;
+	o[FO_TAIL1] = f->s.p.n_seg > 0 ? y->gyro_tail_radps[0] : 0;
+	o[FO_TAIL2] = f->s.p.n_seg > 1 ? y->gyro_tail_radps[1] : 0;
+	o[FO_BETA1] = f->s.p.n_seg > 0 ? y->beta_rad[0] : 0;
+	o[FO_BETA2] = f->s.p.n_seg > 1 ? y->beta_rad[1] : 0;
+	o[FO_T] = f->s.t_s;
+	o[FO_X] = y->x_m;
+	o[FO_Y] = y->y_m;
+	o[FO_THETA] = y->theta_rad;
+	o[FO_U] = y->u_mps;
+	o[FO_V] = y->v_mps;
+	o[FO_R] = y->r_radps;
+}
+
+static void fish_inputs0(void *plant, double *in)
+{
+	(void)plant;
+	in[0] = 0;
+}
+
+static const hil_plant_ops fish_ops = {
+	.name = "fish",
+	.n_in = 1,
+	.n_out = FO_N,
+	.in = fish_in,
+	.out = fish_out,
+	.create = fish_create,
+	.destroy = fish_destroy,
+	.check_param = fish_check_param,
+	.extensions = fish_extensions,
+	.step = fish_step_port,
+	.outputs = fish_outputs_port,
+	.inputs0 = fish_inputs0,
+	.coast_prefix = "motor_v.",
+};
+
+const hil_plant_ops *hil_plant_find(const char *name)
+{
+	if (!strcmp(name, "manta"))
+		return &manta_ops;
+	if (!strcmp(name, "fish"))
+		return &fish_ops;
+	return NULL;
+}

@@ -1,0 +1,57 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * record.h - internal: the recording, fed by the loop thread through a
+ * lock-free single-producer ring and written by a thread of its own, so
+ * that the loop never blocks on a file.
+ *
+ *   can.log      every frame in and out, candump -L format (can-utils reads it)
+ *   applied.csv  for every received frame: its line in can.log and the tick
+ *                at which it was applied (what replay needs, bit for bit)
+ *   state.csv    the plant's outputs at the state rate, a header of names and units
+ *   events.csv   stale commands, lockstep time-outs, rejects (first of a kind)
+ *   manifest.json  config, seed, catalog hash, version, mode, figures
+ */
+#ifndef HIL_RECORD_H
+#define HIL_RECORD_H
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+
+#include "hil.h"
+
+#define REC_MAX_VALS 64
+
+typedef enum rec_kind { REC_RX = 0, REC_TX, REC_STATE, REC_EVENT } rec_kind;
+
+typedef struct rec_item {
+	rec_kind kind;
+	int64_t tick;
+	int code;          /* REC_EVENT: what; REC_RX: 1 applied, 0 rejected */
+	int arg;
+	can_msg f;         /* REC_RX, REC_TX */
+	double v[REC_MAX_VALS];
+} rec_item;
+
+typedef struct recorder {
+	rec_item *ring;
+	size_t cap;                 /* a power of two */
+	_Atomic size_t head, tail;  /* head: next to write (loop), tail: next to read */
+	_Atomic uint64_t dropped;   /* items lost to a full ring (counted, reported) */
+	_Atomic int stop;
+	pthread_t th;
+	int started;
+	FILE *can, *applied, *state, *events;
+	long can_lines;
+	const char *iface;
+	const hil_plant_ops *ops;
+	double dt_s;
+	char dir[512];
+} recorder;
+
+int rec_open(recorder *r, const char *dir, const hil_plant_ops *ops, const char *iface, double dt_s);
+/* From the loop thread: never blocks; a full ring counts a drop. */
+void rec_push(recorder *r, const rec_item *it);
+void rec_close(recorder *r);
+
+#endif

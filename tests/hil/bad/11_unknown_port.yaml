@@ -1,0 +1,9 @@
+# expect: 7:74: commands.MotorCmd_L1.L1_VoltageCmd: plant manta has no port 'motor_v.L9'
+robot: manta
+plant: {model: manta}
+bus: {iface: vcan0, dbc: ../../../configs/manta.dbc}
+sync: {message: PlantSync, tick: Sync_Tick}
+commands:
+  MotorCmd_L1: {alive: L1_Alive, tick: L1_Tick, signals: {L1_VoltageCmd: motor_v.L9}}
+feedback:
+  Encoder_L1: {alive: L1_Alive, signals: {L1_Position: enc_counts.L1, L1_Velocity: enc_vel.L1, L1_Current: motor_i.L1}}

@@ -1,0 +1,10 @@
+# expect: 8:1: this key appears twice
+robot: manta
+plant: {model: manta}
+bus: {iface: vcan0, dbc: ../../../configs/manta.dbc}
+sync: {message: PlantSync, tick: Sync_Tick}
+commands:
+  MotorCmd_L1: {alive: L1_Alive, tick: L1_Tick, signals: {L1_VoltageCmd: motor_v.L1}}
+commands: {}
+feedback:
+  Encoder_L1: {alive: L1_Alive, signals: {L1_Position: enc_counts.L1, L1_Velocity: enc_vel.L1, L1_Current: motor_i.L1}}

@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+bad_cfg = files(run_command('sh', '-c', 'ls bad/*.yaml', check: true).stdout().strip().split('\n'))
+test('config_malformed', executable('test_config_bad', 'test_config_bad.c', dependencies: hil_dep),
+  args: bad_cfg + files('../../configs/manta.yaml', '../../configs/fish.yaml'), suite: 'hil')
+if in_sandbox_ok
+  test('bridge_vcan', vcan_sandbox,
+    args: ['--timeout', '240', '--', files('test_bridge_vcan.sh'), hil_exe,
+           meson.project_source_root()],
+    workdir: meson.project_source_root(),
+    suite: 'vcan', timeout: 300, is_parallel: false)
+endif

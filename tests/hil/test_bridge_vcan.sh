@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+#
+# The bridge on a real vcan bus (inside tools/vcan-sandbox): a controller's
+# command stream played with its timing, bad frames mixed in, candump beside.
+#   - every bad frame is rejected and counted by its reason;
+#   - candump captures exactly the frames the recording holds;
+#   - the commands stop: the stale response fires within its window;
+#   - replaying the recording reproduces state.csv bit for bit.
+#
+# usage: test_bridge_vcan.sh HIL_EXECUTABLE SOURCE_ROOT
+set -u
+HIL=$1
+ROOT=$2
+W=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$W"' EXIT
+fails=0
+pass() { echo "ok   $*"; }
+fail() { echo "FAIL $*"; fails=$((fails + 1)); }
+
+# one second of commands: four motors at 200 Hz, the alive counters advancing
+awk 'BEGIN { split("L1 L2 R1 R2", m, " ")
+	for (k = 0; k < 200; k++) for (i = 1; i <= 4; i++)
+		printf "%.3f MotorCmd_%s %s_VoltageCmd=%.3f %s_Mode=VOLTAGE %s_Alive=%d %s_Tick=0\n",
+			0.3 + k * 0.005, m[i], m[i], 6 + 2 * sin(6.283 * k * 0.005), m[i], m[i], k % 16, m[i] }' |
+	"$HIL" dbc encode "$ROOT/configs/manta.dbc" --batch > "$W/cmds.log" || { echo "FAIL encode"; exit 1; }
+
+candump -L vcan0,0:0,#FFFFFFFF > "$W/candump.log" &
+cd_pid=$!
+sleep 0.3
+"$HIL" run "$ROOT/configs/manta.yaml" --duration 2 --out "$W/run" > "$W/run.txt" 2>&1 &
+run_pid=$!
+sleep 0.2
+"$HIL" can play vcan0 "$W/cmds.log" --timing
+cansend vcan0 7FF#00                        # unknown id
+cansend vcan0 100#0011                      # MotorCmd_L1 of 2 bytes
+cansend vcan0 101#3075010000000000          # L2_VoltageCmd = 30 V, past its 24 V
+cansend vcan0 110#0000000000000000          # an Encoder frame: not a command
+cansend vcan0 20000004#0010000000000000     # an error frame
+wait $run_pid || fail "hil run exited $?"
+sleep 0.3
+kill $cd_pid; wait $cd_pid 2>/dev/null
+
+m=$W/run/manifest.json
+for r in unknown_id wrong_dlc out_of_range not_a_command error_frame; do
+	if grep -q "\"$r\": 1[,}]" "$m"; then pass "rejected and counted once: $r"; else fail "reject $r: $(grep rejects "$m")"; fi
+done
+n_applied=$(grep -c ',applied$' "$W/run/applied.csv")
+[ "$n_applied" = 800 ] && pass "all 800 commands applied" || fail "applied $n_applied of 800 commands"
+
+if diff <(cut -d' ' -f3 "$W/candump.log" | sort) <(cut -d' ' -f3 "$W/run/can.log" | sort) > "$W/d"; then
+	pass "candump beside the bridge captured exactly the $(wc -l < "$W/candump.log") frames the recording holds"
+else
+	fail "candump and the recording differ:"; head -5 "$W/d"
+fi
+
+# stale: the last command was applied at tick a; the stale event must come by a + 50 + 1
+last=$(awk -F, '$3 == "applied" { t = $2 } END { print t }' "$W/run/applied.csv")
+stale=$(awk -F, -v a="$last" '$3 == "stale" && $2 > a { print $2; exit }' "$W/run/events.csv")
+if [ -n "$stale" ] && [ $((stale - last)) -le 51 ] && [ $((stale - last)) -ge 50 ]; then
+	pass "commands stopped at tick $last: stale at tick $stale (window 50 ms)"
+else
+	fail "stale event: last command at tick $last, stale at ${stale:-none}"
+	grep -v reject "$W/run/events.csv" | tail -5; tail -3 "$W/run/applied.csv"; cat "$W/run.txt"
+fi
+
+# replay: the same inputs at the same ticks give the same state, bit for bit
+"$HIL" run "$ROOT/configs/manta.yaml" --replay "$W/run" --out "$W/replay" > /dev/null 2>&1 || fail "replay failed"
+if cmp -s "$W/run/state.csv" "$W/replay/state.csv"; then
+	pass "replay reproduced state.csv bit for bit ($(wc -l < "$W/run/state.csv") rows)"
+else
+	fail "replay differs"; cmp "$W/run/state.csv" "$W/replay/state.csv" | head -2
+fi
+echo "bridge on vcan: $fails failure(s)"
+[ "$fails" = 0 ]

@@ -1,0 +1,264 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * cmd_bench_loop.c - `hil bench loop`: the bridge's loop at its rate on the
+ * host with the full workload (plant, codec, socket I/O, recording), its
+ * wake-up latency beside cyclictest's over the same period, compute time
+ * per tick, and the lockstep real-time factor of each plant.
+ *
+ * Hosts without CAN get the frames over a datagram socket pair: the same
+ * can_sock calls and system calls as on a CAN interface, with a responder
+ * thread in the controller's place that answers every PlantSync.
+ */
+#include "hil.h"
+#include "hil_cmd.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+static const char help[] =
+	"usage: hil bench loop [--seconds S] [--configs A.yaml,B.yaml] [--no-cyclictest] [--json]\n"
+	"\n"
+	"Runs the bridge in realtime mode at its configured rate (1 kHz) for S\n"
+	"seconds (default 30) on the first config (default configs/manta.yaml),\n"
+	"with a responder thread answering each PlantSync with the command frames\n"
+	"(over a socket pair: no CAN needed), while cyclictest -m -p80 -i1000 runs\n"
+	"over the same period.  Prints wake-up latency p50, p99 and max of both,\n"
+	"compute time per tick, and for each config (default manta and fish) the\n"
+	"lockstep real-time factor: simulated over wall time, as fast as the\n"
+	"responder allows.  Run as root for SCHED_FIFO and mlockall.\n";
+
+typedef struct responder {
+	int fd;
+	const hil_config *c;
+	atomic_int stop;
+	uint64_t answered;
+} responder;
+
+/* Answer each PlantSync(N) with every command frame, Tick = N. */
+static void answer(responder *r, can_sock *s, int64_t tick, uint8_t alive)
+{
+	const hil_config *c = r->c;
+	double vals[64];
+	for (size_t i = 0; i < c->n_rx; i++) {
+		const hil_rx_msg *m = &c->rx[i];
+		for (size_t k = 0; k < m->msg->n_sigs && k < 64; k++) {
+			const can_sigdef *sg = &m->msg->sigs[k];
+			vals[k] = can_sig_in_range(sg, 1.0) ? 1.0 : sg->min;
+		}
+		for (size_t k = 0; k < m->n; k++)
+			vals[m->b[k].sig] = 0.25 * m->msg->sigs[m->b[k].sig].max * sin((double)tick * 1e-3);
+		if (m->alive_sig >= 0)
+			vals[m->alive_sig] = alive & 15;
+		if (m->tick_sig >= 0)
+			vals[m->tick_sig] = (double)(tick & 0xffffffff);
+		can_msg f;
+		if (can_msg_encode(m->msg, vals, CAN_RANGE_CLAMP, &f, NULL) >= 0)
+			can_sock_send(s, &f);
+	}
+	r->answered++;
+}
+
+static void *responder_thread(void *arg)
+{
+	responder *r = arg;
+	can_sock s;
+	memset(&s, 0, sizeof s);
+	s.fd = r->fd;
+	s.link_up = 1;
+	can_sock_opts_default(&s.opts);
+	s.opts.tx_policy = CAN_TX_QUEUE;
+	const can_msgdef *sync = r->c->sync_msg;
+	const can_sigdef *ts = &sync->sigs[r->c->sync_tick_sig];
+	uint8_t alive = 0;
+	while (!atomic_load(&r->stop)) {
+		if (can_sock_wait(&s, 50) <= 0)
+			continue;
+		can_msg f;
+		while (can_sock_recv(&s, &f) == 1) {
+			uint64_t raw;
+			if (f.id != sync->id || can_sig_get_raw(ts, f.data, f.len, &raw))
+				continue;
+			answer(r, &s, (int64_t)can_sig_raw_to_phys(ts, raw), alive++);
+		}
+		can_sock_flush(&s);
+	}
+	return NULL;
+}
+
+typedef struct bench_run {
+	hil_stats st;
+	double wall_s;
+	uint64_t answered;
+	int rc;
+} bench_run;
+
+static int64_t mono(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
+}
+
+static int run_once(const char *cfg, hil_mode mode, double seconds, bench_run *out)
+{
+	static hil_config c;
+	hil_cdiag d;
+	if (hil_config_load(cfg, &c, &d)) {
+		fprintf(stderr, "%s:%d:%d: error: %s\n", d.file, d.line, d.col, d.msg);
+		return -EINVAL;
+	}
+	int sv[2];
+	if (socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv)) {
+		hil_config_free(&c);
+		return -errno;
+	}
+	int big = 1 << 20;
+	setsockopt(sv[0], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
+	setsockopt(sv[1], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
+	static responder r;
+	memset(&r, 0, sizeof r);
+	r.fd = sv[1];
+	r.c = &c;
+	pthread_t th;
+	pthread_create(&th, NULL, responder_thread, &r);
+	char dir[] = "/tmp/hil-bench-XXXXXX";
+	if (!mkdtemp(dir)) {
+		hil_config_free(&c);
+		return -errno;
+	}
+	hil_run_opts o = {.out_dir = dir, .duration_s = seconds, .mode_set = 1, .mode = mode,
+			  .bus_fd = sv[0], .quiet = 1};
+	int64_t t0 = mono();
+	out->rc = hil_run(&c, &o, &out->st);
+	out->wall_s = (double)(mono() - t0) * 1e-9;
+	atomic_store(&r.stop, 1);
+	pthread_join(th, NULL);
+	out->answered = r.answered;
+	close(sv[0]);
+	close(sv[1]);
+	char cmd[128];
+	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+	if (system(cmd) != 0)
+		fprintf(stderr, "hil bench loop: could not remove %s\n", dir);
+	hil_config_free(&c);
+	return out->rc;
+}
+
+/* cyclictest over the same period, in the background; its summary parsed. */
+typedef struct cyc {
+	FILE *p;
+	double min_us, avg_us, max_us;
+	int ok;
+} cyc;
+
+static void cyc_start(cyc *c, double seconds)
+{
+	char cmd[160];
+	snprintf(cmd, sizeof cmd, "cyclictest -m -p80 -i1000 -D%d -q -h 2000 2>/dev/null", (int)ceil(seconds));
+	memset(c, 0, sizeof *c);
+	c->p = popen(cmd, "r");
+}
+
+static void cyc_finish(cyc *c, double *p50, double *p99)
+{
+	char line[512];
+	uint64_t hist[2001] = {0}, n = 0;
+	*p50 = *p99 = NAN;
+	if (!c->p)
+		return;
+	while (fgets(line, sizeof line, c->p)) {
+		unsigned us;
+		unsigned long long cnt;
+		if (sscanf(line, "%u %llu", &us, &cnt) == 2 && us <= 2000) {
+			hist[us] += cnt;
+			n += cnt;
+		}
+		char *m = strstr(line, "Max Latencies:");
+		if (m)
+			c->max_us = strtod(m + 14, NULL), c->ok = 1;
+	}
+	pclose(c->p);
+	uint64_t acc = 0;
+	for (unsigned i = 0; i <= 2000 && n; i++) {
+		acc += hist[i];
+		if (isnan(*p50) && acc * 2 >= n)
+			*p50 = i;
+		if (isnan(*p99) && acc * 100 >= n * 99)
+			*p99 = i;
+	}
+}
+
+int cmd_bench_loop(int argc, char **argv)
+{
+	double seconds = 30;
+	const char *configs = "configs/manta.yaml,configs/fish.yaml";
+	int use_cyc = 1, json = 0;
+	for (int i = 1; i < argc; i++) {
+		if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+			fputs(help, stdout);
+			return HIL_EXIT_OK;
+		} else if (!strcmp(argv[i], "--seconds") && i + 1 < argc) {
+			seconds = strtod(argv[++i], NULL);
+		} else if (!strcmp(argv[i], "--configs") && i + 1 < argc) {
+			configs = argv[++i];
+		} else if (!strcmp(argv[i], "--no-cyclictest")) {
+			use_cyc = 0;
+		} else if (!strcmp(argv[i], "--json")) {
+			json = 1;
+		} else {
+			fprintf(stderr, "%s: unexpected argument '%s'\n\n%s", argv[0], argv[i], help);
+			return HIL_EXIT_BADINPUT;
+		}
+	}
+	char list[512], *save = NULL;
+	snprintf(list, sizeof list, "%s", configs);
+	char *first = strtok_r(list, ",", &save);
+	static bench_run rt;
+	cyc cy;
+	if (use_cyc)
+		cyc_start(&cy, seconds);
+	if (run_once(first, HIL_REALTIME, seconds, &rt))
+		return HIL_EXIT_RUNTIME;
+	double cp50 = NAN, cp99 = NAN;
+	if (use_cyc)
+		cyc_finish(&cy, &cp50, &cp99);
+	const hil_stats *s = &rt.st;
+	double w50 = hil_histo_pct(&s->wake, 0.5) / 1e3, w99 = hil_histo_pct(&s->wake, 0.99) / 1e3;
+	double wmax = s->wake.max_ns / 1e3, c99 = hil_histo_pct(&s->compute, 0.99) / 1e3;
+	if (json)
+		printf("{\"config\":\"%s\",\"seconds\":%.1f,\"ticks\":%llu,\"wake_p50_us\":%.1f,"
+		       "\"wake_p99_us\":%.1f,\"wake_max_us\":%.1f,\"compute_p99_us\":%.1f,\"overruns\":%llu,"
+		       "\"cyclictest_p50_us\":%.0f,\"cyclictest_p99_us\":%.0f,\"cyclictest_max_us\":%.0f",
+		       first, seconds, (unsigned long long)s->ticks, w50, w99, wmax, c99,
+		       (unsigned long long)s->overruns, cp50, cp99, use_cyc && cy.ok ? cy.max_us : NAN);
+	else
+		printf("realtime %s, %.0f s at 1 kHz: wake-up p50 %.1f us, p99 %.1f us, max %.1f us; "
+		       "compute p99 %.1f us; overruns %llu; responder answered %llu syncs\n"
+		       "cyclictest -m -p80 -i1000, same period: p50 %.0f us, p99 %.0f us, max %.0f us\n",
+		       first, seconds, w50, w99, wmax, c99, (unsigned long long)s->overruns,
+		       (unsigned long long)rt.answered, cp50, cp99, use_cyc && cy.ok ? cy.max_us : NAN);
+	int n = 0;
+	for (char *cfg = first; cfg; cfg = strtok_r(NULL, ",", &save), n++) {
+		static bench_run ls;
+		if (run_once(cfg, HIL_LOCKSTEP, 10, &ls))
+			return HIL_EXIT_RUNTIME;
+		double rtf = (double)ls.st.ticks / 1000.0 / ls.wall_s;
+		if (json)
+			printf(",\"lockstep_%d\":{\"config\":\"%s\",\"rtf\":%.1f,\"timeouts\":%llu}", n, cfg, rtf,
+			       (unsigned long long)ls.st.lockstep_timeouts);
+		else
+			printf("lockstep %s: 10 s simulated in %.2f s wall = %.1fx real time (%llu timeouts)\n", cfg,
+			       ls.wall_s, rtf, (unsigned long long)ls.st.lockstep_timeouts);
+	}
+	if (json)
+		printf("}\n");
+	return HIL_EXIT_OK;
+}

@@ -1,0 +1,218 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* cmd_run.c - `hil run CONFIG`: the bridge from the command line. */
+#include "hil.h"
+#include "hil_cmd.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static const char run_help[] =
+	"usage: hil run CONFIG [--mode realtime|lockstep|replay] [--duration S]\n"
+	"               [--iface IF] [--out DIR] [--replay DIR] [--progress] [--check]\n"
+	"       hil run --ports PLANT | --params PLANT\n"
+	"\n"
+	"Runs the plant of the robot config CONFIG (e.g. configs/manta.yaml) against\n"
+	"a CAN bus: command frames from the controller drive the plant's inputs,\n"
+	"its outputs go back as feedback frames on their DBC cycle times, and a\n"
+	"PlantSync frame carries the plant tick on its cycle.\n"
+	"\n"
+	"modes:\n"
+	"  realtime  ticks on the wall clock (absolute clock_nanosleep; SCHED_FIFO,\n"
+	"            mlockall and a CPU when permitted, a warning when not)\n"
+	"  lockstep  after each PlantSync(N) the plant waits for the commands that\n"
+	"            echo N in their Tick signal: same result at any speed\n"
+	"  replay    inputs from a recording (--replay DIR): the frames it applied,\n"
+	"            at the ticks it applied them; reproduces state.csv bit for bit\n"
+	"\n"
+	"options:\n"
+	"  --duration S  simulated seconds (default: the config's)\n"
+	"  --iface IF    CAN interface instead of the config's\n"
+	"  --out DIR     the recording (default out/run): can.log (candump -L),\n"
+	"                applied.csv, state.csv, events.csv, manifest.json\n"
+	"  --progress    a live line on stderr\n"
+	"  --check       load and check the config, print its bindings, and stop\n"
+	"  --ports PLANT list a plant's input and output ports with units\n"
+	"  --params PLANT list a plant's extension terms and their parameters\n"
+	"\n"
+	"Rejected frames are counted by reason (unknown id, wrong length, out of\n"
+	"range, NaN, not a command, error frame); a command frame missing past its\n"
+	"window or with a frozen alive counter is stale and meets the configured\n"
+	"response (hold, zero, coast), with an event in events.csv.\n";
+
+static int list_ports(const char *name)
+{
+	const hil_plant_ops *ops = hil_plant_find(name);
+	if (!ops) {
+		fprintf(stderr, "hil run: no plant '%s' (manta, fish)\n", name);
+		return HIL_EXIT_BADINPUT;
+	}
+	printf("plant %s\ninputs:\n", ops->name);
+	for (size_t i = 0; i < ops->n_in; i++)
+		printf("  %-18s [%s]\n", ops->in[i].name, ops->in[i].unit);
+	printf("outputs:\n");
+	for (size_t i = 0; i < ops->n_out; i++)
+		printf("  %-18s [%s]\n", ops->out[i].name, ops->out[i].unit);
+	return HIL_EXIT_OK;
+}
+
+static int list_params(const char *name)
+{
+	const hil_plant_ops *ops = hil_plant_find(name);
+	if (!ops) {
+		fprintf(stderr, "hil run: no plant '%s' (manta, fish)\n", name);
+		return HIL_EXIT_BADINPUT;
+	}
+	size_t n;
+	const plant_ext_desc *e = ops->extensions(&n);
+	printf("plant %s: extension terms (plant.params TERM.PARAM: VALUE; neutral turns a term off)\n",
+	       ops->name);
+	for (size_t i = 0; i < n; i++) {
+		printf("  %s: %s\n", e[i].name, e[i].doc);
+		for (size_t k = 0; k < e[i].n_params; k++) {
+			const plant_ext_param *q = &e[i].params[k];
+			printf("    %s.%-14s [%s] neutral %g, range %g..%g%s\n", e[i].name, q->name, q->unit,
+			       q->neutral, q->lo, q->hi, q->smooth ? "" : " (non-smooth)");
+		}
+	}
+	return HIL_EXIT_OK;
+}
+
+static void print_bindings(const hil_config *c)
+{
+	printf("config %s: robot %s, plant %s%s%s, bus %s, catalog %s\n", c->path, c->robot, c->plant,
+	       c->variant[0] ? " " : "", c->variant, c->iface, c->dbc_path);
+	printf("loop: %s at %g Hz, seed %llu, %g s; sync %s every %d ticks\n", hil_mode_name(c->mode),
+	       c->rate_hz, (unsigned long long)c->seed, c->duration_s, c->sync_msg->name,
+	       c->sync_period_ticks);
+	for (size_t i = 0; i < c->n_rx; i++)
+		for (size_t k = 0; k < c->rx[i].n; k++) {
+			const hil_bind *b = &c->rx[i].b[k];
+			printf("  command  %s.%s -> %s (x%g)\n", c->rx[i].msg->name,
+			       c->rx[i].msg->sigs[b->sig].name, c->ops->in[b->port].name, b->scale);
+		}
+	for (size_t i = 0; i < c->n_tx; i++)
+		for (size_t k = 0; k < c->tx[i].n; k++) {
+			const hil_bind *b = &c->tx[i].b[k];
+			printf("  feedback %s.%s <- %s every %d ticks, phase %d\n", c->tx[i].msg->name,
+			       c->tx[i].msg->sigs[b->sig].name, c->ops->out[b->port].name,
+			       c->tx[i].period_ticks, c->tx[i].phase_ticks);
+		}
+}
+
+static void summary(const hil_config *c, const hil_stats *st, const char *out)
+{
+	printf("hil run: %llu ticks (%.2f s simulated) in %s mode\n", (unsigned long long)st->ticks,
+	       (double)st->ticks / c->rate_hz, hil_mode_name(c->mode));
+	printf("  frames: rx %llu (applied %llu), tx %llu\n", (unsigned long long)st->rx_frames,
+	       (unsigned long long)st->rx_applied, (unsigned long long)st->tx_frames);
+	printf("  rejects:");
+	for (int r = 0; r < HIL_REJ_N; r++)
+		printf(" %s %llu", hil_reject_name((hil_reject)r), (unsigned long long)st->rejects[r]);
+	printf("\n  stale events %llu, lockstep time-outs %llu, overruns %llu\n",
+	       (unsigned long long)st->stale_events, (unsigned long long)st->lockstep_timeouts,
+	       (unsigned long long)st->overruns);
+	if (st->wake.n)
+		printf("  wake-up latency p50 %.1f us, p99 %.1f us, max %.1f us\n",
+		       hil_histo_pct(&st->wake, 0.5) / 1e3, hil_histo_pct(&st->wake, 0.99) / 1e3,
+		       st->wake.max_ns / 1e3);
+	printf("  compute per tick p50 %.1f us, p99 %.1f us; controller response p50 %.1f us\n",
+	       hil_histo_pct(&st->compute, 0.5) / 1e3, hil_histo_pct(&st->compute, 0.99) / 1e3,
+	       hil_histo_pct(&st->response, 0.5) / 1e3);
+	printf("  recording: %s/{can.log,applied.csv,state.csv,events.csv,manifest.json}\n", out);
+}
+
+static int parse_mode(const char *s, hil_mode *m)
+{
+	if (!strcmp(s, "realtime"))
+		*m = HIL_REALTIME;
+	else if (!strcmp(s, "lockstep"))
+		*m = HIL_LOCKSTEP;
+	else if (!strcmp(s, "replay"))
+		*m = HIL_REPLAY;
+	else
+		return -EINVAL;
+	return 0;
+}
+
+int cmd_run(int argc, char **argv)
+{
+	hil_run_opts o = {.out_dir = "out/run"};
+	const char *cfg = NULL;
+	int check = 0;
+	for (int i = 1; i < argc; i++) {
+		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+		if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+			fputs(run_help, stdout);
+			return HIL_EXIT_OK;
+		} else if (!strcmp(a, "--ports") && v) {
+			return list_ports(v);
+		} else if (!strcmp(a, "--params") && v) {
+			return list_params(v);
+		} else if (!strcmp(a, "--mode") && v) {
+			if (parse_mode(v, &o.mode)) {
+				fprintf(stderr, "%s: --mode: realtime, lockstep or replay, not '%s'\n", argv[0], v);
+				return HIL_EXIT_BADINPUT;
+			}
+			o.mode_set = 1;
+			i++;
+		} else if (!strcmp(a, "--duration") && v) {
+			o.duration_s = strtod(v, NULL);
+			i++;
+		} else if (!strcmp(a, "--iface") && v) {
+			o.iface = v;
+			i++;
+		} else if (!strcmp(a, "--out") && v) {
+			o.out_dir = v;
+			i++;
+		} else if (!strcmp(a, "--replay") && v) {
+			o.replay_dir = v;
+			o.mode = HIL_REPLAY;
+			o.mode_set = 1;
+			i++;
+		} else if (!strcmp(a, "--progress")) {
+			o.progress = 1;
+		} else if (!strcmp(a, "--check")) {
+			check = 1;
+		} else if (a[0] != '-' && !cfg) {
+			cfg = a;
+		} else {
+			fprintf(stderr, "%s: unexpected argument '%s'\n\n%s", argv[0], a, run_help);
+			return HIL_EXIT_BADINPUT;
+		}
+	}
+	if (!cfg) {
+		fprintf(stderr, "%s: which robot config?\n\n%s", argv[0], run_help);
+		return HIL_EXIT_BADINPUT;
+	}
+	static hil_config c;
+	hil_cdiag d;
+	if (hil_config_load(cfg, &c, &d)) {
+		if (d.line > 0)
+			fprintf(stderr, "%s:%d:%d: error: %s\n", d.file, d.line, d.col, d.msg);
+		else
+			fprintf(stderr, "%s: error: %s\n", d.file, d.msg);
+		return HIL_EXIT_BADINPUT;
+	}
+	if (check) {
+		print_bindings(&c);
+		hil_config_free(&c);
+		return HIL_EXIT_OK;
+	}
+	char parent[512];
+	snprintf(parent, sizeof parent, "%s", o.out_dir);
+	for (char *p = parent + 1; *p; p++)
+		if (*p == '/') {
+			*p = 0;
+			mkdir(parent, 0777);
+			*p = '/';
+		}
+	static hil_stats st;
+	int rc = hil_run(&c, &o, &st);
+	if (!rc)
+		summary(&c, &st, o.out_dir);
+	hil_config_free(&c);
+	return rc ? HIL_EXIT_RUNTIME : HIL_EXIT_OK;
+}
