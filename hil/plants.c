@@ -275,7 +275,6 @@ static void fish_outputs_port(void *plant, double *o)
 {
 	fish_plant *f = plant;
 	const fish_outputs *y = &f->y;
-	double ke = f->s.p.motor_ke_vs;
 	o[FO_ENC] = floor(y->wheel_angle_rad * FISH_CPR / (2 * PI));
 	o[FO_VEL] = y->wheel_rate_radps;
 	o[FO_CUR] = y->motor_current_a;
