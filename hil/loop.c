@@ -265,12 +265,20 @@ static void safe_response(bridge *b, const hil_rx_msg *r)
 	}
 }
 
+/* A frame is missing after the configured window, or three of its own
+ * cycles when that is longer (a 100 ms heartbeat is not late after 50 ms). */
+static int64_t stale_window(const bridge *b, const hil_rx_msg *r)
+{
+	double w = b->c->stale_window_s, cyc = 3e-3 * r->msg->cycle_ms;
+	return (int64_t)llround((cyc > w ? cyc : w) * b->c->rate_hz);
+}
+
 static void check_stale(bridge *b, int64_t tick)
 {
-	int64_t window = (int64_t)llround(b->c->stale_window_s * b->c->rate_hz);
 	for (size_t i = 0; i < b->c->n_rx; i++) {
 		rx_track *t = &b->trk[i];
 		const hil_rx_msg *r = &b->c->rx[i];
+		int64_t window = stale_window(b, r);
 		int missing = t->seen ? tick - t->last_tick > window : tick > window;
 		int frozen = r->alive_sig >= 0 && t->same_alive >= b->c->stale_alive_frames;
 		int stale = missing || frozen;
@@ -690,6 +698,9 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 		}
 	}
 	rc = rec_open(&b->rec, o->out_dir, b->ops, iface, 1.0 / c->rate_hz);
+	for (size_t i = 0; !rc && i < c->n_rx; i++)
+		b->rec.rx_names[i] = c->rx[i].msg->name;
+	b->rec.n_rx = c->n_rx;
 	if (rc) {
 		fprintf(stderr, "hil run: cannot write the recording in %s: %s\n", o->out_dir, strerror(-rc));
 		return rc;

@@ -37,10 +37,19 @@ static void write_item(recorder *r, const rec_item *it)
 			fprintf(r->state, ",%.17g", it->v[i]);
 		fputc('\n', r->state);
 		break;
-	case REC_EVENT:
-		fprintf(r->events, "%.9f,%lld,%s,%d\n", (double)it->tick * r->dt_s, (long long)it->tick,
-			it->code >= 0 && it->code < 5 ? event_names[it->code] : "?", it->arg);
+	case REC_EVENT: {
+		const char *what = "";
+		char num[16];
+		if ((it->code == 0 || it->code == 1) && it->arg >= 0 && (size_t)it->arg < r->n_rx)
+			what = r->rx_names[it->arg];
+		else if (it->code == 3)
+			what = hil_reject_name((hil_reject)it->arg);
+		else
+			what = (snprintf(num, sizeof num, "%d", it->arg), num);
+		fprintf(r->events, "%.9f,%lld,%s,%s\n", (double)it->tick * r->dt_s, (long long)it->tick,
+			it->code >= 0 && it->code < 5 ? event_names[it->code] : "?", what);
 		break;
+	}
 	}
 }
 
@@ -95,7 +104,7 @@ int rec_open(recorder *r, const char *dir, const hil_plant_ops *ops, const char 
 	}
 	memset(r->ring, 0, r->cap * sizeof *r->ring);
 	fprintf(r->applied, "can_log_line,tick,result\n");
-	fprintf(r->events, "t [s],tick,event,arg\n");
+	fprintf(r->events, "t [s],tick,event,what\n");
 	state_header(r);
 	if (pthread_create(&r->th, NULL, writer, r)) {
 		rec_close(r);

@@ -44,6 +44,8 @@ typedef struct recorder {
 	FILE *can, *applied, *state, *events;
 	long can_lines;
 	const char *iface;
+	const char *rx_names[HIL_MAX_MSGS]; /* command messages, for stale/fresh events */
+	size_t n_rx;
 	const hil_plant_ops *ops;
 	double dt_s;
 	char dir[512];

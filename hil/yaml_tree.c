@@ -87,8 +87,10 @@ static int parse_children(builder *b, ynode *n, yaml_event_type_t end)
 				if (!yaml_parser_parse(&b->p, &ev2))
 					rc = fail(b, &b->p.problem_mark,
 						  b->p.problem ? b->p.problem : "YAML syntax error");
-				else
+				else {
 					rc = parse_node(b, &ev2, &val);
+					yaml_event_delete(&ev2);
+				}
 				if (!rc && ymap_get(n, key->value))
 					rc = fail(b, &ev.start_mark, "this key appears twice in its map");
 			}

@@ -42,7 +42,8 @@ static int open_iface_f(can_sock *s, const char *iface, int fd, const char *me, 
 {
 	can_sock_opts o;
 	can_sock_opts_default(&o);
-	memcpy(o.filters, flt, n_flt * sizeof *flt);
+	if (n_flt)
+		memcpy(o.filters, flt, n_flt * sizeof *flt);
 	o.n_filters = n_flt;
 	o.fd_frames = fd;
 	o.tx_policy = pol;

@@ -9,3 +9,10 @@ if in_sandbox_ok
     workdir: meson.project_source_root(),
     suite: 'vcan', timeout: 300, is_parallel: false)
 endif
+if in_sandbox_ok
+  test('closed_loop_vcan', vcan_sandbox,
+    args: ['--timeout', '400', '--', files('test_closed_loop_vcan.sh'), hil_exe, manta_ctrl_exe,
+           fish_ctrl_exe, meson.project_source_root()],
+    workdir: meson.project_source_root(),
+    suite: 'vcan', timeout: 450, is_parallel: false)
+endif

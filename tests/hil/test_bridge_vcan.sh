@@ -28,9 +28,11 @@ awk 'BEGIN { split("L1 L2 R1 R2", m, " ")
 candump -L vcan0,0:0,#FFFFFFFF > "$W/candump.log" &
 cd_pid=$!
 sleep 0.3
+"$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
+ready=$!
 "$HIL" run "$ROOT/configs/manta.yaml" --duration 2 --out "$W/run" > "$W/run.txt" 2>&1 &
 run_pid=$!
-sleep 0.2
+wait $ready     # the bridge is up: its first PlantSync is on the bus
 "$HIL" can play vcan0 "$W/cmds.log" --timing
 cansend vcan0 7FF#00                        # unknown id
 cansend vcan0 100#0011                      # MotorCmd_L1 of 2 bytes
@@ -56,7 +58,7 @@ fi
 
 # stale: the last command was applied at tick a; the stale event must come by a + 50 + 1
 last=$(awk -F, '$3 == "applied" { t = $2 } END { print t }' "$W/run/applied.csv")
-stale=$(awk -F, -v a="$last" '$3 == "stale" && $2 > a { print $2; exit }' "$W/run/events.csv")
+stale=$(awk -F, -v a="$last" '$3 == "stale" && $4 == "MotorCmd_L1" && $2 > a { print $2; exit }' "$W/run/events.csv")
 if [ -n "$stale" ] && [ $((stale - last)) -le 51 ] && [ $((stale - last)) -ge 50 ]; then
 	pass "commands stopped at tick $last: stale at tick $stale (window 50 ms)"
 else

@@ -1,0 +1,223 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+#
+# The reference controllers as real processes on vcan0 (made by
+# tools/vcan-sandbox), with `hil can play` standing in for the plant (in
+# lockstep: one tick's frames, then wait for the answer) and candump
+# recording the bus:
+#   1. manta-ctrl in lockstep: PlantSync + Encoder frames for ticks 100..109;
+#      every sync answered by MotorCmd_L1..R2 with Tick = the sync tick, after
+#      the sync and before the next; alive counters advancing by one (mod 16);
+#      cranks standing still (lagging the reference) -> positive voltage,
+#      cranks a quarter turn ahead -> negative; ServoCmd on their 10 ms cycle
+#      in simulated time; a heartbeat in RUN.
+#   2. fish-ctrl in lockstep: spin at 300 deg/s, wheel at rest -> positive
+#      voltage, wheel too fast -> negative, Tick echoed.
+#   3. manta-ctrl in realtime: commands with the latest Sync_Tick while the
+#      plant talks; when it falls silent: heartbeat SAFE and motors COAST.
+#
+# usage: test_ctrl_vcan.sh MANTA_CTRL FISH_CTRL HIL SOURCE_ROOT
+set -u
+MANTA=$1
+FISH=$2
+HIL=$3
+ROOT=$4
+MDBC=$ROOT/configs/manta.dbc
+FDBC=$ROOT/configs/fish.dbc
+W=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$W"' EXIT
+fails=0
+pass() { echo "ok   $*"; }
+fail() { echo "FAIL $*"; fails=$((fails + 1)); }
+settle() { sleep 0.4; }
+
+command -v candump >/dev/null || { echo "FAIL can-utils missing: candump"; exit 1; }
+
+# wait_pid PID SECONDS: wait for a background process, kill it after SECONDS
+wait_pid() {
+	local i=0
+	while kill -0 "$1" 2>/dev/null && [ $i -lt $(($2 * 10)) ]; do sleep 0.1; i=$((i + 1)); done
+	if kill -0 "$1" 2>/dev/null; then kill "$1"; wait "$1" 2>/dev/null; return 124; fi
+	wait "$1"
+}
+
+# play_lockstep DBC LOG LINES_PER_TICK CAPTURE SIGNAL: a plant in lockstep: send one
+# tick's frames (its feedback, then PlantSync), wait until the capture shows the
+# command with SIGNAL = that tick (the last motor command), then the next tick.
+play_lockstep() {
+	local dbc=$1 log=$2 per=$3 cap=$4 sig=$5 n i tick
+	n=$(($(wc -l < "$log") / per))
+	for i in $(seq 0 $((n - 1))); do
+		sed -n "$((i * per + 1)),$(((i + 1) * per))p" "$log" > "$W/tick.log"
+		tick=$("$HIL" dbc decode "$dbc" "$W/tick.log" --json | sed -n 's/.*"Sync_Tick":\([0-9]*\).*/\1/p')
+		"$HIL" can play vcan0 "$W/tick.log"
+		for _ in $(seq 1 100); do
+			"$HIL" dbc decode "$dbc" "$cap" --json 2>/dev/null | grep -q "\"$sig\":$tick[,}]" && break
+			sleep 0.05
+		done
+	done
+}
+
+# One line per decoded frame: "message key=value ..." (from hil dbc decode --json).
+flatten() {
+	sed -E 's/.*"message":"([^"]*)","signals":\{([^}]*)\}.*/\1 \2/; s/"//g; s/,/ /g; s/:/=/g'
+}
+
+# ------------------------------------------------------------ 1. manta lockstep
+printf '0 f=1 beta_l=45 beta_r=45 psi_m=10\n' > "$W/m.sched"
+{
+	for k in $(seq 0 9); do
+		tick=$((100 + k))
+		pos=0
+		[ $k -ge 5 ] && pos=$((1170 + 4680 * 3))   # a quarter turn (and three turns) ahead (4680 per turn)
+		t=$(printf '%d.%03d' $((k / 50)) $(((k * 20) % 1000)))
+		for m in L1 L2 R1 R2; do
+			echo "$t Encoder_$m ${m}_Position=$pos ${m}_Velocity=0 ${m}_Current=0 ${m}_Alive=$((k % 16))"
+		done
+		echo "$t PlantSync Sync_Tick=$tick Sync_Period=5000 Sync_Alive=$((k % 16))"
+	done
+} > "$W/plant.txt"
+"$HIL" dbc encode "$MDBC" --batch < "$W/plant.txt" > "$W/plant.log" || fail "building the plant log"
+
+candump -L vcan0 > "$W/m.cap" &
+cd_pid=$!
+settle
+"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --mode lockstep \
+	--duration 0.045 --log "$W/m.csv" 2> "$W/m.err" &
+ctl=$!
+settle
+play_lockstep "$MDBC" "$W/plant.log" 5 "$W/m.cap" R2_Tick
+wait_pid $ctl 10
+rc=$?
+sleep 0.2
+kill $cd_pid; wait $cd_pid 2>/dev/null
+"$HIL" dbc decode "$MDBC" "$W/m.cap" --json 2>/dev/null | flatten > "$W/m.txt"
+[ $rc = 0 ] && pass "manta-ctrl lockstep ended by itself after --duration 0.045 s of simulated time (10 ticks)" ||
+	{ fail "manta-ctrl exit $rc"; cat "$W/m.err"; }
+
+# every sync answered: 4 motor commands with its tick, between it and the next sync
+if awk '
+	$1 == "PlantSync" { if (cur != "" && n != 4) bad = 1; split($2, a, "="); cur = a[2]; n = 0; syncs++; next }
+	$1 ~ /^MotorCmd_/ { for (i = 2; i <= NF; i++) if ($i ~ /_Tick=/) { split($i, a, "="); if (a[2] != cur) bad = 1 }; n++ }
+	END { if (n != 4 || syncs != 10) bad = 1; exit bad }' "$W/m.txt"; then
+	pass "10 PlantSync ticks, each answered by MotorCmd_L1..R2 with Tick = its tick, before the next sync"
+else
+	fail "lockstep answers:"; grep -E 'PlantSync|MotorCmd' "$W/m.txt" | head -20
+fi
+
+# alive counters advance by one per frame sent, per message
+if awk '$1 ~ /^(MotorCmd|ServoCmd|CtrlHeartbeat)/ { for (i = 2; i <= NF; i++) if ($i ~ /_Alive=/) { split($i, a, "=");
+		if (($1 in last) && a[2] != (last[$1] + 1) % 16) bad = 1; last[$1] = a[2]; cnt[$1]++ } }
+	END { if (cnt["MotorCmd_L1"] != 10) bad = 1; exit bad }' "$W/m.txt"; then
+	pass "alive counters advance by one on each frame sent (MotorCmd, ServoCmd, CtrlHeartbeat)"
+else
+	fail "alive counters:"; grep -E 'MotorCmd_L1' "$W/m.txt"
+fi
+
+# voltage signs: lagging -> positive (ticks 100..104), ahead -> negative (105..109)
+if awk '$1 ~ /^MotorCmd_/ { v = ""; t = ""; md = ""; for (i = 2; i <= NF; i++) { split($i, a, "=");
+		if ($i ~ /_VoltageCmd=/) v = a[2]; if ($i ~ /_Tick=/) t = a[2]; if ($i ~ /_Mode=/) md = a[2] }
+		if (md != 1) bad = 1; if (t < 105 && !(v > 0)) bad = 1; if (t >= 105 && !(v < 0)) bad = 1; n++ }
+	END { exit bad || n != 40 }' "$W/m.txt"; then
+	pass "mode VOLTAGE; cranks lagging their reference -> V > 0, a quarter turn ahead -> V < 0 (all four motors)"
+else
+	fail "voltage signs:"; grep MotorCmd "$W/m.txt" | head -40
+fi
+
+# servo commands on their 10 ms DBC cycle in simulated time: ticks 100, 102, ..., 108
+got=$(awk '$1 == "ServoCmd_P1" { for (i = 2; i <= NF; i++) if ($i ~ /_Tick=/) { split($i, a, "="); printf "%s ", a[2] } }' "$W/m.txt")
+if [ "$got" = "100 102 104 106 108 " ] && [ "$(grep -c '^ServoCmd_' "$W/m.txt")" = 25 ]; then
+	pass "ServoCmd_P1,P2,B1,B2,T every 2nd tick (10 ms at Sync_Period 5 ms), Tick echoed: $got"
+else
+	fail "servo ticks: '$got'"
+fi
+if grep -q '^CtrlHeartbeat Ctrl_State=1 ' "$W/m.txt"; then
+	pass "heartbeat in RUN: $(grep -m1 '^CtrlHeartbeat' "$W/m.txt")"
+else
+	fail "no RUN heartbeat"; grep CtrlHeartbeat "$W/m.txt"
+fi
+if [ "$(wc -l < "$W/m.csv")" = 11 ] && head -1 "$W/m.csv" | grep -q '^t_s,tick,state,f_hz,' &&
+   awk -F, 'NR == 2 && $1 == 0.5 && $2 == 100' "$W/m.csv" | grep -q .; then
+	pass "--log: a CSV header and one row per tick, simulated time = tick x Sync_Period (0.5 s at tick 100)"
+else
+	fail "log:"; head -3 "$W/m.csv"
+fi
+
+# -------------------------------------------------------------- 2. fish lockstep
+printf '0 mode=spin omega=300\n' > "$W/f.sched"
+{
+	for k in $(seq 1 10); do
+		vel=0
+		[ $k -gt 5 ] && vel=20
+		t=$(printf '0.%03d' $((k * 20)))
+		echo "$t Encoder_Wheel Wheel_Position=$((k * 50)) Wheel_Velocity=$vel Wheel_Current=0 Wheel_Alive=$((k % 16))"
+		echo "$t PlantSync Sync_Tick=$((k * 5)) Sync_Period=5000 Sync_Alive=$((k % 16))"
+	done
+} > "$W/fplant.txt"
+"$HIL" dbc encode "$FDBC" --batch < "$W/fplant.txt" > "$W/fplant.log" || fail "building the fish plant log"
+candump -L vcan0 > "$W/f.cap" &
+cd_pid=$!
+settle
+"$FISH" --iface vcan0 --dbc "$FDBC" --schedule "$W/f.sched" --mode lockstep --duration 0.045 \
+	--log "$W/f.csv" 2> "$W/f.err" &
+ctl=$!
+settle
+play_lockstep "$FDBC" "$W/fplant.log" 2 "$W/f.cap" Wheel_Tick
+wait_pid $ctl 10
+rc=$?
+sleep 0.2
+kill $cd_pid; wait $cd_pid 2>/dev/null
+"$HIL" dbc decode "$FDBC" "$W/f.cap" --json 2>/dev/null | flatten > "$W/f.txt"
+if [ $rc = 0 ] && awk '
+	$1 == "PlantSync" { split($2, a, "="); cur = a[2]; next }
+	$1 == "MotorCmd_Wheel" { for (i = 2; i <= NF; i++) { split($i, a, "=");
+		if ($i ~ /_VoltageCmd=/) v = a[2]; if ($i ~ /_Tick=/) t = a[2] }
+		if (t != cur) bad = 1; if (t <= 25 && !(v > 0)) bad = 1; if (t > 25 && !(v < 0)) bad = 1; n++ }
+	END { exit bad || n != 10 }' "$W/f.txt"; then
+	pass "fish-ctrl lockstep: 10 MotorCmd_Wheel with Tick echoed; wheel slow -> V > 0, too fast -> V < 0"
+else
+	fail "fish lockstep (exit $rc):"; grep -E 'PlantSync|MotorCmd' "$W/f.txt" | head -20; cat "$W/f.err"
+fi
+# syncs every 5 plant ticks with Sync_Period 5000 us: one tick is 1 ms
+# (the first sync cannot show the spacing: it is read as one tick per sync)
+if awk -F, 'NR > 2 { if ($1 + 0 != $2 * 0.001) bad = 1 } NR > 1 { n++ } END { exit bad || n != 10 }' "$W/f.csv"; then
+	pass "syncs 5 ticks apart at Sync_Period 5 ms: simulated time = tick x 1 ms ($(sed -n 3p "$W/f.csv" | cut -d, -f1,2))"
+else
+	fail "fish time base:"; cat "$W/f.csv"
+fi
+
+# -------------------------------------------------------------- 3. manta realtime
+{
+	for k in $(seq 0 19); do
+		t=$(printf '0.%03d' $((k * 10)))
+		for m in L1 L2 R1 R2; do
+			echo "$t Encoder_$m ${m}_Position=0 ${m}_Velocity=0 ${m}_Current=0 ${m}_Alive=$((k % 16))"
+		done
+		echo "$t PlantSync Sync_Tick=$((500 + k)) Sync_Period=5000 Sync_Alive=$((k % 16))"
+	done
+} > "$W/rt.txt"
+"$HIL" dbc encode "$MDBC" --batch < "$W/rt.txt" > "$W/rt.log" || fail "building the realtime plant log"
+candump -L vcan0 > "$W/r.cap" &
+cd_pid=$!
+settle
+"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --duration 1.2 2> "$W/r.err" &
+ctl=$!
+settle
+"$HIL" can play vcan0 "$W/rt.log" --timing
+wait_pid $ctl 10
+rc=$?
+sleep 0.2
+kill $cd_pid; wait $cd_pid 2>/dev/null
+"$HIL" dbc decode "$MDBC" "$W/r.cap" --json 2>/dev/null | flatten > "$W/r.txt"
+states=$(awk 'BEGIN { prev = "none" } $1 == "CtrlHeartbeat" { split($2, a, "="); s = a[2]; if (s != prev) printf "%s ", s; prev = s }' "$W/r.txt")
+last=$(grep '^MotorCmd_L1' "$W/r.txt" | tail -1)
+ticks=$(awk '$1 == "MotorCmd_L1" { for (i = 2; i <= NF; i++) if ($i ~ /_Tick=/) { split($i, a, "="); if (a[2] >= 500) n++ } } END { print n + 0 }' "$W/r.txt")
+if [ $rc = 0 ] && [ "$states" = "0 1 2 " ] && echo "$last" | grep -q 'L1_Mode=0 ' && [ "$ticks" -gt 5 ] &&
+   grep -q 'RUN -> SAFE' "$W/r.err"; then
+	pass "realtime: heartbeat INIT -> RUN -> SAFE when the plant fell silent, motors COAST, $ticks commands echoing Sync_Tick"
+else
+	fail "realtime (exit $rc): states '$states', last '$last', ticks $ticks"; cat "$W/r.err"
+fi
+
+echo "controllers on vcan: $fails failure(s)"
+[ "$fails" = 0 ]

@@ -1,0 +1,111 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+#
+# The closed loop on a real vcan bus (inside tools/vcan-sandbox): the bridge
+# and the reference controllers as separate processes, driven only through
+# CAN frames.
+#   - the manta reaches its steady speed at 1 Hz / 45 deg (0.37 m/s, 10 %);
+#   - lockstep twice gives identical recordings; lockstep with the
+#     controller slowed down (stopped and resumed again and again) too;
+#   - a fish turn from rest reproduces the plant-level result;
+#   - killing the controller in realtime mode triggers the stale response
+#     within its window.
+#
+# usage: test_closed_loop_vcan.sh HIL MANTA_CTRL FISH_CTRL SOURCE_ROOT
+set -u
+HIL=$1
+MCTRL=$2
+FCTRL=$3
+ROOT=$4
+W=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$W"' EXIT
+fails=0
+pass() { echo "ok   $*"; }
+fail() { echo "FAIL $*"; fails=$((fails + 1)); }
+MDBC=$ROOT/configs/manta.dbc
+FDBC=$ROOT/configs/fish.dbc
+SCHED=$ROOT/controllers/schedules
+
+# lockstep_run OUT CONFIG CTRL DBC SCHEDULE SECONDS [slow]
+lockstep_run() {
+	"$4" --iface vcan0 --dbc "$5" --schedule "$6" --mode lockstep 2> "$1.ctrl.txt" &
+	local ctrl=$!
+	local slower=
+	if [ "${8:-}" = slow ]; then
+		( while kill -STOP $ctrl 2>/dev/null; do sleep 0.02; kill -CONT $ctrl; sleep 0.01; done ) &
+		slower=$!
+	fi
+	"$HIL" run "$2" --mode lockstep --duration "$7" --out "$1" > "$1.txt" 2>&1
+	local rc=$?
+	[ -n "$slower" ] && kill $slower 2>/dev/null
+	kill -CONT $ctrl 2>/dev/null
+	kill $ctrl 2>/dev/null
+	wait $ctrl 2>/dev/null
+	return $rc
+}
+
+# frames without their wall-clock stamps: what the two runs must share
+frames() { cut -d' ' -f3 "$1/can.log"; }
+
+lockstep_run "$W/a" "$ROOT/configs/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 ||
+	fail "lockstep run a: $(cat "$W/a.txt")"
+speed=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i ~ /^vel.u /) c = i; next }
+	$1 >= 12 { s += $c; n++ } END { if (n) printf "%.4f", s / n }' "$W/a/state.csv")
+if awk -v s="$speed" 'BEGIN { exit !(s >= 0.333 && s <= 0.407) }'; then
+	pass "closed loop through CAN only: mean speed over 12-15 s $speed m/s (0.37 within 10 %)"
+else
+	fail "closed loop speed ${speed:-none} m/s, want 0.37 within 10 %"; tail -3 "$W/a.txt"
+fi
+timeouts=$(grep -o '"lockstep_timeouts": [0-9]*' "$W/a/manifest.json" | grep -o '[0-9]*$')
+[ "${timeouts:-1}" = 0 ] && pass "lockstep: no time-outs" || fail "lockstep time-outs: ${timeouts:-?}"
+
+lockstep_run "$W/b" "$ROOT/configs/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 ||
+	fail "lockstep run b"
+if cmp -s "$W/a/state.csv" "$W/b/state.csv" && diff -q <(frames "$W/a") <(frames "$W/b") > /dev/null &&
+   cmp -s "$W/a/applied.csv" "$W/b/applied.csv"; then
+	pass "lockstep twice: identical state.csv ($(md5sum < "$W/a/state.csv" | cut -c1-12)), frames and applied ticks"
+else
+	fail "lockstep runs differ"
+fi
+lockstep_run "$W/c" "$ROOT/configs/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 slow ||
+	fail "lockstep run c (slowed)"
+if cmp -s "$W/a/state.csv" "$W/c/state.csv" && cmp -s "$W/a/applied.csv" "$W/c/applied.csv"; then
+	pass "lockstep with the controller stopped and resumed every 30 ms: identical recording"
+else
+	fail "slowed lockstep run differs"
+fi
+
+# a fish turn from rest: robot D, wheel at 825 deg/s for 15 s, the turn over those 15 s
+lockstep_run "$W/f" "$ROOT/configs/fish.yaml" x "$FCTRL" "$FDBC" "$SCHED/fish_turn.sched" 15 || fail "fish run"
+turn=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i ~ /^heading /) c = i; next }
+	{ h = $c; if (NR > 2) { d = h - p; while (d > 3.14159265) d -= 6.2831853; while (d < -3.14159265) d += 6.2831853; tot += d } p = h }
+	END { printf "%.1f", (tot < 0 ? -tot : tot) * 57.29578 }' "$W/f/state.csv")
+want=$("$HIL" reproduce fish --json --quick 2>/dev/null | tr '{' '\n' | grep '"name": "rest.D.dtheta"' |
+	grep -o '"model": [-0-9.]*' | cut -d' ' -f2)
+if [ -n "$want" ] && awk -v a="$turn" -v b="$want" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 0.05 * b) }'; then
+	pass "fish D turn from rest through CAN: $turn deg, the plant alone gives $want deg"
+else
+	fail "fish D turn through CAN: ${turn:-none} deg, plant alone ${want:-?} deg"
+fi
+
+# realtime: kill the controller, the stale response follows within its window
+"$MCTRL" --iface vcan0 --dbc "$MDBC" --schedule "$SCHED/manta_forward.sched" --mode realtime 2> /dev/null &
+ctrl=$!
+"$HIL" can dump vcan0 --filter 100:7FF --count 1 --timeout 20 > /dev/null &
+ready=$!
+"$HIL" run "$ROOT/configs/manta.yaml" --duration 4 --out "$W/k" > "$W/k.txt" 2>&1 &
+run=$!
+wait $ready     # the controller is driving the motors
+sleep 1
+kill -9 $ctrl
+wait $run
+last=$(awk -F, '$3 == "applied" { t = $2 } END { print t }' "$W/k/applied.csv")
+stale=$(awk -F, -v a="$last" '$3 == "stale" && $4 == "MotorCmd_L1" && $2 > a { print $2; exit }' "$W/k/events.csv")
+if [ -n "$stale" ] && [ $((stale - last)) -le 51 ]; then
+	pass "controller killed: last command at tick $last, stale response at tick $stale (window 50)"
+else
+	fail "kill: last command $last, stale ${stale:-none}"
+fi
+
+echo "closed loop on vcan: $fails failure(s)"
+[ "$fails" = 0 ]
