@@ -11,7 +11,7 @@
 
 static const char run_help[] =
 	"usage: hil run CONFIG [--mode realtime|lockstep|replay] [--duration S]\n"
-	"               [--iface IF] [--out DIR] [--replay DIR] [--progress] [--check]\n"
+	"               [--iface IF] [--variant V] [--out DIR] [--replay DIR] [--progress] [--check]\n"
 	"       hil run --ports PLANT | --params PLANT\n"
 	"\n"
 	"Runs the plant of the robot config CONFIG (e.g. configs/manta.yaml) against\n"
@@ -30,6 +30,7 @@ static const char run_help[] =
 	"options:\n"
 	"  --duration S  simulated seconds (default: the config's)\n"
 	"  --iface IF    CAN interface instead of the config's\n"
+	"  --variant V   the robot of the family instead of the config's (fish: A..D)\n"
 	"  --out DIR     the recording (default out/run): can.log (candump -L),\n"
 	"                applied.csv, state.csv, events.csv, manifest.json\n"
 	"  --progress    a live line on stderr\n"
@@ -140,7 +141,7 @@ static int parse_mode(const char *s, hil_mode *m)
 int cmd_run(int argc, char **argv)
 {
 	hil_run_opts o = {.out_dir = "out/run"};
-	const char *cfg = NULL;
+	const char *cfg = NULL, *variant = NULL;
 	int check = 0;
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -163,6 +164,9 @@ int cmd_run(int argc, char **argv)
 			i++;
 		} else if (!strcmp(a, "--iface") && v) {
 			o.iface = v;
+			i++;
+		} else if (!strcmp(a, "--variant") && v) {
+			variant = v;
 			i++;
 		} else if (!strcmp(a, "--out") && v) {
 			o.out_dir = v;
@@ -196,6 +200,8 @@ int cmd_run(int argc, char **argv)
 			fprintf(stderr, "%s: error: %s\n", d.file, d.msg);
 		return HIL_EXIT_BADINPUT;
 	}
+	if (variant)
+		snprintf(c.variant, sizeof c.variant, "%s", variant);
 	if (check) {
 		print_bindings(&c);
 		hil_config_free(&c);
