@@ -491,6 +491,20 @@ static int schedule(cctx *x)
 	return 0;
 }
 
+static uint64_t file_hash(const char *path)
+{
+	uint64_t h = 0xcbf29ce484222325ULL;
+	FILE *f = fopen(path, "rb");
+	int ch;
+	while (f && (ch = fgetc(f)) != EOF) {
+		h ^= (unsigned char)ch;
+		h *= 0x100000001b3ULL;
+	}
+	if (f)
+		fclose(f);
+	return h;
+}
+
 static void defaults(hil_config *c)
 {
 	memset(c, 0, sizeof *c);
@@ -560,6 +574,7 @@ int hil_config_load(const char *path, hil_config *c, hil_cdiag *d)
 		rc = load_feedback(&x, root);
 	if (!rc)
 		rc = schedule(&x);
+	c->config_hash = file_hash(path);
 out:
 	ytree_free(root);
 	if (rc)

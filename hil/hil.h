@@ -91,6 +91,7 @@ typedef struct hil_tx_msg {
 
 typedef struct hil_config {
 	char path[256];
+	uint64_t config_hash;        /* FNV-1a of the config file, for the manifest */
 	char robot[32], plant[32], variant[8];
 	char dbc_path[512], iface[32];
 	hil_mode mode;
@@ -186,6 +187,7 @@ typedef struct hil_run_opts {
 	int progress;            /* print a live line on stderr (not from the loop thread) */
 	int bus_fd;              /* > 0: a datagram socket carrying CAN frames instead of
 				    the interface (benchmarks on hosts without CAN) */
+	const hil_faults *faults; /* the seams' hooks, or NULL */
 	int quiet;
 } hil_run_opts;
 

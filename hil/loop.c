@@ -174,15 +174,20 @@ static int apply_frame(bridge *b, int64_t tick, const can_msg *f)
 		reject(b, tick, HIL_REJ_WRONG_DLC);
 		return 0;
 	}
-	if (can_msg_decode(r->msg, f, b->vals, b->act) != 0) {
-		reject(b, tick, HIL_REJ_OUT_OF_RANGE);
+	int out_of_range = can_msg_decode(r->msg, f, b->vals, b->act);
+	if (out_of_range < 0) {
+		reject(b, tick, HIL_REJ_WRONG_DLC);
 		return 0;
 	}
 	for (size_t k = 0; k < r->n; k++)
 		if (!isfinite(b->vals[r->b[k].sig])) {
-			reject(b, tick, HIL_REJ_NAN);
+			reject(b, tick, HIL_REJ_NAN); /* NaN or infinite: a float signal gone bad */
 			return 0;
 		}
+	if (out_of_range > 0) {
+		reject(b, tick, HIL_REJ_OUT_OF_RANGE);
+		return 0;
+	}
 	for (size_t k = 0; k < r->n; k++)
 		b->u[r->b[k].port] = b->vals[r->b[k].sig] * r->b[k].scale + r->b[k].offset;
 	rx_track *t = &b->trk[i];
@@ -671,6 +676,8 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 		return rc;
 	}
 	b->ops->inputs0(b->plant, b->u);
+	if (o->faults)
+		b->faults = *o->faults;
 	const char *iface = o->iface ? o->iface : c->iface;
 	if (c->mode != HIL_REPLAY && o->bus_fd > 0) {
 		memset(&b->sock, 0, sizeof b->sock);
@@ -716,11 +723,12 @@ static void write_manifest(bridge *b, const char *dir)
 	if (!f)
 		return;
 	const hil_stats *st = b->st;
-	fprintf(f, "{\n  \"version\": \"%s\",\n  \"config\": \"%s\",\n  \"robot\": \"%s\",\n"
+	fprintf(f, "{\n  \"version\": \"%s\",\n  \"config\": \"%s\",\n  \"config_hash\": \"%016llx\",\n"
+		   "  \"robot\": \"%s\",\n"
 		   "  \"plant\": \"%s\",\n  \"variant\": \"%s\",\n  \"catalog\": \"%s\",\n"
 		   "  \"catalog_hash\": \"%016llx\",\n  \"seed\": %llu,\n  \"mode\": \"%s\",\n"
 		   "  \"rate_hz\": %.17g,\n  \"ticks\": %llu,\n",
-		HIL_VERSION_STR, b->c->path, b->c->robot, b->c->plant, b->c->variant, b->c->dbc_path,
+		HIL_VERSION_STR, b->c->path, (unsigned long long)b->c->config_hash, b->c->robot, b->c->plant, b->c->variant, b->c->dbc_path,
 		(unsigned long long)can_dbc_hash(b->c->dbc), (unsigned long long)b->c->seed,
 		hil_mode_name(b->c->mode), b->c->rate_hz, (unsigned long long)st->ticks);
 	fprintf(f, "  \"params\": {");

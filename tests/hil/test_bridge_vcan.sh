@@ -73,5 +73,23 @@ if cmp -s "$W/run/state.csv" "$W/replay/state.csv"; then
 else
 	fail "replay differs"; cmp "$W/run/state.csv" "$W/replay/state.csv" | head -2
 fi
+# a float command: NaN and infinity rejected as nan, 30 V as out of range, 5 V applied
+"$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
+ready=$!
+"$HIL" run "$ROOT/tests/hil/float.yaml" --duration 1 --out "$W/float" > "$W/float.txt" 2>&1 &
+run_pid=$!
+wait $ready
+cansend vcan0 100#0000C07F00000000          # NaN
+cansend vcan0 100#0000807F01000000          # +infinity
+cansend vcan0 100#0000F04102000000          # 30 V
+cansend vcan0 100#0000A04003000000          # 5 V
+wait $run_pid || fail "float run exited $?"
+if grep -q '"nan": 2,' "$W/float/manifest.json" && grep -q '"out_of_range": 1,' "$W/float/manifest.json" &&
+   grep -q '"rx_applied": 1,' "$W/float/manifest.json"; then
+	pass "float command: NaN and infinity rejected as nan, 30 V as out of range, 5 V applied"
+else
+	fail "float rejects: $(grep -E 'rejects|rx_applied' "$W/float/manifest.json")"
+fi
+
 echo "bridge on vcan: $fails failure(s)"
 [ "$fails" = 0 ]
