@@ -15,17 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int failures;
-
-#define CHECK(cond, ...)                                          \
-	do {                                                      \
-		if (!(cond)) {                                    \
-			failures++;                               \
-			printf("FAIL %s:%d: ", __FILE__, __LINE__); \
-			printf(__VA_ARGS__);                      \
-			printf("\n");                             \
-		}                                                 \
-	} while (0)
+#include "../check.h"
 
 static can_dbc *load(const char *path)
 {
@@ -231,6 +221,5 @@ int main(int argc, char **argv)
 	can_dbc_free(g);
 	for (int i = 2; i < argc; i++)
 		test_identity(argv[i]);
-	printf("%s (%d failures)\n", failures ? "FAILED" : "passed", failures);
-	return failures ? 1 : 0;
+	return check_done("test_codec");
 }

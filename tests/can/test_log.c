@@ -9,17 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 
-static int failures;
-
-#define CHECK(cond, ...)                                          \
-	do {                                                      \
-		if (!(cond)) {                                    \
-			failures++;                               \
-			printf("FAIL %s:%d: ", __FILE__, __LINE__); \
-			printf(__VA_ARGS__);                      \
-			printf("\n");                             \
-		}                                                 \
-	} while (0)
+#include "../check.h"
 
 static int same(const can_msg *a, const can_msg *b)
 {
@@ -98,6 +88,5 @@ int main(void)
 	refused("(1.0) vcan0 123#00 junk", 20, "unexpected text");
 	refused("(1.0) vcan0", 7, "CAN id");
 	refused("(1.0) vcan0 ", 13, "expected a frame");
-	printf("%s (%d failures)\n", failures ? "FAILED" : "passed", failures);
-	return failures ? 1 : 0;
+	return check_done("test_log");
 }

@@ -16,17 +16,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-static int failures;
-
-#define CHECK(cond, ...)                                          \
-	do {                                                      \
-		if (!(cond)) {                                    \
-			failures++;                               \
-			printf("FAIL %s:%d: ", __FILE__, __LINE__); \
-			printf(__VA_ARGS__);                      \
-			printf("\n");                             \
-		}                                                 \
-	} while (0)
+#include "../check.h"
 
 static void fake_sock(can_sock *s, int fd[2], can_tx_policy pol)
 {
@@ -144,6 +134,5 @@ int main(void)
 {
 	test_drop();
 	test_queue();
-	printf("%s (%d failures)\n", failures ? "FAILED" : "passed", failures);
-	return failures ? 1 : 0;
+	return check_done("test_txpolicy");
 }

@@ -7,7 +7,7 @@
  * usage: test_bind MANTA.dbc FISH.dbc
  */
 #include "ctrl.h"
-#include "check.h"
+#include "../check.h"
 
 #include <string.h>
 

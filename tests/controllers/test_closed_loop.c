@@ -9,7 +9,7 @@
  * moves the robot toward the commanded depth.
  */
 #include "ctrl.h"
-#include "check.h"
+#include "../check.h"
 
 #include "manta/manta.h"
 #include "manta/manta_exp.h"

@@ -5,7 +5,7 @@
  * manta law's signs and start-up, the fish's strategies.
  */
 #include "ctrl.h"
-#include "check.h"
+#include "../check.h"
 
 #include <stdint.h>
 #include <string.h>

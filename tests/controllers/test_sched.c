@@ -5,7 +5,7 @@
  * its line and column with a message naming the field.
  */
 #include "ctrl.h"
-#include "check.h"
+#include "../check.h"
 
 #include <string.h>
 

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* check.h - the tiny assertion helpers the controller tests share. */
-#ifndef CTRL_CHECK_H
-#define CTRL_CHECK_H
+/* check.h - the tiny assertion helpers the C tests share. */
+#ifndef HIL_TESTS_CHECK_H
+#define HIL_TESTS_CHECK_H
 
 #include <math.h>
 #include <stdio.h>
