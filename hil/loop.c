@@ -360,7 +360,8 @@ static int commands_in(const bridge *b, int64_t tick)
 		int found = 0;
 		for (size_t k = 0; k < b->n_pend && !found; k++) {
 			const can_msg *f = &b->pend[k];
-			if (f->id != r->msg->id || f->len < r->msg->dlc)
+			if (f->id != r->msg->id || r->msg->ext != !!(f->flags & CAN_MSG_EFF) ||
+			    f->len < r->msg->dlc)
 				continue;
 			uint64_t raw;
 			if (can_sig_get_raw(&r->msg->sigs[r->tick_sig], f->data, f->len, &raw) == 0 &&
