@@ -753,6 +753,23 @@ static void write_manifest(bridge *b, const char *dir)
 	fclose(f);
 }
 
+/* The latency histograms, 1 us buckets, as cyclictest -h writes them. */
+static void write_histograms(const hil_stats *st, const char *dir)
+{
+	char p[600];
+	snprintf(p, sizeof p, "%s/latency.csv", dir);
+	FILE *f = fopen(p, "w");
+	if (!f)
+		return;
+	fprintf(f, "us,wake,compute,response\n");
+	for (int i = 0; i < HIL_LAT_BUCKETS; i++)
+		if (st->wake.b[i] || st->compute.b[i] || st->response.b[i])
+			fprintf(f, "%d,%u,%u,%u\n", i, st->wake.b[i], st->compute.b[i], st->response.b[i]);
+	fprintf(f, "over,%llu,%llu,%llu\n", (unsigned long long)st->wake.over,
+		(unsigned long long)st->compute.over, (unsigned long long)st->response.over);
+	fclose(f);
+}
+
 int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st)
 {
 	static bridge b; /* large: not on the loop's stack */
@@ -785,6 +802,7 @@ int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st)
 	}
 	rec_close(&b.rec);
 	write_manifest(&b, o->out_dir);
+	write_histograms(st, o->out_dir);
 out:
 	if (b.plant)
 		b.ops->destroy(b.plant);

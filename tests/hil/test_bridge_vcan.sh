@@ -73,6 +73,30 @@ if cmp -s "$W/run/state.csv" "$W/replay/state.csv"; then
 else
 	fail "replay differs"; cmp "$W/run/state.csv" "$W/replay/state.csv" | head -2
 fi
+# a frozen alive counter: frames keep coming, but the board behind them is stuck
+awk 'BEGIN { for (k = 0; k < 100; k++)
+	printf "%.3f MotorCmd_L1 L1_VoltageCmd=3 L1_Mode=VOLTAGE L1_Alive=7 L1_Tick=0\n", k * 0.005 }' |
+	"$HIL" dbc encode "$ROOT/configs/manta.dbc" --batch > "$W/frozen.log"
+"$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
+ready=$!
+"$HIL" run "$ROOT/configs/manta.yaml" --duration 1 --out "$W/frozen" > "$W/frozen.txt" 2>&1 &
+run_pid=$!
+wait $ready
+"$HIL" can play vcan0 "$W/frozen.log" --timing
+wait $run_pid || fail "frozen run exited $?"
+first=$(awk -F, '$3 == "applied" { print $2; exit }' "$W/frozen/applied.csv")
+fz=$(awk -F, -v a="$first" '$3 == "stale" && $4 == "MotorCmd_L1" && $2 > a { print $2; exit }' "$W/frozen/events.csv")
+n_app=$(grep -c ',applied$' "$W/frozen/applied.csv")
+# the 6th frame with the same counter (its 5th repeat) makes it stale
+upto=$(awk -F, -v s="${fz:-0}" '$3 == "applied" && $2 <= s { n++ } END { print n + 0 }' "$W/frozen/applied.csv")
+if [ -n "$fz" ] && [ "$upto" -ge 6 ] && [ "$upto" -le 7 ] && [ "$n_app" -ge 90 ]; then
+	pass "alive counter frozen at 7: stale at the ${upto}th frame (tick $fz), while $n_app frames kept coming"
+else
+	fail "frozen alive: first $first, stale ${fz:-none}, applied $n_app"
+fi
+[ -f "$W/frozen/latency.csv" ] && head -1 "$W/frozen/latency.csv" | grep -q '^us,wake,compute,response$' &&
+	pass "latency.csv holds the wake-up, compute and response histograms" || fail "no latency.csv"
+
 # a float command: NaN and infinity rejected as nan, 30 V as out of range, 5 V applied
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!
