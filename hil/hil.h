@@ -177,6 +177,15 @@ typedef struct hil_faults {
 	void (*params)(void *ctx, int64_t tick, void *plant);
 } hil_faults;
 
+/* Where the loop hands its state over without waiting (the DDS publisher's
+ * rings): every call is a copy, made on the loop thread.  NULL members: off. */
+typedef struct hil_sink {
+	void *ctx;
+	void (*state)(void *ctx, int64_t tick, double t_s, const double *y, size_t n);
+	void (*stats)(void *ctx, const hil_stats *st);        /* every 100 ticks */
+	void (*event)(void *ctx, int64_t tick, int kind, const char *what);
+} hil_sink;
+
 typedef struct hil_run_opts {
 	const char *out_dir;     /* recording directory (created) */
 	const char *iface;       /* overrides the config's */
@@ -189,6 +198,7 @@ typedef struct hil_run_opts {
 				    the interface (benchmarks on hosts without CAN) */
 	const hil_faults *faults; /* the seams' hooks, or NULL */
 	int quiet;
+	hil_sink sink;           /* e.g. hil_dds (hil/dds) */
 } hil_run_opts;
 
 /* Run the bridge to the end of the duration.  Returns 0, or <0 with a

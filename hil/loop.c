@@ -136,6 +136,13 @@ static void event(bridge *b, int64_t tick, int code, int arg)
 {
 	rec_item it = {.kind = REC_EVENT, .tick = tick, .code = code, .arg = arg};
 	rec_push(&b->rec, &it);
+	if (b->o->sink.event) {
+		/* kinds: the EV_ codes + 1 (0 is "info") */
+		const char *what = code == EV_REJECT ? hil_reject_name((hil_reject)arg)
+				   : (code == EV_STALE || code == EV_FRESH) ? b->c->rx[arg].msg->name
+				   : code == EV_OVERRUN ? "overrun" : "lockstep timeout";
+		b->o->sink.event(b->o->sink.ctx, tick, code + 1, what);
+	}
 }
 
 /* ------------------------------------------------------------- receive */
@@ -509,6 +516,9 @@ static void publish(bridge *b, int64_t tick)
 			send_sync(b, tick);
 	}
 	record_state(b, tick);
+	if (b->o->sink.state)
+		b->o->sink.state(b->o->sink.ctx, tick, (double)tick * (double)b->period_ns * 1e-9, b->y,
+				 b->ops->n_out);
 }
 
 static double port_or_nan(const bridge *b, int i)
@@ -590,6 +600,8 @@ static void run_loop(bridge *b, atomic_llong *progress)
 		one_tick(b, k);
 		hil_histo_add(&b->st->compute, now_ns(CLOCK_MONOTONIC) - c0);
 		b->st->ticks++;
+		if (b->o->sink.stats && (k + 1) % 100 == 0)
+			b->o->sink.stats(b->o->sink.ctx, b->st);
 		if ((k + 1) % 50 == 0)
 			snap_publish(b, k + 1);
 		atomic_store(progress, k + 1);

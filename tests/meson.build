@@ -22,3 +22,4 @@ if in_sandbox_ok
     workdir: meson.project_source_root(),
     suite: 'vcan', timeout: 300, is_parallel: false)
 endif
+subdir('dds')

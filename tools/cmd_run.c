@@ -2,6 +2,7 @@
 /* cmd_run.c - `hil run CONFIG`: the bridge from the command line. */
 #include "hil.h"
 #include "hil_cmd.h"
+#include "hil_dds.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -12,6 +13,7 @@
 static const char run_help[] =
 	"usage: hil run CONFIG [--mode realtime|lockstep|replay] [--duration S]\n"
 	"               [--iface IF] [--variant V] [--out DIR] [--replay DIR] [--progress] [--check]\n"
+	"               [--dds [--domain N] [--partition P] [--dds-rate HZ]]\n"
 	"       hil run --ports PLANT | --params PLANT\n"
 	"\n"
 	"Runs the plant of the robot config CONFIG (e.g. configs/manta.yaml) against\n"
@@ -35,6 +37,11 @@ static const char run_help[] =
 	"                applied.csv, state.csv, events.csv, manifest.json\n"
 	"  --progress    a live line on stderr\n"
 	"  --check       load and check the config, print its bindings, and stop\n"
+	"  --dds         publish the state over DDS: rt/ROBOT/{imu,pose,twist,\n"
+	"                joint_states,state,loop_stats,can_stats,events,manifest}\n"
+	"                (see hil/dds/README.md; watch with `hil monitor`)\n"
+	"  --domain N    DDS domain id (default 0); --partition P  a DDS partition\n"
+	"  --dds-rate HZ state, pose and twist rate (default 100; imu 200, stats 10)\n"
 	"  --ports PLANT list a plant's input and output ports with units\n"
 	"  --params PLANT list a plant's extension terms and their parameters\n"
 	"\n"
@@ -42,6 +49,57 @@ static const char run_help[] =
 	"range, NaN, not a command, error frame); a command frame missing past its\n"
 	"window or with a frozen alive counter is stale and meets the configured\n"
 	"response (hold, zero, coast), with an event in events.csv.\n";
+
+/* The loop's sink, onto the DDS publisher's rings. */
+static void dds_state(void *ctx, int64_t tick, double t_s, const double *y, size_t n)
+{
+	hil_dds_push_state(ctx, tick, t_s, y, n);
+}
+
+static void dds_stats(void *ctx, const hil_stats *st)
+{
+	hil_dds_push_stats(ctx, st);
+}
+
+static void dds_event(void *ctx, int64_t tick, int kind, const char *what)
+{
+	hil_dds_push_event(ctx, tick, kind, what);
+}
+
+typedef struct dds_args {
+	int on, domain;
+	const char *partition;
+	double rate_hz;
+} dds_args;
+
+static int dds_open(const dds_args *a, const hil_config *c, hil_run_opts *o, hil_dds **d)
+{
+	char man[1024];
+	hil_dds_opts dopt = {.robot = c->robot, .domain = a->domain, .partition = a->partition,
+			     .out = c->ops->out, .n_out = c->ops->n_out, .state_hz = a->rate_hz};
+	if (hil_dds_start(d, &dopt) < 0)
+		return -1;
+	snprintf(man, sizeof man,
+		 "{\"robot\":\"%s\",\"plant\":\"%s\",\"variant\":\"%s\",\"config\":\"%s\",\"mode\":\"%s\","
+		 "\"rate_hz\":%g,\"seed\":%llu}",
+		 c->robot, c->plant, c->variant, c->path, hil_mode_name(o->mode_set ? o->mode : c->mode), c->rate_hz,
+		 (unsigned long long)c->seed);
+	hil_dds_publish_manifest(*d, man);
+	o->sink = (hil_sink){.ctx = *d, .state = dds_state, .stats = dds_stats, .event = dds_event};
+	return 0;
+}
+
+static void dds_close(hil_dds *d, int quiet)
+{
+	hil_dds_report r;
+	if (!d)
+		return;
+	hil_dds_stop(d, &r);
+	if (!quiet)
+		fprintf(stderr, "dds: %llu snapshots, %llu dropped in the ring, %llu state samples written, "
+			"%llu write errors\n", (unsigned long long)r.pushed, (unsigned long long)r.dropped,
+			(unsigned long long)r.published[HIL_DDS_STATE], (unsigned long long)r.write_errors);
+}
 
 static int list_ports(const char *name)
 {
@@ -143,6 +201,7 @@ int cmd_run(int argc, char **argv)
 	hil_run_opts o = {.out_dir = "out/run"};
 	const char *cfg = NULL, *variant = NULL;
 	int check = 0;
+	dds_args dds = {.domain = -1};
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 		if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -180,6 +239,17 @@ int cmd_run(int argc, char **argv)
 			o.progress = 1;
 		} else if (!strcmp(a, "--check")) {
 			check = 1;
+		} else if (!strcmp(a, "--dds")) {
+			dds.on = 1;
+		} else if (!strcmp(a, "--domain") && v) {
+			dds.domain = atoi(v);
+			i++;
+		} else if (!strcmp(a, "--partition") && v) {
+			dds.partition = v;
+			i++;
+		} else if (!strcmp(a, "--dds-rate") && v) {
+			dds.rate_hz = strtod(v, NULL);
+			i++;
 		} else if (a[0] != '-' && !cfg) {
 			cfg = a;
 		} else {
@@ -216,7 +286,13 @@ int cmd_run(int argc, char **argv)
 			*p = '/';
 		}
 	static hil_stats st;
+	hil_dds *dd = NULL;
+	if (dds.on && dds_open(&dds, &c, &o, &dd) < 0) {
+		hil_config_free(&c);
+		return HIL_EXIT_RUNTIME;
+	}
 	int rc = hil_run(&c, &o, &st);
+	dds_close(dd, o.quiet);
 	if (!rc)
 		summary(&c, &st, o.out_dir);
 	hil_config_free(&c);

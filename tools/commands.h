@@ -17,3 +17,4 @@ HIL_CMD("bench codec", cmd_bench_codec, "measure DBC encode+decode rate on a cat
 HIL_CMD("bench vcan", cmd_bench_vcan, "measure sustained loss-free send/receive on a CAN interface")
 #include "manta/commands.h"
 #include "fish/commands.h"
+HIL_CMD("monitor", cmd_monitor, "subscribe to a bridge's DDS topics: live view, CSV or JSON lines")

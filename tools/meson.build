@@ -2,6 +2,8 @@
 # tools/: the command-line faces.  `hil` is the one executable users meet.
 hil_cmd_src = files('hil.c', 'cmd_dbc.c', 'cmd_can.c', 'cmd_bench_can.c', 'cmd_run.c', 'svg.c', 'cmd_plot.c', 'cmd_bench_loop.c')
 hil_cmd_deps = [can_dep, thread_dep, hil_dep]
+hil_cmd_src += files('cmd_monitor.c')
+hil_cmd_deps += [hil_dds_dep]
 subdir('manta')
 subdir('fish')
 hil_exe = executable('hil', hil_cmd_src,
