@@ -3,6 +3,7 @@
 #include "manta/manta_exp.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #define TWO_PI 6.283185307179586
@@ -78,9 +79,10 @@ static void meter_sample(meter *m, const manta_outputs *y, double dt, manta_exp_
 	res->u_max_mps = fmax(res->u_max_mps, u);
 	double q = y->w_b_radps[1];
 	res->pitch_turn_rad += q * dt;
-	double qa = fabs(q);
-	if (y->t_s >= m->t0 && qa > res->pitch_rate_max_radps)
-		res->pitch_rate_max_radps = qa;
+	if (y->t_s >= m->t0) {
+		res->pitch_rate_max_radps = fmax(res->pitch_rate_max_radps, fabs(q));
+		res->pitch_rate_down_max_radps = fmax(res->pitch_rate_down_max_radps, -q);
+	}
 	if (y->t_s > m->t_end - m->win_s - 1e-9) {
 		if (!m->win_started) {
 			m->win_started = 1;
@@ -92,16 +94,69 @@ static void meter_sample(meter *m, const manta_outputs *y, double dt, manta_exp_
 	}
 }
 
-/* Pitch radius over the run, from a second pass over the recorded maximum. */
-static void radius_sample(const manta_outputs *y, double qthr, manta_exp_result *res)
+/*
+ * Pitch radius: the radius of the path of the body, as the paper reads it off
+ * the roll of Fig. 16.  The centre of mass heaves and surges at the flapping
+ * frequency, so the path is first averaged over one flapping period T: with
+ * p_bar(t) the mean position over [t - T, t], its velocity is
+ * (p(t) - p(t - T)) / T.  The radius is that of the averaged path in the
+ * vertical plane of the heading, R = |v_bar| / |d chi_bar / dt| (chi_bar its
+ * flight-path angle, differenced over 0.1 s), and the reported minimum is
+ * taken while the period-mean nose-down pitch rate is at least half its
+ * maximum (the roll itself, not the slow ends of a transition).
+ */
+#define RAD_RING 1024   /* samples per period, at 100 Hz: f >= 0.1 Hz */
+#define RAD_KEEP 4096   /* samples after metric_t0 kept for the second pass */
+#define RAD_EVERY_S 0.01
+typedef struct radius_meter {
+	int period, n, lag, kept;
+	double ts;                             /* sample spacing [s] */
+	double h0[2];                          /* heading at metric_t0 (horizontal unit) */
+	double h[RAD_RING], z[RAD_RING], th[RAD_RING];
+	double chi_prev[16];
+	double r[RAD_KEEP], qbar[RAD_KEEP];
+} radius_meter;
+
+static void radius_sample(radius_meter *rm, const manta_outputs *y, double theta)
 {
-	double q = fabs(y->w_b_radps[1]);
-	if (q < qthr || q <= 0)
+	int k = rm->n % RAD_RING, k0 = (rm->n - rm->period + RAD_RING) % RAD_RING;
+	if (rm->n == 0) {
+		const double *q = y->q_wb;
+		double r11 = 1 - 2 * (q[2] * q[2] + q[3] * q[3]), r21 = 2 * (q[1] * q[2] + q[0] * q[3]);
+		double n = hypot(r11, r21);
+		rm->h0[0] = n > 0 ? r11 / n : 1, rm->h0[1] = n > 0 ? r21 / n : 0;
+	}
+	rm->h[k] = rm->h0[0] * y->p_w_m[0] + rm->h0[1] * y->p_w_m[1];
+	rm->z[k] = y->p_w_m[2];
+	rm->th[k] = theta;
+	if (rm->n++ < rm->period)
 		return;
-	const double *v = y->v_b_mps;
-	double r = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) / q;
-	if (res->pitch_radius_min_m == 0 || r < res->pitch_radius_min_m)
-		res->pitch_radius_min_m = r;
+	double tp = rm->period * rm->ts;
+	double vh = (rm->h[k] - rm->h[k0]) / tp, vz = (rm->z[k] - rm->z[k0]) / tp;
+	double qbar = (rm->th[k] - rm->th[k0]) / tp;
+	double chi = atan2(-vz, vh);
+	int j = rm->n % rm->lag;
+	double chi_old = rm->chi_prev[j];
+	rm->chi_prev[j] = chi;
+	if (rm->n < rm->period + rm->lag + 1 || rm->kept >= RAD_KEEP)
+		return;
+	double dchi = fabs(remainder(chi - chi_old, TWO_PI)) / (rm->lag * rm->ts);
+	rm->r[rm->kept] = dchi > 0 ? hypot(vh, vz) / dchi : INFINITY;
+	rm->qbar[rm->kept] = -qbar;   /* nose-down positive: the forward roll */
+	rm->kept++;
+}
+
+static double radius_min(const radius_meter *rm)
+{
+	double qmax = 0, rmin = NAN;
+	for (int k = 0; k < rm->kept; k++)
+		qmax = fmax(qmax, rm->qbar[k]);
+	if (qmax <= 0)
+		return NAN;
+	for (int k = 0; k < rm->kept; k++)
+		if (rm->qbar[k] >= 0.5 * qmax && !(rm->r[k] >= rmin))
+			rmin = rm->r[k];
+	return rmin;
 }
 
 static double psi_bias(const manta_exp_cfg *c, double t)
@@ -152,6 +207,13 @@ int manta_exp_run(const manta_params *p, const manta_exp_cfg *cfg, manta_exp_res
 	s.t_s = 0;
 	double fmin_hz = fmin(cfg->f_hz[0], cfg->f_hz[1]);
 	meter m = {.win_s = 3.0 / fmax(fmin_hz, 0.1), .t_end = cfg->t_end_s, .t0 = cfg->metric_t0_s};
+	static _Thread_local radius_meter rm;
+	int every = (int)fmax(1.0, round(RAD_EVERY_S / cfg->dt_s));
+	double fmean = 0.5 * (cfg->f_hz[0] + cfg->f_hz[1]);
+	memset(&rm, 0, offsetof(radius_meter, h));
+	rm.ts = every * cfg->dt_s;
+	rm.period = (int)fmin(RAD_RING - 1, fmax(2.0, round(1.0 / (fmax(fmean, 0.1) * rm.ts))));
+	rm.lag = 10;
 	long n = lround(cfg->t_end_s / cfg->dt_s);
 	for (long k = 0; k < n; k++) {
 		double t = k * cfg->dt_s;
@@ -165,14 +227,15 @@ int manta_exp_run(const manta_params *p, const manta_exp_cfg *cfg, manta_exp_res
 			m.e2 += e * e, m.n_e += 1;
 			res->i_peak_a = fmax(res->i_peak_a, fabs(s.y.motor_i_a[j]));
 		}
-		if (s.y.t_s > fmax(1.0, cfg->metric_t0_s))
-			radius_sample(&s.y, 0.7 * res->pitch_rate_max_radps, res);
+		if (s.y.t_s >= cfg->metric_t0_s && k % every == 0)
+			radius_sample(&rm, &s.y, res->pitch_turn_rad);
 		if (cfg->rec && cfg->rec_every > 0 && k % cfg->rec_every == 0)
 			cfg->rec(cfg->rec_ctx, &s.y, &u);
 	}
 	res->u_mean_mps = m.u_sum / fmax(m.n_win, 1);
 	res->pitch_mean_rad = m.pitch_sum / fmax(m.n_win, 1);
 	res->yaw_rate_radps = (m.yaw_unwrap - m.yaw_at_win) / m.win_s;
+	res->pitch_radius_min_m = radius_min(&rm);
 	res->rolled = fabs(res->pitch_turn_rad) > 1.5 * 3.141592653589793;
 	res->crank_err_rms_rad = sqrt(m.e2 / fmax(m.n_e, 1));
 	return 0;

@@ -36,8 +36,10 @@ typedef struct manta_exp_result {
 	double u_max_mps;         /* maximum instantaneous horizontal speed */
 	double yaw_rate_radps;    /* mean yaw rate over the last three cycles */
 	double pitch_mean_rad;    /* mean pitch over the last three cycles, full circle */
-	double pitch_rate_max_radps;
-	double pitch_radius_min_m;/* min |v| / |q| while |q| > 0.7 max |q| */
+	double pitch_rate_max_radps;      /* max |q| from metric_t0 */
+	double pitch_rate_down_max_radps; /* max nose-down rate -q from metric_t0 (forward roll) */
+	double pitch_radius_min_m;/* min radius of the period-averaged path from metric_t0, while
+				     the period-mean nose-down rate >= half its maximum (NaN: none) */
 	double pitch_turn_rad;    /* integral of the body pitch rate */
 	int rolled;               /* pitched through 270 deg: a roll over the top */
 	double crank_err_rms_rad; /* phase tracking of the controller */

@@ -13,13 +13,13 @@ static void body_default(manta_body_params *b)
 {
 	*b = (manta_body_params){
 		.mass_kg = 2.2,
-		.j_kgm2 = {0.018, 0.028, 0.044},
+		.j_kgm2 = {0.018, 0.070, 0.044},   /* J_y with the entrained water, MODEL.md */
 		.rho_kgpm3 = 1000.0,
 		.g_mps2 = 9.81,
 		.area_m2 = {0.021, 0.027, 0.090},
-		.cb = 0.1783,
-		.cm_nms = {0.05, 0.12, 0.04449},
-		.rb_up_m = 0.0024,
+		.cb = 0.1778,
+		.cm_nms = {0.05, 0.025, 0.04495},   /* C_M,y: the body alone, MODEL.md */
+		.rb_up_m = 0.0030,
 		.res_vmax_m3 = 50e-6,
 		.res_fill0 = 0.5,
 		.res_b_m = {{0.12, -0.04, 0.0}, {0.12, 0.04, 0.0}},
@@ -38,7 +38,7 @@ static void fin_default(manta_fin_params *f)
 		.k_per_m = 4.1667,   /* l2(W) = 0.08 m */
 		.pivot_b_m = {0.0, 0.08, -0.04},  /* hinge plane 40 mm above the CM */
 		.n_strips = 4,       /* convergence study, MODEL.md */
-		.cn = {0.8686, 5.2728},  /* fitted: Cn,i Cp,i^2 with Cp,i = 1 (MODEL.md) */
+		.cn = {0.8697, 5.279},  /* fitted: Cn,i Cp,i^2 with Cp,i = 1 (MODEL.md) */
 		.cp = {1.0, 1.0},
 		.ce = {0.594, 0.695},  /* fitted, with CR,i = 1 - CE,i */
 		.cr = {0.406, 0.305},

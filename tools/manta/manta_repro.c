@@ -216,7 +216,12 @@ static void exp_fig12(repro *r)
 	figure(r, "fig12.svg", &pl, &s, 1);
 }
 
-/* Fig. 15: stable pitch against psi_b at 0.6, 0.8, 1.0 Hz. */
+/* Fig. 15: stable pitch against psi_b at 0.6, 0.8, 1.0 Hz.  Each case runs
+ * 30 s: next to the roll threshold the pitch passes the vertical slowly (the
+ * bottleneck of a roll whose fin moment barely exceeds the buoyancy moment
+ * takes 15-25 s), so a shorter run reads a roll in progress as a "stable"
+ * pitch beyond the vertical, which has no equilibrium there (MODEL.md). */
+#define FIG15_T_END_S 30.0
 static void exp_fig15(repro *r)
 {
 	static const double fs[] = {0.6, 0.8, 1.0};
@@ -229,7 +234,7 @@ static void exp_fig15(repro *r)
 		for (int j = 0; j < nb; j++) {
 			manta_exp_cfg c;
 			manta_exp_result res;
-			pitch_cfg(&c, fs[i], psib[j], 13.0);
+			pitch_cfg(&c, fs[i], psib[j], FIG15_T_END_S);
 			run(r, &c, &res, NULL);
 			pitch[i][j] = res.pitch_mean_rad / D2R;
 			/* over the top (-1 forward, +1 backward): the mean pitch means nothing */
@@ -279,7 +284,7 @@ static void exp_fig16(repro *r)
 	c.switch_t_s[1] = 12.0, c.switch_psi_b_rad[1] = 260 * D2R;
 	c.metric_t0_s = 12.0;
 	run(r, &c, &res, &tr);
-	check(r, "fig16_pitch_rate_max_phase3", 72.3, res.pitch_rate_max_radps / D2R, "deg/s", 72.3 * 0.2);
+	check(r, "fig16_pitch_rate_max_phase3", 72.3, res.pitch_rate_down_max_radps / D2R, "deg/s", 72.3 * 0.2);
 	check(r, "fig16_pitch_radius_min_phase3", 0.205, res.pitch_radius_min_m, "m", 0.205 * 0.2);
 	svg_series s = {"model", tr.t, tr.y, tr.n, 0, 0};
 	svg_plot pl = {"Fig. 16: pitch, psi_b 260 / 80 / 260 deg (1.0 Hz)", "t [s]", "pitch [deg]", 0, 0};
