@@ -157,6 +157,15 @@ typedef struct hil_histo {
 void hil_histo_add(hil_histo *h, int64_t ns);
 int64_t hil_histo_pct(const hil_histo *h, double p); /* [ns], p in [0, 1] */
 
+#define HIL_MAX_IDS 64
+
+/* Frames counted per CAN id and direction (rates per id for monitoring). */
+typedef struct hil_id_count {
+	uint32_t id;
+	uint8_t ext, tx;     /* 29-bit id; 1: sent by the bridge, 0: received */
+	uint64_t frames;
+} hil_id_count;
+
 typedef struct hil_stats {
 	uint64_t ticks, overruns, skipped_ticks;
 	uint64_t rx_frames, rx_applied, tx_frames;
@@ -165,6 +174,9 @@ typedef struct hil_stats {
 	hil_histo wake;              /* wake-up latency */
 	hil_histo compute;           /* compute time per tick */
 	hil_histo response;          /* controller RX->TX: our sync sent -> its command in */
+	uint32_t n_ids;              /* per_id[0..n_ids) in use; ids past HIL_MAX_IDS in ids_over */
+	uint64_t ids_over;
+	hil_id_count per_id[HIL_MAX_IDS];
 } hil_stats;
 
 /* Seams where faults bite (the fault-injection capability fills them). */

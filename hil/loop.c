@@ -145,6 +145,24 @@ static void event(bridge *b, int64_t tick, int code, int arg)
 	}
 }
 
+/* Count a frame under its id and direction (a bounded linear search). */
+static void count_id(hil_stats *st, const can_msg *f, int tx)
+{
+	uint8_t ext = (f->flags & CAN_MSG_EFF) != 0;
+	for (uint32_t i = 0; i < st->n_ids; i++) {
+		hil_id_count *c = &st->per_id[i];
+		if (c->id == f->id && c->ext == ext && c->tx == tx) {
+			c->frames++;
+			return;
+		}
+	}
+	if (st->n_ids == HIL_MAX_IDS) {
+		st->ids_over++;
+		return;
+	}
+	st->per_id[st->n_ids++] = (hil_id_count){.id = f->id, .ext = ext, .tx = (uint8_t)tx, .frames = 1};
+}
+
 /* ------------------------------------------------------------- receive */
 
 static void reject(bridge *b, int64_t tick, hil_reject why)
@@ -249,6 +267,7 @@ static void receive(bridge *b)
 	int rc;
 	while ((rc = can_sock_recv(&b->sock, &f)) == 1) {
 		b->st->rx_frames++;
+		count_id(b->st, &f, 0);
 		if (b->n_pend == PEND_MAX) {
 			b->pend_overflow++;
 			continue;
@@ -315,6 +334,7 @@ static void send_frame(bridge *b, int64_t tick, can_msg *f)
 	f->t_ns = now_ns(CLOCK_REALTIME);
 	can_sock_send(&b->sock, f);
 	b->st->tx_frames++;
+	count_id(b->st, f, 1);
 	rec_item it = {.kind = REC_TX, .tick = tick, .f = *f};
 	rec_push(&b->rec, &it);
 }

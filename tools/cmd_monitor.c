@@ -371,7 +371,14 @@ static void print_sample(mon *m, hil_dds_topic t, const void *s, double recv_s)
 			for (uint32_t i = 0; i < x->rejects._length; i++)
 				printf("%s\"%s\":%llu", i ? "," : "", x->rejects._buffer[i].reason,
 				       (unsigned long long)x->rejects._buffer[i].count);
-			printf("}}\n");
+			printf("},\"per_id\":[");
+			for (uint32_t i = 0; i < x->per_id._length; i++) {
+				const hil_msg_dds__IdCount_ *c = &x->per_id._buffer[i];
+				printf("%s{\"id\":%u,\"extended\":%s,\"dir\":\"%s\",\"frames\":%llu,\"hz\":%.1f}",
+				       i ? "," : "", c->id, c->extended ? "true" : "false", c->tx ? "tx" : "rx",
+				       (unsigned long long)c->frames, c->rate_hz);
+			}
+			printf("]}\n");
 		} else {
 			csv_head(m, t, "seq,rx,applied,tx,rx_hz,tx_hz,rejects_total");
 			printf("can_stats,%.6f,%.6f,%llu,%llu,%llu,%llu,%.1f,%.1f,%llu\n", recv_s, time_s(x->stamp),
@@ -462,6 +469,8 @@ static void keep_latest(mon *m, hil_dds_topic t, const void *s)
 		size_t w = 0;
 		m->can = *x;
 		m->can.rejects._buffer = NULL;
+		m->can.per_id._buffer = NULL;
+		m->can.per_id._length = 0;
 		m->can_rejects[0] = '\0';
 		for (uint32_t i = 0; i < x->rejects._length && w < sizeof m->can_rejects; i++) {
 			int k = snprintf(m->can_rejects + w, sizeof m->can_rejects - w, " %s=%llu",

@@ -508,6 +508,22 @@ static void write_can_stats(hil_dds *d, const stats_slot *s)
 	}
 	m.rejects._length = m.rejects._maximum = HIL_REJ_N;
 	m.rejects._buffer = rej;
+	hil_msg_dds__IdCount_ ids[HIL_MAX_IDS];
+	double dt = d->have_last_stats ? (double)(s->stamp_ns - d->last_stats.stamp_ns) * 1e-9 : 0;
+	for (uint32_t i = 0; i < st->n_ids && i < HIL_MAX_IDS; i++) {
+		const hil_id_count *c = &st->per_id[i];
+		uint64_t before = 0;
+		for (uint32_t k = 0; d->have_last_stats && k < d->last_stats.st.n_ids; k++) {
+			const hil_id_count *o = &d->last_stats.st.per_id[k];
+			if (o->id == c->id && o->ext == c->ext && o->tx == c->tx)
+				before = o->frames;
+		}
+		ids[i] = (hil_msg_dds__IdCount_){.id = c->id, .extended = c->ext, .tx = c->tx,
+						 .frames = c->frames,
+						 .rate_hz = dt > 0 ? (double)(c->frames - before) / dt : 0};
+	}
+	m.per_id._length = m.per_id._maximum = st->n_ids < HIL_MAX_IDS ? st->n_ids : HIL_MAX_IDS;
+	m.per_id._buffer = ids;
 	write_one(d, HIL_DDS_CAN_STATS, &m);
 }
 

@@ -65,6 +65,11 @@ static void *producer_main(void *arg)
 				st.tx_frames = (uint64_t)k * 3;
 				st.rx_frames = (uint64_t)k * 2;
 				st.rejects[HIL_REJ_WRONG_DLC] = (uint64_t)k / 1000;
+				/* two ids, as the loop counts them: a feedback frame at 200 Hz out,
+				 * a command at 100 Hz in */
+				st.n_ids = 2;
+				st.per_id[0] = (hil_id_count){.id = 0x110, .tx = 1, .frames = (uint64_t)k / 5};
+				st.per_id[1] = (hil_id_count){.id = 0x100, .tx = 0, .frames = (uint64_t)k / 10};
 				hil_dds_push_stats(p->d, &st);
 			}
 			if (p->events_every && k % p->events_every == p->events_every / 2) {

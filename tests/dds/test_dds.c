@@ -156,6 +156,9 @@ static int t_roundtrip(run *r)
 	CHECK(count_lines(r->out, "\"frame\":\"world_ned\"") > 0, "pose frame");
 	CHECK(count_lines(r->out, "\"what\":\"test event 0\"") == 1, "event text");
 	CHECK(count_lines(r->out, "\"rejects\":{\"") > 0, "CAN rejects by reason");
+	CHECK(count_lines(r->out, "{\"id\":272,\"extended\":false,\"dir\":\"tx\"") > 0 &&
+		      count_lines(r->out, "{\"id\":256,\"extended\":false,\"dir\":\"rx\"") > 0,
+	      "CAN frames per id and direction");
 	CHECK(summary_field(r->out, "state", "missing") == 0, "state gaps");
 	check_names(r);
 	return 0;
