@@ -8,3 +8,4 @@ hil_lib = static_library('hil',
 hil_dep = declare_dependency(link_with: hil_lib, include_directories: include_directories('.'),
   dependencies: [can_dep, plant_dep, yaml_dep, thread_dep])
 subdir('dds')
+subdir('data')

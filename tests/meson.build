@@ -14,6 +14,7 @@ subdir('plant_manta')
 subdir('plant_fish')
 subdir('controllers')
 subdir('hil')
+subdir('data')
 if in_sandbox_ok
   subdir('sandbox')
   test('vcan_interop', vcan_sandbox,

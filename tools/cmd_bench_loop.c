@@ -11,6 +11,7 @@
  */
 #include "hil.h"
 #include "hil_cmd.h"
+#include "hil_dds.h"
 
 #include <errno.h>
 #include <math.h>
@@ -24,7 +25,7 @@
 #include <unistd.h>
 
 static const char help[] =
-	"usage: hil bench loop [--seconds S] [--configs A.yaml,B.yaml] [--no-cyclictest] [--json]\n"
+	"usage: hil bench loop [--seconds S] [--configs A.yaml,B.yaml] [--no-cyclictest] [--dds] [--json]\n"
 	"\n"
 	"Runs the bridge in realtime mode at its configured rate (1 kHz) for S\n"
 	"seconds (default 30) on the first config (default configs/manta.yaml),\n"
@@ -33,7 +34,11 @@ static const char help[] =
 	"over the same period.  Prints wake-up latency p50, p99 and max of both,\n"
 	"compute time per tick, and for each config (default manta and fish) the\n"
 	"lockstep real-time factor: simulated over wall time, as fast as the\n"
-	"responder allows.  Run as root for SCHED_FIFO and mlockall.\n";
+	"responder allows.  Run as root for SCHED_FIFO and mlockall.\n"
+	"\n"
+	"  --dds   then run the realtime case again, publishing over DDS (the\n"
+	"          configuration in CYCLONEDDS_URI) with `hil monitor` subscribed,\n"
+	"          and print both wake-up p99s and their ratio\n";
 
 typedef struct responder {
 	int fd;
@@ -97,6 +102,8 @@ typedef struct bench_run {
 	hil_stats st;
 	double wall_s;
 	uint64_t answered;
+	uint64_t dds_published, dds_dropped;
+	long long dds_received;
 	int rc;
 } bench_run;
 
@@ -107,7 +114,7 @@ static int64_t mono(void)
 	return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
 }
 
-static int run_once(const char *cfg, hil_mode mode, double seconds, bench_run *out)
+static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, bench_run *out)
 {
 	static hil_config c;
 	hil_cdiag d;
@@ -136,9 +143,41 @@ static int run_once(const char *cfg, hil_mode mode, double seconds, bench_run *o
 	}
 	hil_run_opts o = {.out_dir = dir, .duration_s = seconds, .mode_set = 1, .mode = mode,
 			  .bus_fd = sv[0], .quiet = 1};
+	hil_dds *pub = NULL;
+	FILE *mon = NULL;
+	if (dds) {
+		hil_dds_opts dopt = {.robot = c.robot, .domain = -1, .out = c.ops->out, .n_out = c.ops->n_out};
+		if (hil_dds_start(&pub, &dopt) == 0) {
+			o.sink = hil_dds_sink(pub);
+			char self[400] = "", cmd[600];
+			ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
+			self[n > 0 ? n : 0] = 0;
+			snprintf(cmd, sizeof cmd, "'%s' monitor --robot %s --json --quiet --duration %d", self,
+				 c.robot, (int)seconds + 4);
+			mon = popen(cmd, "r");
+			sleep(2); /* discovery */
+		}
+	}
 	int64_t t0 = mono();
 	out->rc = hil_run(&c, &o, &out->st);
 	out->wall_s = (double)(mono() - t0) * 1e-9;
+	if (pub) {
+		hil_dds_report rep;
+		hil_dds_stop(pub, &rep);
+		out->dds_published = rep.published[HIL_DDS_STATE];
+		out->dds_dropped = rep.dropped;
+	}
+	out->dds_received = -1;
+	if (mon) {
+		char line[1024];
+		while (fgets(line, sizeof line, mon)) {
+			const char *sm = strstr(line, "\"summary\":\"state\"");
+			const char *n = sm ? strstr(line, "\"received\":") : NULL;
+			if (n)
+				out->dds_received = strtoll(n + 11, NULL, 10);
+		}
+		pclose(mon);
+	}
 	atomic_store(&r.stop, 1);
 	pthread_join(th, NULL);
 	out->answered = r.answered;
@@ -200,7 +239,7 @@ int cmd_bench_loop(int argc, char **argv)
 {
 	double seconds = 30;
 	const char *configs = "configs/manta.yaml,configs/fish.yaml";
-	int use_cyc = 1, json = 0;
+	int use_cyc = 1, json = 0, dds = 0;
 	for (int i = 1; i < argc; i++) {
 		if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
 			fputs(help, stdout);
@@ -213,6 +252,8 @@ int cmd_bench_loop(int argc, char **argv)
 			use_cyc = 0;
 		} else if (!strcmp(argv[i], "--json")) {
 			json = 1;
+		} else if (!strcmp(argv[i], "--dds")) {
+			dds = 1;
 		} else {
 			fprintf(stderr, "%s: unexpected argument '%s'\n\n%s", argv[0], argv[i], help);
 			return HIL_EXIT_BADINPUT;
@@ -225,7 +266,7 @@ int cmd_bench_loop(int argc, char **argv)
 	cyc cy;
 	if (use_cyc)
 		cyc_start(&cy, seconds);
-	if (run_once(first, HIL_REALTIME, seconds, &rt))
+	if (run_once(first, HIL_REALTIME, seconds, 0, &rt))
 		return HIL_EXIT_RUNTIME;
 	double cp50 = NAN, cp99 = NAN;
 	if (use_cyc)
@@ -245,10 +286,26 @@ int cmd_bench_loop(int argc, char **argv)
 		       "cyclictest -m -p80 -i1000, same period: p50 %.0f us, p99 %.0f us, max %.0f us\n",
 		       first, seconds, w50, w99, wmax, c99, (unsigned long long)s->overruns,
 		       (unsigned long long)rt.answered, cp50, cp99, use_cyc && cy.ok ? cy.max_us : NAN);
+	if (dds) {
+		static bench_run rd;
+		if (run_once(first, HIL_REALTIME, seconds, 1, &rd))
+			return HIL_EXIT_RUNTIME;
+		double d99 = hil_histo_pct(&rd.st.wake, 0.99) / 1e3;
+		if (json)
+			printf(",\"dds\":{\"wake_p99_us\":%.1f,\"ratio\":%.3f,\"published\":%llu,"
+			       "\"received\":%lld,\"dropped\":%llu}", d99, d99 / w99,
+			       (unsigned long long)rd.dds_published, rd.dds_received,
+			       (unsigned long long)rd.dds_dropped);
+		else
+			printf("realtime with DDS and hil monitor subscribed: wake-up p99 %.1f us against %.1f us "
+			       "without (ratio %.2f); state samples published %llu, received %lld, ring drops %llu\n",
+			       d99, w99, d99 / w99, (unsigned long long)rd.dds_published, rd.dds_received,
+			       (unsigned long long)rd.dds_dropped);
+	}
 	int n = 0;
 	for (char *cfg = first; cfg; cfg = strtok_r(NULL, ",", &save), n++) {
 		static bench_run ls;
-		if (run_once(cfg, HIL_LOCKSTEP, 10, &ls))
+		if (run_once(cfg, HIL_LOCKSTEP, 10, 0, &ls))
 			return HIL_EXIT_RUNTIME;
 		double rtf = (double)ls.st.ticks / 1000.0 / ls.wall_s;
 		if (json)

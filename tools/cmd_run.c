@@ -50,22 +50,6 @@ static const char run_help[] =
 	"window or with a frozen alive counter is stale and meets the configured\n"
 	"response (hold, zero, coast), with an event in events.csv.\n";
 
-/* The loop's sink, onto the DDS publisher's rings. */
-static void dds_state(void *ctx, int64_t tick, double t_s, const double *y, size_t n)
-{
-	hil_dds_push_state(ctx, tick, t_s, y, n);
-}
-
-static void dds_stats(void *ctx, const hil_stats *st)
-{
-	hil_dds_push_stats(ctx, st);
-}
-
-static void dds_event(void *ctx, int64_t tick, int kind, const char *what)
-{
-	hil_dds_push_event(ctx, tick, kind, what);
-}
-
 typedef struct dds_args {
 	int on, domain;
 	const char *partition;
@@ -85,7 +69,7 @@ static int dds_open(const dds_args *a, const hil_config *c, hil_run_opts *o, hil
 		 c->robot, c->plant, c->variant, c->path, hil_mode_name(o->mode_set ? o->mode : c->mode), c->rate_hz,
 		 (unsigned long long)c->seed);
 	hil_dds_publish_manifest(*d, man);
-	o->sink = (hil_sink){.ctx = *d, .state = dds_state, .stats = dds_stats, .event = dds_event};
+	o->sink = hil_dds_sink(*d);
 	return 0;
 }
 

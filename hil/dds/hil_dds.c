@@ -749,3 +749,23 @@ void hil_dds_stop(hil_dds *d, hil_dds_report *r)
 	}
 	destroy(d);
 }
+
+static void sink_state(void *ctx, int64_t tick, double t_s, const double *y, size_t n)
+{
+	hil_dds_push_state(ctx, tick, t_s, y, n);
+}
+
+static void sink_stats(void *ctx, const hil_stats *st)
+{
+	hil_dds_push_stats(ctx, st);
+}
+
+static void sink_event(void *ctx, int64_t tick, int kind, const char *what)
+{
+	hil_dds_push_event(ctx, tick, kind, what);
+}
+
+hil_sink hil_dds_sink(hil_dds *d)
+{
+	return (hil_sink){.ctx = d, .state = sink_state, .stats = sink_stats, .event = sink_event};
+}

@@ -96,4 +96,7 @@ void hil_dds_test_stall(hil_dds *d, double s);
 /* Cumulative drop count so far (any thread). */
 uint64_t hil_dds_dropped(const hil_dds *d);
 
+/* The loop's sink (hil_run_opts.sink) onto this publisher's rings. */
+hil_sink hil_dds_sink(hil_dds *d);
+
 #endif

@@ -32,7 +32,7 @@ ip link set vcan0 down && ip link set vcan0 mtu 72 && ip link set vcan0 up
 
 # 1. cangen -> hil can dump and candump side by side: the same lines, time stamps included
 "$HIL" can dump vcan0 --count 300 > "$W/hil.log" &
-candump -L -n 300 vcan0 > "$W/cd.log" &
+candump -r 8388608 -L -n 300 vcan0 > "$W/cd.log" &
 settle
 cangen vcan0 -n 300 -g 1 -m
 wait
@@ -62,7 +62,7 @@ else
 fi
 
 # 3. frames the project sends, captured by candump, decode to the values sent
-candump -L -n 4 vcan0 > "$W/cap.log" &
+candump -r 8388608 -L -n 4 vcan0 > "$W/cap.log" &
 settle
 "$HIL" dbc encode "$MANTA" Imu_Gyro Imu_P=-500.5 Imu_Q=0.02 Imu_R=655.34 Imu_GyroAlive=1 --iface vcan0 >/dev/null
 "$HIL" dbc encode "$MANTA" Depth Depth_Pressure=112345 Depth_Depth=1.2345 Depth_WaterTemp=21.5 Depth_Alive=2 --iface vcan0 >/dev/null
@@ -90,7 +90,7 @@ fi
 # the project must itself read and write this log unchanged
 "$HIL" dbc decode "$MANTA" "$W/proj.log" > /dev/null || fail "hil could not read its own log"
 n=$(wc -l < "$W/proj.log")
-candump -L -n "$n" vcan0 > "$W/replayed.log" &
+candump -r 8388608 -L -n "$n" vcan0 > "$W/replayed.log" &
 settle
 canplayer -I "$W/proj.log"
 wait
@@ -103,7 +103,7 @@ else
 fi
 
 # 5. a candump -L log read by the project: decoded, and replayed by hil can play identically
-candump -L -n "$n" vcan0 > "$W/again.log" &
+candump -r 8388608 -L -n "$n" vcan0 > "$W/again.log" &
 settle
 "$HIL" can play vcan0 "$W/replayed.log" --timing
 wait

@@ -25,7 +25,7 @@ awk 'BEGIN { split("L1 L2 R1 R2", m, " ")
 			0.3 + k * 0.005, m[i], m[i], 6 + 2 * sin(6.283 * k * 0.005), m[i], m[i], k % 16, m[i] }' |
 	"$HIL" dbc encode "$ROOT/configs/manta.dbc" --batch > "$W/cmds.log" || { echo "FAIL encode"; exit 1; }
 
-candump -L vcan0,0:0,#FFFFFFFF > "$W/candump.log" &
+candump -r 8388608 -L vcan0,0:0,#FFFFFFFF > "$W/candump.log" &
 cd_pid=$!
 sleep 0.3
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &

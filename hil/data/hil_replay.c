@@ -1,0 +1,215 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * hil_replay.c - open-loop replay of measured commands through the plant,
+ * residuals per output channel.
+ */
+#include "hil_replay.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A measured channel bound to a port: port = v * scale + offset. */
+typedef struct src {
+	int ch;
+	double scale, offset;
+} src;
+
+/* The channel that carries port (its own name, or a bound frame signal). */
+static src find_src(const hil_config *c, const hil_data *d, const char *port, int input)
+{
+	src s = {hil_data_find(d, port), 1, 0};
+	if (s.ch >= 0)
+		return s;
+	size_t nm = input ? c->n_rx : c->n_tx;
+	for (size_t i = 0; i < nm; i++) {
+		const can_msgdef *m = input ? c->rx[i].msg : c->tx[i].msg;
+		size_t nb = input ? c->rx[i].n : c->tx[i].n;
+		for (size_t k = 0; k < nb; k++) {
+			const hil_bind *b = input ? &c->rx[i].b[k] : &c->tx[i].b[k];
+			const char *pn = input ? c->ops->in[b->port].name : c->ops->out[b->port].name;
+			if (strcmp(pn, port))
+				continue;
+			char name[160];
+			snprintf(name, sizeof name, "%s.%s", m->name, m->sigs[b->sig].name);
+			s.ch = hil_data_find(d, name);
+			if (s.ch >= 0) {
+				s.scale = b->scale, s.offset = b->offset;
+				return s;
+			}
+		}
+	}
+	return s;
+}
+
+/* The sample in force at t (the last at or before it, within rounding). */
+static int held(const hil_data_chan *ch, double t, size_t *i, double *v)
+{
+	while (*i < ch->n && ch->t_s[*i] <= t + 1e-9)
+		(*i)++;
+	if (*i == 0)
+		return 0;
+	*v = ch->v[*i - 1];
+	return 1;
+}
+
+typedef struct run {
+	size_t n_in, n_out;
+	src *in, *out;
+	size_t *in_pos;
+	double *u, *u0, *y, *yh;   /* yh[port * (ticks + 1) + k] */
+} run;
+
+static void run_free(run *x)
+{
+	free(x->in), free(x->out), free(x->in_pos);
+	free(x->u), free(x->u0), free(x->y), free(x->yh);
+}
+
+static int residuals(const hil_config *c, const hil_data *d, const run *x, hil_replay_result *r)
+{
+	size_t nt = (size_t)r->ticks + 1, n = 0;
+	for (size_t p = 0; p < x->n_out; p++)
+		n += x->out[p].ch >= 0;
+	r->ch = calloc(n ? n : 1, sizeof *r->ch);
+	if (!r->ch)
+		return -ENOMEM;
+	for (size_t p = 0; p < x->n_out; p++) {
+		if (x->out[p].ch < 0)
+			continue;
+		const hil_data_chan *mc = &d->ch[x->out[p].ch];
+		hil_replay_chan *rc = &r->ch[r->n_ch++];
+		snprintf(rc->port, sizeof rc->port, "%s", c->ops->out[p].name);
+		snprintf(rc->unit, sizeof rc->unit, "%s", c->ops->out[p].unit);
+		snprintf(rc->source, sizeof rc->source, "%s", mc->name);
+		rc->t_s = malloc((mc->n + 1) * sizeof *rc->t_s);
+		rc->resid = malloc((mc->n + 1) * sizeof *rc->resid);
+		if (!rc->t_s || !rc->resid)
+			return -ENOMEM;
+		double ss = 0, sum = 0;
+		for (size_t j = 0; j < mc->n; j++) {
+			double kf = (mc->t_s[j] - r->t0_s) / r->dt_s;
+			if (kf < -1e-6 || kf > (double)(nt - 1) + 1e-6)
+				continue;
+			size_t k0 = kf <= 0 ? 0 : (size_t)floor(kf + 1e-6);
+			if (k0 >= nt - 1)
+				k0 = nt - 1;
+			double a = kf - (double)k0;
+			const double *yp = x->yh + p * nt;
+			double ym = fabs(a) < 1e-6 || k0 + 1 >= nt ? yp[k0] : yp[k0] + a * (yp[k0 + 1] - yp[k0]);
+			double e = mc->v[j] * x->out[p].scale + x->out[p].offset - ym;
+			rc->t_s[rc->n] = mc->t_s[j], rc->resid[rc->n++] = e;
+			ss += e * e, sum += e;
+			rc->max_abs = fmax(rc->max_abs, fabs(e));
+		}
+		rc->rms = rc->n ? sqrt(ss / (double)rc->n) : NAN;
+		rc->mean = rc->n ? sum / (double)rc->n : NAN;
+	}
+	return 0;
+}
+
+/* The first command stamp: where the replay begins. */
+static double start_time(const hil_data *d, const run *x)
+{
+	double t0 = INFINITY;
+	for (size_t i = 0; i < x->n_in; i++)
+		if (x->in[i].ch >= 0 && d->ch[x->in[i].ch].n)
+			t0 = fmin(t0, d->ch[x->in[i].ch].t_s[0]);
+	return t0;
+}
+
+static double end_time(const hil_data *d, const run *x)
+{
+	double t1 = -INFINITY;
+	for (size_t i = 0; i < x->n_in; i++)
+		if (x->in[i].ch >= 0 && d->ch[x->in[i].ch].n)
+			t1 = fmax(t1, d->ch[x->in[i].ch].t_s[d->ch[x->in[i].ch].n - 1]);
+	for (size_t i = 0; i < x->n_out; i++)
+		if (x->out[i].ch >= 0 && d->ch[x->out[i].ch].n)
+			t1 = fmax(t1, d->ch[x->out[i].ch].t_s[d->ch[x->out[i].ch].n - 1]);
+	return t1;
+}
+
+int hil_replay_open_loop(const hil_config *c, const hil_data *d, const hil_replay_opts *o,
+			 hil_replay_result *r, char *err, size_t errn)
+{
+	const hil_plant_ops *ops = c->ops;
+	run x = {.n_in = ops->n_in, .n_out = ops->n_out};
+	void *plant = NULL;
+	const char *names[HIL_MAX_PARAMS];
+	int rc = -ENOMEM;
+	memset(r, 0, sizeof *r);
+	x.in = calloc(x.n_in, sizeof *x.in), x.out = calloc(x.n_out, sizeof *x.out);
+	x.in_pos = calloc(x.n_in, sizeof *x.in_pos);
+	x.u = calloc(x.n_in, sizeof *x.u), x.u0 = calloc(x.n_in, sizeof *x.u0);
+	x.y = calloc(x.n_out, sizeof *x.y);
+	if (!x.in || !x.out || !x.in_pos || !x.u || !x.u0 || !x.y)
+		goto out;
+	for (size_t i = 0; i < x.n_in; i++) {
+		x.in[i] = find_src(c, d, ops->in[i].name, 1);
+		r->n_inputs_found += x.in[i].ch >= 0;
+	}
+	for (size_t i = 0; i < x.n_out; i++)
+		x.out[i] = find_src(c, d, ops->out[i].name, 0);
+	rc = -EINVAL;
+	if (!r->n_inputs_found) {
+		snprintf(err, errn, "no command channel for any input port of plant %s", ops->name);
+		goto out;
+	}
+	r->dt_s = 1.0 / c->rate_hz;
+	r->t0_s = start_time(d, &x);
+	double t1 = o && o->duration_s > 0 ? r->t0_s + o->duration_s : end_time(d, &x);
+	r->ticks = (int64_t)floor((t1 - r->t0_s) / r->dt_s + 1e-6);
+	if (r->ticks < 1) {
+		snprintf(err, errn, "the record is shorter than one tick");
+		goto out;
+	}
+	rc = -ENOMEM;
+	size_t nt = (size_t)r->ticks + 1;
+	if (!(x.yh = malloc(nt * x.n_out * sizeof *x.yh)))
+		goto out;
+	for (size_t i = 0; i < c->n_params; i++)
+		names[i] = c->param_name[i];
+	uint64_t seed = o && o->seed_set ? o->seed : c->seed;
+	if ((rc = ops->create(&plant, c->variant[0] ? c->variant : NULL, seed, c->n_params, names,
+			      c->param_value, err, errn)))
+		goto out;
+	ops->inputs0(plant, x.u0);
+	for (size_t k = 0;; k++) {
+		ops->outputs(plant, x.y);
+		for (size_t p = 0; p < x.n_out; p++)
+			x.yh[p * nt + k] = x.y[p];
+		if (k + 1 == nt)
+			break;
+		double t = r->t0_s + (double)k * r->dt_s;
+		for (size_t i = 0; i < x.n_in; i++) {
+			double v;
+			x.u[i] = x.u0[i];
+			if (x.in[i].ch >= 0 && held(&d->ch[x.in[i].ch], t, &x.in_pos[i], &v))
+				x.u[i] = v * x.in[i].scale + x.in[i].offset;
+		}
+		if ((rc = ops->step(plant, x.u, r->dt_s))) {
+			snprintf(err, errn, "the plant failed at t=%.3f s", t);
+			goto out;
+		}
+	}
+	rc = residuals(c, d, &x, r);
+out:
+	if (plant)
+		ops->destroy(plant);
+	run_free(&x);
+	if (rc)
+		hil_replay_free(r);
+	return rc;
+}
+
+void hil_replay_free(hil_replay_result *r)
+{
+	for (size_t i = 0; i < r->n_ch; i++) {
+		free(r->ch[i].t_s);
+		free(r->ch[i].resid);
+	}
+	free(r->ch);
+	r->ch = NULL, r->n_ch = 0;
+}

@@ -1,0 +1,52 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * hil_replay.h - open-loop replay of measured data: the recorded commands
+ * drive the config's plant tick by tick, and each measured output is
+ * compared with the plant's at its own time stamps.
+ *
+ * Commands come from the channels named by the plant's input ports (form b)
+ * or from the command frames the config binds to them (form a, "MSG.SIG",
+ * through the binding's scale and offset); each is held from its stamp to
+ * the next (as the bridge holds a received command), and before its first
+ * sample the plant's resting inputs apply.  Measured outputs are the
+ * channels named by output ports, or the feedback frames bound to them.
+ *
+ * The plant starts in its initial state at the record's first command stamp
+ * (the plant interface has no state setter yet: a record that starts at
+ * rest, as `hil simulate` writes, starts where the plant does).
+ */
+#ifndef HIL_REPLAY_H
+#define HIL_REPLAY_H
+
+#include "hil.h"
+#include "hil_data.h"
+
+typedef struct hil_replay_opts {
+	int seed_set;
+	uint64_t seed;        /* the plant's seed (default: the config's) */
+	double duration_s;    /* > 0: replay this long from the start */
+} hil_replay_opts;
+
+/* Residuals of one output port: measured - replayed at the measured stamps. */
+typedef struct hil_replay_chan {
+	char port[64], unit[24];
+	char source[128];     /* the channel it was measured in */
+	size_t n;
+	double *t_s, *resid;
+	double rms, max_abs, mean;
+} hil_replay_chan;
+
+typedef struct hil_replay_result {
+	double t0_s, dt_s;
+	int64_t ticks;
+	size_t n_inputs_found;  /* input ports with a command source */
+	size_t n_ch;
+	hil_replay_chan *ch;
+} hil_replay_result;
+
+/* Replay d through c's plant.  0, or <0 with err naming why. */
+int hil_replay_open_loop(const hil_config *c, const hil_data *d, const hil_replay_opts *o,
+			 hil_replay_result *r, char *err, size_t errn);
+void hil_replay_free(hil_replay_result *r);
+
+#endif
