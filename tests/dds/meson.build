@@ -13,7 +13,7 @@ bench_dds_exe = executable('bench_dds', files('bench_dds.c'),
   link_with: dds_harness, dependencies: [hil_dds_dep, thread_dep, m_dep])
 
 dds_xml = meson.project_source_root() / 'configs' / 'cyclonedds-local.xml'
-foreach t : [['roundtrip', [], 30], ['late', [], 30], ['rate_5s', ['rate', '5'], 40],
+foreach t : [['roundtrip', [], 30], ['late', [], 30], ['rate_30s', ['rate', '30'], 90],
              ['kill', [], 30], ['stall', [], 30]]
   test('dds_' + t[0], test_dds_exe,
     args: [dds_monitor_exe, dds_xml] + (t[1].length() > 0 ? t[1] : [t[0]]),
