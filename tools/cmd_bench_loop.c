@@ -14,6 +14,7 @@
 #include "hil_dds.h"
 
 #include <errno.h>
+#include <sched.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
@@ -36,9 +37,11 @@ static const char help[] =
 	"lockstep real-time factor: simulated over wall time, as fast as the\n"
 	"responder allows.  Run as root for SCHED_FIFO and mlockall.\n"
 	"\n"
-	"  --dds   then run the realtime case again, publishing over DDS (the\n"
-	"          configuration in CYCLONEDDS_URI) with `hil monitor` subscribed,\n"
-	"          and print both wake-up p99s and their ratio\n";
+	"  --dds   then run the realtime case in three alternating rounds without\n"
+	"          and with DDS (the configuration in CYCLONEDDS_URI, `hil monitor`\n"
+	"          subscribed), and print both wake-up p99s and their ratio\n"
+	"  --isolate  the loop alone on CPU 1, everything else (DDS threads, the\n"
+	"          monitor, the responder) on CPU 0, as a real-time bench is set up\n";
 
 typedef struct responder {
 	int fd;
@@ -114,7 +117,8 @@ static int64_t mono(void)
 	return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
 }
 
-static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, bench_run *out)
+static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, int isolate,
+		    bench_run *out)
 {
 	static hil_config c;
 	hil_cdiag d;
@@ -145,6 +149,15 @@ static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, ben
 			  .bus_fd = sv[0], .quiet = 1};
 	hil_dds *pub = NULL;
 	FILE *mon = NULL;
+	if (isolate) {
+		/* as a real bench would: DDS (its threads inherit this) and the
+		 * monitor on CPU 0, the loop alone on CPU 1 */
+		cpu_set_t set;
+		CPU_ZERO(&set);
+		CPU_SET(0, &set);
+		sched_setaffinity(0, sizeof set, &set);
+		c.cpu = 1;
+	}
 	if (dds) {
 		hil_dds_opts dopt = {.robot = c.robot, .domain = -1, .out = c.ops->out, .n_out = c.ops->n_out};
 		if (hil_dds_start(&pub, &dopt) == 0) {
@@ -152,7 +165,8 @@ static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, ben
 			char self[400] = "", cmd[600];
 			ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
 			self[n > 0 ? n : 0] = 0;
-			snprintf(cmd, sizeof cmd, "'%s' monitor --robot %s --json --quiet --duration %d", self,
+			snprintf(cmd, sizeof cmd, "%s'%s' monitor --robot %s --json --quiet --duration %d",
+				 isolate ? "taskset -c 0 " : "", self,
 				 c.robot, (int)seconds + 4);
 			mon = popen(cmd, "r");
 			sleep(2); /* discovery */
@@ -235,11 +249,22 @@ static void cyc_finish(cyc *c, double *p50, double *p99)
 	}
 }
 
+static void histo_merge(hil_histo *to, const hil_histo *from)
+{
+	to->n += from->n;
+	to->over += from->over;
+	to->sum_ns += from->sum_ns;
+	if (from->max_ns > to->max_ns)
+		to->max_ns = from->max_ns;
+	for (int i = 0; i < HIL_LAT_BUCKETS; i++)
+		to->b[i] += from->b[i];
+}
+
 int cmd_bench_loop(int argc, char **argv)
 {
 	double seconds = 30;
 	const char *configs = "configs/manta.yaml,configs/fish.yaml";
-	int use_cyc = 1, json = 0, dds = 0;
+	int use_cyc = 1, json = 0, dds = 0, isolate = 0;
 	for (int i = 1; i < argc; i++) {
 		if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
 			fputs(help, stdout);
@@ -254,6 +279,8 @@ int cmd_bench_loop(int argc, char **argv)
 			json = 1;
 		} else if (!strcmp(argv[i], "--dds")) {
 			dds = 1;
+		} else if (!strcmp(argv[i], "--isolate")) {
+			isolate = 1;
 		} else {
 			fprintf(stderr, "%s: unexpected argument '%s'\n\n%s", argv[0], argv[i], help);
 			return HIL_EXIT_BADINPUT;
@@ -266,7 +293,7 @@ int cmd_bench_loop(int argc, char **argv)
 	cyc cy;
 	if (use_cyc)
 		cyc_start(&cy, seconds);
-	if (run_once(first, HIL_REALTIME, seconds, 0, &rt))
+	if (run_once(first, HIL_REALTIME, seconds, 0, isolate, &rt))
 		return HIL_EXIT_RUNTIME;
 	double cp50 = NAN, cp99 = NAN;
 	if (use_cyc)
@@ -287,25 +314,39 @@ int cmd_bench_loop(int argc, char **argv)
 		       first, seconds, w50, w99, wmax, c99, (unsigned long long)s->overruns,
 		       (unsigned long long)rt.answered, cp50, cp99, use_cyc && cy.ok ? cy.max_us : NAN);
 	if (dds) {
-		static bench_run rd;
-		if (run_once(first, HIL_REALTIME, seconds, 1, &rd))
-			return HIL_EXIT_RUNTIME;
-		double d99 = hil_histo_pct(&rd.st.wake, 0.99) / 1e3;
+		/* without and with DDS in alternating rounds, so that the machine's
+		 * slow drifts (a shared VM's) fall on both alike */
+		static bench_run r0, r1;
+		static hil_histo h0, h1;
+		uint64_t pub = 0, drop = 0;
+		long long recv = 0;
+		for (int round = 0; round < 3; round++) {
+			if (run_once(first, HIL_REALTIME, seconds / 3, 0, isolate, &r0) ||
+			    run_once(first, HIL_REALTIME, seconds / 3, 1, isolate, &r1))
+				return HIL_EXIT_RUNTIME;
+			histo_merge(&h0, &r0.st.wake);
+			histo_merge(&h1, &r1.st.wake);
+			pub += r1.dds_published;
+			drop += r1.dds_dropped;
+			recv += r1.dds_received;
+		}
+		double a99 = hil_histo_pct(&h0, 0.99) / 1e3, d99 = hil_histo_pct(&h1, 0.99) / 1e3;
 		if (json)
-			printf(",\"dds\":{\"wake_p99_us\":%.1f,\"ratio\":%.3f,\"published\":%llu,"
-			       "\"received\":%lld,\"dropped\":%llu}", d99, d99 / w99,
-			       (unsigned long long)rd.dds_published, rd.dds_received,
-			       (unsigned long long)rd.dds_dropped);
+			printf(",\"dds\":{\"wake_p99_without_us\":%.1f,\"wake_p99_with_us\":%.1f,\"ratio\":%.3f,"
+			       "\"published\":%llu,\"received\":%lld,\"dropped\":%llu}", a99, d99, d99 / a99,
+			       (unsigned long long)pub, recv, (unsigned long long)drop);
 		else
-			printf("realtime with DDS and hil monitor subscribed: wake-up p99 %.1f us against %.1f us "
-			       "without (ratio %.2f); state samples published %llu, received %lld, ring drops %llu\n",
-			       d99, w99, d99 / w99, (unsigned long long)rd.dds_published, rd.dds_received,
-			       (unsigned long long)rd.dds_dropped);
+			printf("realtime, 3 alternating rounds of %.0f s without and with DDS (hil monitor "
+			       "subscribed): wake-up p50 %.1f / %.1f us, p99 %.1f / %.1f us (ratio %.2f), max %.1f / "
+			       "%.1f us; state samples published %llu, received %lld, ring drops %llu\n",
+			       seconds / 3, hil_histo_pct(&h0, 0.5) / 1e3, hil_histo_pct(&h1, 0.5) / 1e3, a99, d99,
+			       d99 / a99, h0.max_ns / 1e3, h1.max_ns / 1e3, (unsigned long long)pub, recv,
+			       (unsigned long long)drop);
 	}
 	int n = 0;
 	for (char *cfg = first; cfg; cfg = strtok_r(NULL, ",", &save), n++) {
 		static bench_run ls;
-		if (run_once(cfg, HIL_LOCKSTEP, 10, 0, &ls))
+		if (run_once(cfg, HIL_LOCKSTEP, 10, 0, 0, &ls))
 			return HIL_EXIT_RUNTIME;
 		double rtf = (double)ls.st.ticks / 1000.0 / ls.wall_s;
 		if (json)
