@@ -146,6 +146,7 @@ typedef enum hil_reject {
 } hil_reject;
 const char *hil_reject_name(hil_reject r);
 
+#define HIL_PEND_MAX 4096    /* frames received during one tick (a stall of ~1 s at 4k/s) */
 #define HIL_LAT_BUCKETS 1000 /* 1 us buckets up to 1 ms, then an overflow bucket */
 
 typedef struct hil_histo {
@@ -169,6 +170,7 @@ typedef struct hil_id_count {
 typedef struct hil_stats {
 	uint64_t ticks, overruns, skipped_ticks;
 	uint64_t rx_frames, rx_applied, tx_frames;
+	uint64_t rx_overflow;        /* received but dropped: the tick's pending list was full */
 	uint64_t rejects[HIL_REJ_N];
 	uint64_t stale_events, lockstep_timeouts;
 	hil_histo wake;              /* wake-up latency */

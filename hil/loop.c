@@ -27,7 +27,7 @@
 #include <sys/mman.h>
 #include <time.h>
 
-#define PEND_MAX 512
+#define PEND_MAX HIL_PEND_MAX
 #define EV_STALE 0
 #define EV_FRESH 1
 #define EV_LOCKSTEP_TIMEOUT 2
@@ -270,6 +270,7 @@ static void receive(bridge *b)
 		count_id(b->st, &f, 0);
 		if (b->n_pend == PEND_MAX) {
 			b->pend_overflow++;
+			b->st->rx_overflow++;
 			continue;
 		}
 		b->pend[b->n_pend++] = f;
