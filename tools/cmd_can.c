@@ -186,6 +186,8 @@ int cmd_can_dump(int argc, char **argv)
 			can_log_format(&f, iface, line, sizeof line);
 			puts(line);
 			n++;
+			/* after each frame: two error frames in one batch are two transitions */
+			report_changes(argv[0], &s, &st, &up, &drops);
 			last = now_ns(CLOCK_MONOTONIC);
 		}
 		fflush(stdout);
