@@ -6,16 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
-static int fails;
-#define CHECK(cond, ...)                                      \
-	do {                                                  \
-		if (!(cond)) {                                \
-			printf("FAIL %s:%d: ", __FILE__, __LINE__); \
-			printf(__VA_ARGS__);                  \
-			printf("\n");                         \
-			fails++;                              \
-		}                                             \
-	} while (0)
+#include "../check.h"
 
 #define DEG (M_PI / 180)
 
@@ -215,6 +206,5 @@ int main(void)
 	test_motor();
 	test_extensions();
 	test_stall();
-	printf("%s\n", fails ? "FAILED" : "ok");
-	return fails ? 1 : 0;
+	return check_done("test_fish");
 }

@@ -7,16 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-static int fails;
-#define CHECK(cond, ...)                                      \
-	do {                                                  \
-		if (!(cond)) {                                \
-			printf("FAIL %s:%d: ", __FILE__, __LINE__); \
-			printf(__VA_ARGS__);                  \
-			printf("\n");                         \
-			fails++;                              \
-		}                                             \
-	} while (0)
+#include "../check.h"
 
 static panel_sim sim;
 #define DEG (M_PI / 180)
@@ -159,6 +150,5 @@ int main(int argc, char **argv)
 	theodorsen_case(0, 0.5, 64, 128, 0.04);
 	if (argc > 1)
 		return 0;
-	printf("%s\n", fails ? "FAILED" : "ok");
-	return fails ? 1 : 0;
+	return check_done("test_panel");
 }

@@ -15,16 +15,7 @@
 #include <stdio.h>
 #include <string.h>
 
-static int fails;
-#define CHECK(cond, ...)                                      \
-	do {                                                  \
-		if (!(cond)) {                                \
-			printf("FAIL %s:%d: ", __FILE__, __LINE__); \
-			printf(__VA_ARGS__);                  \
-			printf("\n");                         \
-			fails++;                              \
-		}                                             \
-	} while (0)
+#include "../check.h"
 
 static fish_exp_result res[3][FISH_N_ROBOTS];
 
@@ -47,7 +38,7 @@ static void target(const char *name, int ok, const char *what)
 		printf("KNOWN GAP %s: %s\n", name, what);
 	else if (!ok) {
 		printf("FAIL %s: %s\n", name, what);
-		fails++;
+		g_fails++;
 	}
 }
 static panel_sim sim;
@@ -97,6 +88,5 @@ int main(void)
 	printf("AP_m rigid %.3f (paper 0.03), tail 45 deg at 180 deg lag %.3f (paper 0.46)\n", a.apm, t.apm);
 	CHECK(fabs(a.apm - 0.03) <= 0.1, "rigid AP_m %.3f", a.apm);
 	CHECK(fabs(t.apm - 0.46) <= 0.1, "tail AP_m %.3f", t.apm);
-	printf("%s\n", fails ? "FAILED" : "ok");
-	return fails ? 1 : 0;
+	return check_done("test_targets");
 }
