@@ -145,7 +145,7 @@ static void manta_outputs_port(void *plant, double *o)
 	for (int i = 0; i < 3; i++) {
 		o[MO_ACC + i] = y->imu_f_b_mps2[i];
 		o[MO_GYRO + i] = y->imu_w_b_radps[i];
-		o[MO_ATT + i] = y->rpy_rad[i];
+		o[MO_ATT + i] = y->att_rad[i];
 		o[MO_POS + i] = y->p_w_m[i];
 		o[MO_VB + i] = y->v_b_mps[i];
 		o[MO_WB + i] = y->w_b_radps[i];

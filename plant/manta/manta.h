@@ -26,6 +26,7 @@
 
 #define MANTA_N_STRIPS_MAX 64
 #define MANTA_DELAY_MAX 256   /* ticks of actuator transport delay */
+#define MANTA_N_NOISE 14      /* acc 3, gyro 3, attitude 3, pressure, currents 4 */
 
 /* Motors (one per crank-rocker group): G1 is the front group of a fin. */
 enum { MANTA_L1, MANTA_L2, MANTA_R1, MANTA_R2, MANTA_N_MOTORS };
@@ -87,6 +88,11 @@ typedef struct manta_sensor_params {
 	double gyro_noise_radps, gyro_bias_sd_radps;
 	double p_atm_pa, p_noise_pa;
 	double p_sensor_b_m[3];                    /* pressure port position */
+	double att_noise_rad;                      /* attitude estimate (AHRS) noise */
+	double i_noise_a;                          /* motor current sense noise */
+	double ar1;                                /* noise colour: each sensor's noise is
+						      AR(1) with this lag-1 correlation per
+						      tick, its stationary SD the figure above */
 	uint64_t seed;
 } manta_sensor_params;
 
@@ -100,6 +106,14 @@ typedef struct manta_ext_params {
 	double tau_max_nm;     /* gearbox output torque saturation (1e3: off) */
 	double slack_gain;     /* film slack: normal force lost at beta = 0 [1] */
 	double slack_beta_rad; /* film slack: width in beta */
+	double drag_scale;     /* body drag force and moment coefficients x this */
+	double acc_bias[3];    /* sensor bias: accelerometer [m/s^2] */
+	double gyro_bias[3];   /* sensor bias: gyro [rad/s] */
+	double depth_bias_m;   /* sensor bias: depth from pressure [m] */
+	/* Not an extension term (not in the table): a constant yaw moment on the
+	 * body, as from a tether, that no term of the library models.  The
+	 * discrepancy engine's tests use it to check "unexplained". */
+	double dist_yaw_nm;
 } manta_ext_params;
 
 typedef struct manta_params {
@@ -130,6 +144,7 @@ typedef struct manta_outputs {
 	double imu_f_b_mps2[3];                  /* specific force (gravity included) */
 	double imu_w_b_radps[3];
 	double pressure_pa, depth_m;             /* depth from pressure */
+	double att_rad[3];                       /* attitude estimate: roll, pitch, yaw + noise */
 	/* truth */
 	double t_s;
 	double p_w_m[3], q_wb[4], v_b_mps[3], w_b_radps[3];
@@ -164,6 +179,7 @@ typedef struct manta_state {
 	int64_t enc_prev[MANTA_N_MOTORS];      /* counts at the previous tick */
 	plant_rng imu_rng, baro_rng;           /* each sensor's own generator */
 	double acc_bias[3], gyro_bias[3];      /* drawn at init from the seed */
+	double nz[MANTA_N_NOISE];              /* each noisy sensor channel's AR(1) state */
 	manta_outputs y;                       /* the outputs of the last step */
 } manta_state;
 
@@ -180,7 +196,11 @@ int manta_init(manta_state *s, const manta_params *p, double depth_m);
 int manta_step(manta_state *s, const manta_inputs *u, double dt_s);
 
 /* Extension terms: the table and access to their parameters by name
- * "term.param" (e.g. "added_mass.X_udot_kg").  0, or -ENOENT. */
+ * "term.param" (e.g. "added_mass.X_udot_kg"); the same calls reach the
+ * sensor figures as "sensor.FIELD" (acc_noise_mps2, acc_bias_sd_mps2,
+ * gyro_noise_radps, gyro_bias_sd_radps, p_noise_pa, att_noise_rad, i_noise_a,
+ * ar1) and the disturbance outside the library, "disturbance.yaw_Nm".
+ * 0, or -ENOENT. */
 const plant_ext_desc *manta_extensions(size_t *n);
 int manta_ext_set(manta_params *p, const char *name, double value);
 int manta_ext_get(const manta_params *p, const char *name, double *value);

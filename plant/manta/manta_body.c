@@ -23,10 +23,11 @@ void manta_body_drag(const manta_params *p, const double v_b[3], const double w_
 		for (int j = 0; j < 3; j++)
 			sb += b->area_m2[j] * v_b[j] * v_b[j] / v2;   /* V^T A V, unit V */
 	}
-	double k = -0.5 * b->rho_kgpm3 * b->cb * sb * sqrt(v2);
+	double ds = p->ext.drag_scale;
+	double k = -0.5 * b->rho_kgpm3 * b->cb * ds * sb * sqrt(v2);
 	for (int j = 0; j < 3; j++) {
 		f_b[j] = k * v_b[j];
-		m_b[j] = -b->cm_nms[j] * w_b[j];
+		m_b[j] = -b->cm_nms[j] * ds * w_b[j];
 	}
 }
 

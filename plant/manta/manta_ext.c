@@ -35,6 +35,19 @@ static const plant_ext_param slack_p[] = {
 	{"beta_rad", "rad", 0.26, 0.05, 1.0, 1},
 };
 
+static const plant_ext_param drag_p[] = {
+	{"scale", "1", 1, 0.3, 3, 1},
+};
+static const plant_ext_param bias_p[] = {
+	{"acc_x_mps2", "m/s^2", 0, -0.5, 0.5, 1},
+	{"acc_y_mps2", "m/s^2", 0, -0.5, 0.5, 1},
+	{"acc_z_mps2", "m/s^2", 0, -0.5, 0.5, 1},
+	{"gyro_x_radps", "rad/s", 0, -0.05, 0.05, 1},
+	{"gyro_y_radps", "rad/s", 0, -0.05, 0.05, 1},
+	{"gyro_z_radps", "rad/s", 0, -0.05, 0.05, 1},
+	{"depth_m", "m", 0, -0.2, 0.2, 1},
+};
+
 static const plant_ext_desc table[] = {
 	{"added_mass", "Fossen's diagonal added mass of the body, in the mass matrix with its Coriolis terms",
 	 6, added_mass_p},
@@ -44,6 +57,8 @@ static const plant_ext_desc table[] = {
 	{"torque_sat", "saturation of each gearbox output torque", 1, torque_sat_p},
 	{"film_slack", "loose film at small phase difference beta: normal force lost as gain*exp(-(beta/beta_rad)^2)",
 	 2, slack_p},
+	{"body_drag", "body drag force and moment coefficients (C_B, C_M of Eq. (25)) scaled", 1, drag_p},
+	{"sensor_bias", "constant offsets of the accelerometer, the gyro and the depth reading", 7, bias_p},
 };
 #define N_EXT (sizeof table / sizeof table[0])
 
@@ -53,37 +68,59 @@ const plant_ext_desc *manta_extensions(size_t *n)
 	return table;
 }
 
-/* Where "term.param" lives in the parameter struct, or NULL. */
-static double *ext_field(manta_ext_params *e, const char *name)
+/* Where "term.param" (or "sensor.FIELD", "disturbance.yaw_Nm") lives in the
+ * parameter struct, or NULL. */
+static double *ext_field(manta_params *p, const char *name)
 {
+#define E(f) offsetof(manta_params, ext.f)
+#define S(f) offsetof(manta_params, sensor.f)
 	static const struct {
 		const char *name;
 		size_t off;
 	} map[] = {
-		{"added_mass.X_udot_kg", offsetof(manta_ext_params, added_mass[0])},
-		{"added_mass.Y_vdot_kg", offsetof(manta_ext_params, added_mass[1])},
-		{"added_mass.Z_wdot_kg", offsetof(manta_ext_params, added_mass[2])},
-		{"added_mass.K_pdot_kgm2", offsetof(manta_ext_params, added_mass[3])},
-		{"added_mass.M_qdot_kgm2", offsetof(manta_ext_params, added_mass[4])},
-		{"added_mass.N_rdot_kgm2", offsetof(manta_ext_params, added_mass[5])},
-		{"buoyancy.cb_x_m", offsetof(manta_ext_params, cb_off_m[0])},
-		{"buoyancy.cb_y_m", offsetof(manta_ext_params, cb_off_m[1])},
-		{"buoyancy.cb_z_m", offsetof(manta_ext_params, cb_off_m[2])},
-		{"buoyancy.excess", offsetof(manta_ext_params, buoy_excess)},
-		{"delay.delay_s", offsetof(manta_ext_params, delay_s)},
-		{"torque_sat.tau_max_Nm", offsetof(manta_ext_params, tau_max_nm)},
-		{"film_slack.gain", offsetof(manta_ext_params, slack_gain)},
-		{"film_slack.beta_rad", offsetof(manta_ext_params, slack_beta_rad)},
+		{"added_mass.X_udot_kg", E(added_mass[0])},
+		{"added_mass.Y_vdot_kg", E(added_mass[1])},
+		{"added_mass.Z_wdot_kg", E(added_mass[2])},
+		{"added_mass.K_pdot_kgm2", E(added_mass[3])},
+		{"added_mass.M_qdot_kgm2", E(added_mass[4])},
+		{"added_mass.N_rdot_kgm2", E(added_mass[5])},
+		{"buoyancy.cb_x_m", E(cb_off_m[0])},
+		{"buoyancy.cb_y_m", E(cb_off_m[1])},
+		{"buoyancy.cb_z_m", E(cb_off_m[2])},
+		{"buoyancy.excess", E(buoy_excess)},
+		{"delay.delay_s", E(delay_s)},
+		{"torque_sat.tau_max_Nm", E(tau_max_nm)},
+		{"film_slack.gain", E(slack_gain)},
+		{"film_slack.beta_rad", E(slack_beta_rad)},
+		{"body_drag.scale", E(drag_scale)},
+		{"sensor_bias.acc_x_mps2", E(acc_bias[0])},
+		{"sensor_bias.acc_y_mps2", E(acc_bias[1])},
+		{"sensor_bias.acc_z_mps2", E(acc_bias[2])},
+		{"sensor_bias.gyro_x_radps", E(gyro_bias[0])},
+		{"sensor_bias.gyro_y_radps", E(gyro_bias[1])},
+		{"sensor_bias.gyro_z_radps", E(gyro_bias[2])},
+		{"sensor_bias.depth_m", E(depth_bias_m)},
+		{"disturbance.yaw_Nm", E(dist_yaw_nm)},
+		{"sensor.acc_noise_mps2", S(acc_noise_mps2)},
+		{"sensor.acc_bias_sd_mps2", S(acc_bias_sd_mps2)},
+		{"sensor.gyro_noise_radps", S(gyro_noise_radps)},
+		{"sensor.gyro_bias_sd_radps", S(gyro_bias_sd_radps)},
+		{"sensor.p_noise_pa", S(p_noise_pa)},
+		{"sensor.att_noise_rad", S(att_noise_rad)},
+		{"sensor.i_noise_a", S(i_noise_a)},
+		{"sensor.ar1", S(ar1)},
 	};
+#undef E
+#undef S
 	for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
 		if (!strcmp(map[i].name, name))
-			return (double *)((char *)e + map[i].off);
+			return (double *)((char *)p + map[i].off);
 	return NULL;
 }
 
 int manta_ext_set(manta_params *p, const char *name, double value)
 {
-	double *f = ext_field(&p->ext, name);
+	double *f = ext_field(p, name);
 	if (!f)
 		return -ENOENT;
 	*f = value;
@@ -92,7 +129,7 @@ int manta_ext_set(manta_params *p, const char *name, double value)
 
 int manta_ext_get(const manta_params *p, const char *name, double *value)
 {
-	double *f = ext_field((manta_ext_params *)&p->ext, name);
+	double *f = ext_field((manta_params *)p, name);
 	if (!f)
 		return -ENOENT;
 	*value = *f;
@@ -107,4 +144,5 @@ void manta_ext_neutral(manta_params *p)
 			snprintf(name, sizeof name, "%s.%s", table[i].name, table[i].params[j].name);
 			manta_ext_set(p, name, table[i].params[j].neutral);
 		}
+	p->ext.dist_yaw_nm = 0;
 }

@@ -82,6 +82,8 @@ static void sensor_default(manta_sensor_params *s)
 		.p_atm_pa = 101325.0,
 		.p_noise_pa = 20.0,
 		.p_sensor_b_m = {-0.15, 0.0, 0.0},
+		.att_noise_rad = 0.003,
+		.i_noise_a = 0.01,
 		.seed = 1,
 	};
 }

@@ -87,6 +87,7 @@ static void deriv(tick_ctx *c, double tau, const manta_x *x, manta_x *dx)
 		v3_axpy(f, 1.0, ft, f);
 		v3_axpy(m, 1.0, mt, m);
 	}
+	m[2] += p->ext.dist_yaw_nm;
 	if (p->gravity_on) {
 		gravity_wrench(c, g_b, ft, mt);
 		v3_axpy(f, 1.0, ft, f);
@@ -132,14 +133,18 @@ static void rk4(tick_ctx *c, manta_x *x, double dt)
 		x->q_wb[i] /= n;
 }
 
-/* The commands as the actuators see them: the transport-delay extension. */
-static const manta_inputs *delayed(manta_state *s, const manta_inputs *u, double dt)
+/* The commands as the actuators see them: the transport-delay extension.  A
+ * delay between whole ticks interpolates linearly between the two commands
+ * around it, so the delay is a smooth parameter and not only a whole number
+ * of ticks. */
+static const manta_inputs *delayed(manta_state *s, const manta_inputs *u, double dt,
+				   manta_inputs *buf)
 {
-	long d = lround(s->p.ext.delay_s / dt);
-	if (d <= 0)
+	double d = s->p.ext.delay_s / dt;
+	if (!(d > 1e-9))
 		return u;
-	if (d > MANTA_DELAY_MAX - 1)
-		d = MANTA_DELAY_MAX - 1;
+	if (d > MANTA_DELAY_MAX - 2)
+		d = MANTA_DELAY_MAX - 2;
 	if (!s->delay_primed) {   /* before any history: the first command held */
 		for (unsigned k = 0; k < MANTA_DELAY_MAX; k++)
 			s->delay[k] = *u;
@@ -147,7 +152,17 @@ static const manta_inputs *delayed(manta_state *s, const manta_inputs *u, double
 	}
 	s->delay_head = (s->delay_head + 1) % MANTA_DELAY_MAX;
 	s->delay[s->delay_head] = *u;
-	return &s->delay[(s->delay_head + MANTA_DELAY_MAX - (unsigned)d) % MANTA_DELAY_MAX];
+	unsigned d0 = (unsigned)d;
+	double w = d - d0;
+	const manta_inputs *a = &s->delay[(s->delay_head + MANTA_DELAY_MAX - d0) % MANTA_DELAY_MAX];
+	const manta_inputs *b = &s->delay[(s->delay_head + MANTA_DELAY_MAX - d0 - 1) % MANTA_DELAY_MAX];
+	if (w < 1e-12)
+		return a;
+	const double *pa = (const double *)a, *pb = (const double *)b;
+	double *o = (double *)buf;
+	for (size_t k = 0; k < sizeof *buf / sizeof(double); k++)
+		o[k] = (1 - w) * pa[k] + w * pb[k];
+	return buf;
 }
 
 /* Servo: first-order position loop, slew-rate limit, deadband, travel stops. */
@@ -193,7 +208,8 @@ int manta_step(manta_state *s, const manta_inputs *u_in, double dt)
 	if (!(dt > 0 && dt <= 0.01) || s->p.fin.n_strips < 1 ||
 	    s->p.fin.n_strips > MANTA_N_STRIPS_MAX)
 		return -EINVAL;
-	const manta_inputs *u = delayed(s, u_in, dt);
+	manta_inputs ubuf;
+	const manta_inputs *u = delayed(s, u_in, dt, &ubuf);
 	tick_ctx c = {.p = &s->p};
 	for (int k = 0; k < MANTA_N_SERVOS; k++)
 		servo_rate(&s->p.servo[k], s->servo_rad[k], u->servo_cmd_rad[k], &s->servo_radps[k]);
@@ -221,6 +237,19 @@ int manta_step(manta_state *s, const manta_inputs *u_in, double dt)
 	return 0;
 }
 
+/* One sample of sensor channel k's noise of stationary SD sd: white, or AR(1)
+ * with the configured lag-1 correlation. */
+static double noise(manta_state *s, plant_rng *g, int k, double sd)
+{
+	if (!(sd > 0))
+		return 0;
+	double a = s->p.sensor.ar1, w = plant_rng_normal(g);
+	if (!(a > 0))
+		return sd * w;
+	s->nz[k] = a * s->nz[k] + sqrt(1 - a * a) * w;
+	return sd * s->nz[k];
+}
+
 /* Encoders, IMU and pressure sensor, then the truth fields. */
 static void sensors(manta_state *s, const double v_w0[3], double dt)
 {
@@ -233,7 +262,7 @@ static void sensors(manta_state *s, const double v_w0[3], double dt)
 		y->enc_counts[j] = n;
 		y->enc_vel_radps[j] = (double)(n - s->enc_prev[j]) * TWO_PI / p->motor.enc_cpr / dt;
 		s->enc_prev[j] = n;
-		y->motor_i_a[j] = s->motor_i_a[j];
+		y->motor_i_a[j] = s->motor_i_a[j] + noise(s, &s->baro_rng, 10 + j, sp->i_noise_a);
 		y->crank_rad[j] = s->x.crank_rad[j];
 		y->crank_radps[j] = s->x.crank_radps[j];
 	}
@@ -244,14 +273,16 @@ static void sensors(manta_state *s, const double v_w0[3], double dt)
 		a_w[j] = (v_w[j] - v_w0[j]) / dt - (j == 2) * p->body.g_mps2 * p->gravity_on;
 	m3_tmul(r, a_w, y->imu_f_b_mps2);
 	for (int j = 0; j < 3; j++) {
-		y->imu_f_b_mps2[j] += s->acc_bias[j] + sp->acc_noise_mps2 * plant_rng_normal(&s->imu_rng);
-		y->imu_w_b_radps[j] = s->x.w_b_radps[j] + s->gyro_bias[j] +
-				      sp->gyro_noise_radps * plant_rng_normal(&s->imu_rng);
+		y->imu_f_b_mps2[j] += s->acc_bias[j] + p->ext.acc_bias[j] +
+				      noise(s, &s->imu_rng, j, sp->acc_noise_mps2);
+		y->imu_w_b_radps[j] = s->x.w_b_radps[j] + s->gyro_bias[j] + p->ext.gyro_bias[j] +
+				      noise(s, &s->imu_rng, 3 + j, sp->gyro_noise_radps);
 	}
 	m3_mul(r, sp->p_sensor_b_m, ps);
 	double depth = s->x.p_w_m[2] + ps[2];
 	double rg = p->body.rho_kgpm3 * p->body.g_mps2;
-	y->pressure_pa = sp->p_atm_pa + rg * depth + sp->p_noise_pa * plant_rng_normal(&s->baro_rng);
+	y->pressure_pa = sp->p_atm_pa + rg * (depth + p->ext.depth_bias_m) +
+			 noise(s, &s->baro_rng, 9, sp->p_noise_pa);
 	y->depth_m = (y->pressure_pa - sp->p_atm_pa) / rg;
 	y->t_s = s->t_s;
 	memcpy(y->p_w_m, s->x.p_w_m, sizeof y->p_w_m);
@@ -261,6 +292,8 @@ static void sensors(manta_state *s, const double v_w0[3], double dt)
 	y->rpy_rad[0] = atan2(r[7], r[8]);
 	y->rpy_rad[1] = asin(fmax(-1.0, fmin(1.0, -r[6])));
 	y->rpy_rad[2] = atan2(r[3], r[0]);
+	for (int j = 0; j < 3; j++)   /* the AHRS estimate: truth + its noise */
+		y->att_rad[j] = y->rpy_rad[j] + noise(s, &s->imu_rng, 6 + j, sp->att_noise_rad);
 }
 
 /* Does the four-bar close over a whole crank turn? */

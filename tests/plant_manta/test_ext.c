@@ -110,26 +110,41 @@ static void test_effects(void)
 	      loss_s, loss_l);
 }
 
-/* The delay holds every command back by round(delay / dt) ticks. */
-static void test_delay(void)
+/* The delay holds every command back by delay / dt ticks; between whole ticks
+ * the command is the linear blend of the two around it. */
+static double delay_run(double delay_s, int *first)
 {
 	static manta_state s;
 	manta_params p;
 	manta_params_default(&p);
-	manta_ext_set(&p, "delay.delay_s", 0.020);
+	manta_ext_set(&p, "delay.delay_s", delay_s);
 	manta_init(&s, &p, 0.5);
 	manta_inputs u;
 	memset(&u, 0, sizeof u);
 	u.servo_cmd_rad[MANTA_B1] = s.servo_rad[MANTA_B1];
 	u.servo_cmd_rad[MANTA_B2] = s.servo_rad[MANTA_B2];
-	int first = -1;
+	double i30 = 0;
+	*first = -1;
 	for (int k = 0; k < 60; k++) {
-		u.motor_v[0] = k >= 10 ? 6.0 : 0.0;
+		u.motor_v[0] = k >= 10 ? 1.0 : 0.0;   /* below the current limit */
 		manta_step(&s, &u, 1e-3);
-		if (first < 0 && s.y.motor_i_a[0] > 1e-6)
-			first = k;
+		if (*first < 0 && s.motor_i_a[0] > 1e-6)
+			*first = k;
+		if (k == 30)
+			i30 = s.motor_i_a[0];
 	}
+	return i30;
+}
+
+static void test_delay(void)
+{
+	int first, first_half;
+	double i_whole = delay_run(0.020, &first);
 	CHECK(first == 30, "current must start 20 ticks after the command (tick %d)", first);
+	double i_half = delay_run(0.0205, &first_half);
+	CHECK(first_half == 30, "20.5 ms: current must start at tick 30 (tick %d)", first_half);
+	CHECK(i_half > 0.3 * i_whole && i_half < 0.7 * i_whole,
+	      "20.5 ms: half the voltage in the first tick, current %.4f A vs %.4f A", i_half, i_whole);
 }
 
 int main(void)

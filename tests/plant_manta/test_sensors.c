@@ -78,7 +78,7 @@ static void test_motor_and_encoder(void)
 	for (int k = 0; k < 1000; k++) {
 		u.motor_v[MANTA_L1] = 50.0;   /* clamped to the supply */
 		manta_step(&S, &u, 1e-3);
-		imax = fmax(imax, fabs(S.y.motor_i_a[MANTA_L1]));
+		imax = fmax(imax, fabs(S.motor_i_a[MANTA_L1]));   /* the armature, not its noisy reading */
 		double enc = S.y.enc_counts[MANTA_L1] * 6.283185307179586 / p.motor.enc_cpr;
 		double lsb = 6.283185307179586 / p.motor.enc_cpr;
 		if (!(enc <= S.y.crank_rad[MANTA_L1] + 1e-12 && S.y.crank_rad[MANTA_L1] < enc + lsb)) {
