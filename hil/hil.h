@@ -42,6 +42,14 @@ typedef struct hil_plant_ops {
 	/* The inputs that hold the plant where it starts (servos where they are,
 	 * motors unpowered): what the bridge applies before any command. */
 	void (*inputs0)(void *plant, double *in);
+	/* The standard deviation of the measurement noise of output port k when
+	 * sampled every dt_s (the sensor's declared noise, or the quantization of
+	 * a reading that is quantized); 0 for a port that is the true state or
+	 * not a measurement the discrepancy engine weighs. */
+	double (*noise_sd)(const void *plant, size_t k, double dt_s);
+	/* Turn the sensor noise and the sensors' random biases off before the
+	 * first step, so that the outputs are the expected readings. */
+	void (*noise_off)(void *plant);
 	/* The ports that go to zero under the "coast" safe response. */
 	const char *coast_prefix;
 } hil_plant_ops;

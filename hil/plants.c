@@ -164,6 +164,37 @@ static void manta_inputs0(void *plant, double *in)
 		in[MANTA_N_MOTORS + i] = s->servo_rad[i];
 }
 
+static double manta_noise_sd(const void *plant, size_t k, double dt)
+{
+	const manta_params *p = &((const manta_state *)plant)->p;
+	const manta_sensor_params *sp = &p->sensor;
+	if (k >= MO_VEL && k < MO_VEL + MANTA_N_MOTORS)   /* count difference over a tick */
+		return 2 * PI / p->motor.enc_cpr / dt * sqrt(1.0 / 6.0);
+	if (k >= MO_CUR && k < MO_CUR + MANTA_N_MOTORS)
+		return sp->i_noise_a;
+	if (k >= MO_ACC && k < MO_ACC + 3)
+		return sp->acc_noise_mps2;
+	if (k >= MO_GYRO && k < MO_GYRO + 3)
+		return sp->gyro_noise_radps;
+	if (k >= MO_ATT && k < MO_ATT + 3)
+		return sp->att_noise_rad;
+	if (k == MO_PRESS)
+		return sp->p_noise_pa;
+	if (k == MO_DEPTH)
+		return sp->p_noise_pa / (p->body.rho_kgpm3 * p->body.g_mps2);
+	return 0;   /* encoder counts (integrated: weighed as velocity), servos, truth */
+}
+
+static void manta_noise_off(void *plant)
+{
+	manta_state *s = plant;
+	manta_sensor_params *sp = &s->p.sensor;
+	sp->acc_noise_mps2 = sp->gyro_noise_radps = sp->p_noise_pa = 0;
+	sp->att_noise_rad = sp->i_noise_a = 0;
+	memset(s->acc_bias, 0, sizeof s->acc_bias);
+	memset(s->gyro_bias, 0, sizeof s->gyro_bias);
+}
+
 static const hil_plant_ops manta_ops = {
 	.name = "manta",
 	.n_in = sizeof manta_in / sizeof manta_in[0],
@@ -177,6 +208,8 @@ static const hil_plant_ops manta_ops = {
 	.step = manta_step_port,
 	.outputs = manta_outputs_port,
 	.inputs0 = manta_inputs0,
+	.noise_sd = manta_noise_sd,
+	.noise_off = manta_noise_off,
 	.coast_prefix = "motor_v.",
 };
 
@@ -298,6 +331,22 @@ static void fish_inputs0(void *plant, double *in)
 	in[0] = 0;
 }
 
+static double fish_noise_sd(const void *plant, size_t k, double dt)
+{
+	const fish_plant *f = plant;
+	if (k == FO_VEL)
+		return 2 * PI / FISH_CPR / dt * sqrt(1.0 / 6.0);
+	if (k == FO_GYRO || (k == FO_TAIL1 && f->s.p.n_seg > 0) || (k == FO_TAIL2 && f->s.p.n_seg > 1))
+		return f->s.p.ext.gyro_noise_radps;
+	return 0;
+}
+
+static void fish_noise_off(void *plant)
+{
+	fish_plant *f = plant;
+	f->s.p.ext.gyro_noise_radps = 0;
+}
+
 static const hil_plant_ops fish_ops = {
 	.name = "fish",
 	.n_in = 1,
@@ -311,6 +360,8 @@ static const hil_plant_ops fish_ops = {
 	.step = fish_step_port,
 	.outputs = fish_outputs_port,
 	.inputs0 = fish_inputs0,
+	.noise_sd = fish_noise_sd,
+	.noise_off = fish_noise_off,
 	.coast_prefix = "motor_v.",
 };
 

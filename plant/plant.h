@@ -26,6 +26,8 @@ typedef struct plant_ext_desc {
 	const char *doc;          /* one line: what physical effect it models */
 	size_t n_params;
 	const plant_ext_param *params;
+	int noise_only;           /* 1: it adds random noise only and moves no expected
+				     reading (not a candidate for a discrepancy) */
 } plant_ext_desc;
 
 /*

@@ -184,7 +184,7 @@ static const plant_ext_desc fish_ext_table[] = {
 	{"rotor_speed_error", "wheel speed differs from the command by a fraction (770-830 deg/s)",
 	 1, ext_rotor},
 	{"gyro_bias", "constant bias of the body and tail-segment gyros", 2, ext_gyro},
-	{"gyro_noise", "white noise on every gyro sample, seeded", 1, ext_noise},
+	{"gyro_noise", "white noise on every gyro sample, seeded", 1, ext_noise, 1},
 };
 
 const plant_ext_desc *fish_extensions(size_t *n)
