@@ -176,14 +176,14 @@ static const plant_ext_param ext_noise[] = {
 
 static const plant_ext_desc fish_ext_table[] = {
 	{"passive_tail", "unsprung tail hinges free within their stops (0: tail locked, a rigid foil)",
-	 1, ext_tail},
+	 1, ext_tail, 0},
 	{"wake_memory", "near-wake fluid entrained by the shed vorticity, relaxing with tau (0: fluid at rest)",
-	 2, ext_wake},
+	 2, ext_wake, 0},
 	{"added_mass", "strip-theory added mass of body and tail segments in the kinetic energy",
-	 1, ext_am},
+	 1, ext_am, 0},
 	{"rotor_speed_error", "wheel speed differs from the command by a fraction (770-830 deg/s)",
-	 1, ext_rotor},
-	{"gyro_bias", "constant bias of the body and tail-segment gyros", 2, ext_gyro},
+	 1, ext_rotor, 0},
+	{"gyro_bias", "constant bias of the body and tail-segment gyros", 2, ext_gyro, 0},
 	{"gyro_noise", "white noise on every gyro sample, seeded", 1, ext_noise, 1},
 };
 

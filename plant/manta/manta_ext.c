@@ -50,15 +50,15 @@ static const plant_ext_param bias_p[] = {
 
 static const plant_ext_desc table[] = {
 	{"added_mass", "Fossen's diagonal added mass of the body, in the mass matrix with its Coriolis terms",
-	 6, added_mass_p},
+	 6, added_mass_p, 0},
 	{"buoyancy", "centre-of-buoyancy offset beyond the base arm and non-neutral buoyancy (restoring moment)",
-	 4, buoyancy_p},
-	{"delay", "transport delay of every actuator command (motors and servos)", 1, delay_p},
-	{"torque_sat", "saturation of each gearbox output torque", 1, torque_sat_p},
+	 4, buoyancy_p, 0},
+	{"delay", "transport delay of every actuator command (motors and servos)", 1, delay_p, 0},
+	{"torque_sat", "saturation of each gearbox output torque", 1, torque_sat_p, 0},
 	{"film_slack", "loose film at small phase difference beta: normal force lost as gain*exp(-(beta/beta_rad)^2)",
-	 2, slack_p},
-	{"body_drag", "body drag force and moment coefficients (C_B, C_M of Eq. (25)) scaled", 1, drag_p},
-	{"sensor_bias", "constant offsets of the accelerometer, the gyro and the depth reading", 7, bias_p},
+	 2, slack_p, 0},
+	{"body_drag", "body drag force and moment coefficients (C_B, C_M of Eq. (25)) scaled", 1, drag_p, 0},
+	{"sensor_bias", "constant offsets of the accelerometer, the gyro and the depth reading", 7, bias_p, 0},
 };
 #define N_EXT (sizeof table / sizeof table[0])
 
