@@ -16,7 +16,7 @@ add_project_arguments('-D_GNU_SOURCE', '-Wshadow', '-Wstrict-prototypes',
   '-Wmissing-prototypes', '-Wvla', language: 'c')
 m_dep = cc.find_library('m')
 thread_dep = dependency('threads')
-gsl_dep = dependency('gsl', required: false)
+gsl_dep = dependency('gsl')
 
 subdir('can')
 subdir('plant')

@@ -9,3 +9,4 @@ hil_dep = declare_dependency(link_with: hil_lib, include_directories: include_di
   dependencies: [can_dep, plant_dep, yaml_dep, thread_dep])
 subdir('dds')
 subdir('data')
+subdir('explain')

@@ -115,6 +115,8 @@ static int manta_check_param(const char *name, double value)
 {
 	manta_params p;
 	manta_params_default(&p);
+	if (!strncmp(name, "sensor.", 7) && !(value >= 0 && (strcmp(name, "sensor.ar1") || value < 1)))
+		return -EINVAL;   /* a noise figure is >= 0; a correlation below 1 */
 	return manta_ext_set(&p, name, value) ? -EINVAL : 0;
 }
 
@@ -178,9 +180,7 @@ static double manta_noise_sd(const void *plant, size_t k, double dt)
 		return sp->gyro_noise_radps;
 	if (k >= MO_ATT && k < MO_ATT + 3)
 		return sp->att_noise_rad;
-	if (k == MO_PRESS)
-		return sp->p_noise_pa;
-	if (k == MO_DEPTH)
+	if (k == MO_DEPTH)   /* pressure is the same reading: weighed once, as depth */
 		return sp->p_noise_pa / (p->body.rho_kgpm3 * p->body.g_mps2);
 	return 0;   /* encoder counts (integrated: weighed as velocity), servos, truth */
 }
@@ -191,6 +191,7 @@ static void manta_noise_off(void *plant)
 	manta_sensor_params *sp = &s->p.sensor;
 	sp->acc_noise_mps2 = sp->gyro_noise_radps = sp->p_noise_pa = 0;
 	sp->att_noise_rad = sp->i_noise_a = 0;
+	sp->ideal = 1;
 	memset(s->acc_bias, 0, sizeof s->acc_bias);
 	memset(s->gyro_bias, 0, sizeof s->gyro_bias);
 }
@@ -334,8 +335,7 @@ static void fish_inputs0(void *plant, double *in)
 static double fish_noise_sd(const void *plant, size_t k, double dt)
 {
 	const fish_plant *f = plant;
-	if (k == FO_VEL)
-		return 2 * PI / FISH_CPR / dt * sqrt(1.0 / 6.0);
+	(void)dt;   /* the fish's wheel rate is its driver's own estimate: not weighed */
 	if (k == FO_GYRO || (k == FO_TAIL1 && f->s.p.n_seg > 0) || (k == FO_TAIL2 && f->s.p.n_seg > 1))
 		return f->s.p.ext.gyro_noise_radps;
 	return 0;

@@ -694,12 +694,12 @@ static int apply_sets(hil_config *c, const sim_opts *o)
 	for (size_t i = 0; i < o->n_set; i++) {
 		const plant_ext_param *ep = ext_param(c->ops, o->set_name[i]);
 		double v = o->set_value[i];
-		if (!ep || c->ops->check_param(o->set_name[i], v)) {
+		if (c->ops->check_param(o->set_name[i], v)) {
 			fprintf(stderr, "hil simulate: --set %s=%g: not a parameter of plant %s "
 				"(hil run --params %s)\n", o->set_name[i], v, c->plant, c->plant);
 			return HIL_EXIT_BADINPUT;
 		}
-		if ((v < ep->lo || v > ep->hi) && v != ep->neutral) {
+		if (ep && (v < ep->lo || v > ep->hi) && v != ep->neutral) {
 			fprintf(stderr, "hil simulate: --set %s=%g: outside its range [%g, %g] %s "
 				"(neutral %g)\n", o->set_name[i], v, ep->lo, ep->hi, ep->unit, ep->neutral);
 			return HIL_EXIT_BADINPUT;

@@ -12,6 +12,7 @@ HIL_CMD("can dump", cmd_can_dump, "print frames from a CAN interface as candump 
 HIL_CMD("can send", cmd_can_send, "send ID#DATA frames on a CAN interface, as cansend")
 HIL_CMD("can play", cmd_can_play, "send the frames of a candump log, as canplayer")
 HIL_CMD("simulate", cmd_simulate, "synthetic data with a known answer: plant and reference controller in closed loop")
+HIL_CMD("explain", cmd_explain, "what the model gets wrong on measured data: the cause, fitted, and the held-out gain")
 HIL_CMD("plot", cmd_plot, "SVG plots of a recording's state.csv")
 HIL_CMD("bench loop", cmd_bench_loop, "measure the loop: wake-up latency beside cyclictest, compute time, lockstep speed")
 HIL_CMD("bench codec", cmd_bench_codec, "measure DBC encode+decode rate on a catalog")

@@ -43,6 +43,14 @@ static src find_src(const hil_config *c, const hil_data *d, const char *port, in
 	return s;
 }
 
+int hil_replay_source(const hil_config *c, const hil_data *d, const char *port, int input,
+		      double *scale, double *offset)
+{
+	src s = find_src(c, d, port, input);
+	*scale = s.scale, *offset = s.offset;
+	return s.ch;
+}
+
 /* The sample in force at t (the last at or before it, within rounding). */
 static int held(const hil_data_chan *ch, double t, size_t *i, double *v)
 {
@@ -212,4 +220,68 @@ void hil_replay_free(hil_replay_result *r)
 	}
 	free(r->ch);
 	r->ch = NULL, r->n_ch = 0;
+}
+
+int hil_replay_inputs(const hil_config *c, const hil_data *d, double duration_s, double *t0_s,
+		      size_t *n_ticks, double **u, size_t *n_found, char *err, size_t errn)
+{
+	const hil_plant_ops *ops = c->ops;
+	run x = {.n_in = ops->n_in, .n_out = ops->n_out};
+	void *plant = NULL;
+	int rc = -ENOMEM;
+	*u = NULL, *n_found = 0;
+	x.in = calloc(x.n_in, sizeof *x.in), x.out = calloc(x.n_out, sizeof *x.out);
+	x.in_pos = calloc(x.n_in, sizeof *x.in_pos);
+	x.u0 = calloc(x.n_in, sizeof *x.u0);
+	if (!x.in || !x.out || !x.in_pos || !x.u0)
+		goto out;
+	for (size_t i = 0; i < x.n_in; i++) {
+		x.in[i] = find_src(c, d, ops->in[i].name, 1);
+		*n_found += x.in[i].ch >= 0;
+	}
+	for (size_t i = 0; i < x.n_out; i++)
+		x.out[i] = find_src(c, d, ops->out[i].name, 0);
+	rc = -EINVAL;
+	if (!*n_found) {
+		snprintf(err, errn, "no command channel for any input port of plant %s", ops->name);
+		goto out;
+	}
+	double dt = 1.0 / c->rate_hz;
+	*t0_s = start_time(d, &x);
+	double t1 = duration_s > 0 ? *t0_s + duration_s : end_time(d, &x);
+	int64_t ticks = (int64_t)floor((t1 - *t0_s) / dt + 1e-6);
+	if (ticks < 1) {
+		snprintf(err, errn, "the record is shorter than one tick");
+		goto out;
+	}
+	*n_ticks = (size_t)ticks;
+	rc = -ENOMEM;
+	if (!(*u = malloc(*n_ticks * x.n_in * sizeof **u)))
+		goto out;
+	const char *names[HIL_MAX_PARAMS];
+	for (size_t i = 0; i < c->n_params; i++)
+		names[i] = c->param_name[i];
+	if ((rc = ops->create(&plant, c->variant[0] ? c->variant : NULL, c->seed, c->n_params, names,
+			      c->param_value, err, errn)))
+		goto out;
+	ops->inputs0(plant, x.u0);
+	for (size_t k = 0; k < *n_ticks; k++) {
+		double t = *t0_s + (double)k * dt, *uk = *u + k * x.n_in;
+		for (size_t i = 0; i < x.n_in; i++) {
+			double v;
+			uk[i] = x.u0[i];
+			if (x.in[i].ch >= 0 && held(&d->ch[x.in[i].ch], t, &x.in_pos[i], &v))
+				uk[i] = v * x.in[i].scale + x.in[i].offset;
+		}
+	}
+	rc = 0;
+out:
+	if (plant)
+		ops->destroy(plant);
+	run_free(&x);
+	if (rc) {
+		free(*u);
+		*u = NULL;
+	}
+	return rc;
 }

@@ -49,4 +49,17 @@ int hil_replay_open_loop(const hil_config *c, const hil_data *d, const hil_repla
 			 hil_replay_result *r, char *err, size_t errn);
 void hil_replay_free(hil_replay_result *r);
 
+/* The channel of d that carries port (an input port when input, else an
+ * output): its own name, or a frame signal the config binds to it, with the
+ * binding's port = v * scale + offset.  The channel index, or -1. */
+int hil_replay_source(const hil_config *c, const hil_data *d, const char *port, int input,
+		      double *scale, double *offset);
+
+/* The commands in force at each tick, as the open-loop replay applies them:
+ * *u gets n_ticks x n_in values (malloc'd; row k drives the step from tick k
+ * to k+1), *t0_s the record's first command stamp; duration_s > 0 limits the
+ * span.  0, or <0 with err naming why. */
+int hil_replay_inputs(const hil_config *c, const hil_data *d, double duration_s, double *t0_s,
+		      size_t *n_ticks, double **u, size_t *n_found, char *err, size_t errn);
+
 #endif

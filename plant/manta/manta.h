@@ -90,6 +90,8 @@ typedef struct manta_sensor_params {
 	double p_sensor_b_m[3];                    /* pressure port position */
 	double att_noise_rad;                      /* attitude estimate (AHRS) noise */
 	double i_noise_a;                          /* motor current sense noise */
+	int ideal;                                 /* 1: encoder readings unquantized (the
+						      expected value a model compares with) */
 	double ar1;                                /* noise colour: each sensor's noise is
 						      AR(1) with this lag-1 correlation per
 						      tick, its stationary SD the figure above */
@@ -177,6 +179,7 @@ typedef struct manta_state {
 	unsigned delay_head;
 	int delay_primed;
 	int64_t enc_prev[MANTA_N_MOTORS];      /* counts at the previous tick */
+	double crank_prev[MANTA_N_MOTORS];     /* crank angle at the previous tick */
 	plant_rng imu_rng, baro_rng;           /* each sensor's own generator */
 	double acc_bias[3], gyro_bias[3];      /* drawn at init from the seed */
 	double nz[MANTA_N_NOISE];              /* each noisy sensor channel's AR(1) state */

@@ -261,7 +261,12 @@ static void sensors(manta_state *s, const double v_w0[3], double dt)
 		int64_t n = (int64_t)floor(s->x.crank_rad[j] / TWO_PI * p->motor.enc_cpr);
 		y->enc_counts[j] = n;
 		y->enc_vel_radps[j] = (double)(n - s->enc_prev[j]) * TWO_PI / p->motor.enc_cpr / dt;
+		if (sp->ideal) {   /* the mean crank rate over the tick, unquantized */
+			y->enc_counts[j] = (int64_t)llround(s->x.crank_rad[j] / TWO_PI * p->motor.enc_cpr);
+			y->enc_vel_radps[j] = (s->x.crank_rad[j] - s->crank_prev[j]) / dt;
+		}
 		s->enc_prev[j] = n;
+		s->crank_prev[j] = s->x.crank_rad[j];
 		y->motor_i_a[j] = s->motor_i_a[j] + noise(s, &s->baro_rng, 10 + j, sp->i_noise_a);
 		y->crank_rad[j] = s->x.crank_rad[j];
 		y->crank_radps[j] = s->x.crank_radps[j];

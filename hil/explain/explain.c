@@ -1,0 +1,1154 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * explain.c - the discrepancy engine (explain.h): weighted open-loop
+ * residuals, diagnosis, score statistics over the plant's extension table,
+ * GSL fits, blocked cross-validation and the sign-flip null.
+ */
+#include "explain.h"
+
+#include <errno.h>
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_matrix.h>
+#include <gsl/gsl_multifit_nlinear.h>
+#include <gsl/gsl_vector.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "hil_replay.h"
+
+#define MAX_SET (HIL_MAX_PARAMS + 4 * HIL_EXPLAIN_MAX_PARAMS)
+#define GRID_N 9
+#define MAX_BLOCKS 20
+
+/* A model: the config's parameters with these set on top. */
+typedef struct model {
+	size_t n;
+	char name[MAX_SET][96];
+	double v[MAX_SET];
+} model;
+
+static void model_set(model *m, const char *name, double v)
+{
+	for (size_t i = 0; i < m->n; i++)
+		if (!strcmp(m->name[i], name)) {
+			m->v[i] = v;
+			return;
+		}
+	if (m->n == MAX_SET)
+		return;
+	snprintf(m->name[m->n], sizeof m->name[0], "%s", name);
+	m->v[m->n++] = v;
+}
+
+/* What every simulation shares (read-only while simulating). */
+typedef struct ctx {
+	const hil_config *c;
+	const hil_plant_ops *ops;
+	double t0, dt;
+	size_t n_ticks, n_in;
+	double *u;               /* n_ticks x n_in */
+	size_t n_obs;            /* sorted by tick */
+	uint32_t *tick, *port, *chan, *block;
+	double *y, *w;           /* measured (port units), 1 / sigma */
+	size_t n_blocks;
+	int threads;
+	size_t n_sims;
+	pthread_mutex_t mu;
+} ctx;
+
+/* Simulate m; pred gets the expected reading at every observation.
+ * 0, or -1 when the plant failed (pred then NAN). */
+static int simulate(ctx *x, const model *m, double *pred)
+{
+	const hil_config *c = x->c;
+	const char *names[MAX_SET + HIL_MAX_PARAMS];
+	double vals[MAX_SET + HIL_MAX_PARAMS];
+	size_t n = 0;
+	for (size_t i = 0; i < c->n_params; i++) {
+		int over = 0;
+		for (size_t k = 0; k < m->n; k++)
+			over |= !strcmp(m->name[k], c->param_name[i]);
+		if (!over)
+			names[n] = c->param_name[i], vals[n++] = c->param_value[i];
+	}
+	for (size_t k = 0; k < m->n; k++)
+		names[n] = m->name[k], vals[n++] = m->v[k];
+	void *plant = NULL;
+	char err[256];
+	pthread_mutex_lock(&x->mu);
+	x->n_sims++;
+	pthread_mutex_unlock(&x->mu);
+	if (x->ops->create(&plant, c->variant[0] ? c->variant : NULL, c->seed, n, names, vals, err,
+			   sizeof err)) {
+		for (size_t i = 0; i < x->n_obs; i++)
+			pred[i] = NAN;
+		return -1;
+	}
+	if (x->ops->noise_off)
+		x->ops->noise_off(plant);
+	double yv[128];
+	size_t j = 0;
+	int rc = 0;
+	for (size_t k = 0; k <= x->n_ticks && j < x->n_obs; k++) {
+		if (x->tick[j] == k) {
+			x->ops->outputs(plant, yv);
+			while (j < x->n_obs && x->tick[j] == k) {
+				pred[j] = yv[x->port[j]];
+				j++;
+			}
+		}
+		if (k == x->n_ticks)
+			break;
+		if (x->ops->step(plant, x->u + k * x->n_in, x->dt)) {
+			rc = -1;
+			break;
+		}
+	}
+	for (; j < x->n_obs; j++)
+		pred[j] = NAN;
+	x->ops->destroy(plant);
+	for (size_t i = 0; !rc && i < x->n_obs; i++)
+		if (!isfinite(pred[i]))
+			rc = -1;
+	return rc;
+}
+
+/* ------------------------------------------------ parallel batches */
+
+typedef struct batch {
+	ctx *x;
+	const model *m;
+	double **pred;
+	int *rc;
+	size_t n, next;
+	pthread_mutex_t mu;
+} batch;
+
+static void *batch_worker(void *arg)
+{
+	batch *b = arg;
+	for (;;) {
+		pthread_mutex_lock(&b->mu);
+		size_t i = b->next++;
+		pthread_mutex_unlock(&b->mu);
+		if (i >= b->n)
+			return NULL;
+		b->rc[i] = simulate(b->x, &b->m[i], b->pred[i]);
+	}
+}
+
+static void run_batch(ctx *x, const model *m, size_t n, double **pred, int *rc)
+{
+	batch b = {.x = x, .m = m, .pred = pred, .rc = rc, .n = n};
+	pthread_mutex_init(&b.mu, NULL);
+	pthread_t th[8];
+	int nt = x->threads < 1 ? 1 : x->threads > 8 ? 8 : x->threads, started = 0;
+	if ((size_t)nt > n)
+		nt = (int)n;
+	for (int i = 1; i < nt; i++)
+		started += !pthread_create(&th[started], NULL, batch_worker, &b);
+	batch_worker(&b);
+	for (int i = 0; i < started; i++)
+		pthread_join(th[i], NULL);
+	pthread_mutex_destroy(&b.mu);
+}
+
+/* Weighted residual r = (y - pred) w; its sum of squares over mask (NULL: all). */
+static double resid(const ctx *x, const double *pred, double *r, const unsigned char *mask)
+{
+	double ss = 0;
+	for (size_t i = 0; i < x->n_obs; i++) {
+		double e = (x->y[i] - pred[i]) * x->w[i];
+		if (!isfinite(e))
+			e = 1e6;
+		if (mask && !mask[x->block[i]])
+			e = 0;
+		if (r)
+			r[i] = e;
+		ss += e * e;
+	}
+	return ss;
+}
+
+static void block_sse(const ctx *x, const double *pred, double *sse)
+{
+	for (size_t b = 0; b < x->n_blocks; b++)
+		sse[b] = 0;
+	for (size_t i = 0; i < x->n_obs; i++) {
+		double e = (x->y[i] - pred[i]) * x->w[i];
+		sse[x->block[i]] += isfinite(e) ? e * e : 1e12;
+	}
+}
+
+/* -------------------------------------------------------- candidates */
+
+typedef struct term {
+	const plant_ext_desc *d;
+	size_t np;                     /* parameters fitted */
+	int pi[HIL_EXPLAIN_MAX_PARAMS];  /* their index in d->params */
+	double start[HIL_EXPLAIN_MAX_PARAMS];
+	double score;
+} term;
+
+static void pname(const plant_ext_desc *d, size_t k, char *buf, size_t n)
+{
+	snprintf(buf, n, "%s.%s", d->name, d->params[k].name);
+}
+
+/* The sensitivity step of a smooth parameter from its neutral value. */
+static double fd_step(const plant_ext_param *p)
+{
+	double h = 0.02 * (p->hi - p->lo);
+	return p->neutral + h <= p->hi ? h : -h;
+}
+
+/* A geometric grid over a non-smooth parameter's range (the neutral left out). */
+static size_t grid(const plant_ext_param *p, double *g)
+{
+	double lo = p->lo > 0 ? p->lo : 1e-3 * p->hi, hi = p->hi;
+	size_t n = 0;
+	if (!(hi > lo) || lo <= 0) {
+		for (size_t i = 0; i < GRID_N; i++)
+			g[n++] = p->lo + (p->hi - p->lo) * (double)(i + 1) / GRID_N;
+		return n;
+	}
+	for (size_t i = 0; i < GRID_N; i++)
+		g[n++] = lo * pow(hi / lo, (double)i / (GRID_N - 1));
+	return n;
+}
+
+/* Gauss-Newton reduction of sum r^2 by the columns sel of J (n_obs each):
+ * g' (J'J)^-1 g with g = J'r.  Small Cholesky; -1 when singular. */
+static double gn_reduction(const ctx *x, double *const *J, const int *sel, size_t k, const double *r)
+{
+	double A[HIL_EXPLAIN_MAX_PARAMS][HIL_EXPLAIN_MAX_PARAMS], g[HIL_EXPLAIN_MAX_PARAMS];
+	for (size_t a = 0; a < k; a++) {
+		g[a] = 0;
+		for (size_t i = 0; i < x->n_obs; i++)
+			g[a] += J[sel[a]][i] * r[i];
+		for (size_t b = 0; b <= a; b++) {
+			double s = 0;
+			for (size_t i = 0; i < x->n_obs; i++)
+				s += J[sel[a]][i] * J[sel[b]][i];
+			A[a][b] = A[b][a] = s;
+		}
+	}
+	/* Cholesky A = L L' in place (lower) */
+	for (size_t a = 0; a < k; a++) {
+		for (size_t b = 0; b <= a; b++) {
+			double s = A[a][b];
+			for (size_t q = 0; q < b; q++)
+				s -= A[a][q] * A[b][q];
+			if (a == b) {
+				if (!(s > 1e-12 * (A[a][a] + 1e-300)))
+					return -1;
+				A[a][a] = sqrt(s);
+			} else {
+				A[a][b] = s / A[b][b];
+			}
+		}
+	}
+	double red = 0, z[HIL_EXPLAIN_MAX_PARAMS];
+	for (size_t a = 0; a < k; a++) {
+		double s = g[a];
+		for (size_t q = 0; q < a; q++)
+			s -= A[a][q] * z[q];
+		z[a] = s / A[a][a];
+		red += z[a] * z[a];
+	}
+	return red;
+}
+
+/* --------------------------------------------------------------- fit */
+
+typedef struct fitp {
+	ctx *x;
+	const model *base;
+	const term *t;
+	const unsigned char *mask;
+	double *pred;             /* at last_z when have_last */
+	double *predj[HIL_EXPLAIN_MAX_PARAMS];
+	int have_last;
+	double last_z[HIL_EXPLAIN_MAX_PARAMS];
+} fitp;
+
+static double clamp01(double z)
+{
+	return z < 0 ? 0 : z > 1 ? 1 : z;
+}
+
+static void term_model(const fitp *f, const double *z, model *m)
+{
+	*m = *f->base;
+	for (size_t k = 0; k < f->t->np; k++) {
+		const plant_ext_param *p = &f->t->d->params[f->t->pi[k]];
+		char nm[96];
+		pname(f->t->d, (size_t)f->t->pi[k], nm, sizeof nm);
+		model_set(m, nm, p->lo + (p->hi - p->lo) * clamp01(z[k]));
+	}
+}
+
+static int fit_f(const gsl_vector *zv, void *arg, gsl_vector *fv)
+{
+	fitp *f = arg;
+	model m;
+	term_model(f, zv->data, &m);
+	simulate(f->x, &m, f->pred);
+	resid(f->x, f->pred, fv->data, f->mask);
+	f->have_last = 1;
+	memcpy(f->last_z, zv->data, f->t->np * sizeof *f->last_z);
+	return GSL_SUCCESS;
+}
+
+static int fit_df(const gsl_vector *zv, void *arg, gsl_matrix *J)
+{
+	fitp *f = arg;
+	size_t np = f->t->np;
+	static __thread model ms[HIL_EXPLAIN_MAX_PARAMS + 1];
+	double h[HIL_EXPLAIN_MAX_PARAMS], z[HIL_EXPLAIN_MAX_PARAMS];
+	int rc[HIL_EXPLAIN_MAX_PARAMS + 1];
+	double *preds[HIL_EXPLAIN_MAX_PARAMS + 1];
+	for (size_t k = 0; k < np; k++) {
+		memcpy(z, zv->data, np * sizeof *z);
+		/* a step on the scale of the value's distance from neutral (a 4 ms
+		 * delay in a 0.2 s range), never below 1e-4 of the range */
+		const plant_ext_param *p = &f->t->d->params[f->t->pi[k]];
+		double zn = (p->neutral - p->lo) / (p->hi - p->lo);
+		double hk = fmax(1e-4, 0.03 * fabs(clamp01(z[k]) - zn));
+		h[k] = clamp01(z[k]) + hk <= 1 ? hk : -hk;
+		z[k] = clamp01(z[k]) + h[k];
+		term_model(f, z, &ms[k]);
+		preds[k] = f->predj[k];
+	}
+	/* the centre: GSL evaluated f there just before (else simulate it) */
+	int fresh = f->have_last && !memcmp(f->last_z, zv->data, np * sizeof *z);
+	term_model(f, zv->data, &ms[np]);
+	preds[np] = f->pred;
+	run_batch(f->x, ms, np + !fresh, preds, rc);
+	for (size_t i = 0; i < f->x->n_obs; i++) {
+		int on = !f->mask || f->mask[f->x->block[i]];
+		for (size_t k = 0; k < np; k++) {
+			double d = on ? -(preds[k][i] - f->pred[i]) * f->x->w[i] / h[k] : 0;
+			gsl_matrix_set(J, i, k, isfinite(d) ? d : 0);
+		}
+	}
+	return GSL_SUCCESS;
+}
+
+/* Fit t's parameters over the blocks in mask from z (in/out, unit scale);
+ * sd (may be NULL) gets standard errors in unit scale. */
+static void fit(ctx *x, const model *base, const term *t, const unsigned char *mask, double *z,
+		int maxiter, double *sd, double infl)
+{
+	size_t n = x->n_obs, p = t->np;
+	fitp f = {.x = x, .base = base, .t = t, .mask = mask};
+	f.pred = malloc(n * sizeof *f.pred);
+	for (size_t k = 0; k < p; k++)
+		f.predj[k] = malloc(n * sizeof *f.predj[k]);
+	gsl_multifit_nlinear_fdf fdf = {.f = fit_f, .df = fit_df, .n = n, .p = p, .params = &f};
+	gsl_multifit_nlinear_parameters par = gsl_multifit_nlinear_default_parameters();
+	par.trs = gsl_multifit_nlinear_trs_lm;
+	gsl_multifit_nlinear_workspace *w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &par, n, p);
+	gsl_vector_view zv = gsl_vector_view_array(z, p);
+	int info;
+	if (w && !gsl_multifit_nlinear_init(&zv.vector, &fdf, w)) {
+		gsl_multifit_nlinear_driver((size_t)maxiter, 1e-3, 1e-8, 1e-8, NULL, NULL, &info, w);
+		gsl_vector *zr = gsl_multifit_nlinear_position(w);
+		for (size_t k = 0; k < p; k++)
+			z[k] = clamp01(gsl_vector_get(zr, k));
+		if (sd) {
+			gsl_matrix *cov = gsl_matrix_alloc(p, p);
+			gsl_matrix *J = gsl_multifit_nlinear_jac(w);
+			gsl_vector *fr = gsl_multifit_nlinear_residual(w);
+			double chi2, dof = 0;
+			gsl_blas_ddot(fr, fr, &chi2);
+			for (size_t i = 0; i < n; i++)
+				dof += !mask || mask[x->block[i]];
+			gsl_multifit_nlinear_covar(J, 0.0, cov);
+			double s2 = chi2 / fmax(1, dof - (double)p) * infl;
+			for (size_t k = 0; k < p; k++)
+				sd[k] = sqrt(fmax(0, gsl_matrix_get(cov, k, k) * s2));
+			gsl_matrix_free(cov);
+		}
+	}
+	if (w)
+		gsl_multifit_nlinear_free(w);
+	free(f.pred);
+	for (size_t k = 0; k < p; k++)
+		free(f.predj[k]);
+}
+
+/* One-sided p-value of sum d_b under the sign-flip null, exactly. */
+static double signflip_p(const double *d, size_t nb)
+{
+	double obs = 0;
+	for (size_t b = 0; b < nb; b++)
+		obs += d[b];
+	size_t ge = 0, total = (size_t)1 << nb;
+	for (size_t s = 0; s < total; s++) {
+		double v = 0;
+		for (size_t b = 0; b < nb; b++)
+			v += (s >> b & 1) ? -d[b] : d[b];
+		ge += v >= obs - 1e-12 * fabs(obs);
+	}
+	return (double)ge / (double)total;
+}
+
+/* --------------------------------------------------------- diagnosis */
+
+static double lag1(const double *r, size_t n)
+{
+	double s0 = 0, s1 = 0, m = 0;
+	for (size_t i = 0; i < n; i++)
+		m += r[i];
+	m = n ? m / (double)n : 0;
+	for (size_t i = 0; i < n; i++) {
+		s0 += (r[i] - m) * (r[i] - m);
+		if (i)
+			s1 += (r[i] - m) * (r[i - 1] - m);
+	}
+	return s0 > 0 ? s1 / s0 : 0;
+}
+
+/* The frequency whose sinusoid (least squares) removes most of r's variance. */
+static void dominant(const double *t, const double *r, size_t n, double span, double fmax, double *f,
+		     double *share)
+{
+	double var = 0, m = 0;
+	for (size_t i = 0; i < n; i++)
+		m += r[i];
+	m = n ? m / (double)n : 0;
+	for (size_t i = 0; i < n; i++)
+		var += (r[i] - m) * (r[i] - m);
+	*f = 0, *share = 0;
+	if (!(var > 0) || span <= 0)
+		return;
+	double df = 0.5 / span;
+	for (double fr = df * 2; fr <= fmax; fr += df) {
+		double cc = 0, ss = 0, cs = 0, rc = 0, rs = 0;
+		for (size_t i = 0; i < n; i++) {
+			double c = cos(2 * M_PI * fr * t[i]), s = sin(2 * M_PI * fr * t[i]), e = r[i] - m;
+			cc += c * c, ss += s * s, cs += c * s, rc += e * c, rs += e * s;
+		}
+		double det = cc * ss - cs * cs;
+		if (!(det > 0))
+			continue;
+		double a = (rc * ss - rs * cs) / det, b = (rs * cc - rc * cs) / det;
+		double red = a * rc + b * rs;
+		if (red / var > *share)
+			*share = red / var, *f = fr;
+	}
+}
+
+static void diagnose(ctx *x, hil_explain_result *r, const double *pred)
+{
+	double *rr = malloc(x->n_obs * sizeof *rr), *tt = malloc(x->n_obs * sizeof *tt);
+	if (!rr || !tt)
+		goto out;
+	for (size_t c = 0; c < r->n_ch; c++) {
+		hil_explain_chan *ch = &r->ch[c];
+		size_t n = 0;
+		double sse[MAX_BLOCKS] = {0};
+		size_t cnt[MAX_BLOCKS] = {0};
+		double sum = 0;
+		for (size_t i = 0; i < x->n_obs; i++) {
+			if (x->chan[i] != c)
+				continue;
+			double e = (x->y[i] - pred[i]) * x->w[i];
+			rr[n] = e, tt[n] = x->t0 + x->tick[i] * x->dt;
+			sse[x->block[i]] += e * e, cnt[x->block[i]]++;
+			sum += e;
+			n++;
+		}
+		ch->mean_base = n ? sum / (double)n * ch->sigma : 0;
+		ch->lag1 = lag1(rr, n);
+		double span = (double)x->n_ticks * x->dt;
+		double fs = n > 1 ? (double)(n - 1) / (tt[n - 1] - tt[0]) : 1;
+		dominant(tt, rr, n, span, fmin(10.0, 0.45 * fs), &ch->f_dom_hz, &ch->f_share);
+		for (size_t b = 0; b < x->n_blocks; b++) {
+			double ratio = cnt[b] ? sqrt(sse[b] / (double)cnt[b]) : 0;
+			if (ratio > ch->worst_ratio) {
+				ch->worst_ratio = ratio;
+				ch->worst_t0 = r->t0_s + span * (double)b / (double)x->n_blocks;
+				ch->worst_t1 = r->t0_s + span * (double)(b + 1) / (double)x->n_blocks;
+			}
+		}
+		/* residual-input cross-correlation over lags of -0.2 .. 0.2 s */
+		int maxlag = (int)lround(0.2 / x->dt), step = maxlag / 20 > 0 ? maxlag / 20 : 1;
+		ch->xc = 0;
+		for (size_t in = 0; in < x->n_in; in++) {
+			for (int lag = -maxlag; lag <= maxlag; lag += step) {
+				double su = 0, suu = 0, sru = 0, srr = 0, sr = 0;
+				size_t m = 0;
+				size_t k = 0;
+				for (size_t i = 0; i < x->n_obs; i++) {
+					if (x->chan[i] != c)
+						continue;
+					long tk = (long)x->tick[i] - lag;
+					double e = rr[k++];
+					if (tk < 0 || (size_t)tk >= x->n_ticks)
+						continue;
+					double u = x->u[(size_t)tk * x->n_in + in];
+					su += u, suu += u * u, sru += e * u, srr += e * e, sr += e;
+					m++;
+				}
+				if (m < 10)
+					continue;
+				double cu = suu - su * su / (double)m, cr = srr - sr * sr / (double)m;
+				if (!(cu > 1e-12 * (suu + 1e-300)) || !(cr > 0))
+					continue;
+				double cor = (sru - sr * su / (double)m) / sqrt(cu * cr);
+				if (fabs(cor) > fabs(ch->xc)) {
+					ch->xc = cor, ch->xc_lag_s = lag * x->dt;
+					snprintf(ch->xc_input, sizeof ch->xc_input, "%s", x->ops->in[in].name);
+				}
+			}
+		}
+	}
+out:
+	free(rr), free(tt);
+}
+
+/* ------------------------------------------------------------ engine */
+
+const char *hil_explain_verdict_name(hil_explain_verdict v)
+{
+	return v == HIL_EXPLAIN_EFFECT ? "effect" : v == HIL_EXPLAIN_UNEXPLAINED ? "unexplained" : "none";
+}
+
+void hil_explain_opts_default(hil_explain_opts *o)
+{
+	*o = (hil_explain_opts){
+		.analysis_hz = 100,
+		.n_blocks = 16,
+		.alpha = 0.01,
+		.min_gain = 0.005,
+		.unexplained = 1.5,
+		.min_score = 40,
+		.top_k = 3,
+		.max_effects = 3,
+		.threads = 2,
+	};
+}
+
+static void progress(const hil_explain_opts *o, const char *fmt, const char *a, double v)
+{
+	if (o->progress) {
+		fprintf(o->progress, fmt, a, v);
+		fflush(o->progress);
+	}
+}
+
+/* The observations: every weighed output channel, thinned, sorted by tick. */
+static int observe(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_explain_result *r,
+		   char *err, size_t errn)
+{
+	const hil_plant_ops *ops = x->ops;
+	void *plant = NULL;
+	const char *names[HIL_MAX_PARAMS];
+	for (size_t i = 0; i < x->c->n_params; i++)
+		names[i] = x->c->param_name[i];
+	if (ops->create(&plant, x->c->variant[0] ? x->c->variant : NULL, x->c->seed, x->c->n_params,
+			names, x->c->param_value, err, errn))
+		return -EINVAL;
+	size_t cap = 0;
+	for (size_t p = 0; p < ops->n_out; p++) {
+		double sc, of;
+		int ch = hil_replay_source(x->c, d, ops->out[p].name, 0, &sc, &of);
+		if (ch >= 0)
+			cap += d->ch[ch].n;
+	}
+	r->ch = calloc(ops->n_out, sizeof *r->ch);
+	x->tick = malloc((cap + 1) * sizeof *x->tick), x->port = malloc((cap + 1) * sizeof *x->port);
+	x->chan = malloc((cap + 1) * sizeof *x->chan), x->block = malloc((cap + 1) * sizeof *x->block);
+	x->y = malloc((cap + 1) * sizeof *x->y), x->w = malloc((cap + 1) * sizeof *x->w);
+	if (!r->ch || !x->tick || !x->port || !x->chan || !x->block || !x->y || !x->w) {
+		ops->destroy(plant);
+		return -ENOMEM;
+	}
+	double min_dt = o->analysis_hz > 0 ? 1.0 / o->analysis_hz : 0;
+	double span = (double)x->n_ticks * x->dt;
+	size_t n = 0;
+	for (size_t p = 0; p < ops->n_out; p++) {
+		double sc, of;
+		int ch = hil_replay_source(x->c, d, ops->out[p].name, 0, &sc, &of);
+		double sigma = ops->noise_sd ? ops->noise_sd(plant, p, x->dt) : 0;
+		if (ch < 0 || !(sigma > 0))
+			continue;
+		hil_explain_chan *ec = &r->ch[r->n_ch];
+		snprintf(ec->port, sizeof ec->port, "%s", ops->out[p].name);
+		snprintf(ec->unit, sizeof ec->unit, "%s", ops->out[p].unit);
+		snprintf(ec->source, sizeof ec->source, "%s", d->ch[ch].name);
+		ec->sigma = sigma;
+		double last = -INFINITY;
+		const hil_data_chan *dc = &d->ch[ch];
+		for (size_t j = 0; j < dc->n; j++) {
+			double kf = (dc->t_s[j] - x->t0) / x->dt;
+			if (kf < -1e-6 || kf > (double)x->n_ticks + 1e-6 || dc->t_s[j] < last + min_dt - 1e-9)
+				continue;
+			last = dc->t_s[j];
+			long k = lround(kf);
+			x->tick[n] = (uint32_t)k, x->port[n] = (uint32_t)p, x->chan[n] = (uint32_t)r->n_ch;
+			size_t b = (size_t)((double)k * x->dt / span * (double)x->n_blocks);
+			x->block[n] = (uint32_t)(b >= x->n_blocks ? x->n_blocks - 1 : b);
+			x->y[n] = dc->v[j] * sc + of, x->w[n] = 1.0 / sigma;
+			n++, ec->n++;
+		}
+		if (ec->n)
+			r->n_ch++;
+	}
+	ops->destroy(plant);
+	x->n_obs = n;
+	if (!n) {
+		snprintf(err, errn, "no measured output of plant %s with a known noise level in the data "
+			 "(`hil run --ports %s` lists the ports)", ops->name, ops->name);
+		return -EINVAL;
+	}
+	/* sort by tick (stable: a counting sort over ticks) */
+	size_t *cnt = calloc(x->n_ticks + 2, sizeof *cnt);
+	uint32_t *perm = malloc(n * sizeof *perm);
+	if (!cnt || !perm) {
+		free(cnt), free(perm);
+		return -ENOMEM;
+	}
+	for (size_t i = 0; i < n; i++)
+		cnt[x->tick[i] + 1]++;
+	for (size_t k = 1; k <= x->n_ticks + 1; k++)
+		cnt[k] += cnt[k - 1];
+	for (size_t i = 0; i < n; i++)
+		perm[cnt[x->tick[i]]++] = (uint32_t)i;
+	free(cnt);
+	uint32_t *a = malloc(n * sizeof *a);
+	double *v = malloc(n * sizeof *v);
+	if (!a || !v) {
+		free(perm), free(a), free(v);
+		return -ENOMEM;
+	}
+#define PERMUTE(arr, tmp)                         \
+	do {                                      \
+		for (size_t i = 0; i < n; i++)    \
+			tmp[i] = arr[perm[i]];    \
+		memcpy(arr, tmp, n * sizeof *tmp); \
+	} while (0)
+	PERMUTE(x->tick, a);
+	PERMUTE(x->port, a);
+	PERMUTE(x->chan, a);
+	PERMUTE(x->block, a);
+	PERMUTE(x->y, v);
+	PERMUTE(x->w, v);
+#undef PERMUTE
+	free(perm), free(a), free(v);
+	return 0;
+}
+
+/* The table, in its order or shuffled by seed (the answer must not depend on it). */
+static size_t table(const ctx *x, const hil_explain_opts *o, const plant_ext_desc **t)
+{
+	size_t n = 0, m = 0;
+	const plant_ext_desc *e = x->ops->extensions ? x->ops->extensions(&n) : NULL;
+	for (size_t i = 0; i < n && m < HIL_EXPLAIN_MAX_CANDS; i++)
+		if (!e[i].noise_only && e[i].n_params <= HIL_EXPLAIN_MAX_PARAMS)
+			t[m++] = &e[i];
+	if (o->order_seed) {
+		plant_rng g;
+		plant_rng_seed(&g, (uint64_t)o->order_seed);
+		for (size_t i = m; i > 1; i--) {
+			size_t j = (size_t)(plant_rng_uniform(&g) * (double)i);
+			const plant_ext_desc *s = t[i - 1];
+			t[i - 1] = t[j], t[j] = s;
+		}
+	}
+	return m;
+}
+
+/* Score every candidate against the residual r0 of the current model. */
+static void score_all(ctx *x, const model *cur, const double *r0, const plant_ext_desc **tab, size_t nt,
+		      const int *used, term *out, double min_col)
+{
+	model *ms = calloc((size_t)nt * (HIL_EXPLAIN_MAX_PARAMS + GRID_N), sizeof *ms);
+	size_t *owner = calloc((size_t)nt * (HIL_EXPLAIN_MAX_PARAMS + GRID_N), sizeof *owner);
+	size_t *par = calloc((size_t)nt * (HIL_EXPLAIN_MAX_PARAMS + GRID_N), sizeof *par);
+	double *val = calloc((size_t)nt * (HIL_EXPLAIN_MAX_PARAMS + GRID_N), sizeof *val);
+	if (!ms || !owner || !par || !val)
+		goto out;
+	size_t nm = 0;
+	for (size_t i = 0; i < nt; i++) {
+		out[i] = (term){.d = tab[i]};
+		if (used[i])
+			continue;
+		for (size_t k = 0; k < tab[i]->n_params; k++) {
+			const plant_ext_param *p = &tab[i]->params[k];
+			char nmb[96];
+			pname(tab[i], k, nmb, sizeof nmb);
+			if (p->smooth) {
+				ms[nm] = *cur;
+				model_set(&ms[nm], nmb, p->neutral + fd_step(p));
+				owner[nm] = i, par[nm] = k, val[nm] = fd_step(p);
+				nm++;
+			} else {
+				double g[GRID_N];
+				size_t ng = grid(p, g);
+				for (size_t q = 0; q < ng; q++) {
+					ms[nm] = *cur;
+					model_set(&ms[nm], nmb, g[q]);
+					owner[nm] = i, par[nm] = k, val[nm] = g[q];
+					nm++;
+				}
+			}
+		}
+	}
+	double **pred = calloc(nm + 1, sizeof *pred);
+	int *rc = calloc(nm + 1, sizeof *rc);
+	for (size_t j = 0; pred && j < nm; j++)
+		pred[j] = malloc(x->n_obs * sizeof **pred);
+	if (!pred || !rc)
+		goto out2;
+	run_batch(x, ms, nm, pred, rc);
+	double ss0 = 0;
+	for (size_t i = 0; i < x->n_obs; i++)
+		ss0 += r0[i] * r0[i];
+	double *rtmp = malloc(x->n_obs * sizeof *rtmp);
+	for (size_t i = 0; i < nt; i++) {
+		if (used[i])
+			continue;
+		term *t = &out[i];
+		double *J[HIL_EXPLAIN_MAX_PARAMS] = {0};
+		int cand[HIL_EXPLAIN_MAX_PARAMS];
+		size_t nc = 0;
+		double best_grid = 0;
+		int grid_par = -1;
+		double grid_val = 0;
+		for (size_t j = 0; j < nm; j++) {
+			if (owner[j] != i)
+				continue;
+			const plant_ext_param *p = &tab[i]->params[par[j]];
+			if (p->smooth) {
+				double *col = malloc(x->n_obs * sizeof *col), nrm = 0;
+				for (size_t q = 0; q < x->n_obs; q++) {
+					double v = rc[j] ? 0 : -(pred[j][q] - (x->y[q] - r0[q] / x->w[q])) * x->w[q] / val[j];
+					col[q] = isfinite(v) ? v : 0;
+					nrm += col[q] * col[q];
+				}
+				if (nrm > 1e-9) {
+					J[par[j]] = col;
+					cand[nc++] = (int)par[j];
+				} else {
+					free(col);
+				}
+			} else if (!rc[j] && rtmp) {
+				double red = ss0 - resid(x, pred[j], rtmp, NULL);
+				if (red > best_grid)
+					best_grid = red, grid_par = (int)par[j], grid_val = val[j];
+			}
+		}
+		/* forward selection of the smooth parameters */
+		int sel[HIL_EXPLAIN_MAX_PARAMS];
+		size_t ns = 0;
+		double red = 0;
+		double first = 0;
+		while (ns < 3) {
+			double best = red + fmax(min_col, 0.05 * first);
+			int pick = -1;
+			for (size_t a = 0; a < nc; a++) {
+				int taken = 0;
+				for (size_t b = 0; b < ns; b++)
+					taken |= sel[b] == cand[a];
+				if (taken)
+					continue;
+				sel[ns] = cand[a];
+				double v = gn_reduction(x, J, sel, ns + 1, r0);
+				if (v > best)
+					best = v, pick = cand[a];
+			}
+			if (pick < 0)
+				break;
+			sel[ns++] = pick, red = best;
+			if (ns == 1)
+				first = best;
+		}
+		for (size_t b = 0; b < ns; b++) {
+			const plant_ext_param *p = &tab[i]->params[sel[b]];
+			t->pi[t->np] = sel[b];
+			t->start[t->np++] = p->neutral;
+		}
+		if (grid_par >= 0) {
+			t->pi[t->np] = grid_par;
+			t->start[t->np++] = grid_val;
+		}
+		t->score = red + best_grid;
+		for (size_t k = 0; k < HIL_EXPLAIN_MAX_PARAMS; k++)
+			free(J[k]);
+	}
+	free(rtmp);
+out2:
+	for (size_t j = 0; pred && j < nm; j++)
+		free(pred[j]);
+	free(pred), free(rc);
+out:
+	free(ms), free(owner), free(par), free(val);
+}
+
+static double to_unit(const plant_ext_param *p, double v)
+{
+	return (v - p->lo) / (p->hi - p->lo);
+}
+
+static double from_unit(const plant_ext_param *p, double z)
+{
+	return p->lo + (p->hi - p->lo) * clamp01(z);
+}
+
+/* A term of one non-smooth parameter: refined grids instead of derivatives.
+ * Every point's per-block SSE is kept, so the fold fits (the best point on
+ * the training blocks) cost no further simulation. */
+#define RG_MAX 64
+static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double *sdz, double *sse_ext,
+		     double infl)
+{
+	const plant_ext_param *p = &t->d->params[t->pi[0]];
+	char nm[96];
+	pname(t->d, (size_t)t->pi[0], nm, sizeof nm);
+	static __thread double v[RG_MAX], bs[RG_MAX][MAX_BLOCKS];
+	size_t n = grid(p, v);
+	size_t nb = x->n_blocks;
+	model *ms = malloc(8 * sizeof *ms);
+	double *pred[8];
+	int rc[8];
+	for (int i = 0; i < 8; i++)
+		pred[i] = malloc(x->n_obs * sizeof(double));
+	/* the coarse grid */
+	for (size_t done = 0; done < n;) {
+		size_t k = n - done < 8 ? n - done : 8;
+		for (size_t i = 0; i < k; i++) {
+			ms[i] = *cur;
+			model_set(&ms[i], nm, v[done + i]);
+		}
+		run_batch(x, ms, k, pred, rc);
+		for (size_t i = 0; i < k; i++)
+			block_sse(x, pred[i], bs[done + i]);
+		done += k;
+	}
+	/* refine around the best point three times */
+	for (int it = 0; it < 3 && n + 6 <= RG_MAX; it++) {
+		size_t best = 0;
+		double bsum = INFINITY;
+		for (size_t i = 0; i < n; i++) {
+			double s = 0;
+			for (size_t b = 0; b < nb; b++)
+				s += bs[i][b];
+			if (s < bsum)
+				bsum = s, best = i;
+		}
+		double lo = p->lo, hi = p->hi;
+		for (size_t i = 0; i < n; i++) {
+			if (v[i] < v[best] && v[i] > lo)
+				lo = v[i];
+			if (v[i] > v[best] && v[i] < hi)
+				hi = v[i];
+		}
+		for (size_t i = 0; i < 6; i++) {
+			ms[i] = *cur;
+			v[n + i] = lo + (hi - lo) * (double)(i + 1) / 7.0;
+			model_set(&ms[i], nm, v[n + i]);
+		}
+		run_batch(x, ms, 6, pred, rc);
+		for (size_t i = 0; i < 6; i++)
+			block_sse(x, pred[i], bs[n + i]);
+		n += 6;
+	}
+	size_t bf = 0, ba = 0, bb = 0;
+	double sf = INFINITY, sa = INFINITY, sb = INFINITY;
+	for (size_t i = 0; i < n; i++) {
+		double f = 0, a = 0, b2 = 0;
+		for (size_t b = 0; b < nb; b++) {
+			f += bs[i][b];
+			if (b % 2 == 0)
+				a += bs[i][b];
+			else
+				b2 += bs[i][b];
+		}
+		if (f < sf)
+			sf = f, bf = i;
+		if (a < sa)
+			sa = a, ba = i;   /* fold A: trained on the even blocks */
+		if (b2 < sb)
+			sb = b2, bb = i;  /* fold B: on the odd ones */
+	}
+	for (size_t b = 0; b < nb; b++)
+		sse_ext[b] = b % 2 == 0 ? bs[bb][b] : bs[ba][b];
+	z[0] = to_unit(p, v[bf]);
+	/* standard error from the nearest points on either side (Delta SSE = 1) */
+	double sd = INFINITY;
+	for (size_t i = 0; i < n; i++) {
+		double f = 0;
+		for (size_t b = 0; b < nb; b++)
+			f += bs[i][b];
+		double d = fabs(v[i] - v[bf]), rise = f - sf;
+		if (d > 0 && rise > 0) {
+			double s = d / sqrt(rise) * sqrt(infl);
+			if (s < sd)
+				sd = s;
+		}
+	}
+	sdz[0] = isfinite(sd) ? sd / (p->hi - p->lo) : NAN;
+	for (int i = 0; i < 8; i++)
+		free(pred[i]);
+	free(ms);
+}
+
+/* Fit t on all data and by fold; held-out per-block SSE of the extended model.
+ * z gets the all-data fit, sdz its standard errors. */
+static void cross_validate(ctx *x, const model *cur, const term *t, double *z, double *sdz,
+			   double *sse_ext, double infl)
+{
+	if (t->np == 1 && !t->d->params[t->pi[0]].smooth) {
+		grid_fit(x, cur, t, z, sdz, sse_ext, infl);
+		return;
+	}
+	size_t nb = x->n_blocks;
+	unsigned char even[MAX_BLOCKS], odd[MAX_BLOCKS];
+	for (size_t b = 0; b < nb; b++)
+		even[b] = (b % 2) == 0, odd[b] = (b % 2) == 1;
+	for (size_t k = 0; k < t->np; k++)
+		z[k] = to_unit(&t->d->params[t->pi[k]], t->start[k]);
+	fit(x, cur, t, NULL, z, 20, sdz, infl);
+	double za[HIL_EXPLAIN_MAX_PARAMS], zb[HIL_EXPLAIN_MAX_PARAMS];
+	memcpy(za, z, t->np * sizeof *z);
+	memcpy(zb, z, t->np * sizeof *z);
+	fit(x, cur, t, even, za, 5, NULL, 1);
+	fit(x, cur, t, odd, zb, 5, NULL, 1);
+	model m[2];
+	fitp f = {.x = x, .base = cur, .t = t};
+	term_model(&f, za, &m[0]);
+	term_model(&f, zb, &m[1]);
+	double *pred[2] = {malloc(x->n_obs * sizeof(double)), malloc(x->n_obs * sizeof(double))};
+	int rc[2];
+	run_batch(x, m, 2, pred, rc);
+	double sa[MAX_BLOCKS], sb[MAX_BLOCKS];
+	block_sse(x, pred[0], sa);
+	block_sse(x, pred[1], sb);
+	for (size_t b = 0; b < nb; b++)
+		sse_ext[b] = even[b] ? sb[b] : sa[b];   /* each block from the fold that did not see it */
+	free(pred[0]), free(pred[1]);
+}
+
+static double now_s(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void per_channel(const ctx *x, const double *pred, double *ss, size_t *cnt, size_t nch)
+{
+	for (size_t c = 0; c < nch; c++)
+		ss[c] = 0, cnt[c] = 0;
+	for (size_t i = 0; i < x->n_obs; i++) {
+		double e = (x->y[i] - pred[i]) * x->w[i];
+		ss[x->chan[i]] += isfinite(e) ? e * e : 1e12;
+		cnt[x->chan[i]]++;
+	}
+}
+
+int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *oin,
+		    hil_explain_result *r, char *err, size_t errn)
+{
+	hil_explain_opts o;
+	if (oin)
+		o = *oin;
+	else
+		hil_explain_opts_default(&o);
+	double t_start = now_s();
+	memset(r, 0, sizeof *r);
+	if (o.n_blocks < 4 || o.n_blocks > MAX_BLOCKS || o.n_blocks % 2) {
+		snprintf(err, errn, "blocks: %d: expected an even number from 4 to %d", o.n_blocks, MAX_BLOCKS);
+		return -EINVAL;
+	}
+	if (!c->ops->noise_sd || c->ops->n_out > 128) {
+		snprintf(err, errn, "plant %s declares no measurement noise", c->ops->name);
+		return -EINVAL;
+	}
+	ctx x = {.c = c, .ops = c->ops, .dt = 1.0 / c->rate_hz, .n_in = c->ops->n_in,
+		 .n_blocks = (size_t)o.n_blocks, .threads = o.threads};
+	pthread_mutex_init(&x.mu, NULL);
+	int rc = hil_replay_inputs(c, d, o.duration_s, &x.t0, &x.n_ticks, &x.u, &r->n_inputs_found, err, errn);
+	double *pred0 = NULL, *predc = NULL, *r0 = NULL;
+	if (rc)
+		goto out;
+	r->t0_s = x.t0, r->dt_s = x.dt, r->n_ticks = x.n_ticks, r->span_s = (double)x.n_ticks * x.dt;
+	if ((rc = observe(&x, d, &o, r, err, errn)))
+		goto out;
+	r->n_obs = x.n_obs;
+	progress(&o, "explain: %s", "", 0);
+	if (o.progress)
+		fprintf(o.progress, "%zu samples on %zu channels, %.1f s at %.0f Hz\n", x.n_obs, r->n_ch,
+			r->span_s, c->rate_hz);
+	rc = -ENOMEM;
+	pred0 = malloc(x.n_obs * sizeof *pred0), predc = malloc(x.n_obs * sizeof *predc);
+	r0 = malloc(x.n_obs * sizeof *r0);
+	if (!pred0 || !predc || !r0)
+		goto out;
+	model cur = {0};
+	if (simulate(&x, &cur, pred0)) {
+		snprintf(err, errn, "the base model failed on the recorded commands");
+		rc = -EINVAL;
+		goto out;
+	}
+	memcpy(predc, pred0, x.n_obs * sizeof *predc);
+	diagnose(&x, r, pred0);
+	const plant_ext_desc *tab[HIL_EXPLAIN_MAX_CANDS];
+	size_t nt = table(&x, &o, tab);
+	int used[HIL_EXPLAIN_MAX_CANDS] = {0};
+	term terms[HIL_EXPLAIN_MAX_CANDS];
+	for (int round = 1; round <= o.max_effects && r->n_eff < HIL_EXPLAIN_MAX_EFFECTS; round++) {
+		double ss_cur = resid(&x, predc, r0, NULL);
+		double bse_base[MAX_BLOCKS];
+		block_sse(&x, predc, bse_base);
+		double rho = lag1(r0, x.n_obs);
+		double infl = rho > 0 ? (1 + rho) / (1 - rho) : 1;
+		if (o.progress)
+			fprintf(o.progress, "explain: round %d: residual RMS %.3f x noise; scoring %zu terms\n",
+				round, sqrt(ss_cur / (double)x.n_obs), nt);
+		score_all(&x, &cur, r0, tab, nt, used, terms, o.min_score / 4);
+		/* rank: score, then name (so the table's order never decides a tie) */
+		size_t idx[HIL_EXPLAIN_MAX_CANDS], ni = 0;
+		for (size_t i = 0; i < nt; i++)
+			if (!used[i])
+				idx[ni++] = i;
+		for (size_t a = 1; a < ni; a++)
+			for (size_t b = a; b > 0; b--) {
+				const term *p = &terms[idx[b - 1]], *q = &terms[idx[b]];
+				if (q->score > p->score || (q->score == p->score && strcmp(q->d->name, p->d->name) < 0)) {
+					size_t s = idx[b];
+					idx[b] = idx[b - 1], idx[b - 1] = s;
+				}
+			}
+		int best = -1;
+		double best_gain = 0, best_z[HIL_EXPLAIN_MAX_PARAMS], best_sd[HIL_EXPLAIN_MAX_PARAMS];
+		size_t best_cand = 0;
+		for (size_t a = 0; a < ni && r->n_cand < HIL_EXPLAIN_MAX_CANDS; a++) {
+			term *t = &terms[idx[a]];
+			hil_explain_cand *cd = &r->cand[r->n_cand++];
+			snprintf(cd->term, sizeof cd->term, "%s", t->d->name);
+			cd->round = round, cd->score = t->score, cd->p_value = 1;
+			if ((int)a >= o.top_k || t->score < o.min_score || !t->np)
+				continue;
+			if (o.progress)
+				fprintf(o.progress, "explain: round %d: fitting %s (score %.0f)\n", round, t->d->name,
+					t->score);
+			double z[HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_PARAMS], sse_ext[MAX_BLOCKS];
+			cross_validate(&x, &cur, t, z, sdz, sse_ext, infl);
+			double dlt[MAX_BLOCKS], sb = 0, se = 0;
+			for (size_t b = 0; b < x.n_blocks; b++)
+				dlt[b] = bse_base[b] - sse_ext[b], sb += bse_base[b], se += sse_ext[b];
+			cd->fitted = 1;
+			cd->sse_base = sb, cd->sse_ext = se;
+			cd->gain = sb > 0 ? 1 - se / sb : 0;
+			cd->p_value = signflip_p(dlt, x.n_blocks);
+			cd->n_params = t->np;
+			for (size_t k = 0; k < t->np; k++) {
+				const plant_ext_param *p = &t->d->params[t->pi[k]];
+				pname(t->d, (size_t)t->pi[k], cd->p[k].name, sizeof cd->p[k].name);
+				snprintf(cd->p[k].unit, sizeof cd->p[k].unit, "%s", p->unit);
+				cd->p[k].value = from_unit(p, z[k]);
+				cd->p[k].sd = sdz[k] * (p->hi - p->lo);
+			}
+			if (cd->p_value < o.alpha && cd->gain > o.min_gain && cd->gain > best_gain) {
+				best = (int)idx[a], best_gain = cd->gain, best_cand = r->n_cand - 1;
+				memcpy(best_z, z, sizeof z);
+				memcpy(best_sd, sdz, sizeof sdz);
+			}
+		}
+		if (best < 0)
+			break;
+		hil_explain_cand *cd = &r->cand[best_cand];
+		cd->accepted = 1;
+		used[best] = 1;
+		hil_explain_effect *e = &r->eff[r->n_eff++];
+		memcpy(e->term, cd->term, sizeof e->term);
+		snprintf(e->doc, sizeof e->doc, "%s", terms[best].d->doc);
+		e->n_params = cd->n_params;
+		memcpy(e->p, cd->p, sizeof e->p);
+		e->rms_before = sqrt(cd->sse_base / (double)x.n_obs);
+		e->rms_after = sqrt(cd->sse_ext / (double)x.n_obs);
+		e->gain_pct = 100 * cd->gain;
+		e->p_value = cd->p_value;
+		for (size_t k = 0; k < e->n_params; k++)
+			model_set(&cur, e->p[k].name, e->p[k].value);
+		if (simulate(&x, &cur, predc))
+			break;
+		if (o.progress)
+			fprintf(o.progress, "explain: round %d: accepted %s (held-out error -%.1f %%, p = %.2g)\n",
+				round, e->term, e->gain_pct, e->p_value);
+	}
+	/* the verdict: is every channel back at its noise? */
+	double ssb[128], ssf[128];
+	size_t cnt[128];
+	per_channel(&x, pred0, ssb, cnt, r->n_ch);
+	per_channel(&x, predc, ssf, cnt, r->n_ch);
+	double worst = 0, allb = 0, allf = 0;
+	size_t worst_c = 0;
+	for (size_t ch = 0; ch < r->n_ch; ch++) {
+		hil_explain_chan *h = &r->ch[ch];
+		h->ratio_base = cnt[ch] ? sqrt(ssb[ch] / (double)cnt[ch]) : 0;
+		h->ratio_final = cnt[ch] ? sqrt(ssf[ch] / (double)cnt[ch]) : 0;
+		h->rms_base = h->ratio_base * h->sigma, h->rms_final = h->ratio_final * h->sigma;
+		allb += ssb[ch], allf += ssf[ch];
+		if (h->ratio_final > worst)
+			worst = h->ratio_final, worst_c = ch;
+	}
+	r->rms_base = sqrt(allb / (double)x.n_obs), r->rms_final = sqrt(allf / (double)x.n_obs);
+	if (worst > o.unexplained) {
+		r->verdict = HIL_EXPLAIN_UNEXPLAINED;
+		snprintf(r->reason, sizeof r->reason,
+			 "%s stays at %.2f x its noise after %s (limit %.2f)", r->ch[worst_c].port, worst,
+			 r->n_eff ? "the accepted terms" : "the base model (no term of the library fits)",
+			 o.unexplained);
+	} else if (r->n_eff) {
+		r->verdict = HIL_EXPLAIN_EFFECT;
+		snprintf(r->reason, sizeof r->reason, "every channel within %.2f x its noise with %zu term(s)",
+			 o.unexplained, r->n_eff);
+	} else {
+		r->verdict = HIL_EXPLAIN_NONE;
+		snprintf(r->reason, sizeof r->reason,
+			 "no term's held-out gain is significant and every channel is within %.2f x its noise",
+			 o.unexplained);
+	}
+	/* the series for plots */
+	r->t_s = malloc(x.n_obs * sizeof *r->t_s), r->meas = malloc(x.n_obs * sizeof *r->meas);
+	r->base = malloc(x.n_obs * sizeof *r->base), r->final = malloc(x.n_obs * sizeof *r->final);
+	if (!r->t_s || !r->meas || !r->base || !r->final)
+		goto out;
+	size_t off = 0;
+	for (size_t ch = 0; ch < r->n_ch; ch++) {
+		r->ch[ch].off = off;
+		for (size_t i = 0; i < x.n_obs; i++) {
+			if (x.chan[i] != ch)
+				continue;
+			r->t_s[off] = x.t0 + x.tick[i] * x.dt, r->meas[off] = x.y[i];
+			r->base[off] = pred0[i], r->final[off] = predc[i];
+			off++;
+		}
+	}
+	rc = 0;
+out:
+	r->n_sims = x.n_sims;
+	r->seconds = now_s() - t_start;
+	free(pred0), free(predc), free(r0);
+	free(x.u), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	pthread_mutex_destroy(&x.mu);
+	if (rc)
+		hil_explain_free(r);
+	return rc;
+}
+
+void hil_explain_free(hil_explain_result *r)
+{
+	free(r->ch), free(r->t_s), free(r->meas), free(r->base), free(r->final);
+	r->ch = NULL, r->t_s = r->meas = r->base = r->final = NULL;
+	r->n_ch = 0;
+}

@@ -1,0 +1,150 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * explain.h - the discrepancy engine: what a robot config's plant gets wrong
+ * on measured data, which of the plant's own extension terms explains it,
+ * the term fitted, and the gain measured on data the fit never saw.
+ *
+ * 1. Replay.  The recorded commands drive the plant open loop (the commands
+ *    in force at each tick, hil_replay_inputs); the plant's sensor noise and
+ *    random sensor biases are off, so each output is the expected reading.
+ *    Residual = measured - replayed at the measured stamps, weighed by the
+ *    port's declared measurement noise (hil_plant_ops.noise_sd): a model
+ *    that is right leaves residuals of unit RMS on every channel.
+ * 2. Diagnosis.  Per channel: RMS (physical and in noise units), mean, the
+ *    worst window, the lag-1 autocorrelation (whiteness), the dominant
+ *    frequency of the residual and its share, and the residual-input
+ *    cross-correlation with its lag.
+ * 3. Candidates.  Every term of the plant's table (plant_ext_desc, never a
+ *    list written here; terms that only add noise are left out) gets a score
+ *    statistic against the residual: for smooth parameters the Gauss-Newton
+ *    (Rao score) reduction of the weighted sum of squares from finite-
+ *    difference sensitivities at the neutral value, its parameters chosen
+ *    forward; for non-smooth ones (a delay, a saturation) the best reduction
+ *    on a geometric grid.
+ * 4. Fit and decide.  The leading candidates are fitted with GSL's
+ *    trust-region Levenberg-Marquardt (gsl_multifit_nlinear) from the grid's
+ *    best point, and compared by blocked cross-validation: the record is cut
+ *    into blocks in time, each fold fits on every other block and predicts
+ *    the rest.  A term is accepted only when its held-out gain over the
+ *    current model is significant under the block sign-flip permutation null
+ *    (the base and extended labels exchanged per held-out block, every one
+ *    of the 2^B assignments enumerated), p < alpha.  The best significant term
+ *    is added and the search repeats, so several effects are found one
+ *    after another.
+ * 5. Verdict.  "effect" when terms were accepted and every channel's
+ *    residual is back at its noise; "unexplained" when a channel's residual
+ *    stays above the noise by more than the limit (whatever was accepted is
+ *    still listed); "none" when the base model already fits.
+ *
+ * Simulations run on opts.threads threads; the plant instances are separate.
+ */
+#ifndef HIL_EXPLAIN_H
+#define HIL_EXPLAIN_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "hil.h"
+#include "hil_data.h"
+
+#define HIL_EXPLAIN_MAX_PARAMS 8
+#define HIL_EXPLAIN_MAX_EFFECTS 4
+#define HIL_EXPLAIN_MAX_CANDS 24
+
+typedef struct hil_explain_opts {
+	double duration_s;     /* > 0: analyse this long from the start */
+	double analysis_hz;    /* measured samples thinned to at most this rate (100) */
+	int n_blocks;          /* cross-validation blocks (16, even, 4..20) */
+	double alpha;          /* significance of a held-out gain (0.01) */
+	double min_gain;       /* and at least this share of held-out error (0.005) */
+	double unexplained;    /* channel RMS / noise above this after the fit (1.5) */
+	double min_score;      /* a candidate scoring below this is not fitted (40) */
+	int top_k;             /* candidates fitted per round (3) */
+	int max_effects;       /* rounds (3) */
+	int threads;           /* simulation threads (2) */
+	int order_seed;        /* != 0: visit the table in an order shuffled by it */
+	FILE *progress;        /* one line per stage, or NULL */
+} hil_explain_opts;
+
+void hil_explain_opts_default(hil_explain_opts *o);
+
+typedef struct hil_explain_param {
+	char name[96];         /* TERM.PARAM */
+	char unit[24];
+	double value, sd;      /* fitted, and its standard error */
+} hil_explain_param;
+
+/* A candidate term as scored, fitted and tested in one round. */
+typedef struct hil_explain_cand {
+	char term[64];
+	int round;
+	double score;          /* weighted sum-of-squares reduction predicted */
+	int fitted;
+	size_t n_params;
+	hil_explain_param p[HIL_EXPLAIN_MAX_PARAMS];
+	double sse_base, sse_ext;  /* held-out, noise units */
+	double gain;           /* 1 - sse_ext / sse_base, held out */
+	double p_value;
+	int accepted;
+} hil_explain_cand;
+
+typedef struct hil_explain_effect {
+	char term[64];
+	char doc[160];
+	size_t n_params;
+	hil_explain_param p[HIL_EXPLAIN_MAX_PARAMS];
+	double rms_before, rms_after;   /* held-out residual RMS, noise units */
+	double gain_pct;                /* held-out error removed [%] */
+	double p_value;
+} hil_explain_effect;
+
+/* One weighed channel: diagnosis of the base and of the final model. */
+typedef struct hil_explain_chan {
+	char port[64], unit[24], source[128];
+	double sigma;            /* declared noise, port units */
+	size_t n;                /* samples weighed */
+	double rms_base, rms_final;      /* port units */
+	double ratio_base, ratio_final;  /* RMS / sigma */
+	double mean_base;
+	double worst_t0, worst_t1, worst_ratio;  /* the block of largest residual */
+	double lag1;             /* base residual lag-1 autocorrelation */
+	double f_dom_hz, f_share;  /* dominant frequency of the base residual, share */
+	char xc_input[64];       /* input most correlated with the base residual */
+	double xc, xc_lag_s;     /* its correlation and lag (input leads by lag) */
+	size_t off;              /* first sample in the series below */
+} hil_explain_chan;
+
+typedef enum hil_explain_verdict {
+	HIL_EXPLAIN_NONE = 0,
+	HIL_EXPLAIN_EFFECT,
+	HIL_EXPLAIN_UNEXPLAINED,
+} hil_explain_verdict;
+
+const char *hil_explain_verdict_name(hil_explain_verdict v);
+
+typedef struct hil_explain_result {
+	hil_explain_verdict verdict;
+	char reason[256];
+	double t0_s, dt_s, span_s;
+	size_t n_ticks, n_obs, n_inputs_found;
+	size_t n_ch;
+	hil_explain_chan *ch;
+	/* the series of every weighed sample (channel by channel, ch[i].off):
+	 * stamp, measured, base model and final model, port units */
+	double *t_s, *meas, *base, *final;
+	size_t n_eff;
+	hil_explain_effect eff[HIL_EXPLAIN_MAX_EFFECTS];
+	size_t n_cand;
+	hil_explain_cand cand[HIL_EXPLAIN_MAX_CANDS];
+	double rms_base, rms_final;     /* all weighed channels, noise units */
+	size_t n_sims;
+	double seconds;
+} hil_explain_result;
+
+/* Analyse d against c's plant.  0, or <0 with err naming why. */
+int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *o,
+		    hil_explain_result *r, char *err, size_t errn);
+void hil_explain_free(hil_explain_result *r);
+
+#endif

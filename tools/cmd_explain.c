@@ -1,0 +1,613 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * cmd_explain.c - `hil explain`: what the simulation gets wrong on measured
+ * data, the cause among the plant's extension terms, fitted, with the
+ * held-out gain; a terminal summary, --json, a Markdown report with SVG
+ * plots and an extended robot config the bridge runs as is.
+ */
+#include "explain.h"
+#include "hil.h"
+#include "hil_cmd.h"
+#include "svg.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static const char usage[] =
+	"usage: hil explain --config CONFIG --data PATH [--tracking FILE] [--json]\n"
+	"                   [--report DIR] [--out-config FILE] [--duration S]\n"
+	"                   [--rate HZ] [--blocks N] [--alpha A] [--limit X]\n"
+	"                   [--threads N] [--shuffle SEED] [--quiet]\n";
+
+static const char help_text[] =
+	"\n"
+	"Shows where the robot config's plant disagrees with measured data, which of\n"
+	"the plant's extension terms (`hil run --params PLANT`) explains it, fits it\n"
+	"and measures the gain on data the fit never saw.\n"
+	"\n"
+	"The recorded commands drive the plant open loop, tick by tick at the config's\n"
+	"rate, from the record's first command; each measured output the plant\n"
+	"declares a noise level for is compared with the expected reading, in units\n"
+	"of that noise.  Every term is scored against the residual (a Gauss-Newton\n"
+	"score for smooth parameters, a grid for a delay or a saturation), the best\n"
+	"are fitted (GSL Levenberg-Marquardt) and cross-validated on blocks of the\n"
+	"record they were not fitted on; a term is accepted only when its held-out\n"
+	"gain is significant against the block sign-flip null.  Accepted terms join\n"
+	"the model and the search repeats.  A residual that stays above the noise is\n"
+	"reported unexplained, never forced onto the nearest term.\n"
+	"\n"
+	"  --config CONFIG     the robot config (the base model and its bindings)\n"
+	"  --data PATH         form (b): a CSV of channels (NAME [UNIT] header);\n"
+	"                      form (a): a candump -L log decoded through the config's\n"
+	"                      DBC; or a folder holding data.csv, or can.log (with\n"
+	"                      tracking.csv when present), as `hil simulate` writes\n"
+	"  --tracking FILE     the tracking CSV of a form (a) log\n"
+	"  --json              print the result as one JSON object on stdout: verdict\n"
+	"                      (effect | none | unexplained), reason, effects (name,\n"
+	"                      params by name with sd, rms_before, rms_after, gain_pct,\n"
+	"                      p_value), candidates, channels; the summary goes to stderr\n"
+	"  --report DIR        write DIR/report.md with SVG plots (measured, base and\n"
+	"                      extended model of the channels that moved most, and\n"
+	"                      their residuals) and DIR/extended.yaml\n"
+	"  --out-config FILE   write the extended robot config here (the base config\n"
+	"                      with the fitted terms under plant.params)\n"
+	"  --duration S        analyse only the first S seconds\n"
+	"  --rate HZ           thin the measured samples to at most HZ (default 100)\n"
+	"  --blocks N          cross-validation blocks, even, 4..20 (default 16)\n"
+	"  --alpha A           significance of a held-out gain (default 0.01)\n"
+	"  --limit X           a channel whose residual RMS stays above X times its\n"
+	"                      noise is unexplained (default 1.5)\n"
+	"  --threads N         simulation threads (default 2)\n"
+	"  --shuffle SEED      visit the extension table in a shuffled order (the\n"
+	"                      answer must not change)\n"
+	"  --quiet             no progress lines\n"
+	"\n"
+	"Exit status: 0 analysed (whatever the verdict), 1 runtime failure, 2 bad\n"
+	"input (the message names the file, line and field).\n"
+	"\n"
+	"Example:\n"
+	"  hil simulate configs/manta.yaml --set delay.delay_s=0.02 --duration 10 --out sim\n"
+	"  hil explain --config configs/manta.yaml --data sim --report sim/explain\n";
+
+typedef struct ex_opts {
+	const char *config, *data, *tracking, *report, *out_config;
+	int json, quiet;
+	hil_explain_opts e;
+} ex_opts;
+
+static int bad(const char *opt, const char *val, const char *want)
+{
+	fprintf(stderr, "hil explain: %s: '%s': %s\n%s", opt, val, want, usage);
+	return HIL_EXIT_BADINPUT;
+}
+
+static int num(const char *s, double lo, double hi, double *v)
+{
+	char *end;
+	errno = 0;
+	*v = strtod(s, &end);
+	return *s && !*end && errno == 0 && isfinite(*v) && *v >= lo && *v <= hi ? 0 : -1;
+}
+
+static int parse(int argc, char **argv, ex_opts *o)
+{
+	hil_explain_opts_default(&o->e);
+	o->e.progress = stderr;
+	for (int i = 1; i < argc; i++) {
+		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+		double x;
+		if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+			printf("%s%s", usage, help_text);
+			return -1;
+		} else if (!strcmp(a, "--json")) {
+			o->json = 1;
+			continue;
+		} else if (!strcmp(a, "--quiet")) {
+			o->quiet = 1;
+			continue;
+		}
+		if (!v)
+			return bad(a, "", a[0] == '-' && a[1] == '-' ? "needs a value (or is unknown)" : "unexpected argument");
+		i++;
+		if (!strcmp(a, "--config"))
+			o->config = v;
+		else if (!strcmp(a, "--data"))
+			o->data = v;
+		else if (!strcmp(a, "--tracking"))
+			o->tracking = v;
+		else if (!strcmp(a, "--report"))
+			o->report = v;
+		else if (!strcmp(a, "--out-config"))
+			o->out_config = v;
+		else if (!strcmp(a, "--duration")) {
+			if (num(v, 1e-3, 1e6, &o->e.duration_s))
+				return bad(a, v, "expected seconds > 0");
+		} else if (!strcmp(a, "--rate")) {
+			if (num(v, 1, 1e6, &o->e.analysis_hz))
+				return bad(a, v, "expected a rate in Hz >= 1");
+		} else if (!strcmp(a, "--blocks")) {
+			if (num(v, 4, 20, &x) || x != floor(x) || (int)x % 2)
+				return bad(a, v, "expected an even whole number from 4 to 20");
+			o->e.n_blocks = (int)x;
+		} else if (!strcmp(a, "--alpha")) {
+			if (num(v, 1e-6, 0.5, &o->e.alpha))
+				return bad(a, v, "expected a probability in (0, 0.5]");
+		} else if (!strcmp(a, "--limit")) {
+			if (num(v, 1, 100, &o->e.unexplained))
+				return bad(a, v, "expected a ratio >= 1");
+		} else if (!strcmp(a, "--threads")) {
+			if (num(v, 1, 8, &x) || x != floor(x))
+				return bad(a, v, "expected 1 to 8");
+			o->e.threads = (int)x;
+		} else if (!strcmp(a, "--shuffle")) {
+			if (num(v, 1, 2147483647.0, &x) || x != floor(x))
+				return bad(a, v, "expected a whole number >= 1");
+			o->e.order_seed = (int)x;
+		} else
+			return bad(a, v, "unknown option (see --help)");
+	}
+	if (!o->config || !o->data) {
+		fprintf(stderr, "hil explain: --config and --data are required\n%s", usage);
+		return HIL_EXIT_BADINPUT;
+	}
+	if (o->quiet)
+		o->e.progress = NULL;
+	return 0;
+}
+
+static int is_dir(const char *p)
+{
+	struct stat st;
+	return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+static int exists(const char *p)
+{
+	struct stat st;
+	return stat(p, &st) == 0;
+}
+
+static int ends_with(const char *s, const char *suf)
+{
+	size_t a = strlen(s), b = strlen(suf);
+	return a >= b && !strcmp(s + a - b, suf);
+}
+
+static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_data_report *rep)
+{
+	char path[PATH_MAX], trk[PATH_MAX];
+	const char *tracking = o->tracking;
+	hil_data_diag dg;
+	memset(&dg, 0, sizeof dg);
+	int form_a;
+	if (is_dir(o->data)) {
+		snprintf(path, sizeof path, "%s/data.csv", o->data);
+		form_a = !exists(path);
+		if (form_a) {
+			snprintf(path, sizeof path, "%s/can.log", o->data);
+			snprintf(trk, sizeof trk, "%s/tracking.csv", o->data);
+			if (!tracking && exists(trk))
+				tracking = trk;
+		}
+		if (!exists(path)) {
+			fprintf(stderr, "hil explain: --data %s: no data.csv or can.log in the folder\n", o->data);
+			return HIL_EXIT_BADINPUT;
+		}
+	} else {
+		snprintf(path, sizeof path, "%s", o->data);
+		form_a = !ends_with(path, ".csv");
+	}
+	hil_data_init(d);
+	hil_data_report_init(rep);
+	int rc = form_a ? hil_data_read_can(path, c->dbc, tracking, NULL, d, rep, &dg)
+			: hil_data_read_csv(path, NULL, d, rep, &dg);
+	if (rc) {
+		fprintf(stderr, "hil explain: ");
+		hil_data_diag_print(&dg, stderr);
+		return HIL_EXIT_BADINPUT;
+	}
+	return 0;
+}
+
+/* ------------------------------------------------------------- JSON */
+
+static void jstr(FILE *f, const char *s)
+{
+	fputc('"', f);
+	for (; *s; s++) {
+		if (*s == '"' || *s == '\\')
+			fprintf(f, "\\%c", *s);
+		else if ((unsigned char)*s < 0x20)
+			fprintf(f, "\\u%04x", *s);
+		else
+			fputc(*s, f);
+	}
+	fputc('"', f);
+}
+
+static void jnum(FILE *f, double v)
+{
+	if (isfinite(v))
+		fprintf(f, "%.6g", v);
+	else
+		fputs("null", f);
+}
+
+static void jparams(FILE *f, const hil_explain_param *p, size_t n)
+{
+	fputs("\"params\": {", f);
+	for (size_t k = 0; k < n; k++) {
+		fputs(k ? ", " : "", f);
+		jstr(f, p[k].name);
+		fputs(": ", f);
+		jnum(f, p[k].value);
+	}
+	fputs("}, \"sd\": {", f);
+	for (size_t k = 0; k < n; k++) {
+		fputs(k ? ", " : "", f);
+		jstr(f, p[k].name);
+		fputs(": ", f);
+		jnum(f, p[k].sd);
+	}
+	fputs("}", f);
+}
+
+static void print_json(FILE *f, const hil_explain_result *r, const hil_data_report *rep)
+{
+	fprintf(f, "{\"verdict\": \"%s\", \"reason\": ", hil_explain_verdict_name(r->verdict));
+	jstr(f, r->reason);
+	fprintf(f, ", \"span_s\": %.6g, \"samples\": %zu, \"channels_weighed\": %zu, \"simulations\": %zu, "
+		   "\"seconds\": %.3f, \"rms_base\": ", r->span_s, r->n_obs, r->n_ch, r->n_sims, r->seconds);
+	jnum(f, r->rms_base);
+	fputs(", \"rms_final\": ", f);
+	jnum(f, r->rms_final);
+	fputs(",\n \"effects\": [", f);
+	for (size_t i = 0; i < r->n_eff; i++) {
+		const hil_explain_effect *e = &r->eff[i];
+		fputs(i ? ",\n  {" : "\n  {", f);
+		fputs("\"name\": ", f);
+		jstr(f, e->term);
+		fputs(", ", f);
+		jparams(f, e->p, e->n_params);
+		fputs(", \"rms_before\": ", f);
+		jnum(f, e->rms_before);
+		fputs(", \"rms_after\": ", f);
+		jnum(f, e->rms_after);
+		fputs(", \"gain_pct\": ", f);
+		jnum(f, e->gain_pct);
+		fputs(", \"p_value\": ", f);
+		jnum(f, e->p_value);
+		fputs("}", f);
+	}
+	fputs("],\n \"candidates\": [", f);
+	for (size_t i = 0; i < r->n_cand; i++) {
+		const hil_explain_cand *c = &r->cand[i];
+		fprintf(f, "%s{\"round\": %d, \"name\": ", i ? ",\n  " : "\n  ", c->round);
+		jstr(f, c->term);
+		fputs(", \"score\": ", f);
+		jnum(f, c->score);
+		fprintf(f, ", \"fitted\": %s", c->fitted ? "true" : "false");
+		if (c->fitted) {
+			fputs(", ", f);
+			jparams(f, c->p, c->n_params);
+			fputs(", \"heldout_gain\": ", f);
+			jnum(f, c->gain);
+			fputs(", \"p_value\": ", f);
+			jnum(f, c->p_value);
+		}
+		fprintf(f, ", \"accepted\": %s}", c->accepted ? "true" : "false");
+	}
+	fputs("],\n \"channels\": [", f);
+	for (size_t i = 0; i < r->n_ch; i++) {
+		const hil_explain_chan *c = &r->ch[i];
+		fprintf(f, "%s{\"port\": ", i ? ",\n  " : "\n  ");
+		jstr(f, c->port);
+		fputs(", \"unit\": ", f);
+		jstr(f, c->unit);
+		fputs(", \"source\": ", f);
+		jstr(f, c->source);
+		fprintf(f, ", \"n\": %zu, \"sigma\": ", c->n);
+		jnum(f, c->sigma);
+		fputs(", \"rms_base\": ", f);
+		jnum(f, c->rms_base);
+		fputs(", \"rms_final\": ", f);
+		jnum(f, c->rms_final);
+		fputs(", \"ratio_base\": ", f);
+		jnum(f, c->ratio_base);
+		fputs(", \"ratio_final\": ", f);
+		jnum(f, c->ratio_final);
+		fputs(", \"lag1\": ", f);
+		jnum(f, c->lag1);
+		fputs(", \"f_dom_hz\": ", f);
+		jnum(f, c->f_dom_hz);
+		fputs(", \"f_share\": ", f);
+		jnum(f, c->f_share);
+		fputs(", \"xcorr_input\": ", f);
+		jstr(f, c->xc_input);
+		fputs(", \"xcorr\": ", f);
+		jnum(f, c->xc);
+		fputs(", \"xcorr_lag_s\": ", f);
+		jnum(f, c->xc_lag_s);
+		fputs("}", f);
+	}
+	fputs("],\n \"data\": {", f);
+	for (int k = 0; k < HIL_DATA_EV_N; k++)
+		fprintf(f, "%s\"%s\": %zu", k ? ", " : "", hil_data_ev_name((hil_data_ev_kind)k), rep->count[k]);
+	fprintf(f, ", \"error_frames\": %zu}}\n", rep->error_frames);
+}
+
+/* ---------------------------------------------------------- summary */
+
+static void print_summary(FILE *f, const hil_config *c, const hil_explain_result *r)
+{
+	fprintf(f, "\n%s on %.1f s of data (%zu samples, %zu channels weighed by their noise)\n", c->path,
+		r->span_s, r->n_obs, r->n_ch);
+	fprintf(f, "base model: residual RMS %.2f x noise\n", r->rms_base);
+	fputs("  channel              RMS / noise   worst window      lag-1  dominant        xcorr (input, lag)\n", f);
+	for (size_t i = 0; i < r->n_ch; i++) {
+		const hil_explain_chan *h = &r->ch[i];
+		fprintf(f, "  %-20s %6.2f -> %5.2f  %5.1f-%5.1f s  %6.2f  %5.2f Hz %3.0f%%  %+.2f %s %+.3f s\n", h->port,
+			h->ratio_base, h->ratio_final, h->worst_t0, h->worst_t1, h->lag1, h->f_dom_hz,
+			100 * h->f_share, h->xc, h->xc_input, h->xc_lag_s);
+	}
+	fputs("candidates (score = predicted reduction of the weighted sum of squares):\n", f);
+	for (size_t i = 0; i < r->n_cand; i++) {
+		const hil_explain_cand *cd = &r->cand[i];
+		fprintf(f, "  round %d  %-14s score %10.1f", cd->round, cd->term, cd->score);
+		if (cd->fitted) {
+			fprintf(f, "  held-out gain %6.1f %%  p = %.2g%s", 100 * cd->gain, cd->p_value,
+				cd->accepted ? "  accepted" : "");
+			for (size_t k = 0; k < cd->n_params; k++)
+				fprintf(f, "  %s = %.4g", cd->p[k].name, cd->p[k].value);
+		}
+		fputc('\n', f);
+	}
+	fprintf(f, "verdict: %s: %s\n", hil_explain_verdict_name(r->verdict), r->reason);
+	for (size_t i = 0; i < r->n_eff; i++) {
+		const hil_explain_effect *e = &r->eff[i];
+		fprintf(f, "  %s (%s)\n", e->term, e->doc);
+		for (size_t k = 0; k < e->n_params; k++)
+			fprintf(f, "    %s = %.5g +- %.2g %s\n", e->p[k].name, e->p[k].value, e->p[k].sd, e->p[k].unit);
+		fprintf(f, "    held-out RMS %.3f -> %.3f x noise (%.1f %% of the error removed), p = %.2g\n",
+			e->rms_before, e->rms_after, e->gain_pct, e->p_value);
+	}
+	fprintf(f, "%zu simulations in %.1f s\n", r->n_sims, r->seconds);
+}
+
+/* ------------------------------------------------- extended config */
+
+/* The base config's text with plant.params replaced by the config's own
+ * parameters and the fitted ones, and bus.dbc made absolute. */
+static int write_config(const char *out, const hil_config *c, const hil_explain_result *r)
+{
+	FILE *in = fopen(c->path, "r");
+	if (!in)
+		return -errno;
+	FILE *f = fopen(out, "w");
+	if (!f) {
+		int e = -errno;
+		fclose(in);
+		return e;
+	}
+	char names[HIL_MAX_PARAMS + 16][96];
+	double vals[HIL_MAX_PARAMS + 16];
+	size_t n = 0;
+	for (size_t i = 0; i < c->n_params; i++) {
+		snprintf(names[n], sizeof names[0], "%s", c->param_name[i]);
+		vals[n++] = c->param_value[i];
+	}
+	for (size_t e = 0; e < r->n_eff; e++)
+		for (size_t k = 0; k < r->eff[e].n_params; k++) {
+			size_t j = 0;
+			while (j < n && strcmp(names[j], r->eff[e].p[k].name))
+				j++;
+			if (j == n && n < sizeof vals / sizeof vals[0])
+				snprintf(names[n++], sizeof names[0], "%s", r->eff[e].p[k].name);
+			if (j < sizeof vals / sizeof vals[0])
+				vals[j] = r->eff[e].p[k].value;
+		}
+	char dbc[PATH_MAX];
+	if (!realpath(c->dbc_path, dbc))
+		snprintf(dbc, sizeof dbc, "%s", c->dbc_path);
+	fprintf(f, "# The extended model from `hil explain` (verdict: %s); the base config\n# was %s.\n",
+		hil_explain_verdict_name(r->verdict), c->path);
+	char line[1024];
+	int in_plant = 0, skip_indent = -1;
+	while (fgets(line, sizeof line, in)) {
+		int ind = (int)strspn(line, " ");
+		int blank = line[ind] == '\n' || line[ind] == '#' || !line[ind];
+		if (skip_indent >= 0) {
+			if (blank || ind > skip_indent)
+				continue;
+			skip_indent = -1;
+		}
+		if (!blank && ind == 0)
+			in_plant = !strncmp(line, "plant:", 6);
+		if (in_plant && ind > 0 && !strncmp(line + ind, "params:", 7)) {
+			fprintf(f, "%*sparams: {", ind, "");
+			for (size_t i = 0; i < n; i++)
+				fprintf(f, "%s%s: %.9g", i ? ", " : "", names[i], vals[i]);
+			fputs("}\n", f);
+			skip_indent = ind;
+			continue;
+		}
+		if (ind > 0 && !strncmp(line + ind, "dbc:", 4)) {
+			fprintf(f, "%*sdbc: %s\n", ind, "", dbc);
+			continue;
+		}
+		fputs(line, f);
+	}
+	fclose(in);
+	return fclose(f) ? -EIO : 0;
+}
+
+/* --------------------------------------------------------- report */
+
+static int cmp_ratio(const void *a, const void *b, void *ctx)
+{
+	const hil_explain_result *r = ctx;
+	double x = r->ch[*(const size_t *)a].ratio_base, y = r->ch[*(const size_t *)b].ratio_base;
+	return x < y ? 1 : x > y ? -1 : 0;
+}
+
+static int write_report(const char *dir, const hil_config *c, const ex_opts *o, const hil_explain_result *r)
+{
+	if (mkdir(dir, 0777) && errno != EEXIST)
+		return -errno;
+	char path[PATH_MAX];
+	snprintf(path, sizeof path, "%s/extended.yaml", dir);
+	int rc = write_config(path, c, r);
+	if (rc)
+		return rc;
+	snprintf(path, sizeof path, "%s/report.md", dir);
+	FILE *f = fopen(path, "w");
+	if (!f)
+		return -errno;
+	fprintf(f, "# What the model gets wrong: %s\n\n", o->data);
+	fprintf(f, "Config `%s`, %.1f s of data, %zu samples on %zu channels weighed by their "
+		   "declared noise; %zu simulations in %.1f s.\n\n", c->path, r->span_s, r->n_obs, r->n_ch,
+		r->n_sims, r->seconds);
+	fprintf(f, "**Verdict: %s.** %s.\n\n", hil_explain_verdict_name(r->verdict), r->reason);
+	if (r->n_eff) {
+		fputs("| effect | parameter | fitted | sd | held-out RMS before | after | error removed | p |\n"
+		      "|---|---|---|---|---|---|---|---|\n", f);
+		for (size_t i = 0; i < r->n_eff; i++) {
+			const hil_explain_effect *e = &r->eff[i];
+			for (size_t k = 0; k < e->n_params; k++)
+				fprintf(f, "| %s | %s | %.5g %s | %.2g | %.3f | %.3f | %.1f %% | %.2g |\n",
+					k ? "" : e->term, e->p[k].name, e->p[k].value, e->p[k].unit, e->p[k].sd,
+					e->rms_before, e->rms_after, e->gain_pct, e->p_value);
+		}
+		fputs("\nRMS in units of the sensor noise, on the blocks each fit did not see.\n"
+		      "The extended config is `extended.yaml`.\n\n", f);
+	}
+	fputs("## Candidates\n\n| round | term | score | fitted | held-out gain | p | accepted |\n"
+	      "|---|---|---|---|---|---|---|\n", f);
+	for (size_t i = 0; i < r->n_cand; i++) {
+		const hil_explain_cand *cd = &r->cand[i];
+		if (cd->fitted)
+			fprintf(f, "| %d | %s | %.1f | yes | %.1f %% | %.2g | %s |\n", cd->round, cd->term, cd->score,
+				100 * cd->gain, cd->p_value, cd->accepted ? "yes" : "no");
+		else
+			fprintf(f, "| %d | %s | %.1f | no | | | |\n", cd->round, cd->term, cd->score);
+	}
+	fputs("\n## Channels\n\n| channel | noise | RMS base | RMS final | / noise base | / noise final | "
+	      "worst window | lag-1 | dominant | xcorr |\n|---|---|---|---|---|---|---|---|---|---|\n", f);
+	for (size_t i = 0; i < r->n_ch; i++) {
+		const hil_explain_chan *h = &r->ch[i];
+		fprintf(f, "| %s | %.3g %s | %.3g | %.3g | %.2f | %.2f | %.1f-%.1f s | %.2f | %.2f Hz (%.0f %%) | "
+			   "%+.2f with %s at %+.3f s |\n",
+			h->port, h->sigma, h->unit, h->rms_base, h->rms_final, h->ratio_base, h->ratio_final,
+			h->worst_t0, h->worst_t1, h->lag1, h->f_dom_hz, 100 * h->f_share, h->xc, h->xc_input,
+			h->xc_lag_s);
+	}
+	size_t order[128];
+	for (size_t i = 0; i < r->n_ch && i < 128; i++)
+		order[i] = i;
+	qsort_r(order, r->n_ch < 128 ? r->n_ch : 128, sizeof order[0], cmp_ratio, (void *)r);
+	fputs("\n## Plots\n\nThe channels where the base model is furthest from the data.\n\n", f);
+	for (size_t q = 0; q < r->n_ch && q < 4; q++) {
+		const hil_explain_chan *h = &r->ch[order[q]];
+		int n = (int)h->n;
+		const double *t = r->t_s + h->off;
+		double *rb = malloc((size_t)n * sizeof *rb), *rf = malloc((size_t)n * sizeof *rf);
+		if (!rb || !rf) {
+			free(rb), free(rf);
+			break;
+		}
+		for (int i = 0; i < n; i++) {
+			rb[i] = r->meas[h->off + (size_t)i] - r->base[h->off + (size_t)i];
+			rf[i] = r->meas[h->off + (size_t)i] - r->final[h->off + (size_t)i];
+		}
+		char file[160], ylabel[96], title[160];
+		snprintf(ylabel, sizeof ylabel, "%s [%s]", h->port, h->unit);
+		snprintf(file, sizeof file, "%s/fit_%zu.svg", dir, q);
+		snprintf(title, sizeof title, "%s: measured, base and extended model", h->port);
+		svg_series s[3] = {{"measured", t, r->meas + h->off, n, 0, 1},
+				   {"base model", t, r->base + h->off, n, 1, 0},
+				   {"extended model", t, r->final + h->off, n, 0, 0}};
+		svg_plot pl = {title, "t [s]", ylabel, 0, 0};
+		svg_write(file, &pl, s, 3);
+		snprintf(file, sizeof file, "%s/resid_%zu.svg", dir, q);
+		snprintf(title, sizeof title, "%s: residual (measured - model)", h->port);
+		svg_series sr[2] = {{"base model", t, rb, n, 0, 0}, {"extended model", t, rf, n, 0, 0}};
+		svg_plot pr = {title, "t [s]", ylabel, 0, 0};
+		svg_write(file, &pr, sr, 2);
+		fprintf(f, "### %s (%.2f -> %.2f x noise)\n\n![fit](fit_%zu.svg)\n![residual](resid_%zu.svg)\n\n",
+			h->port, h->ratio_base, h->ratio_final, q, q);
+		free(rb), free(rf);
+	}
+	return fclose(f) ? -EIO : 0;
+}
+
+int cmd_explain(int argc, char **argv)
+{
+	ex_opts o = {0};
+	int rc = parse(argc, argv, &o);
+	if (rc)
+		return rc < 0 ? 0 : rc;
+	hil_config *c = calloc(1, sizeof *c);
+	hil_data d;
+	hil_data_report *rep = calloc(1, sizeof *rep);
+	hil_explain_result r;
+	hil_cdiag cd;
+	memset(&cd, 0, sizeof cd);
+	memset(&r, 0, sizeof r);
+	hil_data_init(&d);
+	rc = HIL_EXIT_RUNTIME;
+	if (!c || !rep)
+		goto out;
+	if (hil_config_load(o.config, c, &cd)) {
+		fprintf(stderr, "hil explain: %s:%d:%d: error: %s\n", cd.file, cd.line, cd.col, cd.msg);
+		rc = HIL_EXIT_BADINPUT;
+		goto out_c;
+	}
+	if ((rc = load_data(&o, c, &d, rep)))
+		goto out_cfg;
+	for (int k = 0; k < HIL_DATA_EV_N; k++)
+		if (rep->count[k] && !o.quiet)
+			fprintf(stderr, "hil explain: data: %zu %s (handled: see hil/data/README.md)\n", rep->count[k],
+				hil_data_ev_name((hil_data_ev_kind)k));
+	char err[320];
+	if (hil_explain_run(c, &d, &o.e, &r, err, sizeof err)) {
+		fprintf(stderr, "hil explain: %s: %s\n", o.data, err);
+		rc = HIL_EXIT_BADINPUT;
+		goto out_d;
+	}
+	print_summary(o.json ? stderr : stdout, c, &r);
+	if (o.json)
+		print_json(stdout, &r, rep);
+	rc = 0;
+	if (o.report) {
+		int e = write_report(o.report, c, &o, &r);
+		if (e) {
+			fprintf(stderr, "hil explain: --report %s: %s\n", o.report, strerror(-e));
+			rc = HIL_EXIT_RUNTIME;
+		} else if (!o.quiet) {
+			fprintf(stderr, "hil explain: report in %s/report.md, extended config %s/extended.yaml\n",
+				o.report, o.report);
+		}
+	}
+	if (o.out_config) {
+		int e = write_config(o.out_config, c, &r);
+		if (e) {
+			fprintf(stderr, "hil explain: --out-config %s: %s\n", o.out_config, strerror(-e));
+			rc = HIL_EXIT_RUNTIME;
+		}
+	}
+	hil_explain_free(&r);
+out_d:
+	hil_data_free(&d);
+out_cfg:
+	hil_config_free(c);
+out_c:
+out:
+	free(c);
+	free(rep);
+	return rc;
+}
