@@ -170,8 +170,8 @@ static double manta_noise_sd(const void *plant, size_t k, double dt)
 {
 	const manta_params *p = &((const manta_state *)plant)->p;
 	const manta_sensor_params *sp = &p->sensor;
-	if (k >= MO_VEL && k < MO_VEL + MANTA_N_MOTORS)   /* count difference over a tick */
-		return 2 * PI / p->motor.enc_cpr / dt * sqrt(1.0 / 6.0);
+	if (k >= MO_VEL && k < MO_VEL + MANTA_N_MOTORS)   /* count difference over a tick: */
+		return 2 * PI / p->motor.enc_cpr / dt * 0.5;   /* p(1-p) <= 1/4 counts^2 */
 	if (k >= MO_CUR && k < MO_CUR + MANTA_N_MOTORS)
 		return sp->i_noise_a;
 	if (k >= MO_ACC && k < MO_ACC + 3)

@@ -24,3 +24,4 @@ if in_sandbox_ok
     suite: 'vcan', timeout: 300, is_parallel: false)
 endif
 subdir('dds')
+subdir('explain')

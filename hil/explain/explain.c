@@ -223,7 +223,8 @@ static size_t grid(const plant_ext_param *p, double *g)
 
 /* Gauss-Newton reduction of sum r^2 by the columns sel of J (n_obs each):
  * g' (J'J)^-1 g with g = J'r.  Small Cholesky; -1 when singular. */
-static double gn_reduction(const ctx *x, double *const *J, const int *sel, size_t k, const double *r)
+static double gn_reduction(const ctx *x, double *const *J, const int *sel, size_t k, const double *r,
+			   double *delta)
 {
 	double A[HIL_EXPLAIN_MAX_PARAMS][HIL_EXPLAIN_MAX_PARAMS], g[HIL_EXPLAIN_MAX_PARAMS];
 	for (size_t a = 0; a < k; a++) {
@@ -260,7 +261,25 @@ static double gn_reduction(const ctx *x, double *const *J, const int *sel, size_
 		z[a] = s / A[a][a];
 		red += z[a] * z[a];
 	}
+	/* the step delta = -(J'J)^-1 J'r: back-substitute L' delta = -z */
+	for (size_t a = k; a-- > 0;) {
+		double s = -z[a];
+		for (size_t q = a + 1; q < k; q++)
+			s -= A[q][a] * delta[q];
+		delta[a] = s / A[a][a];
+	}
 	return red;
+}
+
+/* Is the step feasible for a parameter whose neutral sits on a bound (an
+ * added mass cannot be negative)? */
+static int feasible(const plant_ext_param *p, double delta)
+{
+	if (p->neutral <= p->lo && delta < 0)
+		return 0;
+	if (p->neutral >= p->hi && delta > 0)
+		return 0;
+	return 1;
 }
 
 /* --------------------------------------------------------------- fit */
@@ -528,6 +547,7 @@ void hil_explain_opts_default(hil_explain_opts *o)
 		.alpha = 0.01,
 		.min_gain = 0.005,
 		.unexplained = 1.5,
+		.settled = 1.2,
 		.min_score = 40,
 		.top_k = 3,
 		.max_effects = 3,
@@ -665,6 +685,78 @@ static size_t table(const ctx *x, const hil_explain_opts *o, const plant_ext_des
 	return m;
 }
 
+/* Does pred differ from the current model's prediction (y - r0 / w)? */
+static int moved(const ctx *x, const double *pred, const double *r0)
+{
+	for (size_t i = 0; i < x->n_obs; i++) {
+		double cur = x->y[i] - r0[i] / x->w[i];
+		if (fabs(pred[i] - cur) > 1e-9 * (fabs(cur) + 1e-9))
+			return 1;
+	}
+	return 0;
+}
+
+/* Refine a non-smooth parameter's coarse grid twice, six points a time:
+ * around the best point, or, when no point reduced the residual, across the
+ * onset (between a value that leaves the model as it is and one that moves
+ * it: a saturation that only just bites sits there). */
+static void refine(ctx *x, const model *cur, const double *r0, double ss0, const plant_ext_desc *d, size_t k,
+		   double *gv, double *gr, int *gm, size_t ng, double *best, int *best_par, double *best_val,
+		   double *rtmp)
+{
+	const plant_ext_param *p = &d->params[k];
+	char nm[96];
+	pname(d, k, nm, sizeof nm);
+	model ms[6];
+	double *pred[6];
+	int rc[6];
+	for (int q = 0; q < 6; q++)
+		pred[q] = malloc(x->n_obs * sizeof(double));
+	for (int pass = 0; pass < 2 && pred[5]; pass++) {
+		/* sort by value */
+		for (size_t a = 1; a < ng; a++)
+			for (size_t b = a; b > 0 && gv[b] < gv[b - 1]; b--) {
+				double tv = gv[b]; gv[b] = gv[b - 1]; gv[b - 1] = tv;
+				double tr = gr[b]; gr[b] = gr[b - 1]; gr[b - 1] = tr;
+				int tm = gm[b]; gm[b] = gm[b - 1]; gm[b - 1] = tm;
+			}
+		size_t b = 0;
+		for (size_t a = 1; a < ng; a++)
+			if (gr[a] > gr[b])
+				b = a;
+		double lo, hi;
+		if (gr[b] > 0) {
+			lo = b > 0 ? gv[b - 1] : p->lo, hi = b + 1 < ng ? gv[b + 1] : p->hi;
+		} else {
+			size_t a = 0;
+			while (a + 1 < ng && gm[a] == gm[a + 1])
+				a++;
+			if (a + 1 >= ng)
+				break;   /* no onset in range: nothing to refine */
+			lo = gv[a], hi = gv[a + 1];
+		}
+		int geo = lo > 0 && hi / lo > 3;
+		for (int q = 0; q < 6; q++) {
+			double f = (q + 1) / 7.0;
+			ms[q] = *cur;
+			model_set(&ms[q], nm, geo ? lo * pow(hi / lo, f) : lo + (hi - lo) * f);
+		}
+		run_batch(x, ms, 6, pred, rc);
+		for (int q = 0; q < 6 && ng < GRID_N + 12; q++) {
+			double v = ms[q].v[ms[q].n - 1];
+			for (size_t m = 0; m < ms[q].n; m++)
+				if (!strcmp(ms[q].name[m], nm))
+					v = ms[q].v[m];
+			double red = rc[q] ? -INFINITY : ss0 - resid(x, pred[q], rtmp, NULL);
+			gv[ng] = v, gr[ng] = red, gm[ng++] = rc[q] ? 1 : moved(x, pred[q], r0);
+			if (red > *best)
+				*best = red, *best_par = (int)k, *best_val = v;
+		}
+	}
+	for (int q = 0; q < 6; q++)
+		free(pred[q]);
+}
+
 /* Score every candidate against the residual r0 of the current model. */
 static void score_all(ctx *x, const model *cur, const double *r0, const plant_ext_desc **tab, size_t nt,
 		      const int *used, term *out, double min_col)
@@ -720,8 +812,11 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 		int cand[HIL_EXPLAIN_MAX_PARAMS];
 		size_t nc = 0;
 		double best_grid = 0;
-		int grid_par = -1;
+		int grid_par = -1, ns_par = -1;
 		double grid_val = 0;
+		double gv[GRID_N + 12], gr[GRID_N + 12];
+		int gm[GRID_N + 12];
+		size_t ng = 0;
 		for (size_t j = 0; j < nm; j++) {
 			if (owner[j] != i)
 				continue;
@@ -741,10 +836,17 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 				}
 			} else if (!rc[j] && rtmp) {
 				double red = ss0 - resid(x, pred[j], rtmp, NULL);
+				if (ns_par < 0 || ns_par == (int)par[j]) {
+					ns_par = (int)par[j];
+					gv[ng] = val[j], gr[ng] = red, gm[ng++] = moved(x, pred[j], r0);
+				}
 				if (red > best_grid)
 					best_grid = red, grid_par = (int)par[j], grid_val = val[j];
 			}
 		}
+		if (ns_par >= 0 && rtmp)
+			refine(x, cur, r0, ss0, tab[i], (size_t)ns_par, gv, gr, gm, ng, &best_grid, &grid_par,
+			       &grid_val, rtmp);
 		/* forward selection of the smooth parameters */
 		int sel[HIL_EXPLAIN_MAX_PARAMS];
 		size_t ns = 0;
@@ -760,8 +862,12 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 				if (taken)
 					continue;
 				sel[ns] = cand[a];
-				double v = gn_reduction(x, J, sel, ns + 1, r0);
-				if (v > best)
+				double dl[HIL_EXPLAIN_MAX_PARAMS];
+				double v = gn_reduction(x, J, sel, ns + 1, r0, dl);
+				int ok = 1;
+				for (size_t b = 0; b <= ns; b++)
+					ok &= feasible(&tab[i]->params[sel[b]], dl[b]);
+				if (ok && v > best)
 					best = v, pick = cand[a];
 			}
 			if (pick < 0)
@@ -814,6 +920,7 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 	pname(t->d, (size_t)t->pi[0], nm, sizeof nm);
 	static __thread double v[RG_MAX], bs[RG_MAX][MAX_BLOCKS];
 	size_t n = grid(p, v);
+	v[n++] = t->start[0];   /* the score's best point (its refined grid) */
 	size_t nb = x->n_blocks;
 	model *ms = malloc(8 * sizeof *ms);
 	double *pred[8];
@@ -822,7 +929,7 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 		pred[i] = malloc(x->n_obs * sizeof(double));
 	/* the coarse grid */
 	for (size_t done = 0; done < n;) {
-		size_t k = n - done < 8 ? n - done : 8;
+		size_t k = n - done < 8 ? n - done : 8;   /* batches of up to 8 */
 		for (size_t i = 0; i < k; i++) {
 			ms[i] = *cur;
 			model_set(&ms[i], nm, v[done + i]);
@@ -1010,6 +1117,20 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		block_sse(&x, predc, bse_base);
 		double rho = lag1(r0, x.n_obs);
 		double infl = rho > 0 ? (1 + rho) / (1 - rho) : 1;
+		if (round > 1) {   /* every channel back at its noise: nothing left to explain */
+			double ssc[128];
+			size_t cc[128];
+			per_channel(&x, predc, ssc, cc, r->n_ch);
+			double worst = 0;
+			for (size_t ch = 0; ch < r->n_ch; ch++)
+				worst = fmax(worst, cc[ch] ? sqrt(ssc[ch] / (double)cc[ch]) : 0);
+			if (worst <= o.settled) {
+				if (o.progress)
+					fprintf(o.progress, "explain: round %d: every channel within %.2f x its noise: done\n",
+						round, o.settled);
+				break;
+			}
+		}
 		if (o.progress)
 			fprintf(o.progress, "explain: round %d: residual RMS %.3f x noise; scoring %zu terms\n",
 				round, sqrt(ss_cur / (double)x.n_obs), nt);
@@ -1143,6 +1264,64 @@ out:
 	pthread_mutex_destroy(&x.mu);
 	if (rc)
 		hil_explain_free(r);
+	return rc;
+}
+
+int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_explain_opts *oin, size_t n,
+			   const char *const *names, const double *values, double *snr, char *chan,
+			   size_t chann, char *err, size_t errn)
+{
+	hil_explain_opts o;
+	if (oin)
+		o = *oin;
+	else
+		hil_explain_opts_default(&o);
+	hil_explain_result r;
+	memset(&r, 0, sizeof r);
+	*snr = 0;
+	if (!c->ops->noise_sd || c->ops->n_out > 128 || n > MAX_SET) {
+		snprintf(err, errn, "plant %s: no noise levels, or too many parameters", c->ops->name);
+		return -EINVAL;
+	}
+	ctx x = {.c = c, .ops = c->ops, .dt = 1.0 / c->rate_hz, .n_in = c->ops->n_in,
+		 .n_blocks = (size_t)o.n_blocks, .threads = o.threads};
+	pthread_mutex_init(&x.mu, NULL);
+	double *pred[2] = {NULL, NULL};
+	int rc = hil_replay_inputs(c, d, o.duration_s, &x.t0, &x.n_ticks, &x.u, &r.n_inputs_found, err, errn);
+	if (!rc)
+		rc = observe(&x, d, &o, &r, err, errn);
+	if (!rc) {
+		rc = -ENOMEM;
+		pred[0] = malloc(x.n_obs * sizeof(double)), pred[1] = malloc(x.n_obs * sizeof(double));
+	}
+	if (pred[0] && pred[1]) {
+		model m[2] = {{0}, {0}};
+		for (size_t i = 0; i < n; i++)
+			model_set(&m[1], names[i], values[i]);
+		int rcs[2];
+		run_batch(&x, m, 2, pred, rcs);
+		rc = rcs[0] || rcs[1] ? -EINVAL : 0;
+		if (rc)
+			snprintf(err, errn, "the plant failed on the recorded commands");
+		double ss[128] = {0};
+		size_t cnt[128] = {0};
+		for (size_t i = 0; !rc && i < x.n_obs; i++) {
+			double e = (pred[1][i] - pred[0][i]) * x.w[i];
+			ss[x.chan[i]] += e * e, cnt[x.chan[i]]++;
+		}
+		for (size_t k = 0; !rc && k < r.n_ch; k++) {
+			double v = cnt[k] ? sqrt(ss[k] / (double)cnt[k]) : 0;
+			if (v > *snr) {
+				*snr = v;
+				if (chan)
+					snprintf(chan, chann, "%s", r.ch[k].port);
+			}
+		}
+	}
+	free(pred[0]), free(pred[1]);
+	free(x.u), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	pthread_mutex_destroy(&x.mu);
+	free(r.ch);
 	return rc;
 }
 

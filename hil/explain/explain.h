@@ -59,6 +59,8 @@ typedef struct hil_explain_opts {
 	double alpha;          /* significance of a held-out gain (0.01) */
 	double min_gain;       /* and at least this share of held-out error (0.005) */
 	double unexplained;    /* channel RMS / noise above this after the fit (1.5) */
+	double settled;        /* after a round, every channel within this x its noise:
+				  stop searching for further effects (1.2) */
 	double min_score;      /* a candidate scoring below this is not fitted (40) */
 	int top_k;             /* candidates fitted per round (3) */
 	int max_effects;       /* rounds (3) */
@@ -146,5 +148,13 @@ typedef struct hil_explain_result {
 int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *o,
 		    hil_explain_result *r, char *err, size_t errn);
 void hil_explain_free(hil_explain_result *r);
+
+/* How visible parameters (name, value) are in d: the largest over the weighed
+ * channels of RMS(extended - base expected reading) / noise, both replayed
+ * open loop on d's commands; chan gets that channel.  The residual
+ * signal-to-noise ratio an effect of this size leaves.  0 or <0 with err. */
+int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_explain_opts *o, size_t n,
+			   const char *const *names, const double *values, double *snr, char *chan,
+			   size_t chann, char *err, size_t errn);
 
 #endif
