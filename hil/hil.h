@@ -47,6 +47,9 @@ typedef struct hil_plant_ops {
 	 * a reading that is quantized); 0 for a port that is the true state or
 	 * not a measurement the discrepancy engine weighs. */
 	double (*noise_sd)(const void *plant, size_t k, double dt_s);
+	/* The value of parameter TERM.PARAM in this plant (its default, or what
+	 * create set).  0, or -ENOENT. */
+	int (*get_param)(const void *plant, const char *name, double *v);
 	/* Turn the sensor noise and the sensors' random biases off before the
 	 * first step, so that the outputs are the expected readings. */
 	void (*noise_off)(void *plant);

@@ -196,6 +196,11 @@ static void manta_noise_off(void *plant)
 	memset(s->gyro_bias, 0, sizeof s->gyro_bias);
 }
 
+static int manta_get_param(const void *plant, const char *name, double *v)
+{
+	return manta_ext_get(&((const manta_state *)plant)->p, name, v);
+}
+
 static const hil_plant_ops manta_ops = {
 	.name = "manta",
 	.n_in = sizeof manta_in / sizeof manta_in[0],
@@ -210,6 +215,7 @@ static const hil_plant_ops manta_ops = {
 	.outputs = manta_outputs_port,
 	.inputs0 = manta_inputs0,
 	.noise_sd = manta_noise_sd,
+	.get_param = manta_get_param,
 	.noise_off = manta_noise_off,
 	.coast_prefix = "motor_v.",
 };
@@ -338,6 +344,8 @@ static double fish_noise_sd(const void *plant, size_t k, double dt)
 	(void)dt;   /* the fish's wheel rate is its driver's own estimate: not weighed */
 	if (k == FO_GYRO || (k == FO_TAIL1 && f->s.p.n_seg > 0) || (k == FO_TAIL2 && f->s.p.n_seg > 1))
 		return f->s.p.ext.gyro_noise_radps;
+	if (k == FO_CUR)
+		return f->s.p.ext.i_noise_a;
 	return 0;
 }
 
@@ -345,6 +353,18 @@ static void fish_noise_off(void *plant)
 {
 	fish_plant *f = plant;
 	f->s.p.ext.gyro_noise_radps = 0;
+	f->s.p.ext.i_noise_a = 0;
+}
+
+static int fish_get_param(const void *plant, const char *name, double *v)
+{
+	const fish_plant *f = plant;
+	char ext[64];
+	const char *dot = strchr(name, '.');
+	if (!dot || (size_t)(dot - name) >= sizeof ext)
+		return -ENOENT;
+	snprintf(ext, sizeof ext, "%.*s", (int)(dot - name), name);
+	return fish_ext_get(&f->s.p, ext, dot + 1, v);
 }
 
 static const hil_plant_ops fish_ops = {
@@ -361,6 +381,7 @@ static const hil_plant_ops fish_ops = {
 	.outputs = fish_outputs_port,
 	.inputs0 = fish_inputs0,
 	.noise_sd = fish_noise_sd,
+	.get_param = fish_get_param,
 	.noise_off = fish_noise_off,
 	.coast_prefix = "motor_v.",
 };

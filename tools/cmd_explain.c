@@ -61,7 +61,8 @@ static const char help_text[] =
 	"  --blocks N          cross-validation blocks, even, 4..20 (default 16)\n"
 	"  --alpha A           significance of a held-out gain (default 0.01)\n"
 	"  --limit X           a channel whose residual RMS stays above X times its\n"
-	"                      noise is unexplained (default 1.5)\n"
+	"                      noise is unexplained (default: a limit per channel,\n"
+	"                      1 + max(0.15, 5 standard errors of its RMS ratio))\n"
 	"  --threads N         simulation threads (default 2)\n"
 	"  --shuffle SEED      visit the extension table in a shuffled order (the\n"
 	"                      answer must not change)\n"
@@ -321,6 +322,8 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 		jnum(f, c->ratio_base);
 		fputs(", \"ratio_final\": ", f);
 		jnum(f, c->ratio_final);
+		fputs(", \"limit\": ", f);
+		jnum(f, c->limit);
 		fputs(", \"lag1\": ", f);
 		jnum(f, c->lag1);
 		fputs(", \"f_dom_hz\": ", f);

@@ -58,7 +58,24 @@ typedef struct ctx {
 	int threads;
 	size_t n_sims;
 	pthread_mutex_t mu;
+	void *plant0;            /* the config's plant as created: its parameter values */
 } ctx;
+
+/* A parameter's value in model m: set there, else in the config, else the
+ * plant's own default (neutral when the plant cannot say). */
+static double current(const ctx *x, const model *m, const char *name, double neutral)
+{
+	for (size_t i = 0; m && i < m->n; i++)
+		if (!strcmp(m->name[i], name))
+			return m->v[i];
+	for (size_t i = 0; i < x->c->n_params; i++)
+		if (!strcmp(x->c->param_name[i], name))
+			return x->c->param_value[i];
+	double v;
+	if (x->plant0 && x->ops->get_param && !x->ops->get_param(x->plant0, name, &v))
+		return v;
+	return neutral;
+}
 
 /* Simulate m; pred gets the expected reading at every observation.
  * 0, or -1 when the plant failed (pred then NAN). */
@@ -191,6 +208,7 @@ typedef struct term {
 	size_t np;                     /* parameters fitted */
 	int pi[HIL_EXPLAIN_MAX_PARAMS];  /* their index in d->params */
 	double start[HIL_EXPLAIN_MAX_PARAMS];
+	double value0[HIL_EXPLAIN_MAX_PARAMS];  /* in the current model */
 	double score;
 } term;
 
@@ -199,11 +217,11 @@ static void pname(const plant_ext_desc *d, size_t k, char *buf, size_t n)
 	snprintf(buf, n, "%s.%s", d->name, d->params[k].name);
 }
 
-/* The sensitivity step of a smooth parameter from its neutral value. */
-static double fd_step(const plant_ext_param *p)
+/* The sensitivity step of a smooth parameter from its value v. */
+static double fd_step(const plant_ext_param *p, double v)
 {
 	double h = 0.02 * (p->hi - p->lo);
-	return p->neutral + h <= p->hi ? h : -h;
+	return v + h <= p->hi ? h : -h;
 }
 
 /* A geometric grid over a non-smooth parameter's range (the neutral left out). */
@@ -271,13 +289,13 @@ static double gn_reduction(const ctx *x, double *const *J, const int *sel, size_
 	return red;
 }
 
-/* Is the step feasible for a parameter whose neutral sits on a bound (an
+/* Is the step feasible for a parameter whose value v sits on a bound (an
  * added mass cannot be negative)? */
-static int feasible(const plant_ext_param *p, double delta)
+static int feasible(const plant_ext_param *p, double v, double delta)
 {
-	if (p->neutral <= p->lo && delta < 0)
+	if (v <= p->lo && delta < 0)
 		return 0;
-	if (p->neutral >= p->hi && delta > 0)
+	if (v >= p->hi && delta > 0)
 		return 0;
 	return 1;
 }
@@ -336,7 +354,7 @@ static int fit_df(const gsl_vector *zv, void *arg, gsl_matrix *J)
 		/* a step on the scale of the value's distance from neutral (a 4 ms
 		 * delay in a 0.2 s range), never below 1e-4 of the range */
 		const plant_ext_param *p = &f->t->d->params[f->t->pi[k]];
-		double zn = (p->neutral - p->lo) / (p->hi - p->lo);
+		double zn = (f->t->value0[k] - p->lo) / (p->hi - p->lo);
 		double hk = fmax(1e-4, 0.03 * fabs(clamp01(z[k]) - zn));
 		h[k] = clamp01(z[k]) + hk <= 1 ? hk : -hk;
 		z[k] = clamp01(z[k]) + h[k];
@@ -546,7 +564,7 @@ void hil_explain_opts_default(hil_explain_opts *o)
 		.n_blocks = 16,
 		.alpha = 0.01,
 		.min_gain = 0.005,
-		.unexplained = 1.5,
+		.unexplained = 0,
 		.settled = 1.2,
 		.min_score = 40,
 		.top_k = 3,
@@ -586,10 +604,9 @@ static int observe(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_exp
 	x->tick = malloc((cap + 1) * sizeof *x->tick), x->port = malloc((cap + 1) * sizeof *x->port);
 	x->chan = malloc((cap + 1) * sizeof *x->chan), x->block = malloc((cap + 1) * sizeof *x->block);
 	x->y = malloc((cap + 1) * sizeof *x->y), x->w = malloc((cap + 1) * sizeof *x->w);
-	if (!r->ch || !x->tick || !x->port || !x->chan || !x->block || !x->y || !x->w) {
-		ops->destroy(plant);
+	x->plant0 = plant;   /* destroyed with the context */
+	if (!r->ch || !x->tick || !x->port || !x->chan || !x->block || !x->y || !x->w)
 		return -ENOMEM;
-	}
 	double min_dt = o->analysis_hz > 0 ? 1.0 / o->analysis_hz : 0;
 	double span = (double)x->n_ticks * x->dt;
 	size_t n = 0;
@@ -621,7 +638,7 @@ static int observe(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_exp
 		if (ec->n)
 			r->n_ch++;
 	}
-	ops->destroy(plant);
+	x->plant0 = plant;
 	x->n_obs = n;
 	if (!n) {
 		snprintf(err, errn, "no measured output of plant %s with a known noise level in the data "
@@ -778,8 +795,9 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 			pname(tab[i], k, nmb, sizeof nmb);
 			if (p->smooth) {
 				ms[nm] = *cur;
-				model_set(&ms[nm], nmb, p->neutral + fd_step(p));
-				owner[nm] = i, par[nm] = k, val[nm] = fd_step(p);
+				double v0 = current(x, cur, nmb, p->neutral);
+				model_set(&ms[nm], nmb, v0 + fd_step(p, v0));
+				owner[nm] = i, par[nm] = k, val[nm] = fd_step(p, v0);
 				nm++;
 			} else {
 				double g[GRID_N];
@@ -866,7 +884,12 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 				double v = gn_reduction(x, J, sel, ns + 1, r0, dl);
 				int ok = 1;
 				for (size_t b = 0; b <= ns; b++)
-					ok &= feasible(&tab[i]->params[sel[b]], dl[b]);
+				{
+					char nb2[96];
+					pname(tab[i], (size_t)sel[b], nb2, sizeof nb2);
+					ok &= feasible(&tab[i]->params[sel[b]],
+						       current(x, cur, nb2, tab[i]->params[sel[b]].neutral), dl[b]);
+				}
 				if (ok && v > best)
 					best = v, pick = cand[a];
 			}
@@ -879,10 +902,17 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 		for (size_t b = 0; b < ns; b++) {
 			const plant_ext_param *p = &tab[i]->params[sel[b]];
 			t->pi[t->np] = sel[b];
-			t->start[t->np++] = p->neutral;
+			char nb2[96];
+			pname(tab[i], (size_t)sel[b], nb2, sizeof nb2);
+			t->value0[t->np] = current(x, cur, nb2, p->neutral);
+			t->start[t->np] = t->value0[t->np];
+			t->np++;
 		}
 		if (grid_par >= 0) {
+			char nb2[96];
+			pname(tab[i], (size_t)grid_par, nb2, sizeof nb2);
 			t->pi[t->np] = grid_par;
+			t->value0[t->np] = current(x, cur, nb2, tab[i]->params[grid_par].neutral);
 			t->start[t->np++] = grid_val;
 		}
 		t->score = red + best_grid;
@@ -1061,6 +1091,46 @@ static void per_channel(const ctx *x, const double *pred, double *ss, size_t *cn
 	}
 }
 
+/* Each channel's RMS / noise under pred and the limit above which its
+ * residual is more than noise: fixed when limit_fixed > 0, else
+ * 1 + max(0.15, 5 SE), SE the standard error of an RMS ratio of n samples
+ * of AR(1) noise with the residual's own lag-1 correlation rho,
+ * sqrt((1 + rho^2) / (2 n (1 - rho^2))). */
+static void channel_limits(const ctx *x, const double *pred, size_t nch, double limit_fixed, double *ratio,
+			   double *limit)
+{
+	double sum[128] = {0}, ss[128] = {0}, s1[128] = {0}, prev[128] = {0};
+	size_t cnt[128] = {0};
+	for (size_t i = 0; i < x->n_obs; i++) {
+		double e = (x->y[i] - pred[i]) * x->w[i];
+		sum[x->chan[i]] += isfinite(e) ? e : 1e6;
+		cnt[x->chan[i]]++;
+	}
+	for (size_t c = 0; c < nch; c++)
+		sum[c] = cnt[c] ? sum[c] / (double)cnt[c] : 0, cnt[c] = 0;
+	double s0[128] = {0};
+	for (size_t i = 0; i < x->n_obs; i++) {
+		size_t c = x->chan[i];
+		double e = (x->y[i] - pred[i]) * x->w[i];
+		if (!isfinite(e))
+			e = 1e6;
+		ss[c] += e * e;
+		double d = e - sum[c];
+		s0[c] += d * d;
+		if (cnt[c])
+			s1[c] += d * prev[c];
+		prev[c] = d;
+		cnt[c]++;
+	}
+	for (size_t c = 0; c < nch; c++) {
+		ratio[c] = cnt[c] ? sqrt(ss[c] / (double)cnt[c]) : 0;
+		double rho = s0[c] > 0 ? s1[c] / s0[c] : 0;
+		rho = fmin(0.95, fmax(0, rho));
+		double se = cnt[c] ? sqrt((1 + rho * rho) / (2.0 * (double)cnt[c] * (1 - rho * rho))) : 1;
+		limit[c] = limit_fixed > 0 ? limit_fixed : 1 + fmax(0.15, 5 * se);
+	}
+}
+
 int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *oin,
 		    hil_explain_result *r, char *err, size_t errn)
 {
@@ -1118,16 +1188,14 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		double rho = lag1(r0, x.n_obs);
 		double infl = rho > 0 ? (1 + rho) / (1 - rho) : 1;
 		if (round > 1) {   /* every channel back at its noise: nothing left to explain */
-			double ssc[128];
-			size_t cc[128];
-			per_channel(&x, predc, ssc, cc, r->n_ch);
-			double worst = 0;
+			double rat[128], lim[128];
+			channel_limits(&x, predc, r->n_ch, o.unexplained, rat, lim);
+			int settled = 1;
 			for (size_t ch = 0; ch < r->n_ch; ch++)
-				worst = fmax(worst, cc[ch] ? sqrt(ssc[ch] / (double)cc[ch]) : 0);
-			if (worst <= o.settled) {
+				settled &= rat[ch] <= fmin(lim[ch], o.settled);
+			if (settled) {
 				if (o.progress)
-					fprintf(o.progress, "explain: round %d: every channel within %.2f x its noise: done\n",
-						round, o.settled);
+					fprintf(o.progress, "explain: round %d: every channel at its noise: done\n", round);
 				break;
 			}
 		}
@@ -1211,33 +1279,35 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 	size_t cnt[128];
 	per_channel(&x, pred0, ssb, cnt, r->n_ch);
 	per_channel(&x, predc, ssf, cnt, r->n_ch);
-	double worst = 0, allb = 0, allf = 0;
+	double worst = 0, allb = 0, allf = 0, rat[128], lim[128];
 	size_t worst_c = 0;
+	channel_limits(&x, predc, r->n_ch, o.unexplained, rat, lim);
 	for (size_t ch = 0; ch < r->n_ch; ch++) {
 		hil_explain_chan *h = &r->ch[ch];
 		h->ratio_base = cnt[ch] ? sqrt(ssb[ch] / (double)cnt[ch]) : 0;
 		h->ratio_final = cnt[ch] ? sqrt(ssf[ch] / (double)cnt[ch]) : 0;
+		h->limit = lim[ch];
 		h->rms_base = h->ratio_base * h->sigma, h->rms_final = h->ratio_final * h->sigma;
 		allb += ssb[ch], allf += ssf[ch];
-		if (h->ratio_final > worst)
-			worst = h->ratio_final, worst_c = ch;
+		if (h->ratio_final / h->limit > worst)
+			worst = h->ratio_final / h->limit, worst_c = ch;
 	}
 	r->rms_base = sqrt(allb / (double)x.n_obs), r->rms_final = sqrt(allf / (double)x.n_obs);
-	if (worst > o.unexplained) {
+	if (worst > 1) {
+		const hil_explain_chan *h = &r->ch[worst_c];
 		r->verdict = HIL_EXPLAIN_UNEXPLAINED;
 		snprintf(r->reason, sizeof r->reason,
-			 "%s stays at %.2f x its noise after %s (limit %.2f)", r->ch[worst_c].port, worst,
+			 "%s stays at %.2f x its noise after %s (its limit %.2f)", h->port, h->ratio_final,
 			 r->n_eff ? "the accepted terms" : "the base model (no term of the library fits)",
-			 o.unexplained);
+			 h->limit);
 	} else if (r->n_eff) {
 		r->verdict = HIL_EXPLAIN_EFFECT;
-		snprintf(r->reason, sizeof r->reason, "every channel within %.2f x its noise with %zu term(s)",
-			 o.unexplained, r->n_eff);
+		snprintf(r->reason, sizeof r->reason, "every channel back within its noise limit with %zu term(s)",
+			 r->n_eff);
 	} else {
 		r->verdict = HIL_EXPLAIN_NONE;
 		snprintf(r->reason, sizeof r->reason,
-			 "no term's held-out gain is significant and every channel is within %.2f x its noise",
-			 o.unexplained);
+			 "no term's held-out gain is significant and every channel is within its noise limit");
 	}
 	/* the series for plots */
 	r->t_s = malloc(x.n_obs * sizeof *r->t_s), r->meas = malloc(x.n_obs * sizeof *r->meas);
@@ -1261,6 +1331,8 @@ out:
 	r->seconds = now_s() - t_start;
 	free(pred0), free(predc), free(r0);
 	free(x.u), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	if (x.plant0)
+		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);
 	if (rc)
 		hil_explain_free(r);
@@ -1320,6 +1392,8 @@ int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_exp
 	}
 	free(pred[0]), free(pred[1]);
 	free(x.u), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	if (x.plant0)
+		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);
 	free(r.ch);
 	return rc;

@@ -33,8 +33,10 @@
  *    after another.
  * 5. Verdict.  "effect" when terms were accepted and every channel's
  *    residual is back at its noise; "unexplained" when a channel's residual
- *    stays above the noise by more than the limit (whatever was accepted is
- *    still listed); "none" when the base model already fits.
+ *    RMS stays above its noise by more than its limit (1 + max(0.15, 5 SE),
+ *    SE the standard error of an RMS ratio for that many samples of noise
+ *    with the residual's own lag-1 correlation); whatever was accepted is
+ *    still listed; "none" when the base model already fits.
  *
  * Simulations run on opts.threads threads; the plant instances are separate.
  */
@@ -58,7 +60,9 @@ typedef struct hil_explain_opts {
 	int n_blocks;          /* cross-validation blocks (16, even, 4..20) */
 	double alpha;          /* significance of a held-out gain (0.01) */
 	double min_gain;       /* and at least this share of held-out error (0.005) */
-	double unexplained;    /* channel RMS / noise above this after the fit (1.5) */
+	double unexplained;    /* > 0: a channel whose RMS / noise stays above this after
+				  the fit is unexplained; 0 (default): a limit per channel,
+				  1 + max(0.15, 5 x the standard error of its RMS ratio) */
 	double settled;        /* after a round, every channel within this x its noise:
 				  stop searching for further effects (1.2) */
 	double min_score;      /* a candidate scoring below this is not fitted (40) */
@@ -108,6 +112,7 @@ typedef struct hil_explain_chan {
 	size_t n;                /* samples weighed */
 	double rms_base, rms_final;      /* port units */
 	double ratio_base, ratio_final;  /* RMS / sigma */
+	double limit;            /* above it the residual is more than noise */
 	double mean_base;
 	double worst_t0, worst_t1, worst_ratio;  /* the block of largest residual */
 	double lag1;             /* base residual lag-1 autocorrelation */

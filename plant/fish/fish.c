@@ -207,6 +207,9 @@ static double *ext_slot(fish_ext *e, const char *ext, const char *param)
 		{"gyro_bias", "body_radps", offsetof(fish_ext, gyro_bias_body_radps)},
 		{"gyro_bias", "tail_radps", offsetof(fish_ext, gyro_bias_tail_radps)},
 		{"gyro_noise", "sd_radps", offsetof(fish_ext, gyro_noise_radps)},
+		{"sensor", "i_noise_a", offsetof(fish_ext, i_noise_a)},
+		{"sensor", "ar1", offsetof(fish_ext, noise_ar1)},
+		{"disturbance", "yaw_Nm", offsetof(fish_ext, dist_yaw_nm)},
 	};
 	for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
 		if (!strcmp(map[i].ext, ext) && !strcmp(map[i].param, param))
@@ -229,9 +232,12 @@ int fish_ext_set(fish_params *p, const char *ext, const char *param, double v)
 {
 	double *d = ext_slot(&p->ext, ext, param);
 	const plant_ext_param *e = ext_param(ext, param);
-	if (!d || !e)
+	if (!d)
 		return -ENOENT;
-	if (!(v >= e->lo && v <= e->hi))
+	if (e ? !(v >= e->lo && v <= e->hi)
+	      : !strcmp(ext, "sensor") && !(v >= 0 && (strcmp(param, "ar1") || v < 1)))
+		return -ERANGE;
+	if (!e && !isfinite(v))
 		return -ERANGE;
 	*d = v;
 	return 0;
@@ -572,6 +578,7 @@ static int deriv(const fish_params *p, const double *y, double duty, double *dy)
 		return rc;
 	hydro_forces(p, L, qd, y[2 * FISH_NQ], Q, NULL);
 	Q[QPSI] += motor_torque(p, duty, qd[QPSI]);
+	Q[QTH] += p->ext.dist_yaw_nm;   /* a pure couple: the same about any point */
 	for (int k = 0; k < p->n_seg; k++)
 		Q[QB1 + k] -= p->hinge_damp_nms * qd[QB1 + k];
 	for (int j = 0; j < FISH_NQ; j++)
@@ -759,6 +766,18 @@ double fish_ang_mom(const fish_state *s)
 	return s->mom[QTH];
 }
 
+/* One sample of reading k's noise of stationary SD sd: white, or AR(1). */
+static double noise(fish_state *s, int k, double sd)
+{
+	if (!(sd > 0))
+		return 0;
+	double a = s->p.ext.noise_ar1, w = plant_rng_normal(&s->rng);
+	if (!(a > 0))
+		return sd * w;
+	s->nz[k] = a * s->nz[k] + sqrt(1 - a * a) * w;
+	return sd * s->nz[k];
+}
+
 void fish_outputs_get(fish_state *s, fish_outputs *o)
 {
 	double qd[FISH_NQ];
@@ -775,20 +794,18 @@ void fish_outputs_get(fish_state *s, fish_outputs *o)
 	o->wheel_angle_rad = s->q[QPSI];
 	o->wheel_rate_radps = qd[QPSI];
 	double sd = e->gyro_noise_radps;
-	o->gyro_body_radps = qd[QTH] + e->gyro_bias_body_radps +
-			     (sd > 0 ? sd * plant_rng_normal(&s->rng) : 0);
+	o->gyro_body_radps = qd[QTH] + e->gyro_bias_body_radps + noise(s, 0, sd);
 	double w = qd[QTH];
 	for (int k = 0; k < s->p.n_seg; k++) {
 		w += qd[QB1 + k];
 		o->beta_rad[k] = s->q[QB1 + k];
 		o->beta_rate_radps[k] = qd[QB1 + k];
-		o->gyro_tail_radps[k] = w + e->gyro_bias_tail_radps +
-					(sd > 0 ? sd * plant_rng_normal(&s->rng) : 0);
+		o->gyro_tail_radps[k] = w + e->gyro_bias_tail_radps + noise(s, 1 + k, sd);
 	}
 	o->wake_force_n = s->shed_n;
 	o->wake_v_mps = s->wake_v;
 	o->motor_torque_nm = s->tau_m_nm;
 	o->motor_current_a = (s->duty * s->p.motor_vbat_v - s->p.motor_ke_vs * qd[QPSI]) /
-			     s->p.motor_r_ohm;
+			     s->p.motor_r_ohm + noise(s, 3, e->i_noise_a);
 	o->duty = s->duty;
 }

@@ -50,6 +50,12 @@ typedef struct fish_ext {
 	double gyro_bias_body_radps;
 	double gyro_bias_tail_radps;
 	double gyro_noise_radps; /* gyro_noise.sd_radps: white noise of each gyro sample */
+	/* Not extension terms (not in the table), reached by the same calls: */
+	double i_noise_a;        /* sensor.i_noise_a: motor current sense noise */
+	double noise_ar1;        /* sensor.ar1: each sensor's noise AR(1), this lag-1
+				    correlation per step, the stationary SD as declared */
+	double dist_yaw_nm;      /* disturbance.yaw_Nm: a constant yaw moment on the body
+				    that no term models (the engine's decoy) */
 } fish_ext;
 
 typedef struct fish_params {
@@ -129,7 +135,8 @@ typedef struct fish_state {
 	double duty;             /* last applied duty */
 	double tau_m_nm;         /* last motor torque */
 	unsigned long contacts;  /* hinge stop events so far */
-	plant_rng rng;           /* gyro noise */
+	plant_rng rng;           /* sensor noise */
+	double nz[4];            /* AR(1) state of each noisy reading: gyros, current */
 } fish_state;
 
 /* Parameters of robot A..D with the calibrated extension values. */
