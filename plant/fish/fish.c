@@ -210,6 +210,7 @@ static double *ext_slot(fish_ext *e, const char *ext, const char *param)
 		{"sensor", "i_noise_a", offsetof(fish_ext, i_noise_a)},
 		{"sensor", "ar1", offsetof(fish_ext, noise_ar1)},
 		{"disturbance", "yaw_Nm", offsetof(fish_ext, dist_yaw_nm)},
+		{"disturbance", "hinge_k_Nm_per_rad", offsetof(fish_ext, dist_hinge_k)},
 	};
 	for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
 		if (!strcmp(map[i].ext, ext) && !strcmp(map[i].param, param))
@@ -580,7 +581,7 @@ static int deriv(const fish_params *p, const double *y, double duty, double *dy)
 	Q[QPSI] += motor_torque(p, duty, qd[QPSI]);
 	Q[QTH] += p->ext.dist_yaw_nm;   /* a pure couple: the same about any point */
 	for (int k = 0; k < p->n_seg; k++)
-		Q[QB1 + k] -= p->hinge_damp_nms * qd[QB1 + k];
+		Q[QB1 + k] -= p->hinge_damp_nms * qd[QB1 + k] + p->ext.dist_hinge_k * q[QB1 + k];
 	for (int j = 0; j < FISH_NQ; j++)
 		dy[j] = dof_free(p, j) ? qd[j] : 0;
 	dy[FISH_NQ + QX] = Q[QX];

@@ -54,8 +54,10 @@ typedef struct fish_ext {
 	double i_noise_a;        /* sensor.i_noise_a: motor current sense noise */
 	double noise_ar1;        /* sensor.ar1: each sensor's noise AR(1), this lag-1
 				    correlation per step, the stationary SD as declared */
-	double dist_yaw_nm;      /* disturbance.yaw_Nm: a constant yaw moment on the body
-				    that no term models (the engine's decoy) */
+	double dist_yaw_nm;      /* disturbance.yaw_Nm: a constant yaw moment on the body */
+	double dist_hinge_k;     /* disturbance.hinge_k_Nm_per_rad: a torsional spring at
+				    each tail hinge; the unsprung-hinge model has none, and
+				    no term models it (the discrepancy engine's decoy) */
 } fish_ext;
 
 typedef struct fish_params {

@@ -23,7 +23,7 @@
  * exceed 10 %, fewer than 90 % of the fitted parameters are within 20 %,
  * or a shuffled answer differs.
  *
- * usage: hidden_effect --hil HIL --config BASE.yaml --work DIR [--seeds N]
+ * usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N]
  *                      [--first S] [--duration S] [--jobs J] [--json FILE]
  *                      [--class NAME] [--shuffle-every K] [-v]
  * N seeds per class (default 10), seed = first + class + n_classes * i.
@@ -44,31 +44,39 @@
 #include <unistd.h>
 
 typedef struct hclass {
+	const char *robot;     /* "manta" or "fish": configs/ROBOT.yaml */
 	const char *name;      /* the term, "none" or "decoy" */
 	const char *param;     /* what the harness sets */
-	double ref;            /* its size at s = 1 (from neutral) */
-	int kind;              /* 0 linear about neutral with a random sign, 1 positive
-				  only, 2 saturation tau_top exp(-s), 3 scale 1 + s or 1/(1 + s) */
+	double ref;            /* its size at s = 1 */
+	int kind;              /* 0 linear about 0 with a random sign, 1 positive only,
+				  2 saturation ref exp(-s), 3 scale base (1 + ref s)^(+-1) */
 	const char *alt;       /* a second parameter drawn half the time, or NULL */
 	double alt_ref;
-	int small_beta;        /* excitation at small fin phase differences */
+	int small_beta;        /* manta: excitation at small fin phase differences */
+	double base, alt_base; /* kind 3: the plant's default value */
+	int sgn;               /* kind 3: -1 always below base (0: random) */
 } hclass;
 
 static const hclass classes[] = {
-	{"none", NULL, 0, 0, NULL, 0, 0},
-	{"added_mass", "added_mass.X_udot_kg", 0.5, 1, "added_mass.Z_wdot_kg", 1.0, 0},
-	{"buoyancy", "buoyancy.cb_x_m", 0.002, 0, "buoyancy.cb_y_m", 0.002, 0},
-	{"delay", "delay.delay_s", 0.003, 1, NULL, 0, 0},
-	{"torque_sat", "torque_sat.tau_max_Nm", 1.5, 2, NULL, 0, 0},
-	{"body_drag", "body_drag.scale", 0.3, 3, NULL, 0, 0},
-	{"sensor_bias", "sensor_bias.acc_x_mps2", 0.02, 0, "sensor_bias.acc_y_mps2", 0.02, 0},
-	{"film_slack", "film_slack.gain", 0.3, 1, NULL, 0, 1},
-	{"decoy", "disturbance.yaw_Nm", 0.003, 0, NULL, 0, 0},
+	{"manta", "none", NULL, 0, 0, NULL, 0, 0, 0, 0, 0},
+	{"manta", "added_mass", "added_mass.X_udot_kg", 0.5, 1, "added_mass.Z_wdot_kg", 1.0, 0, 0, 0, 0},
+	{"manta", "buoyancy", "buoyancy.cb_x_m", 0.002, 0, "buoyancy.cb_y_m", 0.002, 0, 0, 0, 0},
+	{"manta", "delay", "delay.delay_s", 0.003, 1, NULL, 0, 0, 0, 0, 0},
+	{"manta", "torque_sat", "torque_sat.tau_max_Nm", 1.5, 2, NULL, 0, 0, 0, 0, 0},
+	{"manta", "body_drag", "body_drag.scale", 0.3, 3, NULL, 0, 0, 1, 1, 0},
+	{"manta", "sensor_bias", "sensor_bias.acc_x_mps2", 0.02, 0, "sensor_bias.acc_y_mps2", 0.02, 0, 0, 0, 0},
+	{"manta", "film_slack", "film_slack.gain", 0.3, 1, NULL, 0, 1, 0, 0, 0},
+	{"manta", "decoy", "disturbance.yaw_Nm", 0.003, 0, NULL, 0, 0, 0, 0, 0},
+	{"fish", "none", NULL, 0, 0, NULL, 0, 0, 0, 0, 0},
+	{"fish", "wake_memory", "wake_memory.tau_s", 0.3, 3, "wake_memory.entrain", 0.2, 0, 2.97, 0.9254, -1},
+	{"fish", "added_mass", "added_mass.scale", 0.3, 3, NULL, 0, 0, 1, 1, 0},
+	{"fish", "gyro_bias", "gyro_bias.body_radps", 0.002, 0, NULL, 0, 0, 0, 0, 0},
+	{"fish", "decoy", "disturbance.yaw_Nm", 0.0005, 0, NULL, 0, 0, 0, 0, 0},
 };
 #define N_CLASSES (sizeof classes / sizeof classes[0])
 
 typedef struct opts {
-	const char *hil, *config, *work, *json, *only;
+	const char *hil, *configs, *work, *json, *only;
 	int seeds, first, jobs, shuffle_every, verbose;
 	double duration;
 } opts;
@@ -112,7 +120,8 @@ static int run(const char *cmd, char *out, size_t outn)
 
 /* The base config: the robot config with this case's sensor noise, its
  * colour, and the sensors' random biases off (a bias is an effect here). */
-static int write_base(const char *src, const char *dst, double noise_k, double ar1, double dur)
+static int write_base(const char *robot, const char *src, const char *dst, double noise_k, double ar1,
+		      double dur)
 {
 	FILE *in = fopen(src, "r"), *out = fopen(dst, "w");
 	if (!in || !out) {
@@ -132,6 +141,11 @@ static int write_base(const char *src, const char *dst, double noise_k, double a
 		char dbc[512];
 		if (sscanf(line, "  dbc: %511s", dbc) == 1)
 			fprintf(out, "  dbc: %s%s%s\n", dbc[0] == '/' ? "" : dir, dbc[0] == '/' ? "" : "/", dbc);
+		else if (!strncmp(line, "  variant:", 10) && !strcmp(robot, "fish"))
+			fprintf(out, "  variant: A\n");   /* the rigid hydrofoil: see hil/explain/README.md */
+		else if (!strncmp(line, "  params:", 9) && !strcmp(robot, "fish"))
+			fprintf(out, "  params: {gyro_noise.sd_radps: %.5g, sensor.i_noise_a: %.5g, sensor.ar1: %.4f}\n",
+				0.005 * noise_k, 0.01 * noise_k, ar1);
 		else if (!strncmp(line, "  params:", 9))
 			fprintf(out, "  params: {sensor.acc_bias_sd_mps2: 0, sensor.gyro_bias_sd_radps: 0, "
 				     "sensor.acc_noise_mps2: %.5g, sensor.gyro_noise_radps: %.5g, "
@@ -147,7 +161,7 @@ static int write_base(const char *src, const char *dst, double noise_k, double a
 	return fclose(out);
 }
 
-static double value_of(const hclass *h, double s, double sign)
+static double value_of(const hclass *h, double s, double sign, double base)
 {
 	switch (h->kind) {
 	case 1:
@@ -155,16 +169,16 @@ static double value_of(const hclass *h, double s, double sign)
 	case 2:
 		return fmax(0.05, h->ref * exp(-s));
 	case 3:
-		return sign > 0 ? 1 + h->ref * s : 1 / (1 + h->ref * s);
+		return sign > 0 ? base * (1 + h->ref * s) : base / (1 + h->ref * s);
 	default:
 		return sign * h->ref * s;
 	}
 }
 
 /* Inside the term's range (the plant's own table); *at_bound when clamped. */
-static double clamp_value(const char *param, double v, int *at_bound)
+static double clamp_value(const char *robot, const char *param, double v, int *at_bound)
 {
-	const hil_plant_ops *ops = hil_plant_find("manta");
+	const hil_plant_ops *ops = hil_plant_find(robot);
 	size_t n = 0;
 	const plant_ext_desc *t = ops->extensions(&n);
 	*at_bound = 0;
@@ -277,19 +291,31 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 	double beta = h->small_beta ? 5 + 10 * urand(&g) : 25 + 35 * urand(&g);
 	double turn = 20 * urand(&g), psi_m = urand(&g) < 0.5 ? 0 : 10 + 15 * urand(&g);
 	double psi_b = 360 * urand(&g);
+	double amp = 400 + 500 * urand(&g), nu = 3 + 6 * urand(&g), on = 0.3 + 0.7 * urand(&g);
+	double off = 0.3 + 0.7 * urand(&g), omega = 500 + 400 * urand(&g);
 	const char *param = h->param;
+	double base_v = h->base;
 	if (h->alt && urand(&g) < 0.5)
-		param = h->alt;
-	if (write_base(o->config, base, noise_k, ar1, o->duration)) {
+		param = h->alt, base_v = h->alt_base;
+	if (h->sgn)
+		sign = h->sgn;
+	char src[1100];
+	snprintf(src, sizeof src, "%s/%s.yaml", o->configs, h->robot);
+	if (write_base(h->robot, src, base, noise_k, ar1, o->duration)) {
 		snprintf(r->note, sizeof r->note, "cannot write the base config");
 		return;
 	}
 	FILE *sf = fopen(sched, "w");
 	if (!sf)
 		return;
-	fprintf(sf, "# drawn from seed %d\n0 f=%.3f beta_l=%.1f beta_r=%.1f psi_m=%.1f psi_b=%.0f\n", seed, f,
-		beta, beta, psi_m, psi_b);
-	fprintf(sf, "%.2f beta_l=%.1f beta_r=%.1f\n", o->duration / 2, beta + turn, beta - turn);
+	if (!strcmp(h->robot, "fish")) {   /* a sine of the wheel, then bursts */
+		fprintf(sf, "# drawn from seed %d\n0 mode=sine amp=%.0f nu=%.3f\n", seed, amp, nu);
+		fprintf(sf, "%.2f mode=burst omega=%.0f t_on=%.2f t_off=%.2f\n", o->duration / 2, omega, on, off);
+	} else {
+		fprintf(sf, "# drawn from seed %d\n0 f=%.3f beta_l=%.1f beta_r=%.1f psi_m=%.1f psi_b=%.0f\n", seed,
+			f, beta, beta, psi_m, psi_b);
+		fprintf(sf, "%.2f beta_l=%.1f beta_r=%.1f\n", o->duration / 2, beta + turn, beta - turn);
+	}
 	fclose(sf);
 	/* scale the effect to the target residual signal-to-noise ratio: a
 	 * bracket on the size s, proportional steps until it closes */
@@ -299,7 +325,7 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 	if (param) {
 		for (int it = 0; it < 8; it++) {
 			int at_bound = 0;
-			v = clamp_value(param, value_of(h, s, sign), &at_bound);
+			v = clamp_value(h->robot, param, value_of(h, s, sign, base_v), &at_bound);
 			if (simulate(o, base, sched, seed, param, v, data) || visibility(base, data, param, v, &snr, chan))
 				break;
 			double e = fabs(log(fmax(snr, 1e-9) / target));
@@ -322,7 +348,7 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 		}
 		if (!(snr >= 1.5 && snr <= 6) && best_s != s) {
 			int at_bound;
-			v = clamp_value(param, value_of(h, best_s, sign), &at_bound);
+			v = clamp_value(h->robot, param, value_of(h, best_s, sign, base_v), &at_bound);
 			simulate(o, base, sched, seed, param, v, data);
 			visibility(base, data, param, v, &snr, chan);
 		}
@@ -351,7 +377,7 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 		     (!param || !strcmp(h->name, "decoy") || !strcmp(r->verdict, "effect"));
 	r->fitted = fitted;
 	/* within 20 % of the effect's size: of the value, or of its distance from 1 for a scale */
-	double size = h->kind == 3 ? fabs(v - 1) : fabs(v);
+	double size = h->kind == 3 ? fabs(v - base_v) : fabs(v);
 	r->param_ok = r->correct && param && strcmp(h->name, "decoy") && isfinite(fitted) &&
 		      fabs(fitted - v) <= 0.2 * size;
 	if (o->shuffle_every > 0 && (seed % o->shuffle_every) == 0) {
@@ -370,8 +396,12 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 	}
 	clock_gettime(CLOCK_MONOTONIC, &t1);
 	r->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
-	snprintf(r->note, sizeof r->note, "snr %.2f in %s; noise x%.2f, ar1 %.2f; f %.2f Hz, beta %.0f deg", snr,
-		 chan[0] ? chan : "-", noise_k, ar1, f, beta);
+	if (!strcmp(h->robot, "fish"))
+		snprintf(r->note, sizeof r->note, "snr %.2f in %s; noise x%.2f, ar1 %.2f; sine %.0f deg/s at %.1f rad/s",
+			 snr, chan[0] ? chan : "-", noise_k, ar1, amp, nu);
+	else
+		snprintf(r->note, sizeof r->note, "snr %.2f in %s; noise x%.2f, ar1 %.2f; f %.2f Hz, beta %.0f deg",
+			 snr, chan[0] ? chan : "-", noise_k, ar1, f, beta);
 }
 
 static int parse_opts(int argc, char **argv, opts *o)
@@ -390,8 +420,8 @@ static int parse_opts(int argc, char **argv, opts *o)
 		i++;
 		if (!strcmp(a, "--hil"))
 			o->hil = v;
-		else if (!strcmp(a, "--config"))
-			o->config = v;
+		else if (!strcmp(a, "--configs"))
+			o->configs = v;
 		else if (!strcmp(a, "--work"))
 			o->work = v;
 		else if (!strcmp(a, "--json"))
@@ -413,19 +443,20 @@ static int parse_opts(int argc, char **argv, opts *o)
 			return -1;
 		}
 	}
-	if (!o->hil || !o->config || !o->work || o->seeds < 1 || o->jobs < 1 || !(o->duration > 1)) {
-		fprintf(stderr, "usage: hidden_effect --hil HIL --config BASE.yaml --work DIR [--seeds N] "
-				"[--first S] [--duration S] [--jobs J] [--json FILE] [--class NAME] "
+	if (!o->hil || !o->configs || !o->work || o->seeds < 1 || o->jobs < 1 || !(o->duration > 1)) {
+		fprintf(stderr, "usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N] "
+				"[--first S] [--duration S] [--jobs J] [--json FILE] [--class ROBOT/NAME] "
 				"[--shuffle-every K] [-v]\n");
 		return -1;
 	}
 	return 0;
 }
 
-static int class_index(const char *name)
+static int class_index(const char *robot, const char *name)
 {
 	for (size_t i = 0; i < N_CLASSES; i++)
-		if (!strcmp(classes[i].name, name) || (!strcmp(classes[i].name, "decoy") && !strcmp(name, "unexplained")))
+		if (!strcmp(classes[i].robot, robot) &&
+		    (!strcmp(classes[i].name, name) || (!strcmp(classes[i].name, "decoy") && !strcmp(name, "unexplained"))))
 			return (int)i;
 	return -1;
 }
@@ -440,7 +471,9 @@ int main(int argc, char **argv)
 	int seeds[4096], cls[4096];
 	for (int i = 0; i < o.seeds; i++)
 		for (size_t c = 0; c < N_CLASSES && n < 4096; c++) {
-			if (o.only && strcmp(o.only, classes[c].name))
+			char full[96];
+			snprintf(full, sizeof full, "%s/%s", classes[c].robot, classes[c].name);
+			if (o.only && strcmp(o.only, full) && strcmp(o.only, classes[c].robot))
 				continue;
 			seeds[n] = o.first + (int)c + (int)N_CLASSES * i, cls[n++] = (int)c;
 		}
@@ -478,8 +511,8 @@ int main(int argc, char **argv)
 				if (seeds[i] == r.seed)
 					res[i] = r;
 			got++;
-			printf("seed %5d  %-12s -> %-12s %s  %s%s%.4g (fitted %.4g)  %.1f s  %s%s\n", r.seed,
-			       classes[r.cls].name, r.answer, r.correct ? "ok  " : "MISS", r.param,
+			printf("seed %5d  %-5s %-12s -> %-12s %s  %s%s%.4g (fitted %.4g)  %.1f s  %s%s\n", r.seed,
+			       classes[r.cls].robot, classes[r.cls].name, r.answer, r.correct ? "ok  " : "MISS", r.param,
 			       r.param[0] ? " = " : "", r.truth, r.fitted, r.seconds, r.note,
 			       r.shuffled ? (r.shuffled_same ? "; shuffled: same" : "; shuffled: DIFFERENT") : "");
 		}
@@ -493,7 +526,7 @@ int main(int argc, char **argv)
 	memset(conf, 0, sizeof conf);
 	int total[N_CLASSES] = {0}, right[N_CLASSES] = {0}, pfit = 0, pok = 0, shuf = 0, shuf_same = 0;
 	for (size_t i = 0; i < n; i++) {
-		int a = class_index(res[i].answer);
+		int a = class_index(classes[res[i].cls].robot, res[i].answer);
 		conf[res[i].cls][a < 0 ? (int)N_CLASSES : a]++;
 		total[res[i].cls]++;
 		right[res[i].cls] += res[i].correct;
@@ -501,24 +534,39 @@ int main(int argc, char **argv)
 			pfit++, pok += res[i].param_ok;
 		shuf += res[i].shuffled, shuf_same += res[i].shuffled && res[i].shuffled_same;
 	}
-	printf("\nconfusion matrix (rows: hidden; columns: answer; 'unexpl' = unexplained)\n%-12s", "");
-	for (size_t c = 0; c < N_CLASSES; c++)
-		printf(" %6.6s", !strcmp(classes[c].name, "decoy") ? "unexpl" : classes[c].name);
-	printf("  other\n");
 	int fail = 0;
-	for (size_t c = 0; c < N_CLASSES; c++) {
-		if (!total[c])
+	const char *robots[2] = {"manta", "fish"};
+	for (int rb = 0; rb < 2; rb++) {
+		int any = 0;
+		for (size_t c = 0; c < N_CLASSES; c++)
+			any |= !strcmp(classes[c].robot, robots[rb]) && total[c];
+		if (!any)
 			continue;
-		printf("%-12s", classes[c].name);
-		for (size_t k = 0; k <= N_CLASSES; k++)
-			printf(" %6d", conf[c][k]);
-		double acc = (double)right[c] / total[c];
-		printf("   accuracy %5.1f %%\n", 100 * acc);
-		if (acc < 0.9)
-			fail = 1;
+		printf("\n%s: confusion matrix (rows: hidden; columns: answer; 'unexpl' = unexplained)\n%-12s",
+		       robots[rb], "");
+		for (size_t c = 0; c < N_CLASSES; c++)
+			if (!strcmp(classes[c].robot, robots[rb]))
+				printf(" %6.6s", !strcmp(classes[c].name, "decoy") ? "unexpl" : classes[c].name);
+		printf("  other\n");
+		for (size_t c = 0; c < N_CLASSES; c++) {
+			if (!total[c] || strcmp(classes[c].robot, robots[rb]))
+				continue;
+			printf("%-12s", classes[c].name);
+			for (size_t k = 0; k < N_CLASSES; k++)
+				if (!strcmp(classes[k].robot, robots[rb]))
+					printf(" %6d", conf[c][k]);
+			printf(" %6d", conf[c][N_CLASSES]);
+			double acc = (double)right[c] / total[c];
+			printf("   accuracy %5.1f %%\n", 100 * acc);
+			if (acc < 0.9)
+				fail = 1;
+		}
 	}
-	int none = class_index("none");
-	double fa = total[none] ? 1 - (double)right[none] / total[none] : 0;
+	int nn = 0, nright = 0;
+	for (size_t c = 0; c < N_CLASSES; c++)
+		if (!strcmp(classes[c].name, "none"))
+			nn += total[c], nright += right[c];
+	double fa = nn ? 1 - (double)nright / nn : 0;
 	double pr = pfit ? (double)pok / pfit : 1;
 	printf("false alarms on no-effect data: %.1f %% (limit 10 %%)\n", 100 * fa);
 	printf("fitted parameter within 20 %%: %d of %d (%.1f %%, limit 90 %%)\n", pok, pfit, 100 * pr);
@@ -532,12 +580,18 @@ int main(int argc, char **argv)
 			fprintf(f, "{\"cases\": %zu, \"seconds\": %.1f, \"false_alarm\": %.4f, \"param_within_20pct\": %.4f,\n \"classes\": [",
 				n, wall, fa, pr);
 			for (size_t c = 0; c < N_CLASSES; c++) {
-				fprintf(f, "%s\n  {\"class\": \"%s\", \"n\": %d, \"accuracy\": %.4f, \"answers\": {", c ? "," : "",
-					classes[c].name, total[c], total[c] ? (double)right[c] / total[c] : 0);
-				for (size_t k = 0; k <= N_CLASSES; k++)
-					fprintf(f, "%s\"%s\": %d", k ? ", " : "",
-						k == N_CLASSES ? "other" : !strcmp(classes[k].name, "decoy") ? "unexplained" : classes[k].name,
-						conf[c][k]);
+				fprintf(f, "%s\n  {\"class\": \"%s/%s\", \"n\": %d, \"accuracy\": %.4f, \"answers\": {",
+					c ? "," : "", classes[c].robot, classes[c].name, total[c],
+					total[c] ? (double)right[c] / total[c] : 0);
+				int first = 1;
+				for (size_t k = 0; k < N_CLASSES; k++)
+					if (!strcmp(classes[k].robot, classes[c].robot)) {
+						fprintf(f, "%s\"%s\": %d", first ? "" : ", ",
+							!strcmp(classes[k].name, "decoy") ? "unexplained" : classes[k].name,
+							conf[c][k]);
+						first = 0;
+					}
+				fprintf(f, ", \"other\": %d", conf[c][N_CLASSES]);
 				fputs("}}", f);
 			}
 			fputs("]}\n", f);

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The discrepancy engine's hidden-effect tests: a harness hides one term of
-# the manta's extension table (or none, or a decoy outside it) in data it
+# each robot's extension table (or none, or a decoy outside it) in data it
 # generates with `hil simulate`, and `hil explain`, in its own process, must
 # name it.  Under the sanitizers the plant runs ~10x slower, so the suite
 # runs in the plain build only.
@@ -8,7 +8,7 @@ hidden_effect = executable('hidden_effect', 'hidden_effect.c',
   dependencies: [hil_explain_dep, hil_data_dep, hil_dep])
 if get_option('b_sanitize') == 'none'
   test('hidden_effect', hidden_effect,
-    args: ['--hil', hil_exe, '--config', meson.project_source_root() / 'configs' / 'manta.yaml',
-           '--work', meson.current_build_dir() / 'hidden', '--seeds', '10', '--jobs', '2'],
+    args: ['--hil', hil_exe, '--configs', meson.project_source_root() / 'configs',
+           '--work', meson.current_build_dir() / 'hidden', '--seeds', '10', '--jobs', '2', '--duration', '6'],
     suite: 'explain', timeout: 900, is_parallel: false)
 endif
