@@ -405,10 +405,10 @@ static void fit(ctx *x, const model *base, const term *t, const unsigned char *m
 			gsl_blas_ddot(fr, fr, &chi2);
 			for (size_t i = 0; i < n; i++)
 				dof += !mask || mask[x->block[i]];
-			gsl_multifit_nlinear_covar(J, 0.0, cov);
+			int crc = gsl_multifit_nlinear_covar(J, 0.0, cov);
 			double s2 = chi2 / fmax(1, dof - (double)p) * infl;
-			for (size_t k = 0; k < p; k++)
-				sd[k] = sqrt(fmax(0, gsl_matrix_get(cov, k, k) * s2));
+			for (size_t k = 0; k < p; k++)   /* a Jacobian of rank 0: no standard error */
+				sd[k] = crc ? NAN : sqrt(fmax(0, gsl_matrix_get(cov, k, k) * s2));
 			gsl_matrix_free(cov);
 		}
 	}
@@ -702,18 +702,20 @@ static size_t table(const ctx *x, const hil_explain_opts *o, const plant_ext_des
 	return m;
 }
 
-/* Does pred differ from the current model's prediction (y - r0 / w)? */
+/* Does pred differ from the current model's prediction (by more than 1e-6 of
+ * the noise anywhere)? */
 static int moved(const ctx *x, const double *pred, const double *r0)
 {
 	for (size_t i = 0; i < x->n_obs; i++) {
-		double cur = x->y[i] - r0[i] / x->w[i];
-		if (fabs(pred[i] - cur) > 1e-9 * (fabs(cur) + 1e-9))
+		/* in noise units, against the residual itself: r0 - r = (pred - cur) w */
+		double d = r0[i] - (x->y[i] - pred[i]) * x->w[i];
+		if (!(fabs(d) <= 1e-6))
 			return 1;
 	}
 	return 0;
 }
 
-/* Refine a non-smooth parameter's coarse grid twice, six points a time:
+/* Refine a non-smooth parameter's coarse grid three times, six points a time:
  * around the best point, or, when no point reduced the residual, across the
  * onset (between a value that leaves the model as it is and one that moves
  * it: a saturation that only just bites sits there). */
@@ -729,7 +731,7 @@ static void refine(ctx *x, const model *cur, const double *r0, double ss0, const
 	int rc[6];
 	for (int q = 0; q < 6; q++)
 		pred[q] = malloc(x->n_obs * sizeof(double));
-	for (int pass = 0; pass < 2 && pred[5]; pass++) {
+	for (int pass = 0; pass < 3 && pred[5]; pass++) {
 		/* sort by value */
 		for (size_t a = 1; a < ng; a++)
 			for (size_t b = a; b > 0 && gv[b] < gv[b - 1]; b--) {
@@ -750,7 +752,23 @@ static void refine(ctx *x, const model *cur, const double *r0, double ss0, const
 				a++;
 			if (a + 1 >= ng)
 				break;   /* no onset in range: nothing to refine */
-			lo = gv[a], hi = gv[a + 1];
+			/* bisect the onset itself (on "does it move the model"), then
+			 * sample the side where the term acts, close to the onset:
+			 * an effect just large enough to see lives there */
+			double on = gv[a], off = gv[a + 1];
+			int acts_low = gm[a];
+			for (int it = 0; it < 8; it++) {
+				double mid = on > 0 && off > 0 ? sqrt(on * off) : 0.5 * (on + off);
+				ms[0] = *cur;
+				model_set(&ms[0], nm, mid);
+				run_batch(x, ms, 1, pred, rc);
+				if (!rc[0] && moved(x, pred[0], r0))
+					on = mid;
+				else
+					off = mid;
+			}
+			double w = 0.15 * fabs(off);
+			lo = acts_low ? fmax(p->lo, off - w) : off, hi = acts_low ? off : fmin(p->hi, off + w);
 		}
 		int geo = lo > 0 && hi / lo > 3;
 		for (int q = 0; q < 6; q++) {
@@ -759,12 +777,14 @@ static void refine(ctx *x, const model *cur, const double *r0, double ss0, const
 			model_set(&ms[q], nm, geo ? lo * pow(hi / lo, f) : lo + (hi - lo) * f);
 		}
 		run_batch(x, ms, 6, pred, rc);
-		for (int q = 0; q < 6 && ng < GRID_N + 12; q++) {
+		for (int q = 0; q < 6 && ng < GRID_N + 24; q++) {
 			double v = ms[q].v[ms[q].n - 1];
 			for (size_t m = 0; m < ms[q].n; m++)
 				if (!strcmp(ms[q].name[m], nm))
 					v = ms[q].v[m];
 			double red = rc[q] ? -INFINITY : ss0 - resid(x, pred[q], rtmp, NULL);
+			if (getenv("HIL_EXPLAIN_DEBUG"))
+				fprintf(stderr, "refine %s pass %d: %.6g -> %.1f\n", nm, pass, v, red);
 			gv[ng] = v, gr[ng] = red, gm[ng++] = rc[q] ? 1 : moved(x, pred[q], r0);
 			if (red > *best)
 				*best = red, *best_par = (int)k, *best_val = v;
@@ -832,8 +852,8 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 		double best_grid = 0;
 		int grid_par = -1, ns_par = -1;
 		double grid_val = 0;
-		double gv[GRID_N + 12], gr[GRID_N + 12];
-		int gm[GRID_N + 12];
+		double gv[GRID_N + 24], gr[GRID_N + 24];
+		int gm[GRID_N + 24];
 		size_t ng = 0;
 		for (size_t j = 0; j < nm; j++) {
 			if (owner[j] != i)
@@ -857,6 +877,8 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 				if (ns_par < 0 || ns_par == (int)par[j]) {
 					ns_par = (int)par[j];
 					gv[ng] = val[j], gr[ng] = red, gm[ng++] = moved(x, pred[j], r0);
+					if (getenv("HIL_EXPLAIN_DEBUG"))
+						fprintf(stderr, "grid %s: %.6g -> %.1f moved %d\n", tab[i]->name, val[j], red, gm[ng - 1]);
 				}
 				if (red > best_grid)
 					best_grid = red, grid_par = (int)par[j], grid_val = val[j];
@@ -880,7 +902,7 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 				if (taken)
 					continue;
 				sel[ns] = cand[a];
-				double dl[HIL_EXPLAIN_MAX_PARAMS];
+				double dl[HIL_EXPLAIN_MAX_PARAMS] = {0};
 				double v = gn_reduction(x, J, sel, ns + 1, r0, dl);
 				int ok = 1;
 				for (size_t b = 0; b <= ns; b++)
@@ -899,13 +921,20 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 			if (ns == 1)
 				first = best;
 		}
+		/* start the fit at the Gauss-Newton step (clamped to the range), not
+		 * at the current value: a term can be singular at its neutral (a
+		 * wake memory of time constant 0 is no wake at all) */
+		double step[HIL_EXPLAIN_MAX_PARAMS] = {0};
+		if (ns)
+			gn_reduction(x, J, sel, ns, r0, step);
 		for (size_t b = 0; b < ns; b++) {
 			const plant_ext_param *p = &tab[i]->params[sel[b]];
 			t->pi[t->np] = sel[b];
 			char nb2[96];
 			pname(tab[i], (size_t)sel[b], nb2, sizeof nb2);
 			t->value0[t->np] = current(x, cur, nb2, p->neutral);
-			t->start[t->np] = t->value0[t->np];
+			double st = t->value0[t->np] + step[b];
+			t->start[t->np] = isfinite(st) ? fmin(p->hi, fmax(p->lo, st)) : t->value0[t->np];
 			t->np++;
 		}
 		if (grid_par >= 0) {
@@ -1141,6 +1170,7 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		hil_explain_opts_default(&o);
 	double t_start = now_s();
 	memset(r, 0, sizeof *r);
+	gsl_set_error_handler_off();   /* every GSL status is checked here: never abort */
 	if (o.n_blocks < 4 || o.n_blocks > MAX_BLOCKS || o.n_blocks % 2) {
 		snprintf(err, errn, "blocks: %d: expected an even number from 4 to %d", o.n_blocks, MAX_BLOCKS);
 		return -EINVAL;

@@ -157,7 +157,7 @@ static const plant_ext_param ext_tail[] = {
 	{"free", "1", 0, 0, 1, 0},
 };
 static const plant_ext_param ext_wake[] = {
-	{"tau_s", "s", 0, 0, 10, 1},
+	{"tau_s", "s", 0, 0, 10, 0},   /* not smooth at 0: off there, instantaneous just above */
 	{"entrain", "1", 0, 0, 1, 1},
 };
 static const plant_ext_param ext_am[] = {

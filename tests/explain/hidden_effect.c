@@ -35,6 +35,7 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -503,22 +504,36 @@ int main(int argc, char **argv)
 		}
 		close(fds[j][1]);
 	}
+	/* read every worker's results as they come (one line per case: progress) */
 	size_t got = 0;
-	for (int j = 0; j < jobs; j++) {
-		outcome r;
-		while (read(fds[j][0], &r, sizeof r) == (ssize_t)sizeof r) {
+	int open_n = jobs;
+	struct pollfd pf[16];
+	for (int j = 0; j < jobs; j++)
+		pf[j] = (struct pollfd){.fd = fds[j][0], .events = POLLIN};
+	while (open_n > 0 && poll(pf, (nfds_t)jobs, -1) > 0) {
+		for (int j = 0; j < jobs; j++) {
+			if (pf[j].fd < 0 || !(pf[j].revents & (POLLIN | POLLHUP)))
+				continue;
+			outcome r;
+			if (read(pf[j].fd, &r, sizeof r) != (ssize_t)sizeof r) {
+				close(pf[j].fd);
+				pf[j].fd = -1;
+				open_n--;
+				continue;
+			}
 			for (size_t i = 0; i < n; i++)
 				if (seeds[i] == r.seed)
 					res[i] = r;
 			got++;
-			printf("seed %5d  %-5s %-12s -> %-12s %s  %s%s%.4g (fitted %.4g)  %.1f s  %s%s\n", r.seed,
-			       classes[r.cls].robot, classes[r.cls].name, r.answer, r.correct ? "ok  " : "MISS", r.param,
-			       r.param[0] ? " = " : "", r.truth, r.fitted, r.seconds, r.note,
+			printf("[%3zu/%zu] seed %5d  %-5s %-12s -> %-12s %s  %s%s%.4g (fitted %.4g)  %.1f s  %s%s\n",
+			       got, n, r.seed, classes[r.cls].robot, classes[r.cls].name, r.answer,
+			       r.correct ? "ok  " : "MISS", r.param, r.param[0] ? " = " : "", r.truth, r.fitted,
+			       r.seconds, r.note,
 			       r.shuffled ? (r.shuffled_same ? "; shuffled: same" : "; shuffled: DIFFERENT") : "");
 		}
-		close(fds[j][0]);
-		waitpid(pid[j], NULL, 0);
 	}
+	for (int j = 0; j < jobs; j++)
+		waitpid(pid[j], NULL, 0);
 	clock_gettime(CLOCK_MONOTONIC, &t1);
 	double wall = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
 	/* confusion matrix: rows the hidden class, columns the answer */

@@ -12,3 +12,5 @@ if get_option('b_sanitize') == 'none'
            '--work', meson.current_build_dir() / 'hidden', '--seeds', '10', '--jobs', '2', '--duration', '6'],
     suite: 'explain', timeout: 900, is_parallel: false)
 endif
+test('explain_cli', find_program('test_explain_cli.sh'), args: [hil_exe, meson.project_source_root()],
+  suite: 'explain', timeout: 300)

@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+#
+# `hil explain` as a user meets it:
+#   - a hidden delay is named and fitted, the JSON carries the fields the
+#     documentation promises, a form (a) recording (can.log) gives the same
+#     answer as form (b);
+#   - the extended config loads in the bridge as is (`hil run --check`) and
+#     carries the fitted term; the report and its plots are written;
+#   - the shuffled library order gives the same answer;
+#   - bad input is refused with exit status 2 and a message naming the file
+#     and line (a bad number), the option (a missing one), or why (no
+#     channel with a known noise level).
+#
+# usage: test_explain_cli.sh HIL_EXECUTABLE SOURCE_ROOT
+set -u
+HIL=$1
+ROOT=$2
+W=$(mktemp -d)
+trap 'rm -rf "$W"' EXIT
+fails=0
+pass() { echo "ok   $*"; }
+fail() { echo "FAIL $*"; fails=$((fails + 1)); }
+# the first effect's name in a JSON answer ("" when none)
+first_effect() { sed -n '/"effects"/,/"candidates"/p' "$1" | grep -o '"name": "[a-z_]*"' | head -1 | sed 's/.*: "//; s/"//'; }
+
+sed -e "s|^  params:.*|  params: {sensor.acc_bias_sd_mps2: 0, sensor.gyro_bias_sd_radps: 0}|" \
+    -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/manta.yaml" > "$W/base.yaml"
+SCHED=$ROOT/controllers/schedules/manta_forward.sched
+"$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
+	--state-rate 1000 --out "$W/b" 2>/dev/null || fail "simulate form b"
+"$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
+	--form a --out "$W/a" 2>/dev/null || fail "simulate form a"
+
+"$HIL" explain --config "$W/base.yaml" --data "$W/b" --json --report "$W/rep" \
+	--out-config "$W/ext.yaml" > "$W/b.json" 2> "$W/b.err"
+rc=$?
+[ $rc -eq 0 ] && pass "explain exits 0" || fail "explain exited $rc: $(tail -3 "$W/b.err")"
+grep -q '"verdict": "effect"' "$W/b.json" && pass "verdict effect" || fail "verdict: $(grep -o '"verdict": "[a-z]*"' "$W/b.json")"
+first=$(first_effect "$W/b.json")
+[ "$first" = delay ] && pass "the effect is the delay" || fail "first effect '$first', not delay"
+d=$(grep -o '"delay.delay_s": [0-9.e-]*' "$W/b.json" | head -1 | sed 's/.*: //')
+awk -v d="$d" 'BEGIN { exit !(d > 0.0036 && d < 0.0044) }' && pass "delay fitted $d s (0.004)" \
+	|| fail "delay fitted '$d' s, not within 10 % of 0.004"
+for k in rms_before rms_after p_value gain_pct '"sd"' '"candidates"' '"channels"' xcorr_lag_s; do
+	grep -q "$k" "$W/b.json" || fail "JSON lacks $k"
+done
+pass "JSON fields"
+[ -s "$W/rep/report.md" ] && [ -s "$W/rep/fit_0.svg" ] && [ -s "$W/rep/resid_0.svg" ] \
+	&& pass "report and plots" || fail "report or plots missing"
+grep -q "delay.delay_s: 0.00" "$W/ext.yaml" && pass "extended config carries the delay" \
+	|| fail "extended config: $(grep params "$W/ext.yaml")"
+"$HIL" run "$W/ext.yaml" --check > "$W/check.out" 2>&1 && pass "the bridge loads the extended config" \
+	|| fail "hil run --check on the extended config: $(tail -3 "$W/check.out")"
+
+"$HIL" explain --config "$W/base.yaml" --data "$W/b" --json --quiet --shuffle 9 > "$W/s.json" 2>/dev/null
+sfirst=$(first_effect "$W/s.json")
+[ -n "$sfirst" ] && [ "$sfirst" = "$first" ] && pass "shuffled library: same answer" || fail "shuffled: '$sfirst' vs '$first'"
+
+"$HIL" explain --config "$W/base.yaml" --data "$W/a" --json --quiet > "$W/a.json" 2> "$W/a.err"
+afirst=$(first_effect "$W/a.json")
+[ "$afirst" = delay ] && pass "form (a): the delay too" || fail "form (a): '$afirst' ($(tail -2 "$W/a.err"))"
+
+# bad input
+printf 't [s],imu_f.x [m/s^2],motor_v.L1 [V]\n0,0,0\n0.001,abc,0\n' > "$W/bad.csv"
+"$HIL" explain --config "$W/base.yaml" --data "$W/bad.csv" > /dev/null 2> "$W/bad.err"
+rc=$?
+[ $rc -eq 2 ] && grep -q "bad.csv:3" "$W/bad.err" && pass "a bad number: exit 2 naming bad.csv:3" \
+	|| fail "bad number: exit $rc, '$(cat "$W/bad.err")'"
+"$HIL" explain --config "$W/base.yaml" > /dev/null 2> "$W/miss.err"
+rc=$?
+[ $rc -eq 2 ] && grep -q -- "--data" "$W/miss.err" && pass "no --data: exit 2" || fail "no --data: exit $rc"
+printf 't [s],motor_v.L1 [V]\n0,0\n0.001,1\n0.002,1\n' > "$W/nochan.csv"
+"$HIL" explain --config "$W/base.yaml" --data "$W/nochan.csv" > /dev/null 2> "$W/nochan.err"
+rc=$?
+[ $rc -eq 2 ] && grep -q "no measured output" "$W/nochan.err" && pass "no weighed channel: exit 2, why" \
+	|| fail "no channel: exit $rc, '$(cat "$W/nochan.err")'"
+"$HIL" explain --config "$W/base.yaml" --data "$W/b" --blocks 7 > /dev/null 2> "$W/blk.err"
+[ $? -eq 2 ] && grep -q -- "--blocks" "$W/blk.err" && pass "--blocks 7 refused" || fail "--blocks 7 accepted"
+
+[ $fails -eq 0 ] && { echo "all passed"; exit 0; }
+echo "$fails failed"
+exit 1
