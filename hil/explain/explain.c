@@ -783,8 +783,6 @@ static void refine(ctx *x, const model *cur, const double *r0, double ss0, const
 				if (!strcmp(ms[q].name[m], nm))
 					v = ms[q].v[m];
 			double red = rc[q] ? -INFINITY : ss0 - resid(x, pred[q], rtmp, NULL);
-			if (getenv("HIL_EXPLAIN_DEBUG"))
-				fprintf(stderr, "refine %s pass %d: %.6g -> %.1f\n", nm, pass, v, red);
 			gv[ng] = v, gr[ng] = red, gm[ng++] = rc[q] ? 1 : moved(x, pred[q], r0);
 			if (red > *best)
 				*best = red, *best_par = (int)k, *best_val = v;
@@ -877,8 +875,6 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 				if (ns_par < 0 || ns_par == (int)par[j]) {
 					ns_par = (int)par[j];
 					gv[ng] = val[j], gr[ng] = red, gm[ng++] = moved(x, pred[j], r0);
-					if (getenv("HIL_EXPLAIN_DEBUG"))
-						fprintf(stderr, "grid %s: %.6g -> %.1f moved %d\n", tab[i]->name, val[j], red, gm[ng - 1]);
 				}
 				if (red > best_grid)
 					best_grid = red, grid_par = (int)par[j], grid_val = val[j];

@@ -9,7 +9,7 @@ hidden_effect = executable('hidden_effect', 'hidden_effect.c',
 if get_option('b_sanitize') == 'none'
   test('hidden_effect', hidden_effect,
     args: ['--hil', hil_exe, '--configs', meson.project_source_root() / 'configs',
-           '--work', meson.current_build_dir() / 'hidden', '--seeds', '10', '--jobs', '2', '--duration', '6'],
+           '--work', meson.current_build_dir() / 'hidden', '--seeds', '10', '--jobs', '2', '--duration', '4'],
     suite: 'explain', timeout: 900, is_parallel: false)
 endif
 test('explain_cli', find_program('test_explain_cli.sh'), args: [hil_exe, meson.project_source_root()],
