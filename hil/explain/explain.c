@@ -22,6 +22,7 @@
 
 #define MAX_SET (HIL_MAX_PARAMS + 4 * HIL_EXPLAIN_MAX_PARAMS)
 #define GRID_N 9
+#define RG_MAX 64   /* evaluated points of a non-smooth parameter kept */
 #define MAX_BLOCKS 20
 
 /* A model: the config's parameters with these set on top. */
@@ -210,6 +211,10 @@ typedef struct term {
 	double start[HIL_EXPLAIN_MAX_PARAMS];
 	double value0[HIL_EXPLAIN_MAX_PARAMS];  /* in the current model */
 	double score;
+	/* the non-smooth parameter's points evaluated while scoring, with their
+	 * per-block errors: the grid fit starts from them */
+	size_t ng;
+	double gv[RG_MAX], gbs[RG_MAX][MAX_BLOCKS];
 } term;
 
 static void pname(const plant_ext_desc *d, size_t k, char *buf, size_t n)
@@ -721,7 +726,7 @@ static int moved(const ctx *x, const double *pred, const double *r0)
  * it: a saturation that only just bites sits there). */
 static void refine(ctx *x, const model *cur, const double *r0, double ss0, const plant_ext_desc *d, size_t k,
 		   double *gv, double *gr, int *gm, size_t ng, double *best, int *best_par, double *best_val,
-		   double *rtmp)
+		   double *rtmp, term *t)
 {
 	const plant_ext_param *p = &d->params[k];
 	char nm[96];
@@ -757,15 +762,22 @@ static void refine(ctx *x, const model *cur, const double *r0, double ss0, const
 			 * an effect just large enough to see lives there */
 			double on = gv[a], off = gv[a + 1];
 			int acts_low = gm[a];
-			for (int it = 0; it < 8; it++) {
-				double mid = on > 0 && off > 0 ? sqrt(on * off) : 0.5 * (on + off);
-				ms[0] = *cur;
-				model_set(&ms[0], nm, mid);
-				run_batch(x, ms, 1, pred, rc);
-				if (!rc[0] && moved(x, pred[0], r0))
-					on = mid;
+			for (int it = 0; it < 5; it++) {   /* thirds, two points at a time */
+				double m3[2];
+				for (int q = 0; q < 2; q++) {
+					double f = (q + 1) / 3.0;
+					m3[q] = on > 0 && off > 0 ? on * pow(off / on, f) : on + (off - on) * f;
+					ms[q] = *cur;
+					model_set(&ms[q], nm, m3[q]);
+				}
+				run_batch(x, ms, 2, pred, rc);
+				int mv0 = !rc[0] && moved(x, pred[0], r0), mv1 = !rc[1] && moved(x, pred[1], r0);
+				if (!mv0)
+					off = m3[0];
+				else if (!mv1)
+					on = m3[0], off = m3[1];
 				else
-					off = mid;
+					on = m3[1];
 			}
 			double w = 0.15 * fabs(off);
 			lo = acts_low ? fmax(p->lo, off - w) : off, hi = acts_low ? off : fmin(p->hi, off + w);
@@ -783,6 +795,10 @@ static void refine(ctx *x, const model *cur, const double *r0, double ss0, const
 				if (!strcmp(ms[q].name[m], nm))
 					v = ms[q].v[m];
 			double red = rc[q] ? -INFINITY : ss0 - resid(x, pred[q], rtmp, NULL);
+			if (!rc[q] && t->ng < RG_MAX) {
+				t->gv[t->ng] = v;
+				block_sse(x, pred[q], t->gbs[t->ng++]);
+			}
 			gv[ng] = v, gr[ng] = red, gm[ng++] = rc[q] ? 1 : moved(x, pred[q], r0);
 			if (red > *best)
 				*best = red, *best_par = (int)k, *best_val = v;
@@ -875,6 +891,10 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 				if (ns_par < 0 || ns_par == (int)par[j]) {
 					ns_par = (int)par[j];
 					gv[ng] = val[j], gr[ng] = red, gm[ng++] = moved(x, pred[j], r0);
+					if (t->ng < RG_MAX) {
+						t->gv[t->ng] = val[j];
+						block_sse(x, pred[j], t->gbs[t->ng++]);
+					}
 				}
 				if (red > best_grid)
 					best_grid = red, grid_par = (int)par[j], grid_val = val[j];
@@ -882,7 +902,7 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 		}
 		if (ns_par >= 0 && rtmp)
 			refine(x, cur, r0, ss0, tab[i], (size_t)ns_par, gv, gr, gm, ng, &best_grid, &grid_par,
-			       &grid_val, rtmp);
+			       &grid_val, rtmp, t);
 		/* forward selection of the smooth parameters */
 		int sel[HIL_EXPLAIN_MAX_PARAMS];
 		size_t ns = 0;
@@ -966,7 +986,6 @@ static double from_unit(const plant_ext_param *p, double z)
 /* A term of one non-smooth parameter: refined grids instead of derivatives.
  * Every point's per-block SSE is kept, so the fold fits (the best point on
  * the training blocks) cost no further simulation. */
-#define RG_MAX 64
 static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double *sdz, double *sse_ext,
 		     double infl)
 {
@@ -974,16 +993,24 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 	char nm[96];
 	pname(t->d, (size_t)t->pi[0], nm, sizeof nm);
 	static __thread double v[RG_MAX], bs[RG_MAX][MAX_BLOCKS];
-	size_t n = grid(p, v);
-	v[n++] = t->start[0];   /* the score's best point (its refined grid) */
-	size_t nb = x->n_blocks;
+	size_t n = 0, nb = x->n_blocks;
+	int passes = 3;
+	if (t->ng) {   /* the points the score evaluated: refine once more */
+		n = t->ng, passes = 1;
+		memcpy(v, t->gv, n * sizeof *v);
+		memcpy(bs, t->gbs, n * sizeof bs[0]);
+	}
 	model *ms = malloc(8 * sizeof *ms);
 	double *pred[8];
 	int rc[8];
 	for (int i = 0; i < 8; i++)
 		pred[i] = malloc(x->n_obs * sizeof(double));
-	/* the coarse grid */
-	for (size_t done = 0; done < n;) {
+	/* the coarse grid, when the score left none */
+	if (!n) {
+		n = grid(p, v);
+		v[n++] = t->start[0];
+	}
+	for (size_t done = t->ng ? n : 0; done < n;) {
 		size_t k = n - done < 8 ? n - done : 8;   /* batches of up to 8 */
 		for (size_t i = 0; i < k; i++) {
 			ms[i] = *cur;
@@ -994,8 +1021,8 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 			block_sse(x, pred[i], bs[done + i]);
 		done += k;
 	}
-	/* refine around the best point three times */
-	for (int it = 0; it < 3 && n + 6 <= RG_MAX; it++) {
+	/* refine around the best point */
+	for (int it = 0; it < passes && n + 6 <= RG_MAX; it++) {
 		size_t best = 0;
 		double bsum = INFINITY;
 		for (size_t i = 0; i < n; i++) {
