@@ -47,6 +47,10 @@ typedef struct hil_plant_ops {
 	 * a reading that is quantized); 0 for a port that is the true state or
 	 * not a measurement the discrepancy engine weighs. */
 	double (*noise_sd)(const void *plant, size_t k, double dt_s);
+	/* Start the plant where a measured output says it is: set the state
+	 * behind output port k so that it reads v (before the first step).
+	 * 0, or -ENOTSUP for a port no state can be set from.  NULL: none. */
+	int (*set_output)(void *plant, size_t k, double v);
 	/* The value of parameter TERM.PARAM in this plant (its default, or what
 	 * create set).  0, or -ENOENT. */
 	int (*get_param)(const void *plant, const char *name, double *v);

@@ -196,6 +196,46 @@ static void manta_noise_off(void *plant)
 	memset(s->gyro_bias, 0, sizeof s->gyro_bias);
 }
 
+static int manta_set_output(void *plant, size_t k, double v)
+{
+	manta_state *s = plant;
+	if (!isfinite(v))
+		return -EINVAL;
+	if (k >= MO_ATT && k < MO_ATT + 3) {
+		double rpy[3];
+		memcpy(rpy, s->y.rpy_rad, sizeof rpy);
+		rpy[k - MO_ATT] = v;
+		manta_set_rpy(s, rpy);
+	} else if (k == MO_DEPTH) {   /* the pressure port sits off the origin */
+		double r[9], ps[3] = {0, 0, 0};
+		const double *q = s->x.q_wb, *b = s->p.sensor.p_sensor_b_m;
+		r[6] = 2 * (q[1] * q[3] - q[0] * q[2]), r[7] = 2 * (q[2] * q[3] + q[0] * q[1]);
+		r[8] = 1 - 2 * (q[1] * q[1] + q[2] * q[2]);
+		ps[2] = r[6] * b[0] + r[7] * b[1] + r[8] * b[2];
+		s->x.p_w_m[2] = v - ps[2];
+	} else if (k >= MO_POS && k < MO_POS + 3) {
+		s->x.p_w_m[k - MO_POS] = v;
+	} else if (k >= MO_VB && k < MO_VB + 3) {
+		s->x.v_b_mps[k - MO_VB] = v;
+	} else if (k >= MO_WB && k < MO_WB + 3) {
+		s->x.w_b_radps[k - MO_WB] = v;
+	} else if (k >= MO_CRANK && k < MO_CRANK + MANTA_N_MOTORS) {
+		s->x.crank_rad[k - MO_CRANK] = v;
+	} else if (k < MO_ENC + MANTA_N_MOTORS) {   /* encoder counts (MO_ENC = 0): mid-count */
+		s->x.crank_rad[k - MO_ENC] = (v + 0.5) * 2 * PI / s->p.motor.enc_cpr;
+	} else if (k >= MO_VEL && k < MO_VEL + MANTA_N_MOTORS) {
+		s->x.crank_radps[k - MO_VEL] = v;
+	} else if (k >= MO_SERVO && k < MO_SERVO + MANTA_N_SERVOS) {
+		s->servo_rad[k - MO_SERVO] = v;
+	} else if (k >= MO_CUR && k < MO_CUR + MANTA_N_MOTORS) {
+		s->motor_i_a[k - MO_CUR] = v;
+	} else {
+		return -ENOTSUP;
+	}
+	manta_refresh(s);
+	return 0;
+}
+
 static int manta_get_param(const void *plant, const char *name, double *v)
 {
 	return manta_ext_get(&((const manta_state *)plant)->p, name, v);
@@ -216,6 +256,7 @@ static const hil_plant_ops manta_ops = {
 	.inputs0 = manta_inputs0,
 	.noise_sd = manta_noise_sd,
 	.get_param = manta_get_param,
+	.set_output = manta_set_output,
 	.noise_off = manta_noise_off,
 	.coast_prefix = "motor_v.",
 };

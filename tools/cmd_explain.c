@@ -22,7 +22,7 @@ static const char usage[] =
 	"usage: hil explain --config CONFIG --data PATH [--tracking FILE] [--json]\n"
 	"                   [--report DIR] [--out-config FILE] [--duration S]\n"
 	"                   [--rate HZ] [--blocks N] [--alpha A] [--limit X]\n"
-	"                   [--threads N] [--shuffle SEED] [--quiet]\n";
+	"                   [--threads N] [--shuffle SEED] [--no-initial-state] [--quiet]\n";
 
 static const char help_text[] =
 	"\n"
@@ -66,6 +66,8 @@ static const char help_text[] =
 	"  --threads N         simulation threads (default 2)\n"
 	"  --shuffle SEED      visit the extension table in a shuffled order (the\n"
 	"                      answer must not change)\n"
+	"  --no-initial-state  start the plant where it starts by itself, not where\n"
+	"                      the record's first samples say it is\n"
 	"  --quiet             no progress lines\n"
 	"\n"
 	"Exit status: 0 analysed (whatever the verdict), 1 runtime failure, 2 bad\n"
@@ -110,6 +112,9 @@ static int parse(int argc, char **argv, ex_opts *o)
 			continue;
 		} else if (!strcmp(a, "--quiet")) {
 			o->quiet = 1;
+			continue;
+		} else if (!strcmp(a, "--no-initial-state")) {
+			o->e.initial_state = 0;
 			continue;
 		}
 		if (!v)
@@ -267,7 +272,14 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 	jnum(f, r->rms_base);
 	fputs(", \"rms_final\": ", f);
 	jnum(f, r->rms_final);
-	fputs(",\n \"effects\": [", f);
+	fputs(",\n \"initial_state\": {", f);
+	for (size_t i = 0; i < r->n_init; i++) {
+		fputs(i ? ", " : "", f);
+		jstr(f, r->init_port[i]);
+		fputs(": ", f);
+		jnum(f, r->init_v[i]);
+	}
+	fputs("},\n \"effects\": [", f);
 	for (size_t i = 0; i < r->n_eff; i++) {
 		const hil_explain_effect *e = &r->eff[i];
 		fputs(i ? ",\n  {" : "\n  {", f);
@@ -350,6 +362,12 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 {
 	fprintf(f, "\n%s on %.1f s of data (%zu samples, %zu channels weighed by their noise)\n", c->path,
 		r->span_s, r->n_obs, r->n_ch);
+	if (r->n_init) {
+		fprintf(f, "started from the measured state:");
+		for (size_t i = 0; i < r->n_init; i++)
+			fprintf(f, " %s = %.4g", r->init_port[i], r->init_v[i]);
+		fputc('\n', f);
+	}
 	fprintf(f, "base model: residual RMS %.2f x noise\n", r->rms_base);
 	fputs("  channel              RMS / noise   worst window      lag-1  dominant        xcorr (input, lag)\n", f);
 	for (size_t i = 0; i < r->n_ch; i++) {
@@ -571,7 +589,7 @@ int cmd_explain(int argc, char **argv)
 		goto out_c;
 	}
 	if ((rc = load_data(&o, c, &d, rep)))
-		goto out_cfg;
+		goto out_d;   /* a reader that failed part-way leaves channels to free */
 	for (int k = 0; k < HIL_DATA_EV_N; k++)
 		if (rep->count[k] && !o.quiet)
 			fprintf(stderr, "hil explain: data: %zu %s (handled: see hil/data/README.md)\n", rep->count[k],
@@ -606,7 +624,6 @@ int cmd_explain(int argc, char **argv)
 	hil_explain_free(&r);
 out_d:
 	hil_data_free(&d);
-out_cfg:
 	hil_config_free(c);
 out_c:
 out:

@@ -60,6 +60,9 @@ typedef struct ctx {
 	size_t n_sims;
 	pthread_mutex_t mu;
 	void *plant0;            /* the config's plant as created: its parameter values */
+	size_t n_init;           /* the measured initial state, applied to every run */
+	uint32_t init_port[HIL_EXPLAIN_MAX_INIT];
+	double init_v[HIL_EXPLAIN_MAX_INIT];
 } ctx;
 
 /* A parameter's value in model m: set there, else in the config, else the
@@ -108,6 +111,8 @@ static int simulate(ctx *x, const model *m, double *pred)
 	}
 	if (x->ops->noise_off)
 		x->ops->noise_off(plant);
+	for (size_t i = 0; i < x->n_init; i++)
+		x->ops->set_output(plant, x->init_port[i], x->init_v[i]);
 	double yv[128];
 	size_t j = 0;
 	int rc = 0;
@@ -573,6 +578,7 @@ void hil_explain_opts_default(hil_explain_opts *o)
 		.settled = 1.2,
 		.min_score = 40,
 		.top_k = 3,
+		.initial_state = 1,
 		.max_effects = 3,
 		.threads = 2,
 	};
@@ -583,6 +589,44 @@ static void progress(const hil_explain_opts *o, const char *fmt, const char *a, 
 	if (o->progress) {
 		fprintf(o->progress, fmt, a, v);
 		fflush(o->progress);
+	}
+}
+
+/* Where the record starts: each output port the plant can start from (its
+ * own channel or a bound frame signal) whose first 10 ms of samples, averaged,
+ * differ from the plant's own start by more than 3 standard errors of that
+ * mean (1e-6 for a reading without noise).  A record that starts where the
+ * plant starts leaves the plant as it is. */
+static void initial_state(ctx *x, const hil_data *d, hil_explain_result *r)
+{
+	const hil_plant_ops *ops = x->ops;
+	double y0[128];
+	ops->noise_off(x->plant0);
+	ops->outputs(x->plant0, y0);
+	for (size_t p = 0; p < ops->n_out && x->n_init < HIL_EXPLAIN_MAX_INIT; p++) {
+		double sc, of;
+		int ch = hil_replay_source(x->c, d, ops->out[p].name, 0, &sc, &of);
+		if (ch < 0)
+			continue;
+		const hil_data_chan *dc = &d->ch[ch];
+		double sum = 0;
+		size_t n = 0;
+		for (size_t j = 0; j < dc->n && n < 10; j++)
+			if (dc->t_s[j] >= x->t0 - 1e-9 && dc->t_s[j] <= x->t0 + 0.010 + 1e-9)
+				sum += dc->v[j] * sc + of, n++;
+		if (!n)
+			continue;
+		double v = sum / (double)n, sigma = ops->noise_sd(x->plant0, p, x->dt);
+		double tol = sigma > 0 ? 3 * sigma / sqrt((double)n) : 1e-6 * (1 + fabs(v));
+		if (!(fabs(v - y0[p]) > tol) || ops->set_output(x->plant0, p, v))
+			continue;
+		x->init_port[x->n_init] = (uint32_t)p, x->init_v[x->n_init++] = v;
+		ops->outputs(x->plant0, y0);
+	}
+	r->n_init = x->n_init;
+	for (size_t i = 0; i < x->n_init; i++) {
+		snprintf(r->init_port[i], sizeof r->init_port[i], "%s", ops->out[x->init_port[i]].name);
+		r->init_v[i] = x->init_v[i];
 	}
 }
 
@@ -645,6 +689,8 @@ static int observe(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_exp
 	}
 	x->plant0 = plant;
 	x->n_obs = n;
+	if (o->initial_state && ops->set_output)
+		initial_state(x, d, r);
 	if (!n) {
 		snprintf(err, errn, "no measured output of plant %s with a known noise level in the data "
 			 "(`hil run --ports %s` lists the ports)", ops->name, ops->name);

@@ -5,7 +5,10 @@
  * the term fitted, and the gain measured on data the fit never saw.
  *
  * 1. Replay.  The recorded commands drive the plant open loop (the commands
- *    in force at each tick, hil_replay_inputs); the plant's sensor noise and
+ *    in force at each tick, hil_replay_inputs) from the measured initial
+ *    state (the ports the plant can start from, hil_plant_ops.set_output,
+ *    where the record's first 10 ms differ from the plant's own start by more
+ *    than their noise allows); the plant's sensor noise and
  *    random sensor biases are off, so each output is the expected reading.
  *    Residual = measured - replayed at the measured stamps, weighed by the
  *    port's declared measurement noise (hil_plant_ops.noise_sd): a model
@@ -53,6 +56,7 @@
 #define HIL_EXPLAIN_MAX_PARAMS 8
 #define HIL_EXPLAIN_MAX_EFFECTS 4
 #define HIL_EXPLAIN_MAX_CANDS 24
+#define HIL_EXPLAIN_MAX_INIT 48
 
 typedef struct hil_explain_opts {
 	double duration_s;     /* > 0: analyse this long from the start */
@@ -70,6 +74,8 @@ typedef struct hil_explain_opts {
 	int max_effects;       /* rounds (3) */
 	int threads;           /* simulation threads (2) */
 	int order_seed;        /* != 0: visit the table in an order shuffled by it */
+	int initial_state;     /* 1 (default): start the plant from the measured state
+				  where the record does not start where the plant does */
 	FILE *progress;        /* one line per stage, or NULL */
 } hil_explain_opts;
 
@@ -145,6 +151,9 @@ typedef struct hil_explain_result {
 	size_t n_cand;
 	hil_explain_cand cand[HIL_EXPLAIN_MAX_CANDS];
 	double rms_base, rms_final;     /* all weighed channels, noise units */
+	size_t n_init;                  /* the measured initial state applied */
+	char init_port[HIL_EXPLAIN_MAX_INIT][64];
+	double init_v[HIL_EXPLAIN_MAX_INIT];
 	size_t n_sims;
 	double seconds;
 } hil_explain_result;

@@ -198,6 +198,13 @@ int manta_init(manta_state *s, const manta_params *p, double depth_m);
  * -EINVAL for a dt outside (0, 0.01] s or a bad parameter set. */
 int manta_step(manta_state *s, const manta_inputs *u, double dt_s);
 
+/* Starting a replay where a record starts: after changing the state (x,
+ * servo angles, currents), manta_refresh recomputes the readings of y from
+ * it (the encoders' previous counts too, so the first step's velocity is
+ * that step's); manta_set_rpy sets the attitude from roll, pitch, yaw (ZYX). */
+void manta_refresh(manta_state *s);
+void manta_set_rpy(manta_state *s, const double rpy[3]);
+
 /* Extension terms: the table and access to their parameters by name
  * "term.param" (e.g. "added_mass.X_udot_kg"); the same calls reach the
  * sensor figures as "sensor.FIELD" (acc_noise_mps2, acc_bias_sd_mps2,

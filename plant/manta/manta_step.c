@@ -361,3 +361,29 @@ void manta_momenta(const manta_state *s, double p_w[3], double l_w[3], double *k
 	v3_axpy(lo, 1.0, t, l_w);        /* about the world origin */
 	*ke_j = 0.5 * (v3_dot(v, pb) + v3_dot(w, lb));
 }
+
+void manta_refresh(manta_state *s)
+{
+	double n = sqrt(s->x.q_wb[0] * s->x.q_wb[0] + s->x.q_wb[1] * s->x.q_wb[1] +
+			s->x.q_wb[2] * s->x.q_wb[2] + s->x.q_wb[3] * s->x.q_wb[3]);
+	for (int i = 0; i < 4; i++)
+		s->x.q_wb[i] = n > 0 ? s->x.q_wb[i] / n : (i == 0);
+	for (int j = 0; j < MANTA_N_MOTORS; j++) {
+		s->enc_prev[j] = (int64_t)floor(s->x.crank_rad[j] / TWO_PI * s->p.motor.enc_cpr);
+		s->crank_prev[j] = s->x.crank_rad[j];
+	}
+	double r[9], v_w[3];
+	quat_to_dcm(s->x.q_wb, r);
+	m3_mul(r, s->x.v_b_mps, v_w);
+	sensors(s, v_w, 1.0);
+}
+
+void manta_set_rpy(manta_state *s, const double rpy[3])
+{
+	double cr = cos(rpy[0] / 2), sr = sin(rpy[0] / 2), cp = cos(rpy[1] / 2), sp = sin(rpy[1] / 2);
+	double cy = cos(rpy[2] / 2), sy = sin(rpy[2] / 2);
+	s->x.q_wb[0] = cr * cp * cy + sr * sp * sy;   /* ZYX: yaw, then pitch, then roll */
+	s->x.q_wb[1] = sr * cp * cy - cr * sp * sy;
+	s->x.q_wb[2] = cr * sp * cy + sr * cp * sy;
+	s->x.q_wb[3] = cr * cp * sy - sr * sp * cy;
+}

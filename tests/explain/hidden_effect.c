@@ -25,7 +25,7 @@
  *
  * usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N]
  *                      [--first S] [--duration S] [--jobs J] [--json FILE]
- *                      [--class NAME] [--shuffle-every K] [-v]
+ *                      [--class ROBOT[/NAME]] [--shuffle-every K] [--fish-variant V] [-v]
  * N seeds per class (default 10), seed = first + class + n_classes * i.
  */
 #include "explain.h"
@@ -121,6 +121,8 @@ static int run(const char *cmd, char *out, size_t outn)
 
 /* The base config: the robot config with this case's sensor noise, its
  * colour, and the sensors' random biases off (a bias is an effect here). */
+static const char *fish_variant = "A";
+
 static int write_base(const char *robot, const char *src, const char *dst, double noise_k, double ar1,
 		      double dur)
 {
@@ -143,7 +145,7 @@ static int write_base(const char *robot, const char *src, const char *dst, doubl
 		if (sscanf(line, "  dbc: %511s", dbc) == 1)
 			fprintf(out, "  dbc: %s%s%s\n", dbc[0] == '/' ? "" : dir, dbc[0] == '/' ? "" : "/", dbc);
 		else if (!strncmp(line, "  variant:", 10) && !strcmp(robot, "fish"))
-			fprintf(out, "  variant: A\n");   /* the rigid hydrofoil: see hil/explain/README.md */
+			fprintf(out, "  variant: %s\n", fish_variant);   /* A: see hil/explain/README.md */
 		else if (!strncmp(line, "  params:", 9) && !strcmp(robot, "fish"))
 			fprintf(out, "  params: {gyro_noise.sd_radps: %.5g, sensor.i_noise_a: %.5g, sensor.ar1: %.4f}\n",
 				0.005 * noise_k, 0.01 * noise_k, ar1);
@@ -429,6 +431,8 @@ static int parse_opts(int argc, char **argv, opts *o)
 			o->json = v;
 		else if (!strcmp(a, "--class"))
 			o->only = v;
+		else if (!strcmp(a, "--fish-variant"))
+			fish_variant = v;
 		else if (!strcmp(a, "--seeds"))
 			o->seeds = atoi(v);
 		else if (!strcmp(a, "--first"))
@@ -447,7 +451,7 @@ static int parse_opts(int argc, char **argv, opts *o)
 	if (!o->hil || !o->configs || !o->work || o->seeds < 1 || o->jobs < 1 || !(o->duration > 1)) {
 		fprintf(stderr, "usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N] "
 				"[--first S] [--duration S] [--jobs J] [--json FILE] [--class ROBOT/NAME] "
-				"[--shuffle-every K] [-v]\n");
+				"[--shuffle-every K] [--fish-variant A|B|C|D] [-v]\n");
 		return -1;
 	}
 	return 0;

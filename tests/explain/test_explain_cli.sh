@@ -61,6 +61,19 @@ sfirst=$(first_effect "$W/s.json")
 afirst=$(first_effect "$W/a.json")
 [ "$afirst" = delay ] && pass "form (a): the delay too" || fail "form (a): '$afirst' ($(tail -2 "$W/a.err"))"
 
+# a record that starts mid-run: the plant starts from the measured state
+awk -F, 'NR == 1 || $1 >= 2.0' "$W/b/data.csv" > "$W/mid.csv"
+"$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --json --quiet > "$W/mid.json" 2>/dev/null
+"$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --json --quiet --no-initial-state \
+	> "$W/mid0.json" 2>/dev/null
+rb=$(grep -o '"rms_base": [0-9.e+-]*' "$W/mid.json" | head -1 | sed 's/.*: //')
+rb0=$(grep -o '"rms_base": [0-9.e+-]*' "$W/mid0.json" | head -1 | sed 's/.*: //')
+grep -q '"initial_state": {"enc_counts.L1"' "$W/mid.json" && pass "initial state from the record" \
+	|| fail "no initial state in $(grep -o '"initial_state": {[^}]*}' "$W/mid.json" | head -c 200)"
+awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && a < 2 && b > 10 * a) }' \
+	&& pass "mid-run start: base residual $rb x noise from the measured state, $rb0 without" \
+	|| fail "mid-run start: base residual $rb with, $rb0 without the measured state"
+
 # bad input
 printf 't [s],imu_f.x [m/s^2],motor_v.L1 [V]\n0,0,0\n0.001,abc,0\n' > "$W/bad.csv"
 "$HIL" explain --config "$W/base.yaml" --data "$W/bad.csv" > /dev/null 2> "$W/bad.err"

@@ -33,12 +33,14 @@ ready=$!
 "$HIL" run "$ROOT/configs/manta.yaml" --duration 2 --out "$W/run" > "$W/run.txt" 2>&1 &
 run_pid=$!
 wait $ready     # the bridge is up: its first PlantSync is on the bus
-"$HIL" can play vcan0 "$W/cmds.log" --timing
+# the bad frames first, while the 2 s run surely lasts (a loaded sandbox is
+# slow to start five processes), then the command stream
 cansend vcan0 7FF#00                        # unknown id
 cansend vcan0 100#0011                      # MotorCmd_L1 of 2 bytes
 cansend vcan0 101#3075010000000000          # L2_VoltageCmd = 30 V, past its 24 V
 cansend vcan0 110#0000000000000000          # an Encoder frame: not a command
 cansend vcan0 20000004#0010000000000000     # an error frame
+"$HIL" can play vcan0 "$W/cmds.log" --timing
 wait $run_pid || fail "hil run exited $?"
 sleep 0.3
 kill $cd_pid; wait $cd_pid 2>/dev/null
