@@ -18,14 +18,15 @@
  *     alarm); the decoy is right when the verdict is "unexplained";
  *   - every --shuffle-every'th case is analysed again with the library in a
  *     shuffled order: the answer must not change.
- * It prints one line per case, the confusion matrix and the per-class
+ * A case answered right keeps its base config and schedule but not its data
+ * (--keep keeps all).  It prints one line per case, the confusion matrix and the per-class
  * figures, and exits 1 when a class's accuracy is below 90 %, false alarms
  * exceed 10 %, fewer than 90 % of the fitted parameters are within 20 %,
  * or a shuffled answer differs.
  *
  * usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N]
  *                      [--first S] [--duration S] [--jobs J] [--json FILE]
- *                      [--class ROBOT[/NAME]] [--shuffle-every K] [--fish-variant V] [-v]
+ *                      [--class ROBOT[/NAME]] [--shuffle-every K] [--fish-variant V] [--keep] [-v]
  * N seeds per class (default 10), seed = first + class + n_classes * i.
  */
 #include "explain.h"
@@ -78,7 +79,7 @@ static const hclass classes[] = {
 
 typedef struct opts {
 	const char *hil, *configs, *work, *json, *only;
-	int seeds, first, jobs, shuffle_every, verbose;
+	int seeds, first, jobs, shuffle_every, verbose, keep;
 	double duration;
 } opts;
 
@@ -399,6 +400,11 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 	}
 	clock_gettime(CLOCK_MONOTONIC, &t1);
 	r->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+	if (r->correct && (!r->shuffled || r->shuffled_same) && !o->keep) {
+		char fp[1200];   /* a case that passed keeps its config and schedule, not its data */
+		snprintf(fp, sizeof fp, "%s/data.csv", data);
+		unlink(fp);
+	}
 	if (!strcmp(h->robot, "fish"))
 		snprintf(r->note, sizeof r->note, "snr %.2f in %s; noise x%.2f, ar1 %.2f; sine %.0f deg/s at %.1f rad/s",
 			 snr, chan[0] ? chan : "-", noise_k, ar1, amp, nu);
@@ -414,6 +420,10 @@ static int parse_opts(int argc, char **argv, opts *o)
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 		if (!strcmp(a, "-v")) {
 			o->verbose = 1;
+			continue;
+		}
+		if (!strcmp(a, "--keep")) {   /* keep every case's data, not only the misses' */
+			o->keep = 1;
 			continue;
 		}
 		if (!v) {
@@ -451,7 +461,7 @@ static int parse_opts(int argc, char **argv, opts *o)
 	if (!o->hil || !o->configs || !o->work || o->seeds < 1 || o->jobs < 1 || !(o->duration > 1)) {
 		fprintf(stderr, "usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N] "
 				"[--first S] [--duration S] [--jobs J] [--json FILE] [--class ROBOT/NAME] "
-				"[--shuffle-every K] [--fish-variant A|B|C|D] [-v]\n");
+				"[--shuffle-every K] [--fish-variant A|B|C|D] [--keep] [-v]\n");
 		return -1;
 	}
 	return 0;
