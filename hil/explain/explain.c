@@ -593,14 +593,17 @@ static void progress(const hil_explain_opts *o, const char *fmt, const char *a, 
 }
 
 /* Where the record starts: each output port the plant can start from (its
- * own channel or a bound frame signal) whose first 10 ms of samples, averaged,
- * differ from the plant's own start by more than 3 standard errors of that
- * mean (1e-6 for a reading without noise).  A record that starts where the
- * plant starts leaves the plant as it is. */
+ * own channel or a bound frame signal) whose sample at the first tick differs
+ * from the plant's own start by more than 5 noise SDs (1e-6 for a reading
+ * without noise).  One sample, not a mean: a motor current or a crank rate
+ * moves within milliseconds.  A record that starts where the plant starts
+ * leaves the plant as it is. */
 static void initial_state(ctx *x, const hil_data *d, hil_explain_result *r)
 {
 	const hil_plant_ops *ops = x->ops;
-	double y0[128];
+	double y0[128], sd[128];
+	for (size_t p = 0; p < ops->n_out; p++)   /* the declared noise, before it is off */
+		sd[p] = ops->noise_sd(x->plant0, p, x->dt);
 	ops->noise_off(x->plant0);
 	ops->outputs(x->plant0, y0);
 	for (size_t p = 0; p < ops->n_out && x->n_init < HIL_EXPLAIN_MAX_INIT; p++) {
@@ -609,15 +612,13 @@ static void initial_state(ctx *x, const hil_data *d, hil_explain_result *r)
 		if (ch < 0)
 			continue;
 		const hil_data_chan *dc = &d->ch[ch];
-		double sum = 0;
-		size_t n = 0;
-		for (size_t j = 0; j < dc->n && n < 10; j++)
-			if (dc->t_s[j] >= x->t0 - 1e-9 && dc->t_s[j] <= x->t0 + 0.010 + 1e-9)
-				sum += dc->v[j] * sc + of, n++;
-		if (!n)
-			continue;
-		double v = sum / (double)n, sigma = ops->noise_sd(x->plant0, p, x->dt);
-		double tol = sigma > 0 ? 3 * sigma / sqrt((double)n) : 1e-6 * (1 + fabs(v));
+		size_t j = 0;
+		while (j < dc->n && dc->t_s[j] < x->t0 - 1e-9)
+			j++;
+		if (j == dc->n || dc->t_s[j] > x->t0 + 0.5 * x->dt)
+			continue;   /* no sample at the start: the plant's own start stands */
+		double v = dc->v[j] * sc + of, sigma = sd[p];
+		double tol = sigma > 0 ? 5 * sigma : 1e-6 * (1 + fabs(v));
 		if (!(fabs(v - y0[p]) > tol) || ops->set_output(x->plant0, p, v))
 			continue;
 		x->init_port[x->n_init] = (uint32_t)p, x->init_v[x->n_init++] = v;

@@ -7,8 +7,8 @@
  * 1. Replay.  The recorded commands drive the plant open loop (the commands
  *    in force at each tick, hil_replay_inputs) from the measured initial
  *    state (the ports the plant can start from, hil_plant_ops.set_output,
- *    where the record's first 10 ms differ from the plant's own start by more
- *    than their noise allows); the plant's sensor noise and
+ *    where the record's first sample differs from the plant's own start by
+ *    more than 5 noise SDs); the plant's sensor noise and
  *    random sensor biases are off, so each output is the expected reading.
  *    Residual = measured - replayed at the measured stamps, weighed by the
  *    port's declared measurement noise (hil_plant_ops.noise_sd): a model
