@@ -12,8 +12,8 @@
  * channels named by output ports, or the feedback frames bound to them.
  *
  * The plant starts in its initial state at the record's first command stamp
- * (the plant interface has no state setter yet: a record that starts at
- * rest, as `hil simulate` writes, starts where the plant does).
+ * (this listing of residuals does not set the state; the discrepancy engine,
+ * hil/explain/, starts from the measured state through set_output).
  */
 #ifndef HIL_REPLAY_H
 #define HIL_REPLAY_H
