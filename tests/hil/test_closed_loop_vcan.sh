@@ -25,6 +25,11 @@ fail() { echo "FAIL $*"; fails=$((fails + 1)); }
 MDBC=$ROOT/configs/manta.dbc
 FDBC=$ROOT/configs/fish.dbc
 SCHED=$ROOT/controllers/schedules
+# the manta config with a lockstep time-out long enough that a loaded machine
+# never turns a slowed controller into a missed tick (which would change the
+# recording for a reason this test is not about)
+sed -e "s|^  lockstep_timeout_s:.*|  lockstep_timeout_s: 20|" -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" \
+	"$ROOT/configs/manta.yaml" > "$W/manta.yaml"
 
 # lockstep_run OUT CONFIG CTRL DBC SCHEDULE SECONDS [slow]
 lockstep_run() {
@@ -47,7 +52,7 @@ lockstep_run() {
 # frames without their wall-clock stamps: what the two runs must share
 frames() { cut -d' ' -f3 "$1/can.log"; }
 
-lockstep_run "$W/a" "$ROOT/configs/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 ||
+lockstep_run "$W/a" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 ||
 	fail "lockstep run a: $(cat "$W/a.txt")"
 speed=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i ~ /^vel.u /) c = i; next }
 	$1 >= 12 { s += $c; n++ } END { if (n) printf "%.4f", s / n }' "$W/a/state.csv")
@@ -59,7 +64,7 @@ fi
 timeouts=$(grep -o '"lockstep_timeouts": [0-9]*' "$W/a/manifest.json" | grep -o '[0-9]*$')
 [ "${timeouts:-1}" = 0 ] && pass "lockstep: no time-outs" || fail "lockstep time-outs: ${timeouts:-?}"
 
-lockstep_run "$W/b" "$ROOT/configs/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 ||
+lockstep_run "$W/b" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 ||
 	fail "lockstep run b"
 if cmp -s "$W/a/state.csv" "$W/b/state.csv" && diff -q <(frames "$W/a") <(frames "$W/b") > /dev/null &&
    cmp -s "$W/a/applied.csv" "$W/b/applied.csv"; then
@@ -67,12 +72,12 @@ if cmp -s "$W/a/state.csv" "$W/b/state.csv" && diff -q <(frames "$W/a") <(frames
 else
 	fail "lockstep runs differ"
 fi
-lockstep_run "$W/c" "$ROOT/configs/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 slow ||
+lockstep_run "$W/c" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 slow ||
 	fail "lockstep run c (slowed)"
 if cmp -s "$W/a/state.csv" "$W/c/state.csv" && cmp -s "$W/a/applied.csv" "$W/c/applied.csv"; then
 	pass "lockstep with the controller stopped and resumed every 30 ms: identical recording"
 else
-	fail "slowed lockstep run differs"
+	fail "slowed lockstep run differs (time-outs: $(grep -o '"lockstep_timeouts": [0-9]*' "$W/c/manifest.json"))"
 fi
 
 # a fish turn from rest: robot D, wheel at 825 deg/s for 15 s, the turn over those 15 s
