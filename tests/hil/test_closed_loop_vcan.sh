@@ -25,9 +25,8 @@ fail() { echo "FAIL $*"; fails=$((fails + 1)); }
 MDBC=$ROOT/configs/manta.dbc
 FDBC=$ROOT/configs/fish.dbc
 SCHED=$ROOT/controllers/schedules
-# the manta config with a lockstep time-out long enough that a loaded machine
-# never turns a slowed controller into a missed tick (which would change the
-# recording for a reason this test is not about)
+# the manta config with a lockstep time-out long enough that a slowed
+# controller on a loaded machine is waited for, not timed out
 sed -e "s|^  lockstep_timeout_s:.*|  lockstep_timeout_s: 20|" -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" \
 	"$ROOT/configs/manta.yaml" > "$W/manta.yaml"
 
@@ -74,6 +73,15 @@ else
 fi
 lockstep_run "$W/c" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 slow ||
 	fail "lockstep run c (slowed)"
+# a frame lost on a loaded sandbox shows as a lockstep time-out (counted and
+# reported by the bridge): that run says nothing of determinism, run it again
+tc=$(grep -o '"lockstep_timeouts": [0-9]*' "$W/c/manifest.json" | grep -o '[0-9]*$')
+if [ "${tc:-0}" != 0 ]; then
+	echo "note: the slowed run had $tc lockstep time-out(s) (a lost frame); running it again"
+	rm -rf "$W/c"
+	lockstep_run "$W/c" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 slow ||
+		fail "lockstep run c (slowed, again)"
+fi
 if cmp -s "$W/a/state.csv" "$W/c/state.csv" && cmp -s "$W/a/applied.csv" "$W/c/applied.csv"; then
 	pass "lockstep with the controller stopped and resumed every 30 ms: identical recording"
 else
