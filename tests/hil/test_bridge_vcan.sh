@@ -58,8 +58,12 @@ else
 	fail "candump and the recording differ:"; head -5 "$W/d"
 fi
 
-# stale: the last command was applied at tick a; the stale event must come by a + 50 + 1
-last=$(awk -F, '$3 == "applied" { t = $2 } END { print t }' "$W/run/applied.csv")
+# stale: MotorCmd_L1 (id 100) was last applied at tick a; its stale event must
+# come by a + 50 + 1 (its own last frame: on a loaded sandbox a batch's four
+# motor frames can be applied on different ticks)
+last=$(awk 'NR == FNR { split($3, f, "#"); id[FNR] = f[1]; next }
+	FNR > 1 { split($0, c, ","); if (c[3] == "applied" && id[c[1]] == "100") t = c[2] }
+	END { print t }' "$W/run/can.log" "$W/run/applied.csv")
 stale=$(awk -F, -v a="$last" '$3 == "stale" && $4 == "MotorCmd_L1" && $2 > a { print $2; exit }' "$W/run/events.csv")
 if [ -n "$stale" ] && [ $((stale - last)) -le 51 ] && [ $((stale - last)) -ge 50 ]; then
 	pass "commands stopped at tick $last: stale at tick $stale (window 50 ms)"
