@@ -89,14 +89,6 @@ static int bad(const char *opt, const char *val, const char *want)
 	return HIL_EXIT_BADINPUT;
 }
 
-static int num(const char *s, double lo, double hi, double *v)
-{
-	char *end;
-	errno = 0;
-	*v = strtod(s, &end);
-	return *s && !*end && errno == 0 && isfinite(*v) && *v >= lo && *v <= hi ? 0 : -1;
-}
-
 static int parse(int argc, char **argv, ex_opts *o)
 {
 	hil_explain_opts_default(&o->e);
@@ -131,27 +123,27 @@ static int parse(int argc, char **argv, ex_opts *o)
 		else if (!strcmp(a, "--out-config"))
 			o->out_config = v;
 		else if (!strcmp(a, "--duration")) {
-			if (num(v, 1e-3, 1e6, &o->e.duration_s))
+			if (hil_cmd_num(v, 1e-3, 1e6, &o->e.duration_s))
 				return bad(a, v, "expected seconds > 0");
 		} else if (!strcmp(a, "--rate")) {
-			if (num(v, 1, 1e6, &o->e.analysis_hz))
+			if (hil_cmd_num(v, 1, 1e6, &o->e.analysis_hz))
 				return bad(a, v, "expected a rate in Hz >= 1");
 		} else if (!strcmp(a, "--blocks")) {
-			if (num(v, 4, 20, &x) || x != floor(x) || (int)x % 2)
+			if (hil_cmd_num(v, 4, 20, &x) || x != floor(x) || (int)x % 2)
 				return bad(a, v, "expected an even whole number from 4 to 20");
 			o->e.n_blocks = (int)x;
 		} else if (!strcmp(a, "--alpha")) {
-			if (num(v, 1e-6, 0.5, &o->e.alpha))
+			if (hil_cmd_num(v, 1e-6, 0.5, &o->e.alpha))
 				return bad(a, v, "expected a probability in (0, 0.5]");
 		} else if (!strcmp(a, "--limit")) {
-			if (num(v, 1, 100, &o->e.unexplained))
+			if (hil_cmd_num(v, 1, 100, &o->e.unexplained))
 				return bad(a, v, "expected a ratio >= 1");
 		} else if (!strcmp(a, "--threads")) {
-			if (num(v, 1, 8, &x) || x != floor(x))
+			if (hil_cmd_num(v, 1, 8, &x) || x != floor(x))
 				return bad(a, v, "expected 1 to 8");
 			o->e.threads = (int)x;
 		} else if (!strcmp(a, "--shuffle")) {
-			if (num(v, 1, 2147483647.0, &x) || x != floor(x))
+			if (hil_cmd_num(v, 1, 2147483647.0, &x) || x != floor(x))
 				return bad(a, v, "expected a whole number >= 1");
 			o->e.order_seed = (int)x;
 		} else

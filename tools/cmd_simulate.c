@@ -93,14 +93,6 @@ static int bad(const char *opt, const char *val, const char *want)
 	return HIL_EXIT_BADINPUT;
 }
 
-static int num(const char *s, double lo, double hi, double *v)
-{
-	char *end;
-	errno = 0;
-	*v = strtod(s, &end);
-	return *s && !*end && errno == 0 && isfinite(*v) && *v >= lo && *v <= hi ? 0 : -1;
-}
-
 static int parse_set(sim_opts *o, const char *arg)
 {
 	const char *eq = strchr(arg, '=');
@@ -109,7 +101,7 @@ static int parse_set(sim_opts *o, const char *arg)
 	if (o->n_set == SIM_MAX_SET)
 		return bad("--set", arg, "too many --set");
 	double v;
-	if (num(eq + 1, -INFINITY, INFINITY, &v))
+	if (hil_cmd_num(eq + 1, -INFINITY, INFINITY, &v))
 		return bad("--set", arg, "the value is not a finite number");
 	snprintf(o->set_name[o->n_set], sizeof o->set_name[0], "%.*s", (int)(eq - arg), arg);
 	o->set_value[o->n_set++] = v;
@@ -148,7 +140,7 @@ static int parse_opts(int argc, char **argv, sim_opts *o)
 			break;
 		}
 		case 'd':
-			if (num(optarg, 1e-6, 1e6, &o->duration_s))
+			if (hil_cmd_num(optarg, 1e-6, 1e6, &o->duration_s))
 				return bad("--duration", optarg, "expected seconds in (0, 1e6]");
 			break;
 		case 'c': o->schedule = optarg; break;
@@ -159,12 +151,12 @@ static int parse_opts(int argc, char **argv, sim_opts *o)
 			break;
 		case 'o': o->out = optarg; break;
 		case 'r':
-			if (num(optarg, 1e-3, 1e6, &v))
+			if (hil_cmd_num(optarg, 1e-3, 1e6, &v))
 				return bad("--state-rate", optarg, "expected a rate [Hz] > 0");
 			o->state_rate_hz = v;
 			break;
 		case 't':
-			if (num(optarg, 1e-3, 1e6, &v))
+			if (hil_cmd_num(optarg, 1e-3, 1e6, &v))
 				return bad("--tracking-rate", optarg, "expected a rate [Hz] > 0");
 			o->tracking_rate_hz = v;
 			break;

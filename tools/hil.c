@@ -2,7 +2,10 @@
 /* hil.c - the front door: git-style dispatch to the subcommands of commands.h. */
 #include "hil_cmd.h"
 
+#include <errno.h>
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 typedef struct hil_cmd {
@@ -99,4 +102,12 @@ int main(int argc, char **argv)
 	}
 	fprintf(stderr, "hil: '%s' is not a command; `hil --help` lists them\n", argv[1]);
 	return HIL_EXIT_BADINPUT;
+}
+
+int hil_cmd_num(const char *s, double lo, double hi, double *v)
+{
+	char *end;
+	errno = 0;
+	*v = strtod(s, &end);
+	return *s && !*end && errno == 0 && isfinite(*v) && *v >= lo && *v <= hi ? 0 : -1;
 }

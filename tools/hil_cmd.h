@@ -17,6 +17,9 @@ typedef int (*hil_cmd_fn)(int argc, char **argv);
 #define HIL_EXIT_RUNTIME 1
 #define HIL_EXIT_BADINPUT 2
 
+/* An option's number: the whole of s, finite, within [lo, hi].  0 or -1. */
+int hil_cmd_num(const char *s, double lo, double hi, double *v);
+
 #define HIL_CMD(name, fn, summary) int fn(int argc, char **argv);
 #include "commands.h"
 #undef HIL_CMD
