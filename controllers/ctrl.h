@@ -306,4 +306,33 @@ void flaw_gains_default(flaw_gains *g);
 /* The wheel-speed reference of a strategy at time t [rad/s]. */
 double flaw_ref(const flaw_sp *sp, double t_s);
 
+/* ------------------------------------- the laws' schedule and gains keys
+ *
+ * One table per law, shared by the controller boards (manta-ctrl,
+ * fish-ctrl) and by whatever else runs the law in-process (`hil simulate`,
+ * the closed-loop replay of `hil explain`), so a schedule means the same to
+ * all of them.  A schedule line's values are indexed by these enums. */
+
+enum { MLAW_K_F, MLAW_K_BETA_L, MLAW_K_BETA_R, MLAW_K_PSI_M, MLAW_K_PSI_B, MLAW_K_DEPTH,
+       MLAW_K_TAIL, MLAW_K_N };
+enum { MLAW_G_KP, MLAW_G_KI, MLAW_G_KD, MLAW_G_KFF, MLAW_G_VMAX, MLAW_G_DKP, MLAW_G_DKI,
+       MLAW_G_DKD, MLAW_G_B0, MLAW_G_PSI_RAMP, MLAW_G_N };
+extern const ctrl_key mlaw_keys[MLAW_K_N];
+/* The gains header keys, each default that of mlaw_gains_default. */
+void mlaw_gkeys(ctrl_key g[MLAW_G_N]);
+/* The law's gains from the gains keys' values g (a schedule's gains[]); the
+ * voltage clamp is also held within +-v_lim (the command signal's range). */
+void mlaw_gains_from(const double *g, double v_lim, mlaw_gains *out);
+/* The setpoint of schedule line l (NULL: the keys' defaults). */
+void mlaw_setpoint(const ctrl_sched_line *l, mlaw_sp *sp);
+
+enum { FLAW_K_MODE, FLAW_K_OMEGA, FLAW_K_AMP, FLAW_K_NU, FLAW_K_T_ON, FLAW_K_T_OFF, FLAW_K_N };
+enum { FLAW_G_KP, FLAW_G_KI, FLAW_G_KFF, FLAW_G_VMAX, FLAW_G_N };
+extern const char *const flaw_mode_names[];
+extern const ctrl_key flaw_keys[FLAW_K_N];
+void flaw_gkeys(ctrl_key g[FLAW_G_N]);
+void flaw_gains_from(const double *g, double v_lim, flaw_gains *out);
+/* The strategy of schedule line l (NULL: the defaults), begun at t0_s. */
+void flaw_setpoint(const ctrl_sched_line *l, double t0_s, flaw_sp *sp);
+
 #endif

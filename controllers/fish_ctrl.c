@@ -12,28 +12,6 @@
 #include <stdio.h>
 #include <string.h>
 
-enum { K_MODE, K_OMEGA, K_AMP, K_NU, K_T_ON, K_T_OFF, N_KEYS };
-
-static const char *const mode_names[] = {"spin", "sine", "burst", "rest", NULL};
-
-static const ctrl_key keys[N_KEYS] = {
-	[K_MODE] = {"mode", "", 0, 3, mode_names, 0, FLAW_REST, "spin | sine | burst | rest"},
-	[K_OMEGA] = {"omega", "deg/s", -1800, 1800, NULL, 0, 825, "wheel speed of spin and of a burst's on phase"},
-	[K_AMP] = {"amp", "deg/s", 0, 1800, NULL, 0, 825, "sine: amplitude A of omega(t) = A sin(nu t)"},
-	[K_NU] = {"nu", "rad/s", 0, 200, NULL, 0, 6.283185307179586, "sine: angular frequency nu"},
-	[K_T_ON] = {"t_on", "s", 0, 1e5, NULL, 0, 3.5, "burst: spin this long ..."},
-	[K_T_OFF] = {"t_off", "s", 0, 1e5, NULL, 0, 1.5, "burst: ... then rest this long, repeated"},
-};
-
-enum { G_KP, G_KI, G_KFF, G_VMAX, N_GAINS };
-
-static ctrl_key gkeys[N_GAINS] = {
-	[G_KP] = {"kp", "V/(rad/s)", 0, 1e4, NULL, 0, 0, "wheel speed proportional gain"},
-	[G_KI] = {"ki", "V/rad", 0, 1e5, NULL, 0, 0, "wheel speed integral gain"},
-	[G_KFF] = {"kff", "V s/rad", 0, 100, NULL, 0, 0, "feed-forward: back-EMF constant k_e"},
-	[G_VMAX] = {"vmax", "V", 0, 1e3, NULL, 0, 0, "armature voltage clamp (battery; also the DBC range)"},
-};
-
 typedef struct fish {
 	ctrl_msg enc, cmd;
 	ctrl_unwrap unwrap;
@@ -66,31 +44,15 @@ static int bind(void *ctx, ctrl_node *n, const double *g, char *err, size_t errn
 		return rc;
 	double lo, hi;
 	ctrl_msg_range(&f->cmd, 0, &lo, &hi);
-	f->g = (flaw_gains){g[G_KP], g[G_KI], g[G_KFF], fmin(g[G_VMAX], fmin(hi, -lo))};
+	flaw_gains_from(g, fmin(hi, -lo), &f->g);
 	ctrl_pid_init(&f->pid, f->g.kp_v_per_radps, f->g.ki_v_per_rad, 0, -f->g.v_max_v, f->g.v_max_v);
 	return 0;
-}
-
-static void setpoint(flaw_sp *sp, const ctrl_cycle *c)
-{
-	double v[N_KEYS];
-	for (int i = 0; i < N_KEYS; i++)
-		v[i] = c->sp ? c->sp->v[i] : keys[i].def;
-	*sp = (flaw_sp){
-		.mode = (flaw_mode)(int)v[K_MODE],
-		.omega_radps = v[K_OMEGA] * CTRL_DEG,
-		.amp_radps = v[K_AMP] * CTRL_DEG,
-		.nu_radps = v[K_NU],
-		.t_on_s = v[K_T_ON],
-		.t_off_s = v[K_T_OFF],
-		.t0_s = c->sp_t0_s,
-	};
 }
 
 static void step(void *ctx, ctrl_node *n, const ctrl_cycle *c)
 {
 	fish *f = ctx;
-	setpoint(&f->sp, c);
+	flaw_setpoint(c->sp, c->sp_t0_s, &f->sp);
 	f->w_ref = flaw_ref(&f->sp, c->t_s);
 	f->on = c->state == CTRL_ST_RUN && f->enc.n_rx > 0;
 	if (f->enc.n_rx) {
@@ -123,7 +85,7 @@ static void log_row(void *ctx, FILE *out, const ctrl_cycle *c)
 {
 	fish *f = ctx;
 	(void)c;
-	fprintf(out, ",%s,%.5f,%.5f,%.5f,%.4f\n", mode_names[f->sp.mode], f->w_ref, f->w_meas,
+	fprintf(out, ",%s,%.5f,%.5f,%.5f,%.4f\n", flaw_mode_names[f->sp.mode], f->w_ref, f->w_meas,
 		f->pos_rad, f->v);
 }
 
@@ -137,19 +99,15 @@ static const char help[] =
 
 int main(int argc, char **argv)
 {
-	flaw_gains d;
-	flaw_gains_default(&d);
-	gkeys[G_KP].def = d.kp_v_per_radps;
-	gkeys[G_KI].def = d.ki_v_per_rad;
-	gkeys[G_KFF].def = d.kff_vs_per_rad;
-	gkeys[G_VMAX].def = d.v_max_v;
+	static ctrl_key gkeys[FLAW_G_N];
+	flaw_gkeys(gkeys);
 	ctrl_robot r = {
 		.prog = "fish-ctrl",
 		.what = "The momentum-wheel fish's reference controller: wheel speed PI with the\n"
 			"spin, sine and burst strategies.",
 		.help = help,
-		.keys = keys, .n_keys = N_KEYS,
-		.gkeys = gkeys, .n_gkeys = N_GAINS,
+		.keys = flaw_keys, .n_keys = FLAW_K_N,
+		.gkeys = gkeys, .n_gkeys = FLAW_G_N,
 		.cpr_default = 4096,
 		.ctx = &g_fish,
 		.bind = bind, .step = step,

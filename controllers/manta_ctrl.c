@@ -12,33 +12,6 @@
 #include <stdio.h>
 #include <string.h>
 
-enum { K_F, K_BETA_L, K_BETA_R, K_PSI_M, K_PSI_B, K_DEPTH, K_TAIL, N_KEYS };
-
-static const ctrl_key keys[N_KEYS] = {
-	[K_F] = {"f", "Hz", 0, 5, NULL, 0, 0, "flapping frequency (crank turns per second)"},
-	[K_BETA_L] = {"beta_l", "deg", -180, 180, NULL, 0, 0, "left fin: phase of G1 (L1) over G2 (L2)"},
-	[K_BETA_R] = {"beta_r", "deg", -180, 180, NULL, 0, 0, "right fin: phase of G1 (R1) over G2 (R2)"},
-	[K_PSI_M] = {"psi_m", "deg", 0, 90, NULL, 0, 0, "horizontal DOF amplitude (P1 = psi, P2 = -psi)"},
-	[K_PSI_B] = {"psi_b", "deg", -360, 360, NULL, 0, 0, "horizontal DOF bias phase (pitch)"},
-	[K_DEPTH] = {"depth", "m", 0, 16, NULL, 1, NAN, "depth hold by B1/B2 ('off': reservoirs at b0)"},
-	[K_TAIL] = {"tail", "deg", -90, 90, NULL, 0, 0, "tail servo angle"},
-};
-
-enum { G_KP, G_KI, G_KD, G_KFF, G_VMAX, G_DKP, G_DKI, G_DKD, G_B0, G_PSI_RAMP, N_GAINS };
-
-static ctrl_key gkeys[N_GAINS] = {
-	[G_KP] = {"kp", "V/rad", 0, 1e4, NULL, 0, 0, "crank phase proportional gain"},
-	[G_KI] = {"ki", "V/(rad s)", 0, 1e5, NULL, 0, 0, "crank phase integral gain"},
-	[G_KD] = {"kd", "V s/rad", 0, 1e3, NULL, 0, 0, "crank rate-error gain"},
-	[G_KFF] = {"kff", "V s/rad", 0, 100, NULL, 0, 0, "feed-forward: back-EMF constant at the crank (k N)"},
-	[G_VMAX] = {"vmax", "V", 0, 1e3, NULL, 0, 0, "armature voltage clamp (and the DBC range)"},
-	[G_DKP] = {"depth_kp", "deg/m", 0, 1e5, NULL, 0, 0, "depth hold proportional gain"},
-	[G_DKI] = {"depth_ki", "deg/(m s)", 0, 1e5, NULL, 0, 0, "depth hold integral gain"},
-	[G_DKD] = {"depth_kd", "deg s/m", 0, 1e5, NULL, 0, 0, "depth hold rate gain"},
-	[G_B0] = {"b0", "deg", 0, 180, NULL, 0, 0, "buoyancy servo angle at neutral fill"},
-	[G_PSI_RAMP] = {"psi_ramp", "s", 0, 100, NULL, 0, 0, "a psi_b change is spread over this long"},
-};
-
 static const char *const motor_name[MLAW_N_MOTORS] = {"L1", "L2", "R1", "R2"};
 static const char *const servo_name[MLAW_N_SERVOS] = {"P1", "P2", "B1", "B2", "T"};
 
@@ -93,32 +66,13 @@ static int bind(void *ctx, ctrl_node *n, const double *g, char *err, size_t errn
 	if (rc)
 		return rc;
 	mlaw_gains lg;
-	mlaw_gains_default(&lg);
-	lg.kp_v_per_rad = g[G_KP], lg.ki_v_per_rads = g[G_KI], lg.kd_vs_per_rad = g[G_KD];
-	lg.kff_vs_per_rad = g[G_KFF];
 	double lo, hi;
 	ctrl_msg_range(&m->cmd[0], 0, &lo, &hi);
-	lg.v_max_v = fmin(g[G_VMAX], fmin(hi, -lo));
-	lg.depth_kp_deg_per_m = g[G_DKP], lg.depth_ki_deg_per_ms = g[G_DKI];
-	lg.depth_kd_degs_per_m = g[G_DKD], lg.b0_deg = g[G_B0], lg.psi_ramp_s = g[G_PSI_RAMP];
+	mlaw_gains_from(g, fmin(hi, -lo), &lg);
 	mlaw_init(&m->law, &lg);
 	m->fb.cpr = n->o.cpr;
 	m->out.servo_rad[MLAW_B1] = m->out.servo_rad[MLAW_B2] = lg.b0_deg * CTRL_DEG;
 	return 0;
-}
-
-static void setpoint(mlaw_sp *sp, const ctrl_sched_line *l)
-{
-	double v[N_KEYS];
-	for (int i = 0; i < N_KEYS; i++)
-		v[i] = l ? l->v[i] : keys[i].def;
-	sp->f_hz = v[K_F];
-	sp->beta_rad[0] = v[K_BETA_L] * CTRL_DEG;
-	sp->beta_rad[1] = v[K_BETA_R] * CTRL_DEG;
-	sp->psi_m_rad = v[K_PSI_M] * CTRL_DEG;
-	sp->psi_b_rad = v[K_PSI_B] * CTRL_DEG;
-	sp->depth_m = v[K_DEPTH];
-	sp->tail_rad = v[K_TAIL] * CTRL_DEG;
 }
 
 static void feedback(manta *m)
@@ -138,7 +92,7 @@ static void feedback(manta *m)
 static void step(void *ctx, ctrl_node *n, const ctrl_cycle *c)
 {
 	manta *m = ctx;
-	setpoint(&m->sp, c->sp);
+	mlaw_setpoint(c->sp, &m->sp);
 	feedback(m);
 	int run = c->state == CTRL_ST_RUN;
 	if (run) {
@@ -201,20 +155,15 @@ static const char help[] =
 
 int main(int argc, char **argv)
 {
-	mlaw_gains d;
-	mlaw_gains_default(&d);
-	double def[N_GAINS] = {d.kp_v_per_rad, d.ki_v_per_rads, d.kd_vs_per_rad, d.kff_vs_per_rad,
-			       d.v_max_v, d.depth_kp_deg_per_m, d.depth_ki_deg_per_ms,
-			       d.depth_kd_degs_per_m, d.b0_deg, d.psi_ramp_s};
-	for (int i = 0; i < N_GAINS; i++)
-		gkeys[i].def = def[i];
+	static ctrl_key gkeys[MLAW_G_N];
+	mlaw_gkeys(gkeys);
 	ctrl_robot r = {
 		.prog = "manta-ctrl",
 		.what = "The robotic manta's reference controller: crank phase loops for L1, L2,\n"
 			"R1, R2, horizontal DOF P1/P2, depth hold with B1/B2, tail T.",
 		.help = help,
-		.keys = keys, .n_keys = N_KEYS,
-		.gkeys = gkeys, .n_gkeys = N_GAINS,
+		.keys = mlaw_keys, .n_keys = MLAW_K_N,
+		.gkeys = gkeys, .n_gkeys = MLAW_G_N,
 		.cpr_default = 4680, /* configs/manta.dbc: 13-line Hall x4, 90:1 gearbox */
 		.ctx = &g_manta,
 		.bind = bind, .step = step,

@@ -14,7 +14,7 @@
  * command frames.  Both sides see only the decoded frames, so form (a) is
  * what the bus would carry.
  */
-#include "ctrl.h"
+#include "closed_loop.h"
 #include "hil.h"
 #include "hil_cmd.h"
 
@@ -175,411 +175,6 @@ static int parse_opts(int argc, char **argv, sim_opts *o)
 	return 0;
 }
 
-/* --------------------------------------------------- the bus between them */
-
-typedef struct sim sim;
-
-/* The controller's half: ctrl_msgs that frames are decoded into. */
-#define SIM_MAX_CMSG 16
-
-struct sim {
-	hil_config *c;
-	const hil_plant_ops *ops;
-	void *plant;
-	double dt_s;
-	int64_t tick;
-	double *u, *u_next, *y;
-	double vals[256];
-	uint8_t tx_alive[HIL_MAX_MSGS], sync_alive;
-	FILE *can;                 /* form (a) */
-	uint64_t frames;
-	ctrl_msg *crx[SIM_MAX_CMSG];   /* controller: feedback it listens to */
-	size_t n_crx;
-	double t_now_s;            /* controller time */
-};
-
-static void put_frame(sim *s, can_msg *f)
-{
-	char line[256];
-	f->t_ns = s->tick * (int64_t)llround(s->dt_s * 1e9);
-	s->frames++;
-	if (s->can && can_log_format(f, s->c->iface, line, sizeof line) > 0)
-		fprintf(s->can, "%s\n", line);
-}
-
-/* A feedback frame reaches the controller: decode it where it listens. */
-static void to_controller(sim *s, const can_msg *f)
-{
-	uint8_t act[CTRL_MAX_SIGS];
-	for (size_t i = 0; i < s->n_crx; i++) {
-		ctrl_msg *b = s->crx[i];
-		if (b->m->id != f->id || b->m->n_sigs > CTRL_MAX_SIGS)
-			continue;
-		if (can_msg_decode(b->m, f, b->phys, act) >= 0) {
-			b->n_rx++;
-			b->rx_s = s->t_now_s;
-		}
-	}
-}
-
-/* A command frame reaches the bridge side: decode and bind to the inputs
- * applied from the next tick. */
-static void to_plant(sim *s, const can_msg *f)
-{
-	uint8_t act[256];
-	for (size_t i = 0; i < s->c->n_rx; i++) {
-		const hil_rx_msg *r = &s->c->rx[i];
-		if (r->msg->id != f->id || r->msg->n_sigs > 256)
-			continue;
-		if (can_msg_decode(r->msg, f, s->vals, act) < 0)
-			return;
-		for (size_t k = 0; k < r->n; k++)
-			if (act[r->b[k].sig] && isfinite(s->vals[r->b[k].sig]))
-				s->u_next[r->b[k].port] = s->vals[r->b[k].sig] * r->b[k].scale + r->b[k].offset;
-	}
-}
-
-/* ctrl_node_send's part in this process: alive, tick, encode, the bus. */
-static int ctrl_send(sim *s, ctrl_msg *b, uint32_t tick)
-{
-	can_msg f;
-	unsigned mod = 16;
-	if (b->alive_idx >= 0) {
-		const can_sigdef *sd = &b->m->sigs[b->alive_idx];
-		if (sd->max > 0)
-			mod = (unsigned)sd->max + 1;
-		b->phys[b->alive_idx] = b->alive % mod;
-	}
-	if (b->tick_idx >= 0)
-		b->phys[b->tick_idx] = tick;
-	memset(&f, 0, sizeof f);
-	if (can_msg_encode(b->m, b->phys, CAN_RANGE_CLAMP, &f, NULL) < 0)
-		return -ERANGE;
-	put_frame(s, &f);
-	to_plant(s, &f);
-	b->alive = (b->alive + 1) % mod;
-	b->last_tx_s = s->t_now_s;
-	return 0;
-}
-
-/* The feedback frames due at the current tick, and PlantSync. */
-static void plant_frames(sim *s)
-{
-	hil_config *c = s->c;
-	for (size_t i = 0; i < c->n_tx; i++) {
-		const hil_tx_msg *t = &c->tx[i];
-		if (t->msg->n_sigs > 256 || s->tick % t->period_ticks != t->phase_ticks)
-			continue;
-		for (size_t k = 0; k < t->msg->n_sigs; k++)
-			s->vals[k] = 0;
-		for (size_t k = 0; k < t->n_const; k++)
-			s->vals[t->const_sig[k]] = t->const_val[k];
-		for (size_t k = 0; k < t->n; k++)
-			s->vals[t->b[k].sig] = (s->y[t->b[k].port] - t->b[k].offset) / t->b[k].scale;
-		if (t->alive_sig >= 0)
-			s->vals[t->alive_sig] = s->tx_alive[i]++ & 15;
-		can_msg f;
-		memset(&f, 0, sizeof f);
-		if (can_msg_encode(t->msg, s->vals, CAN_RANGE_CLAMP, &f, NULL) < 0)
-			continue;
-		put_frame(s, &f);
-		to_controller(s, &f);
-	}
-}
-
-static void sync_frame(sim *s)
-{
-	hil_config *c = s->c;
-	const can_msgdef *m = c->sync_msg;
-	if (!m || m->n_sigs > 256)
-		return;
-	for (size_t k = 0; k < m->n_sigs; k++)
-		s->vals[k] = 0;
-	s->vals[c->sync_tick_sig] = (double)(s->tick & 0xffffffff);
-	if (c->sync_period_sig >= 0)
-		s->vals[c->sync_period_sig] = 1e6 / c->rate_hz * c->sync_period_ticks;
-	if (c->sync_alive_sig >= 0)
-		s->vals[c->sync_alive_sig] = s->sync_alive++ & 15;
-	can_msg f;
-	memset(&f, 0, sizeof f);
-	if (can_msg_encode(m, s->vals, CAN_RANGE_CLAMP, &f, NULL) >= 0)
-		put_frame(s, &f);
-}
-
-/* ------------------------------------------------------- the controllers */
-
-/* The schedule keys of manta-ctrl and fish-ctrl, in their order (a
- * schedule line's values are indexed by it). */
-enum { MK_F, MK_BETA_L, MK_BETA_R, MK_PSI_M, MK_PSI_B, MK_DEPTH, MK_TAIL, MK_N };
-static const ctrl_key manta_keys[MK_N] = {
-	[MK_F] = {"f", "Hz", 0, 5, NULL, 0, 0, "flapping frequency"},
-	[MK_BETA_L] = {"beta_l", "deg", -180, 180, NULL, 0, 0, "left fin beta"},
-	[MK_BETA_R] = {"beta_r", "deg", -180, 180, NULL, 0, 0, "right fin beta"},
-	[MK_PSI_M] = {"psi_m", "deg", 0, 90, NULL, 0, 0, "horizontal DOF amplitude"},
-	[MK_PSI_B] = {"psi_b", "deg", -360, 360, NULL, 0, 0, "horizontal DOF bias phase"},
-	[MK_DEPTH] = {"depth", "m", 0, 16, NULL, 1, NAN, "depth hold"},
-	[MK_TAIL] = {"tail", "deg", -90, 90, NULL, 0, 0, "tail servo angle"},
-};
-enum { MG_KP, MG_KI, MG_KD, MG_KFF, MG_VMAX, MG_DKP, MG_DKI, MG_DKD, MG_B0, MG_PSI_RAMP, MG_N };
-static const ctrl_key manta_gkeys[MG_N] = {
-	[MG_KP] = {"kp", "V/rad", 0, 1e4, NULL, 0, 0, ""},
-	[MG_KI] = {"ki", "V/(rad s)", 0, 1e5, NULL, 0, 0, ""},
-	[MG_KD] = {"kd", "V s/rad", 0, 1e3, NULL, 0, 0, ""},
-	[MG_KFF] = {"kff", "V s/rad", 0, 100, NULL, 0, 0, ""},
-	[MG_VMAX] = {"vmax", "V", 0, 1e3, NULL, 0, 0, ""},
-	[MG_DKP] = {"depth_kp", "deg/m", 0, 1e5, NULL, 0, 0, ""},
-	[MG_DKI] = {"depth_ki", "deg/(m s)", 0, 1e5, NULL, 0, 0, ""},
-	[MG_DKD] = {"depth_kd", "deg s/m", 0, 1e5, NULL, 0, 0, ""},
-	[MG_B0] = {"b0", "deg", 0, 180, NULL, 0, 0, ""},
-	[MG_PSI_RAMP] = {"psi_ramp", "s", 0, 100, NULL, 0, 0, ""},
-};
-enum { FK_MODE, FK_OMEGA, FK_AMP, FK_NU, FK_T_ON, FK_T_OFF, FK_N };
-static const char *const fish_modes[] = {"spin", "sine", "burst", "rest", NULL};
-static const ctrl_key fish_keys[FK_N] = {
-	[FK_MODE] = {"mode", "", 0, 3, fish_modes, 0, FLAW_REST, ""},
-	[FK_OMEGA] = {"omega", "deg/s", -1800, 1800, NULL, 0, 825, ""},
-	[FK_AMP] = {"amp", "deg/s", 0, 1800, NULL, 0, 825, ""},
-	[FK_NU] = {"nu", "rad/s", 0, 200, NULL, 0, 6.283185307179586, ""},
-	[FK_T_ON] = {"t_on", "s", 0, 1e5, NULL, 0, 3.5, ""},
-	[FK_T_OFF] = {"t_off", "s", 0, 1e5, NULL, 0, 1.5, ""},
-};
-enum { FG_KP, FG_KI, FG_KFF, FG_VMAX, FG_N };
-static const ctrl_key fish_gkeys[FG_N] = {
-	[FG_KP] = {"kp", "V/(rad/s)", 0, 1e4, NULL, 0, 0, ""},
-	[FG_KI] = {"ki", "V/rad", 0, 1e5, NULL, 0, 0, ""},
-	[FG_KFF] = {"kff", "V s/rad", 0, 100, NULL, 0, 0, ""},
-	[FG_VMAX] = {"vmax", "V", 0, 1e3, NULL, 0, 0, ""},
-};
-
-static const char *const motor_name[MLAW_N_MOTORS] = {"L1", "L2", "R1", "R2"};
-static const char *const servo_name[MLAW_N_SERVOS] = {"P1", "P2", "B1", "B2", "T"};
-
-typedef struct ctl {
-	int fish;
-	ctrl_sched sched;
-	size_t hint;
-	int have_prev;
-	double t_prev_s, elapsed_s;
-	ctrl_msg hb;
-	double hb_run;
-	double v_voltage, v_coast, v_position;
-	/* manta */
-	ctrl_msg enc[MLAW_N_MOTORS], cmd[MLAW_N_MOTORS], servo[MLAW_N_SERVOS], depth;
-	ctrl_unwrap unwrap[MLAW_N_MOTORS];
-	mlaw law;
-	mlaw_fb fb;
-	mlaw_sp sp;
-	mlaw_out out;
-	/* fish */
-	ctrl_unwrap wunwrap;
-	flaw_gains fg;
-	ctrl_pid pid;
-	double cpr;
-} ctl;
-
-static double gain(const ctl *k, size_t i, double def)
-{
-	return (k->sched.gains_set >> i) & 1 ? k->sched.gains[i] : def;
-}
-
-static int bind_manta(ctl *k, sim *s, char *err, size_t errn)
-{
-	static const char *const cmd_f[] = {"VoltageCmd", "Mode"};
-	static const char *const enc_f[] = {"Position", "Velocity"};
-	static const char *const servo_f[] = {"AngleCmd", "Mode"};
-	static const char *const depth_f[] = {"Depth"};
-	const can_dbc *dbc = s->c->dbc;
-	char pre[8], name[32];
-	int rc = 0;
-	for (int j = 0; rc == 0 && j < MLAW_N_MOTORS; j++) {
-		snprintf(pre, sizeof pre, "%s_", motor_name[j]);
-		snprintf(name, sizeof name, "MotorCmd_%s", motor_name[j]);
-		rc = ctrl_msg_bind(&k->cmd[j], dbc, name, pre, cmd_f, 2, err, errn);
-		snprintf(name, sizeof name, "Encoder_%s", motor_name[j]);
-		if (rc == 0)
-			rc = ctrl_msg_bind(&k->enc[j], dbc, name, pre, enc_f, 2, err, errn);
-		s->crx[s->n_crx++] = &k->enc[j];
-	}
-	for (int j = 0; rc == 0 && j < MLAW_N_SERVOS; j++) {
-		snprintf(pre, sizeof pre, "%s_", servo_name[j]);
-		snprintf(name, sizeof name, "ServoCmd_%s", servo_name[j]);
-		rc = ctrl_msg_bind(&k->servo[j], dbc, name, pre, servo_f, 2, err, errn);
-	}
-	if (rc == 0)
-		rc = ctrl_msg_bind(&k->depth, dbc, "Depth", "Depth_", depth_f, 1, err, errn);
-	s->crx[s->n_crx++] = &k->depth;
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->cmd[0], 1, "VOLTAGE", &k->v_voltage, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->cmd[0], 1, "COAST", &k->v_coast, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->servo[0], 1, "POSITION", &k->v_position, err, errn);
-	if (rc)
-		return rc;
-	mlaw_gains g;
-	mlaw_gains_default(&g);
-	g.kp_v_per_rad = gain(k, MG_KP, g.kp_v_per_rad);
-	g.ki_v_per_rads = gain(k, MG_KI, g.ki_v_per_rads);
-	g.kd_vs_per_rad = gain(k, MG_KD, g.kd_vs_per_rad);
-	g.kff_vs_per_rad = gain(k, MG_KFF, g.kff_vs_per_rad);
-	double lo, hi;
-	ctrl_msg_range(&k->cmd[0], 0, &lo, &hi);
-	g.v_max_v = fmin(gain(k, MG_VMAX, g.v_max_v), fmin(hi, -lo));
-	g.depth_kp_deg_per_m = gain(k, MG_DKP, g.depth_kp_deg_per_m);
-	g.depth_ki_deg_per_ms = gain(k, MG_DKI, g.depth_ki_deg_per_ms);
-	g.depth_kd_degs_per_m = gain(k, MG_DKD, g.depth_kd_degs_per_m);
-	g.b0_deg = gain(k, MG_B0, g.b0_deg);
-	g.psi_ramp_s = gain(k, MG_PSI_RAMP, g.psi_ramp_s);
-	mlaw_init(&k->law, &g);
-	k->fb.cpr = k->cpr = 4680; /* configs/manta.dbc: 13-line Hall x4, 90:1 gearbox */
-	k->out.servo_rad[MLAW_B1] = k->out.servo_rad[MLAW_B2] = g.b0_deg * CTRL_DEG;
-	return 0;
-}
-
-static int bind_fish(ctl *k, sim *s, char *err, size_t errn)
-{
-	static const char *const cmd_f[] = {"VoltageCmd", "Mode"};
-	static const char *const enc_f[] = {"Position", "Velocity"};
-	const can_dbc *dbc = s->c->dbc;
-	int rc = ctrl_msg_bind(&k->cmd[0], dbc, "MotorCmd_Wheel", "Wheel_", cmd_f, 2, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_bind(&k->enc[0], dbc, "Encoder_Wheel", "Wheel_", enc_f, 2, err, errn);
-	s->crx[s->n_crx++] = &k->enc[0];
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->cmd[0], 1, "VOLTAGE", &k->v_voltage, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->cmd[0], 1, "COAST", &k->v_coast, err, errn);
-	if (rc)
-		return rc;
-	flaw_gains d;
-	flaw_gains_default(&d);
-	double lo, hi;
-	ctrl_msg_range(&k->cmd[0], 0, &lo, &hi);
-	k->fg = (flaw_gains){gain(k, FG_KP, d.kp_v_per_radps), gain(k, FG_KI, d.ki_v_per_rad),
-			     gain(k, FG_KFF, d.kff_vs_per_rad),
-			     fmin(gain(k, FG_VMAX, d.v_max_v), fmin(hi, -lo))};
-	ctrl_pid_init(&k->pid, k->fg.kp_v_per_radps, k->fg.ki_v_per_rad, 0, -k->fg.v_max_v,
-		      k->fg.v_max_v);
-	k->cpr = 4096;
-	return 0;
-}
-
-static void manta_step(ctl *k, sim *s, const ctrl_cycle *cy)
-{
-	double v[MK_N];
-	for (int i = 0; i < MK_N; i++)
-		v[i] = cy->sp ? cy->sp->v[i] : manta_keys[i].def;
-	k->sp = (mlaw_sp){.f_hz = v[MK_F],
-			  .beta_rad = {v[MK_BETA_L] * CTRL_DEG, v[MK_BETA_R] * CTRL_DEG},
-			  .psi_m_rad = v[MK_PSI_M] * CTRL_DEG, .psi_b_rad = v[MK_PSI_B] * CTRL_DEG,
-			  .depth_m = v[MK_DEPTH], .tail_rad = v[MK_TAIL] * CTRL_DEG};
-	k->fb.have_enc = 1;
-	for (int j = 0; j < MLAW_N_MOTORS; j++) {
-		if (!k->enc[j].n_rx) {
-			k->fb.have_enc = 0;
-			continue;
-		}
-		k->fb.counts[j] = ctrl_unwrap_step(&k->unwrap[j], (int32_t)ctrl_msg_get(&k->enc[j], 0));
-	}
-	k->fb.have_depth = k->depth.n_rx > 0;
-	k->fb.depth_m = k->fb.have_depth ? ctrl_msg_get(&k->depth, 0) : NAN;
-	mlaw_step(&k->law, &k->sp, &k->fb, cy->dt_s, &k->out);
-	for (int j = 0; j < MLAW_N_SERVOS; j++) {
-		if (!ctrl_msg_due(&k->servo[j], s->t_now_s, 5e-3))
-			continue;
-		ctrl_msg_set(&k->servo[j], 0, k->out.servo_rad[j] / CTRL_DEG);
-		ctrl_msg_set(&k->servo[j], 1, k->v_position);
-		ctrl_send(s, &k->servo[j], cy->tick);
-	}
-	for (int j = 0; j < MLAW_N_MOTORS; j++) {
-		int on = k->out.motors_on;
-		ctrl_msg_set(&k->cmd[j], 0, on ? k->out.v[j] : 0.0);
-		ctrl_msg_set(&k->cmd[j], 1, on ? k->v_voltage : k->v_coast);
-		ctrl_send(s, &k->cmd[j], cy->tick);
-	}
-}
-
-static void fish_step(ctl *k, sim *s, const ctrl_cycle *cy)
-{
-	double v[FK_N];
-	for (int i = 0; i < FK_N; i++)
-		v[i] = cy->sp ? cy->sp->v[i] : fish_keys[i].def;
-	flaw_sp sp = {.mode = (flaw_mode)(int)v[FK_MODE], .omega_radps = v[FK_OMEGA] * CTRL_DEG,
-		      .amp_radps = v[FK_AMP] * CTRL_DEG, .nu_radps = v[FK_NU],
-		      .t_on_s = v[FK_T_ON], .t_off_s = v[FK_T_OFF], .t0_s = cy->sp_t0_s};
-	double w_ref = flaw_ref(&sp, cy->t_s), w_meas = 0, u = 0;
-	int on = k->enc[0].n_rx > 0;
-	if (on) {
-		ctrl_unwrap_step(&k->wunwrap, (int32_t)ctrl_msg_get(&k->enc[0], 0));
-		w_meas = ctrl_msg_get(&k->enc[0], 1);
-		u = ctrl_pid_step(&k->pid, w_ref - w_meas, 0, k->fg.kff_vs_per_rad * w_ref, cy->dt_s);
-	} else {
-		ctrl_pid_reset(&k->pid);
-	}
-	ctrl_msg_set(&k->cmd[0], 0, u);
-	ctrl_msg_set(&k->cmd[0], 1, on ? k->v_voltage : k->v_coast);
-	ctrl_send(s, &k->cmd[0], cy->tick);
-}
-
-/* One controller cycle on PlantSync(tick), as ctrl_node's lockstep. */
-static void ctl_cycle(ctl *k, sim *s)
-{
-	double t = (double)s->tick * s->dt_s;
-	ctrl_cycle cy = {.t_s = t, .tick = (uint32_t)s->tick, .state = CTRL_ST_RUN};
-	cy.dt_s = k->have_prev ? t - k->t_prev_s : 0;
-	k->elapsed_s += cy.dt_s;
-	k->have_prev = 1, k->t_prev_s = t;
-	cy.sp = ctrl_sched_at(&k->sched, t, &k->hint);
-	cy.sp_t0_s = cy.sp ? cy.sp->t_s : 0;
-	s->t_now_s = t;
-	if (k->hb.m && ctrl_msg_due(&k->hb, t, 5e-3)) {
-		ctrl_msg_set(&k->hb, 0, k->hb_run);
-		ctrl_msg_set(&k->hb, 1, 0);
-		ctrl_msg_set(&k->hb, 2, fmin(4294967.295, k->elapsed_s));
-		ctrl_send(s, &k->hb, cy.tick);
-	}
-	if (k->fish)
-		fish_step(k, s, &cy);
-	else
-		manta_step(k, s, &cy);
-}
-
-static int ctl_setup(ctl *k, sim *s, const char *sched_path)
-{
-	static const char *const hb_f[] = {"State", "Faults", "Uptime"};
-	char err[256];
-	can_diag d;
-	memset(&d, 0, sizeof d);
-	k->fish = strcmp(s->c->plant, "fish") == 0;
-	if (k->fish)
-		ctrl_sched_init(&k->sched, fish_keys, FK_N, fish_gkeys, FG_N);
-	else
-		ctrl_sched_init(&k->sched, manta_keys, MK_N, manta_gkeys, MG_N);
-	if (ctrl_sched_load(&k->sched, sched_path, &d)) {
-		fprintf(stderr, "hil simulate: ");
-		if (d.line == 0)
-			fprintf(stderr, "%s: %s\n", d.file[0] ? d.file : sched_path, d.msg);
-		else
-			can_diag_print(&d, stderr);
-		return HIL_EXIT_BADINPUT;
-	}
-	int rc = ctrl_msg_bind(&k->hb, s->c->dbc, "CtrlHeartbeat", "Ctrl_", hb_f, 3, err, sizeof err);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->hb, 0, "RUN", &k->hb_run, err, sizeof err);
-	if (rc)
-		k->hb.m = NULL; /* a catalog without a heartbeat: none sent */
-	k->hb.last_tx_s = -INFINITY;
-	rc = k->fish ? bind_fish(k, s, err, sizeof err) : bind_manta(k, s, err, sizeof err);
-	if (rc) {
-		fprintf(stderr, "hil simulate: %s: %s\n", s->c->dbc_path, err);
-		return HIL_EXIT_BADINPUT;
-	}
-	for (int j = 0; j < MLAW_N_SERVOS; j++)
-		k->servo[j].last_tx_s = -INFINITY;
-	k->cmd[0].last_tx_s = -INFINITY;
-	return 0;
-}
-
 /* ----------------------------------------------------------------- files */
 
 static void csv_header(FILE *f, const hil_plant_ops *ops)
@@ -592,13 +187,13 @@ static void csv_header(FILE *f, const hil_plant_ops *ops)
 	fprintf(f, "\n");
 }
 
-static void csv_row(FILE *f, const sim *s)
+static void csv_row(FILE *f, const hil_plant_ops *ops, double t, const double *y, const double *u)
 {
-	fprintf(f, "%.9f", (double)s->tick * s->dt_s);
-	for (size_t i = 0; i < s->ops->n_out; i++)
-		fprintf(f, ",%.17g", s->y[i]);
-	for (size_t i = 0; i < s->ops->n_in; i++)
-		fprintf(f, ",%.17g", s->u_next[i]);
+	fprintf(f, "%.9f", t);
+	for (size_t i = 0; i < ops->n_out; i++)
+		fprintf(f, ",%.17g", y[i]);
+	for (size_t i = 0; i < ops->n_in; i++)
+		fprintf(f, ",%.17g", u[i]);
 	fprintf(f, "\n");
 }
 
@@ -738,41 +333,33 @@ static int mkdirs(const char *dir)
 	return 0;
 }
 
-static void default_schedule(const hil_config *c, char *buf, size_t n)
-{
-	const char *slash = strrchr(c->path, '/');
-	int dl = slash ? (int)(slash - c->path) : 1;
-	const char *dir = slash ? c->path : ".";
-	snprintf(buf, n, "%.*s/../controllers/schedules/%s", dl, dir,
-		 strcmp(c->plant, "fish") == 0 ? "fish_swim.sched" : "manta_forward.sched");
-}
-
 static int run(const sim_opts *o, hil_config *c)
 {
-	sim s;
-	ctl *k = calloc(1, sizeof *k);
-	char sched[4096], err[256];
+	const hil_plant_ops *ops = c->ops;
+	hil_cl *k = NULL;
+	void *plant = NULL;
+	char sched[4096], err[512];
 	const char *names[HIL_MAX_PARAMS];
-	FILE *data = NULL, *track = NULL;
+	FILE *data = NULL, *track = NULL, *can = NULL;
+	double dt = 1.0 / c->rate_hz;
 	int rc = HIL_EXIT_RUNTIME;
-	memset(&s, 0, sizeof s);
-	s.c = c, s.ops = c->ops, s.dt_s = 1.0 / c->rate_hz;
-	s.u = calloc(c->ops->n_in + 1, sizeof *s.u);
-	s.u_next = calloc(c->ops->n_in + 1, sizeof *s.u);
-	s.y = calloc(c->ops->n_out + 1, sizeof *s.y);
-	if (!k || !s.u || !s.u_next || !s.y)
+	double *u = calloc(ops->n_in + 1, sizeof *u), *u_next = calloc(ops->n_in + 1, sizeof *u);
+	double *y = calloc(ops->n_out + 1, sizeof *y);
+	if (!u || !u_next || !y)
 		goto out;
 	if (o->schedule)
 		snprintf(sched, sizeof sched, "%s", o->schedule);
 	else
-		default_schedule(c, sched, sizeof sched);
-	if ((rc = ctl_setup(k, &s, sched)))
+		hil_cl_default_schedule(c, sched, sizeof sched);
+	if ((rc = hil_cl_open(&k, c, sched, err, sizeof err))) {
+		fprintf(stderr, "hil simulate: %s\n", err);
 		goto out;
+	}
 	rc = HIL_EXIT_RUNTIME;
 	for (size_t i = 0; i < c->n_params; i++)
 		names[i] = c->param_name[i];
-	if (c->ops->create(&s.plant, c->variant[0] ? c->variant : NULL, c->seed, c->n_params, names,
-			   c->param_value, err, sizeof err)) {
+	if (ops->create(&plant, c->variant[0] ? c->variant : NULL, c->seed, c->n_params, names,
+			c->param_value, err, sizeof err)) {
 		fprintf(stderr, "hil simulate: %s: %s\n", c->path, err);
 		rc = HIL_EXIT_BADINPUT;
 		goto out;
@@ -783,52 +370,47 @@ static int run(const sim_opts *o, hil_config *c)
 	}
 	if (o->form == 'b' && !(data = open_out(o->out, "data.csv")))
 		goto out;
-	if (o->form == 'a' && (!(s.can = open_out(o->out, "can.log")) ||
+	if (o->form == 'a' && (!(can = open_out(o->out, "can.log")) ||
 			       !(track = open_out(o->out, "tracking.csv"))))
 		goto out;
+	hil_cl_log(k, can);
 	double dur = o->duration_s > 0 ? o->duration_s : c->duration_s;
 	int64_t n_ticks = (int64_t)llround(dur * c->rate_hz);
 	double srate = o->state_rate_hz > 0 ? o->state_rate_hz : c->state_rate_hz;
 	int64_t every = llround(c->rate_hz / srate), tevery = llround(c->rate_hz / o->tracking_rate_hz);
 	every = every < 1 ? 1 : every, tevery = tevery < 1 ? 1 : tevery;
-	int sync_every = c->sync_period_ticks > 0 ? c->sync_period_ticks : 1;
-	track_ports tp = find_track(c->ops);
-	c->ops->inputs0(s.plant, s.u);
-	memcpy(s.u_next, s.u, c->ops->n_in * sizeof *s.u);
-	c->ops->outputs(s.plant, s.y);
+	track_ports tp = find_track(ops);
+	ops->inputs0(plant, u);
+	memcpy(u_next, u, ops->n_in * sizeof *u);
+	ops->outputs(plant, y);
 	if (data)
-		csv_header(data, c->ops);
+		csv_header(data, ops);
 	if (track)
 		fprintf(track, "t [s],x [m],y [m],heading [rad]\n");
 	int64_t next_progress = (int64_t)llround(10 * c->rate_hz);
-	for (s.tick = 0;; s.tick++) {
-		/* the tick's frames, then the controller on a sync, then the rows */
-		plant_frames(&s);
-		if (s.tick % sync_every == 0) {
-			sync_frame(&s);
-			ctl_cycle(k, &s);
-		}
-		if (data && s.tick % every == 0)
-			csv_row(data, &s);
-		if (track && s.tick % tevery == 0)
-			fprintf(track, "%.9f,%.17g,%.17g,%.17g\n", (double)s.tick * s.dt_s,
-				tp.x >= 0 ? s.y[tp.x] : NAN, tp.y >= 0 ? s.y[tp.y] : NAN,
-				tp.h >= 0 ? s.y[tp.h] : NAN);
-		if (s.tick >= n_ticks)
+	for (int64_t tick = 0;; tick++) {
+		/* the tick's frames and the controller on a sync, then the rows */
+		hil_cl_tick(k, tick, y, u_next);
+		double t = (double)tick * dt;
+		if (data && tick % every == 0)
+			csv_row(data, ops, t, y, u_next);
+		if (track && tick % tevery == 0)
+			fprintf(track, "%.9f,%.17g,%.17g,%.17g\n", t, tp.x >= 0 ? y[tp.x] : NAN,
+				tp.y >= 0 ? y[tp.y] : NAN, tp.h >= 0 ? y[tp.h] : NAN);
+		if (tick >= n_ticks)
 			break;
-		memcpy(s.u, s.u_next, c->ops->n_in * sizeof *s.u);
-		if (c->ops->step(s.plant, s.u, s.dt_s)) {
-			fprintf(stderr, "hil simulate: the plant failed at t=%.3f s\n",
-				(double)s.tick * s.dt_s);
+		memcpy(u, u_next, ops->n_in * sizeof *u);
+		if (ops->step(plant, u, dt)) {
+			fprintf(stderr, "hil simulate: the plant failed at t=%.3f s\n", t);
 			goto out;
 		}
-		c->ops->outputs(s.plant, s.y);
-		if (s.tick + 1 >= next_progress) {
-			fprintf(stderr, "hil simulate: %.0f of %.0f s\n", (double)(s.tick + 1) * s.dt_s, dur);
+		ops->outputs(plant, y);
+		if (tick + 1 >= next_progress) {
+			fprintf(stderr, "hil simulate: %.0f of %.0f s\n", (double)(tick + 1) * dt, dur);
 			next_progress += (int64_t)llround(10 * c->rate_hz);
 		}
 	}
-	if (write_truth(o->out, o, c, sched, dur, s.frames)) {
+	if (write_truth(o->out, o, c, sched, dur, hil_cl_frames(k))) {
 		fprintf(stderr, "hil simulate: %s/truth.json: %s\n", o->out, strerror(errno));
 		goto out;
 	}
@@ -840,14 +422,12 @@ out:
 		rc = HIL_EXIT_RUNTIME;
 	if (track && fclose(track) && rc == 0)
 		rc = HIL_EXIT_RUNTIME;
-	if (s.can && fclose(s.can) && rc == 0)
+	if (can && fclose(can) && rc == 0)
 		rc = HIL_EXIT_RUNTIME;
-	if (s.plant)
-		c->ops->destroy(s.plant);
-	if (k)
-		ctrl_sched_free(&k->sched);
-	free(k);
-	free(s.u), free(s.u_next), free(s.y);
+	if (plant)
+		ops->destroy(plant);
+	hil_cl_close(k);
+	free(u), free(u_next), free(y);
 	return rc;
 }
 

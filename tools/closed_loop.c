@@ -1,0 +1,408 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * closed_loop.c - the reference controller law in-process, over decoded
+ * frames (closed_loop.h).
+ */
+#include "closed_loop.h"
+
+#include "ctrl.h"
+#include "hil_cmd.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *const motor_name[MLAW_N_MOTORS] = {"L1", "L2", "R1", "R2"};
+static const char *const servo_name[MLAW_N_SERVOS] = {"P1", "P2", "B1", "B2", "T"};
+
+struct hil_cl {
+	const hil_config *c;
+	double dt_s;
+	int64_t tick;
+	const double *y;           /* this tick's plant outputs */
+	double *u;                 /* where commands land */
+	double vals[256];
+	uint8_t tx_alive[HIL_MAX_MSGS], sync_alive;
+	FILE *can;
+	uint64_t frames;
+	double t_now_s;            /* controller time */
+	/* the controller */
+	int fish, owns_sched;
+	ctrl_key gkeys[CTRL_MAX_KEYS];
+	ctrl_sched sched;
+	size_t hint;
+	int have_prev;
+	double t_prev_s, elapsed_s;
+	ctrl_msg hb;
+	double hb_run;
+	double v_voltage, v_coast, v_position;
+	/* manta */
+	ctrl_msg enc[MLAW_N_MOTORS], cmd[MLAW_N_MOTORS], servo[MLAW_N_SERVOS], depth;
+	ctrl_unwrap unwrap[MLAW_N_MOTORS];
+	mlaw law;
+	mlaw_fb fb;
+	mlaw_sp sp;
+	mlaw_out out;
+	/* fish */
+	ctrl_unwrap wunwrap;
+	flaw_gains fg;
+	ctrl_pid pid;
+};
+
+/* ------------------------------------------------------------ the bus */
+
+static void put_frame(hil_cl *s, can_msg *f)
+{
+	char line[256];
+	f->t_ns = s->tick * (int64_t)llround(s->dt_s * 1e9);
+	s->frames++;
+	if (s->can && can_log_format(f, s->c->iface, line, sizeof line) > 0)
+		fprintf(s->can, "%s\n", line);
+}
+
+/* A feedback frame reaches the controller: decode it where it listens
+ * (the encoders, and the manta's depth). */
+static void to_controller(hil_cl *s, const can_msg *f)
+{
+	uint8_t act[CTRL_MAX_SIGS];
+	ctrl_msg *rx[MLAW_N_MOTORS + 1];
+	size_t n = 0;
+	if (s->fish) {
+		rx[n++] = &s->enc[0];
+	} else {
+		for (int j = 0; j < MLAW_N_MOTORS; j++)
+			rx[n++] = &s->enc[j];
+		rx[n++] = &s->depth;
+	}
+	for (size_t i = 0; i < n; i++) {
+		ctrl_msg *b = rx[i];
+		if (!b->m || b->m->id != f->id || b->m->n_sigs > CTRL_MAX_SIGS)
+			continue;
+		if (can_msg_decode(b->m, f, b->phys, act) >= 0) {
+			b->n_rx++;
+			b->rx_s = s->t_now_s;
+		}
+	}
+}
+
+/* A command frame reaches the bridge side: decode and bind to the inputs. */
+static void to_plant(hil_cl *s, const can_msg *f)
+{
+	uint8_t act[256];
+	for (size_t i = 0; i < s->c->n_rx; i++) {
+		const hil_rx_msg *r = &s->c->rx[i];
+		if (r->msg->id != f->id || r->msg->n_sigs > 256)
+			continue;
+		if (can_msg_decode(r->msg, f, s->vals, act) < 0)
+			return;
+		for (size_t k = 0; k < r->n; k++)
+			if (act[r->b[k].sig] && isfinite(s->vals[r->b[k].sig]))
+				s->u[r->b[k].port] = s->vals[r->b[k].sig] * r->b[k].scale + r->b[k].offset;
+	}
+}
+
+/* ctrl_node_send's part in this process: alive, tick, encode, the bus. */
+static int ctrl_send(hil_cl *s, ctrl_msg *b, uint32_t tick)
+{
+	can_msg f;
+	unsigned mod = 16;
+	if (b->alive_idx >= 0) {
+		const can_sigdef *sd = &b->m->sigs[b->alive_idx];
+		if (sd->max > 0)
+			mod = (unsigned)sd->max + 1;
+		b->phys[b->alive_idx] = b->alive % mod;
+	}
+	if (b->tick_idx >= 0)
+		b->phys[b->tick_idx] = tick;
+	memset(&f, 0, sizeof f);
+	if (can_msg_encode(b->m, b->phys, CAN_RANGE_CLAMP, &f, NULL) < 0)
+		return -ERANGE;
+	put_frame(s, &f);
+	to_plant(s, &f);
+	b->alive = (b->alive + 1) % mod;
+	b->last_tx_s = s->t_now_s;
+	return 0;
+}
+
+/* The feedback frames due at the current tick. */
+static void plant_frames(hil_cl *s)
+{
+	const hil_config *c = s->c;
+	for (size_t i = 0; i < c->n_tx; i++) {
+		const hil_tx_msg *t = &c->tx[i];
+		if (t->msg->n_sigs > 256 || s->tick % t->period_ticks != t->phase_ticks)
+			continue;
+		for (size_t k = 0; k < t->msg->n_sigs; k++)
+			s->vals[k] = 0;
+		for (size_t k = 0; k < t->n_const; k++)
+			s->vals[t->const_sig[k]] = t->const_val[k];
+		for (size_t k = 0; k < t->n; k++)
+			s->vals[t->b[k].sig] = (s->y[t->b[k].port] - t->b[k].offset) / t->b[k].scale;
+		if (t->alive_sig >= 0)
+			s->vals[t->alive_sig] = s->tx_alive[i]++ & 15;
+		can_msg f;
+		memset(&f, 0, sizeof f);
+		if (can_msg_encode(t->msg, s->vals, CAN_RANGE_CLAMP, &f, NULL) < 0)
+			continue;
+		put_frame(s, &f);
+		to_controller(s, &f);
+	}
+}
+
+static void sync_frame(hil_cl *s)
+{
+	const hil_config *c = s->c;
+	const can_msgdef *m = c->sync_msg;
+	if (!m || m->n_sigs > 256)
+		return;
+	for (size_t k = 0; k < m->n_sigs; k++)
+		s->vals[k] = 0;
+	s->vals[c->sync_tick_sig] = (double)(s->tick & 0xffffffff);
+	if (c->sync_period_sig >= 0)
+		s->vals[c->sync_period_sig] = 1e6 / c->rate_hz * c->sync_period_ticks;
+	if (c->sync_alive_sig >= 0)
+		s->vals[c->sync_alive_sig] = s->sync_alive++ & 15;
+	can_msg f;
+	memset(&f, 0, sizeof f);
+	if (can_msg_encode(m, s->vals, CAN_RANGE_CLAMP, &f, NULL) >= 0)
+		put_frame(s, &f);
+}
+
+/* ------------------------------------------------------ the controllers */
+
+static int bind_manta(hil_cl *k, char *err, size_t errn)
+{
+	static const char *const cmd_f[] = {"VoltageCmd", "Mode"};
+	static const char *const enc_f[] = {"Position", "Velocity"};
+	static const char *const servo_f[] = {"AngleCmd", "Mode"};
+	static const char *const depth_f[] = {"Depth"};
+	const can_dbc *dbc = k->c->dbc;
+	char pre[8], name[32];
+	int rc = 0;
+	for (int j = 0; rc == 0 && j < MLAW_N_MOTORS; j++) {
+		snprintf(pre, sizeof pre, "%s_", motor_name[j]);
+		snprintf(name, sizeof name, "MotorCmd_%s", motor_name[j]);
+		rc = ctrl_msg_bind(&k->cmd[j], dbc, name, pre, cmd_f, 2, err, errn);
+		snprintf(name, sizeof name, "Encoder_%s", motor_name[j]);
+		if (rc == 0)
+			rc = ctrl_msg_bind(&k->enc[j], dbc, name, pre, enc_f, 2, err, errn);
+	}
+	for (int j = 0; rc == 0 && j < MLAW_N_SERVOS; j++) {
+		snprintf(pre, sizeof pre, "%s_", servo_name[j]);
+		snprintf(name, sizeof name, "ServoCmd_%s", servo_name[j]);
+		rc = ctrl_msg_bind(&k->servo[j], dbc, name, pre, servo_f, 2, err, errn);
+	}
+	if (rc == 0)
+		rc = ctrl_msg_bind(&k->depth, dbc, "Depth", "Depth_", depth_f, 1, err, errn);
+	if (rc == 0)
+		rc = ctrl_msg_enum(&k->cmd[0], 1, "VOLTAGE", &k->v_voltage, err, errn);
+	if (rc == 0)
+		rc = ctrl_msg_enum(&k->cmd[0], 1, "COAST", &k->v_coast, err, errn);
+	if (rc == 0)
+		rc = ctrl_msg_enum(&k->servo[0], 1, "POSITION", &k->v_position, err, errn);
+	if (rc)
+		return rc;
+	mlaw_gains g;
+	double lo, hi;
+	ctrl_msg_range(&k->cmd[0], 0, &lo, &hi);
+	mlaw_gains_from(k->sched.gains, fmin(hi, -lo), &g);
+	mlaw_init(&k->law, &g);
+	k->fb.cpr = 4680; /* configs/manta.dbc: 13-line Hall x4, 90:1 gearbox */
+	k->out.servo_rad[MLAW_B1] = k->out.servo_rad[MLAW_B2] = g.b0_deg * CTRL_DEG;
+	for (int j = 0; j < MLAW_N_SERVOS; j++)
+		k->servo[j].last_tx_s = -INFINITY;
+	return 0;
+}
+
+static int bind_fish(hil_cl *k, char *err, size_t errn)
+{
+	static const char *const cmd_f[] = {"VoltageCmd", "Mode"};
+	static const char *const enc_f[] = {"Position", "Velocity"};
+	const can_dbc *dbc = k->c->dbc;
+	int rc = ctrl_msg_bind(&k->cmd[0], dbc, "MotorCmd_Wheel", "Wheel_", cmd_f, 2, err, errn);
+	if (rc == 0)
+		rc = ctrl_msg_bind(&k->enc[0], dbc, "Encoder_Wheel", "Wheel_", enc_f, 2, err, errn);
+	if (rc == 0)
+		rc = ctrl_msg_enum(&k->cmd[0], 1, "VOLTAGE", &k->v_voltage, err, errn);
+	if (rc == 0)
+		rc = ctrl_msg_enum(&k->cmd[0], 1, "COAST", &k->v_coast, err, errn);
+	if (rc)
+		return rc;
+	double lo, hi;
+	ctrl_msg_range(&k->cmd[0], 0, &lo, &hi);
+	flaw_gains_from(k->sched.gains, fmin(hi, -lo), &k->fg);
+	ctrl_pid_init(&k->pid, k->fg.kp_v_per_radps, k->fg.ki_v_per_rad, 0, -k->fg.v_max_v,
+		      k->fg.v_max_v);
+	return 0;
+}
+
+static void manta_step(hil_cl *k, const ctrl_cycle *cy)
+{
+	mlaw_setpoint(cy->sp, &k->sp);
+	k->fb.have_enc = 1;
+	for (int j = 0; j < MLAW_N_MOTORS; j++) {
+		if (!k->enc[j].n_rx) {
+			k->fb.have_enc = 0;
+			continue;
+		}
+		k->fb.counts[j] = ctrl_unwrap_step(&k->unwrap[j], (int32_t)ctrl_msg_get(&k->enc[j], 0));
+	}
+	k->fb.have_depth = k->depth.n_rx > 0;
+	k->fb.depth_m = k->fb.have_depth ? ctrl_msg_get(&k->depth, 0) : NAN;
+	mlaw_step(&k->law, &k->sp, &k->fb, cy->dt_s, &k->out);
+	for (int j = 0; j < MLAW_N_SERVOS; j++) {
+		if (!ctrl_msg_due(&k->servo[j], k->t_now_s, 5e-3))
+			continue;
+		ctrl_msg_set(&k->servo[j], 0, k->out.servo_rad[j] / CTRL_DEG);
+		ctrl_msg_set(&k->servo[j], 1, k->v_position);
+		ctrl_send(k, &k->servo[j], cy->tick);
+	}
+	for (int j = 0; j < MLAW_N_MOTORS; j++) {
+		int on = k->out.motors_on;
+		ctrl_msg_set(&k->cmd[j], 0, on ? k->out.v[j] : 0.0);
+		ctrl_msg_set(&k->cmd[j], 1, on ? k->v_voltage : k->v_coast);
+		ctrl_send(k, &k->cmd[j], cy->tick);
+	}
+}
+
+static void fish_step(hil_cl *k, const ctrl_cycle *cy)
+{
+	flaw_sp sp;
+	flaw_setpoint(cy->sp, cy->sp_t0_s, &sp);
+	double w_ref = flaw_ref(&sp, cy->t_s), w_meas = 0, u = 0;
+	int on = k->enc[0].n_rx > 0;
+	if (on) {
+		ctrl_unwrap_step(&k->wunwrap, (int32_t)ctrl_msg_get(&k->enc[0], 0));
+		w_meas = ctrl_msg_get(&k->enc[0], 1);
+		u = ctrl_pid_step(&k->pid, w_ref - w_meas, 0, k->fg.kff_vs_per_rad * w_ref, cy->dt_s);
+	} else {
+		ctrl_pid_reset(&k->pid);
+	}
+	ctrl_msg_set(&k->cmd[0], 0, u);
+	ctrl_msg_set(&k->cmd[0], 1, on ? k->v_voltage : k->v_coast);
+	ctrl_send(k, &k->cmd[0], cy->tick);
+}
+
+/* One controller cycle on PlantSync(tick), as ctrl_node's lockstep. */
+static void ctl_cycle(hil_cl *k)
+{
+	double t = (double)k->tick * k->dt_s;
+	ctrl_cycle cy = {.t_s = t, .tick = (uint32_t)k->tick, .state = CTRL_ST_RUN};
+	cy.dt_s = k->have_prev ? t - k->t_prev_s : 0;
+	k->elapsed_s += cy.dt_s;
+	k->have_prev = 1, k->t_prev_s = t;
+	cy.sp = ctrl_sched_at(&k->sched, t, &k->hint);
+	cy.sp_t0_s = cy.sp ? cy.sp->t_s : 0;
+	k->t_now_s = t;
+	if (k->hb.m && ctrl_msg_due(&k->hb, t, 5e-3)) {
+		ctrl_msg_set(&k->hb, 0, k->hb_run);
+		ctrl_msg_set(&k->hb, 1, 0);
+		ctrl_msg_set(&k->hb, 2, fmin(4294967.295, k->elapsed_s));
+		ctrl_send(k, &k->hb, cy.tick);
+	}
+	if (k->fish)
+		fish_step(k, &cy);
+	else
+		manta_step(k, &cy);
+}
+
+/* ------------------------------------------------------------ the API */
+
+int hil_cl_open(hil_cl **out, const hil_config *c, const char *sched, char *err, size_t errn)
+{
+	static const char *const hb_f[] = {"State", "Faults", "Uptime"};
+	hil_cl *k = calloc(1, sizeof *k);
+	*out = NULL;
+	if (!k) {
+		snprintf(err, errn, "out of memory");
+		return HIL_EXIT_RUNTIME;
+	}
+	k->c = c, k->dt_s = 1.0 / c->rate_hz, k->owns_sched = 1;
+	k->fish = strcmp(c->plant, "fish") == 0;
+	if (k->fish) {
+		flaw_gkeys(k->gkeys);
+		ctrl_sched_init(&k->sched, flaw_keys, FLAW_K_N, k->gkeys, FLAW_G_N);
+	} else {
+		mlaw_gkeys(k->gkeys);
+		ctrl_sched_init(&k->sched, mlaw_keys, MLAW_K_N, k->gkeys, MLAW_G_N);
+	}
+	can_diag d;
+	memset(&d, 0, sizeof d);
+	if (ctrl_sched_load(&k->sched, sched, &d)) {
+		if (d.line == 0)
+			snprintf(err, errn, "%s: error: %s", d.file[0] ? d.file : sched, d.msg);
+		else
+			snprintf(err, errn, "%s:%d:%d: error: %s", d.file[0] ? d.file : sched, d.line, d.col, d.msg);
+		hil_cl_close(k);
+		return HIL_EXIT_BADINPUT;
+	}
+	char e2[256];
+	int rc = ctrl_msg_bind(&k->hb, c->dbc, "CtrlHeartbeat", "Ctrl_", hb_f, 3, e2, sizeof e2);
+	if (rc == 0)
+		rc = ctrl_msg_enum(&k->hb, 0, "RUN", &k->hb_run, e2, sizeof e2);
+	if (rc)
+		k->hb.m = NULL; /* a catalog without a heartbeat: none sent */
+	k->hb.last_tx_s = -INFINITY;
+	rc = k->fish ? bind_fish(k, e2, sizeof e2) : bind_manta(k, e2, sizeof e2);
+	if (rc) {
+		snprintf(err, errn, "%s: %s", c->dbc_path, e2);
+		hil_cl_close(k);
+		return HIL_EXIT_BADINPUT;
+	}
+	k->cmd[0].last_tx_s = -INFINITY;
+	*out = k;
+	return 0;
+}
+
+hil_cl *hil_cl_clone(const hil_cl *p)
+{
+	hil_cl *k = malloc(sizeof *k);
+	if (!k)
+		return NULL;
+	memcpy(k, p, sizeof *k);
+	k->owns_sched = 0;          /* the lines stay p's; read only */
+	k->sched.gkeys = k->gkeys;
+	k->can = NULL;
+	return k;
+}
+
+void hil_cl_close(hil_cl *k)
+{
+	if (!k)
+		return;
+	if (k->owns_sched)
+		ctrl_sched_free(&k->sched);
+	free(k);
+}
+
+void hil_cl_log(hil_cl *k, FILE *f)
+{
+	k->can = f;
+}
+
+void hil_cl_tick(hil_cl *k, int64_t tick, const double *y, double *u)
+{
+	int sync_every = k->c->sync_period_ticks > 0 ? k->c->sync_period_ticks : 1;
+	k->tick = tick, k->y = y, k->u = u;
+	plant_frames(k);
+	if (tick % sync_every == 0) {
+		sync_frame(k);
+		ctl_cycle(k);
+	}
+	k->y = NULL, k->u = NULL;
+}
+
+uint64_t hil_cl_frames(const hil_cl *k)
+{
+	return k->frames;
+}
+
+void hil_cl_default_schedule(const hil_config *c, char *buf, size_t n)
+{
+	const char *slash = strrchr(c->path, '/');
+	int dl = slash ? (int)(slash - c->path) : 1;
+	const char *dir = slash ? c->path : ".";
+	snprintf(buf, n, "%.*s/../controllers/schedules/%s", dl, dir,
+		 strcmp(c->plant, "fish") == 0 ? "fish_swim.sched" : "manta_forward.sched");
+}
