@@ -5,6 +5,7 @@
  * held-out gain; a terminal summary, --json, a Markdown report with SVG
  * plots and an extended robot config the bridge runs as is.
  */
+#include "closed_loop.h"
 #include "explain.h"
 #include "hil.h"
 #include "hil_cmd.h"
@@ -22,7 +23,8 @@ static const char usage[] =
 	"usage: hil explain --config CONFIG --data PATH [--tracking FILE] [--json]\n"
 	"                   [--report DIR] [--out-config FILE] [--duration S]\n"
 	"                   [--rate HZ] [--blocks N] [--alpha A] [--limit X]\n"
-	"                   [--threads N] [--shuffle SEED] [--no-initial-state] [--quiet]\n";
+	"                   [--threads N] [--shuffle SEED] [--no-initial-state]\n"
+	"                   [--schedule FILE] [--open-loop] [--quiet]\n";
 
 static const char help_text[] =
 	"\n"
@@ -68,6 +70,17 @@ static const char help_text[] =
 	"                      answer must not change)\n"
 	"  --no-initial-state  start the plant where it starts by itself, not where\n"
 	"                      the record's first samples say it is\n"
+	"  --schedule FILE     the setpoints the robot's controller ran (default\n"
+	"                      controllers/schedules/manta_forward.sched or\n"
+	"                      fish_swim.sched beside the config's folder): where the\n"
+	"                      record holds no command for a port the config binds to\n"
+	"                      a command frame (never recorded, before its first\n"
+	"                      sample, or in a gap longer than 5 x its median\n"
+	"                      interval), the reference controller law closes the loop\n"
+	"                      on the model's own feedback frames, on the record's\n"
+	"                      clock (schedule time = record time), and fills it\n"
+	"  --open-loop         never close the loop: a port never recorded keeps its\n"
+	"                      resting value and a gap holds the last command\n"
 	"  --quiet             no progress lines\n"
 	"\n"
 	"Exit status: 0 analysed (whatever the verdict), 1 runtime failure, 2 bad\n"
@@ -78,8 +91,8 @@ static const char help_text[] =
 	"  hil explain --config configs/manta.yaml --data sim --report sim/explain\n";
 
 typedef struct ex_opts {
-	const char *config, *data, *tracking, *report, *out_config;
-	int json, quiet;
+	const char *config, *data, *tracking, *report, *out_config, *schedule;
+	int json, quiet, open_loop;
 	hil_explain_opts e;
 } ex_opts;
 
@@ -108,6 +121,9 @@ static int parse(int argc, char **argv, ex_opts *o)
 		} else if (!strcmp(a, "--no-initial-state")) {
 			o->e.initial_state = 0;
 			continue;
+		} else if (!strcmp(a, "--open-loop")) {
+			o->open_loop = 1;
+			continue;
 		}
 		if (!v)
 			return bad(a, "", a[0] == '-' && a[1] == '-' ? "needs a value (or is unknown)" : "unexpected argument");
@@ -122,6 +138,8 @@ static int parse(int argc, char **argv, ex_opts *o)
 			o->report = v;
 		else if (!strcmp(a, "--out-config"))
 			o->out_config = v;
+		else if (!strcmp(a, "--schedule"))
+			o->schedule = v;
 		else if (!strcmp(a, "--duration")) {
 			if (hil_cmd_num(v, 1e-3, 1e6, &o->e.duration_s))
 				return bad(a, v, "expected seconds > 0");
@@ -153,9 +171,30 @@ static int parse(int argc, char **argv, ex_opts *o)
 		fprintf(stderr, "hil explain: --config and --data are required\n%s", usage);
 		return HIL_EXIT_BADINPUT;
 	}
+	if (o->open_loop && o->schedule) {
+		fprintf(stderr, "hil explain: --schedule and --open-loop exclude each other\n%s", usage);
+		return HIL_EXIT_BADINPUT;
+	}
 	if (o->quiet)
 		o->e.progress = NULL;
 	return 0;
+}
+
+/* ------------------------------------------- the closed-loop controller */
+
+static void *cl_create(void *arg)
+{
+	return hil_cl_clone(arg);
+}
+
+static void cl_tick(void *inst, int64_t tick, const double *y, double *u)
+{
+	hil_cl_tick(inst, tick, y, u);
+}
+
+static void cl_destroy(void *inst)
+{
+	hil_cl_close(inst);
 }
 
 static int is_dir(const char *p)
@@ -264,6 +303,10 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 	jnum(f, r->rms_base);
 	fputs(", \"rms_final\": ", f);
 	jnum(f, r->rms_final);
+	fprintf(f, ",\n \"replay\": {\"closed_loop\": %s, \"controller\": ", r->closed_loop ? "true" : "false");
+	jstr(f, r->ctrl_name);
+	fprintf(f, ", \"ports_filled\": %zu, \"port_ticks_filled\": %zu, \"ticks\": %zu}", r->n_ports_filled,
+		r->n_missing, r->n_ticks);
 	fputs(",\n \"initial_state\": {", f);
 	for (size_t i = 0; i < r->n_init; i++) {
 		fputs(i ? ", " : "", f);
@@ -354,6 +397,10 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 {
 	fprintf(f, "\n%s on %.1f s of data (%zu samples, %zu channels weighed by their noise)\n", c->path,
 		r->span_s, r->n_obs, r->n_ch);
+	if (r->closed_loop)
+		fprintf(f, "closed loop: %s commanded %zu input ports where the record holds no command "
+			   "(%.0f%% of their ticks)\n", r->ctrl_name, r->n_ports_filled,
+			100.0 * (double)r->n_missing / (double)(r->n_ticks * (r->n_ports_filled ? r->n_ports_filled : 1)));
 	if (r->n_init) {
 		fprintf(f, "started from the measured state:");
 		for (size_t i = 0; i < r->n_init; i++)
@@ -485,6 +532,10 @@ static int write_report(const char *dir, const hil_config *c, const ex_opts *o, 
 	fprintf(f, "Config `%s`, %.1f s of data, %zu samples on %zu channels weighed by their "
 		   "declared noise; %zu simulations in %.1f s.\n\n", c->path, r->span_s, r->n_obs, r->n_ch,
 		r->n_sims, r->seconds);
+	if (r->closed_loop)
+		fprintf(f, "Replay in closed loop: %s commanded %zu input ports where the record holds no "
+			   "command (%zu port-ticks of %zu ticks).\n\n", r->ctrl_name, r->n_ports_filled,
+			r->n_missing, r->n_ticks);
 	fprintf(f, "**Verdict: %s.** %s.\n\n", hil_explain_verdict_name(r->verdict), r->reason);
 	if (r->n_eff) {
 		fputs("| effect | parameter | fitted | sd | held-out RMS before | after | error removed | p |\n"
@@ -587,8 +638,39 @@ int cmd_explain(int argc, char **argv)
 			fprintf(stderr, "hil explain: data: %zu %s (handled: see hil/data/README.md)\n", rep->count[k],
 				hil_data_ev_name((hil_data_ev_kind)k));
 	char err[320];
-	if (hil_explain_run(c, &d, &o.e, &r, err, sizeof err)) {
+	hil_cl *proto = NULL;
+	char sched_err[320] = "";
+	hil_explain_ctrl ctl = {.create = cl_create, .tick = cl_tick, .destroy = cl_destroy};
+	if (!o.open_loop) {
+		char sched[4096];
+		if (o.schedule)
+			snprintf(sched, sizeof sched, "%s", o.schedule);
+		else
+			hil_cl_default_schedule(c, sched, sizeof sched);
+		/* an explicit schedule must load; the default only matters where
+		 * commands are missing, and its absence is said then */
+		if (hil_cl_open(&proto, c, sched, err, sizeof err)) {
+			if (o.schedule) {
+				fprintf(stderr, "hil explain: --schedule: %s\n", err);
+				rc = HIL_EXIT_BADINPUT;
+				goto out_d;
+			}
+			snprintf(sched_err, sizeof sched_err, "%s", err);
+			proto = NULL;
+		} else {
+			ctl.arg = proto;
+			const char *base = strrchr(sched, '/');
+			snprintf(ctl.name, sizeof ctl.name, "the %.32s reference controller on %.190s", c->plant,
+				 base ? base + 1 : sched);
+			o.e.ctrl = &ctl;
+		}
+	}
+	rc = hil_explain_run(c, &d, &o.e, &r, err, sizeof err);
+	hil_cl_close(proto);
+	if (rc) {
 		fprintf(stderr, "hil explain: %s: %s\n", o.data, err);
+		if (sched_err[0])
+			fprintf(stderr, "hil explain: and no controller could close the loop: %s\n", sched_err);
 		rc = HIL_EXIT_BADINPUT;
 		goto out_d;
 	}

@@ -207,6 +207,12 @@ static int gap_limit(const double *t, size_t n, const hil_data_opts *o, double *
 	return 0;
 }
 
+int hil_data_gap_limit(const hil_data_chan *c, double gap_s, double *lim)
+{
+	hil_data_opts o = {.gap_s = gap_s};
+	return gap_limit(c->t_s, c->n, &o, lim);
+}
+
 /* Sort, fold duplicates (the later sample wins), find gaps; per_chan: report
  * duplicates and gaps of this channel (a CSV reports them by row instead). */
 static int finish_chan(hil_data *d, int ch, int per_chan, const char *file,

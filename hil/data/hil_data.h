@@ -103,6 +103,10 @@ void hil_data_report_init(hil_data_report *r);
 /* Index of a channel by name, or -1. */
 int hil_data_find(const hil_data *d, const char *name);
 
+/* The gap limit of channel c: gap_s when > 0, else 5 x its median interval
+ * (0 for fewer than 3 samples: no gap can be told).  0 or -ENOMEM. */
+int hil_data_gap_limit(const hil_data_chan *c, double gap_s, double *lim);
+
 /* Form (b): read path into d (channels appended). */
 int hil_data_read_csv(const char *path, const hil_data_opts *o, hil_data *d,
 		      hil_data_report *r, hil_data_diag *dg);

@@ -222,33 +222,66 @@ void hil_replay_free(hil_replay_result *r)
 	r->ch = NULL, r->n_ch = 0;
 }
 
-int hil_replay_inputs(const hil_config *c, const hil_data *d, double duration_s, double *t0_s,
-		      size_t *n_ticks, double **u, size_t *n_found, char *err, size_t errn)
+/* Is input port p bound to a command frame by c (so a controller could set it)? */
+static int commanded(const hil_config *c, size_t p)
+{
+	for (size_t i = 0; i < c->n_rx; i++)
+		for (size_t k = 0; k < c->rx[i].n; k++)
+			if ((size_t)c->rx[i].b[k].port == p)
+				return 1;
+	return 0;
+}
+
+/* The first output stamp: where a replay without commands begins. */
+static double first_output(const hil_data *d, const run *x)
+{
+	double t0 = INFINITY;
+	for (size_t i = 0; i < x->n_out; i++)
+		if (x->out[i].ch >= 0 && d->ch[x->out[i].ch].n)
+			t0 = fmin(t0, d->ch[x->out[i].ch].t_s[0]);
+	return t0;
+}
+
+static int inputs(const hil_config *c, const hil_data *d, const hil_replay_in_opts *o, double *t0_s,
+		  size_t *n_ticks, double **u, size_t *n_found, size_t *n_missing, char *err,
+		  size_t errn)
 {
 	const hil_plant_ops *ops = c->ops;
 	run x = {.n_in = ops->n_in, .n_out = ops->n_out};
 	void *plant = NULL;
-	int rc = -ENOMEM;
+	double *lim = NULL;
+	int rc = -ENOMEM, mask = o && o->mask;
 	*u = NULL, *n_found = 0;
+	if (n_missing)
+		*n_missing = 0;
 	x.in = calloc(x.n_in, sizeof *x.in), x.out = calloc(x.n_out, sizeof *x.out);
 	x.in_pos = calloc(x.n_in, sizeof *x.in_pos);
 	x.u0 = calloc(x.n_in, sizeof *x.u0);
-	if (!x.in || !x.out || !x.in_pos || !x.u0)
+	lim = calloc(x.n_in + 1, sizeof *lim);
+	if (!x.in || !x.out || !x.in_pos || !x.u0 || !lim)
 		goto out;
 	for (size_t i = 0; i < x.n_in; i++) {
 		x.in[i] = find_src(c, d, ops->in[i].name, 1);
 		*n_found += x.in[i].ch >= 0;
+		if (mask && x.in[i].ch >= 0 &&
+		    (rc = hil_data_gap_limit(&d->ch[x.in[i].ch], o->gap_s, &lim[i])))
+			goto out;
 	}
 	for (size_t i = 0; i < x.n_out; i++)
 		x.out[i] = find_src(c, d, ops->out[i].name, 0);
 	rc = -EINVAL;
-	if (!*n_found) {
+	if (!*n_found && !mask) {
 		snprintf(err, errn, "no command channel for any input port of plant %s", ops->name);
 		goto out;
 	}
 	double dt = 1.0 / c->rate_hz;
-	*t0_s = start_time(d, &x);
-	double t1 = duration_s > 0 ? *t0_s + duration_s : end_time(d, &x);
+	*t0_s = *n_found ? start_time(d, &x) : first_output(d, &x);
+	if (!isfinite(*t0_s)) {
+		snprintf(err, errn, "no channel of the record is a port of plant %s", ops->name);
+		goto out;
+	}
+	double dur = o ? o->duration_s : 0;
+	double t1 = dur > 0 ? *t0_s + dur : end_time(d, &x);
 	int64_t ticks = (int64_t)floor((t1 - *t0_s) / dt + 1e-6);
 	if (ticks < 1) {
 		snprintf(err, errn, "the record is shorter than one tick");
@@ -265,13 +298,25 @@ int hil_replay_inputs(const hil_config *c, const hil_data *d, double duration_s,
 			      c->param_value, err, errn)))
 		goto out;
 	ops->inputs0(plant, x.u0);
+	for (size_t i = 0; i < x.n_in; i++)
+		if (mask && !commanded(c, i) && x.in[i].ch < 0)
+			lim[i] = -1;   /* nothing can command it: its resting value */
 	for (size_t k = 0; k < *n_ticks; k++) {
 		double t = *t0_s + (double)k * dt, *uk = *u + k * x.n_in;
 		for (size_t i = 0; i < x.n_in; i++) {
 			double v;
 			uk[i] = x.u0[i];
-			if (x.in[i].ch >= 0 && held(&d->ch[x.in[i].ch], t, &x.in_pos[i], &v))
+			int have = x.in[i].ch >= 0 && held(&d->ch[x.in[i].ch], t, &x.in_pos[i], &v);
+			if (have)
 				uk[i] = v * x.in[i].scale + x.in[i].offset;
+			if (!mask || lim[i] < 0)
+				continue;
+			/* missing: never recorded, not yet, or the last sample too old */
+			if (!have || (lim[i] > 0 && t - d->ch[x.in[i].ch].t_s[x.in_pos[i] - 1] > lim[i])) {
+				uk[i] = NAN;
+				if (n_missing)
+					(*n_missing)++;
+			}
 		}
 	}
 	rc = 0;
@@ -279,9 +324,26 @@ out:
 	if (plant)
 		ops->destroy(plant);
 	run_free(&x);
+	free(lim);
 	if (rc) {
 		free(*u);
 		*u = NULL;
 	}
 	return rc;
+}
+
+int hil_replay_inputs(const hil_config *c, const hil_data *d, double duration_s, double *t0_s,
+		      size_t *n_ticks, double **u, size_t *n_found, char *err, size_t errn)
+{
+	hil_replay_in_opts o = {.duration_s = duration_s};
+	return inputs(c, d, &o, t0_s, n_ticks, u, n_found, NULL, err, errn);
+}
+
+int hil_replay_inputs_mask(const hil_config *c, const hil_data *d, const hil_replay_in_opts *o,
+			   double *t0_s, size_t *n_ticks, double **u, size_t *n_found,
+			   size_t *n_missing, char *err, size_t errn)
+{
+	hil_replay_in_opts m = *o;
+	m.mask = 1;
+	return inputs(c, d, &m, t0_s, n_ticks, u, n_found, n_missing, err, errn);
 }

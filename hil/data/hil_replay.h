@@ -62,4 +62,22 @@ int hil_replay_source(const hil_config *c, const hil_data *d, const char *port, 
 int hil_replay_inputs(const hil_config *c, const hil_data *d, double duration_s, double *t0_s,
 		      size_t *n_ticks, double **u, size_t *n_found, char *err, size_t errn);
 
+typedef struct hil_replay_in_opts {
+	double duration_s;    /* > 0: limit the span */
+	double gap_s;         /* a command older than this is missing (0: 5 x its
+				 channel's median interval) */
+	int mask;             /* set by hil_replay_inputs_mask */
+} hil_replay_in_opts;
+
+/* As hil_replay_inputs, but where the record holds no command in force the
+ * value is NAN, for a controller to fill: an input port the config binds to
+ * a command frame that has no channel in the record, a tick before its
+ * channel's first sample, or one more than the gap limit after its last.
+ * Ports nothing could command keep their resting value.  With no command
+ * channel at all the span starts at the first output sample.  *n_missing
+ * gets the NAN entries.  0, or <0 with err naming why. */
+int hil_replay_inputs_mask(const hil_config *c, const hil_data *d, const hil_replay_in_opts *o,
+			   double *t0_s, size_t *n_ticks, double **u, size_t *n_found,
+			   size_t *n_missing, char *err, size_t errn);
+
 #endif

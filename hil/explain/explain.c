@@ -30,6 +30,7 @@ typedef struct model {
 	size_t n;
 	char name[MAX_SET][96];
 	double v[MAX_SET];
+	int noisy;               /* the plant's noise on, seed + noisy (the loop's floor) */
 } model;
 
 static void model_set(model *m, const char *name, double v)
@@ -51,7 +52,11 @@ typedef struct ctx {
 	const hil_plant_ops *ops;
 	double t0, dt;
 	size_t n_ticks, n_in;
-	double *u;               /* n_ticks x n_in */
+	double *u;               /* n_ticks x n_in; NAN: the controller's */
+	const hil_explain_ctrl *ctrl;
+	int closed;              /* some command is the controller's */
+	int64_t tick0;           /* absolute tick of replay tick 0 */
+	double *ub;              /* closed: the inputs the base model applied */
 	size_t n_obs;            /* sorted by tick */
 	uint32_t *tick, *port, *chan, *block;
 	double *y, *w;           /* measured (port units), 1 / sigma */
@@ -83,7 +88,15 @@ static double current(const ctx *x, const model *m, const char *name, double neu
 
 /* Simulate m; pred gets the expected reading at every observation.
  * 0, or -1 when the plant failed (pred then NAN). */
+static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied);
+
 static int simulate(ctx *x, const model *m, double *pred)
+{
+	return simulate_u(x, m, pred, NULL);
+}
+
+/* As simulate; u_applied (n_ticks x n_in, or NULL) gets the inputs applied. */
+static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 {
 	const hil_config *c = x->c;
 	const char *names[MAX_SET + HIL_MAX_PARAMS];
@@ -103,21 +116,31 @@ static int simulate(ctx *x, const model *m, double *pred)
 	pthread_mutex_lock(&x->mu);
 	x->n_sims++;
 	pthread_mutex_unlock(&x->mu);
-	if (x->ops->create(&plant, c->variant[0] ? c->variant : NULL, c->seed, n, names, vals, err,
-			   sizeof err)) {
+	if (x->ops->create(&plant, c->variant[0] ? c->variant : NULL, c->seed + (uint64_t)m->noisy, n, names,
+			   vals, err, sizeof err)) {
 		for (size_t i = 0; i < x->n_obs; i++)
 			pred[i] = NAN;
 		return -1;
 	}
-	if (x->ops->noise_off)
+	if (x->ops->noise_off && !m->noisy)
 		x->ops->noise_off(plant);
 	for (size_t i = 0; i < x->n_init; i++)
 		x->ops->set_output(plant, x->init_port[i], x->init_v[i]);
-	double yv[128];
+	double yv[128], ucl[128], umix[128];
 	size_t j = 0;
 	int rc = 0;
-	for (size_t k = 0; k <= x->n_ticks && j < x->n_obs; k++) {
-		if (x->tick[j] == k) {
+	void *ci = NULL;
+	if (x->closed) {
+		if (!(ci = x->ctrl->create(x->ctrl->arg))) {
+			x->ops->destroy(plant);
+			for (size_t i = 0; i < x->n_obs; i++)
+				pred[i] = NAN;
+			return -1;
+		}
+		x->ops->inputs0(plant, ucl);
+	}
+	for (size_t k = 0; k <= x->n_ticks && (j < x->n_obs || ci); k++) {
+		if (ci || x->tick[j] == k) {
 			x->ops->outputs(plant, yv);
 			while (j < x->n_obs && x->tick[j] == k) {
 				pred[j] = yv[x->port[j]];
@@ -126,11 +149,22 @@ static int simulate(ctx *x, const model *m, double *pred)
 		}
 		if (k == x->n_ticks)
 			break;
-		if (x->ops->step(plant, x->u + k * x->n_in, x->dt)) {
+		const double *uk = x->u + k * x->n_in;
+		if (ci) {
+			x->ctrl->tick(ci, x->tick0 + (int64_t)k, yv, ucl);
+			for (size_t i = 0; i < x->n_in; i++)
+				umix[i] = isnan(uk[i]) ? ucl[i] : uk[i];
+			uk = umix;
+		}
+		if (u_applied)
+			memcpy(u_applied + k * x->n_in, uk, x->n_in * sizeof *uk);
+		if (x->ops->step(plant, uk, x->dt)) {
 			rc = -1;
 			break;
 		}
 	}
+	if (ci)
+		x->ctrl->destroy(ci);
 	for (; j < x->n_obs; j++)
 		pred[j] = NAN;
 	x->ops->destroy(plant);
@@ -539,7 +573,7 @@ static void diagnose(ctx *x, hil_explain_result *r, const double *pred)
 					double e = rr[k++];
 					if (tk < 0 || (size_t)tk >= x->n_ticks)
 						continue;
-					double u = x->u[(size_t)tk * x->n_in + in];
+					double u = (x->ub ? x->ub : x->u)[(size_t)tk * x->n_in + in];
 					su += u, suu += u * u, sru += e * u, srr += e * e, sr += e;
 					m++;
 				}
@@ -1230,6 +1264,84 @@ static void channel_limits(const ctx *x, const double *pred, size_t nch, double 
 	}
 }
 
+/* In closed loop the controller answers the sensor noise it sees, so even a
+ * right model leaves more than the sensor noise on the channels the loop
+ * drives (a motor's current follows the voltage the noisy encoder asked
+ * for).  That floor is measured: the base model in closed loop with the
+ * plant's noise on, LOOP_MC seeds, against the same without noise; a
+ * channel whose expected residual exceeds its sensor noise is weighed by
+ * the larger figure (r->ch[].loop_floor, the ratio). */
+#define LOOP_MC 4
+static int loop_floor(ctx *x, hil_explain_result *r)
+{
+	model *m = calloc(LOOP_MC + 1, sizeof *m);
+	double *pred[LOOP_MC + 1] = {0};
+	int rc[LOOP_MC + 1], ok = m != NULL;
+	for (int i = 0; ok && i <= LOOP_MC; i++)
+		ok = (pred[i] = malloc(x->n_obs * sizeof(double))) != NULL;
+	if (ok) {
+		for (int i = 0; i < LOOP_MC; i++)
+			m[i].noisy = i + 1;
+		run_batch(x, m, LOOP_MC + 1, pred, rc);
+		for (int i = 0; i <= LOOP_MC; i++)
+			ok &= !rc[i];
+	}
+	if (ok) {
+		double ss[128] = {0};
+		size_t cnt[128] = {0};
+		for (int k = 0; k < LOOP_MC; k++)
+			for (size_t i = 0; i < x->n_obs; i++) {
+				double e = (pred[k][i] - pred[LOOP_MC][i]) * x->w[i];
+				ss[x->chan[i]] += e * e, cnt[x->chan[i]]++;
+			}
+		for (size_t c = 0; c < r->n_ch; c++) {
+			double rho = cnt[c] ? sqrt(ss[c] / (double)cnt[c]) : 1;
+			r->ch[c].loop_floor = rho;
+			if (rho > 1)
+				r->ch[c].sigma *= rho;
+		}
+		for (size_t i = 0; i < x->n_obs; i++)
+			if (r->ch[x->chan[i]].loop_floor > 1)
+				x->w[i] /= r->ch[x->chan[i]].loop_floor;
+	}
+	for (int i = 0; i <= LOOP_MC; i++)
+		free(pred[i]);
+	free(m);
+	return ok ? 0 : -1;
+}
+
+/* The commands at each tick (x->u), and where they are missing and a
+ * controller is given, the closed loop set up. */
+static int replay_setup(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_explain_result *r,
+			char *err, size_t errn)
+{
+	const hil_config *c = x->c;
+	if (!o->ctrl)
+		return hil_replay_inputs(c, d, o->duration_s, &x->t0, &x->n_ticks, &x->u, &r->n_inputs_found,
+					 err, errn);
+	hil_replay_in_opts io = {.duration_s = o->duration_s};
+	size_t miss = 0;
+	int rc = hil_replay_inputs_mask(c, d, &io, &x->t0, &x->n_ticks, &x->u, &r->n_inputs_found, &miss,
+					err, errn);
+	if (rc)
+		return rc;
+	x->ctrl = o->ctrl, x->closed = miss > 0;
+	x->tick0 = (int64_t)llround(x->t0 * c->rate_hz);
+	r->closed_loop = x->closed, r->n_missing = miss;
+	snprintf(r->ctrl_name, sizeof r->ctrl_name, "%s", x->closed ? o->ctrl->name : "");
+	for (size_t i = 0; i < x->n_in; i++) {
+		int filled = 0;
+		for (size_t k = 0; k < x->n_ticks && !filled; k++)
+			filled = isnan(x->u[k * x->n_in + i]);
+		r->n_ports_filled += filled;
+	}
+	if (x->closed && !(x->ub = calloc(x->n_ticks * x->n_in, sizeof *x->ub))) {
+		snprintf(err, errn, "out of memory");
+		return -ENOMEM;
+	}
+	return 0;
+}
+
 int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *oin,
 		    hil_explain_result *r, char *err, size_t errn)
 {
@@ -1245,14 +1357,14 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		snprintf(err, errn, "blocks: %d: expected an even number from 4 to %d", o.n_blocks, MAX_BLOCKS);
 		return -EINVAL;
 	}
-	if (!c->ops->noise_sd || c->ops->n_out > 128) {
+	if (!c->ops->noise_sd || c->ops->n_out > 128 || c->ops->n_in > 128) {
 		snprintf(err, errn, "plant %s declares no measurement noise", c->ops->name);
 		return -EINVAL;
 	}
 	ctx x = {.c = c, .ops = c->ops, .dt = 1.0 / c->rate_hz, .n_in = c->ops->n_in,
 		 .n_blocks = (size_t)o.n_blocks, .threads = o.threads};
 	pthread_mutex_init(&x.mu, NULL);
-	int rc = hil_replay_inputs(c, d, o.duration_s, &x.t0, &x.n_ticks, &x.u, &r->n_inputs_found, err, errn);
+	int rc = replay_setup(&x, d, &o, r, err, errn);
 	double *pred0 = NULL, *predc = NULL, *r0 = NULL;
 	if (rc)
 		goto out;
@@ -1270,7 +1382,15 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 	if (!pred0 || !predc || !r0)
 		goto out;
 	model cur = {0};
-	if (simulate(&x, &cur, pred0)) {
+	if (x.closed && o.progress)
+		fprintf(o.progress, "explain: commands missing on %zu input ports (%zu port-ticks): "
+			"the loop closed through %s\n", r->n_ports_filled, r->n_missing, r->ctrl_name);
+	if (x.closed && loop_floor(&x, r)) {
+		snprintf(err, errn, "the base model failed in closed loop with the plant's noise on");
+		rc = -EINVAL;
+		goto out;
+	}
+	if (simulate_u(&x, &cur, pred0, x.ub)) {
 		snprintf(err, errn, "the base model failed on the recorded commands");
 		rc = -EINVAL;
 		goto out;
@@ -1430,7 +1550,7 @@ out:
 	r->n_sims = x.n_sims;
 	r->seconds = now_s() - t_start;
 	free(pred0), free(predc), free(r0);
-	free(x.u), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	free(x.u), free(x.ub), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
 	if (x.plant0)
 		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);
@@ -1459,7 +1579,7 @@ int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_exp
 		 .n_blocks = (size_t)o.n_blocks, .threads = o.threads};
 	pthread_mutex_init(&x.mu, NULL);
 	double *pred[2] = {NULL, NULL};
-	int rc = hil_replay_inputs(c, d, o.duration_s, &x.t0, &x.n_ticks, &x.u, &r.n_inputs_found, err, errn);
+	int rc = replay_setup(&x, d, &o, &r, err, errn);
 	if (!rc)
 		rc = observe(&x, d, &o, &r, err, errn);
 	if (!rc) {
@@ -1491,7 +1611,7 @@ int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_exp
 		}
 	}
 	free(pred[0]), free(pred[1]);
-	free(x.u), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	free(x.u), free(x.ub), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
 	if (x.plant0)
 		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);

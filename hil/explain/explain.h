@@ -5,7 +5,8 @@
  * the term fitted, and the gain measured on data the fit never saw.
  *
  * 1. Replay.  The recorded commands drive the plant open loop (the commands
- *    in force at each tick, hil_replay_inputs) from the measured initial
+ *    in force at each tick, hil_replay_inputs; where commands are missing,
+ *    a reference controller closes the loop, opts.ctrl) from the measured initial
  *    state (the ports the plant can start from, hil_plant_ops.set_output,
  *    where the record's first sample differs from the plant's own start by
  *    more than 5 noise SDs); the plant's sensor noise and
@@ -58,6 +59,23 @@
 #define HIL_EXPLAIN_MAX_CANDS 24
 #define HIL_EXPLAIN_MAX_INIT 48
 
+/* A reference controller that closes the loop where the record holds no
+ * command (hil_replay_inputs_mask: an input port the config binds to a
+ * command frame with no channel in the record, before its first sample, or
+ * in a gap of it).  hil/ does not know the laws; the caller supplies one
+ * (tools/ runs the robot's reference law over decoded frames).  Each
+ * simulation creates its own instance; tick runs on the replay's threads. */
+typedef struct hil_explain_ctrl {
+	void *(*create)(void *arg);         /* NULL on failure */
+	/* Tick `tick` (absolute: t = tick / rate_hz, the record's own time):
+	 * y the plant's outputs there; the controller writes the commands it
+	 * sends into u (the inputs from this tick on, its own copy) */
+	void (*tick)(void *inst, int64_t tick, const double *y, double *u);
+	void (*destroy)(void *inst);
+	void *arg;
+	char name[256];                     /* what it is, for the report */
+} hil_explain_ctrl;
+
 typedef struct hil_explain_opts {
 	double duration_s;     /* > 0: analyse this long from the start */
 	double analysis_hz;    /* measured samples thinned to at most this rate (100) */
@@ -76,6 +94,9 @@ typedef struct hil_explain_opts {
 	int order_seed;        /* != 0: visit the table in an order shuffled by it */
 	int initial_state;     /* 1 (default): start the plant from the measured state
 				  where the record does not start where the plant does */
+	const hil_explain_ctrl *ctrl;  /* closes the loop where commands are missing
+				  (NULL: open loop; a port never recorded keeps
+				  its resting value, a gap holds the last) */
 	FILE *progress;        /* one line per stage, or NULL */
 } hil_explain_opts;
 
@@ -114,7 +135,10 @@ typedef struct hil_explain_effect {
 /* One weighed channel: diagnosis of the base and of the final model. */
 typedef struct hil_explain_chan {
 	char port[64], unit[24], source[128];
-	double sigma;            /* declared noise, port units */
+	double sigma;            /* declared noise, port units (in closed loop at least
+				  the loop's floor: sigma x loop_floor) */
+	double loop_floor;       /* closed loop: a right model's residual RMS / sensor
+				  noise, the loop answering the noise (0: open loop) */
 	size_t n;                /* samples weighed */
 	double rms_base, rms_final;      /* port units */
 	double ratio_base, ratio_final;  /* RMS / sigma */
@@ -154,6 +178,10 @@ typedef struct hil_explain_result {
 	size_t n_init;                  /* the measured initial state applied */
 	char init_port[HIL_EXPLAIN_MAX_INIT][64];
 	double init_v[HIL_EXPLAIN_MAX_INIT];
+	int closed_loop;                /* the controller filled missing commands */
+	size_t n_ports_filled;          /* input ports it commanded somewhere */
+	size_t n_missing;               /* the ticks x ports it commanded */
+	char ctrl_name[256];
 	size_t n_sims;
 	double seconds;
 } hil_explain_result;

@@ -18,6 +18,9 @@
  *     alarm); the decoy is right when the verdict is "unexplained";
  *   - every --shuffle-every'th case is analysed again with the library in a
  *     shuffled order: the answer must not change.
+ * With --no-commands the engine gets the record without its command columns
+ * and the schedule the controller ran (--schedule): it must close the loop
+ * through the reference controller to replay it.
  * A case answered right keeps its base config and schedule but not its data
  * (--keep keeps all).  It prints one line per case, the confusion matrix and the per-class
  * figures, and exits 1 when a class's accuracy is below 90 %, false alarms
@@ -26,7 +29,8 @@
  *
  * usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N]
  *                      [--first S] [--duration S] [--jobs J] [--json FILE]
- *                      [--class ROBOT[/NAME]] [--shuffle-every K] [--fish-variant V] [--keep] [-v]
+ *                      [--class ROBOT[/NAME]] [--shuffle-every K] [--fish-variant V]
+ *                      [--no-commands] [--keep] [-v]
  * N seeds per class (default 10), seed = first + class + n_classes * i.
  */
 #include "explain.h"
@@ -79,7 +83,7 @@ static const hclass classes[] = {
 
 typedef struct opts {
 	const char *hil, *configs, *work, *json, *only;
-	int seeds, first, jobs, shuffle_every, verbose, keep;
+	int seeds, first, jobs, shuffle_every, verbose, keep, no_commands;
 	double duration;
 } opts;
 
@@ -271,6 +275,55 @@ static void parse_answer(const char *js, const char *param, char *verdict, char 
 	}
 }
 
+/* dir/data.csv without the columns of base's input ports, into out/data.csv. */
+static int strip_commands(const char *base, const char *dir, const char *out)
+{
+	hil_config *c = calloc(1, sizeof *c);
+	hil_cdiag cd;
+	char path[1200], line[65536];
+	int rc = -1;
+	if (!c || hil_config_load(base, c, &cd)) {
+		free(c);
+		return -1;
+	}
+	mkdir(out, 0777);
+	snprintf(path, sizeof path, "%s/data.csv", dir);
+	FILE *in = fopen(path, "r");
+	snprintf(path, sizeof path, "%s/data.csv", out);
+	FILE *of = fopen(path, "w");
+	unsigned char keep[1024];
+	size_t ncol = 0;
+	if (!in || !of)
+		goto out;
+	for (int row = 0; fgets(line, sizeof line, in); row++) {
+		size_t col = 0, first = 1;
+		char *save = NULL;
+		line[strcspn(line, "\r\n")] = 0;
+		for (char *tok = strtok_r(line, ",", &save); tok; tok = strtok_r(NULL, ",", &save), col++) {
+			if (row == 0 && col < sizeof keep) {
+				char name[128];
+				sscanf(tok, "%127[^ []", name);
+				keep[col] = hil_port_index(c->ops->in, c->ops->n_in, name) < 0;
+				ncol = col + 1;
+			}
+			if (col < ncol && keep[col]) {
+				fprintf(of, "%s%s", first ? "" : ",", tok);
+				first = 0;
+			}
+		}
+		fputc('\n', of);
+	}
+	rc = 0;
+out:
+	if (in)
+		fclose(in);
+	if (of && fclose(of))
+		rc = -1;
+	hil_config_free(c);
+	free(c);
+	return rc;
+}
+
 static void run_case(const opts *o, int seed, int ci, outcome *r)
 {
 	const hclass *h = &classes[ci];
@@ -363,10 +416,20 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 	r->snr = snr, r->truth = v;
 	snprintf(r->param, sizeof r->param, "%s", param ? param : "");
 	/* the engine, in its own process, on the record and the base config only */
-	char cmd[4096];
+	char cmd[4096], extra[1200] = "";
 	static char js[1 << 20];
-	snprintf(cmd, sizeof cmd, "'%s' explain --config '%s' --data '%s' --json --quiet --threads 1 2>/dev/null",
-		 o->hil, base, data);
+	if (o->no_commands) {
+		char nd[1100];
+		snprintf(nd, sizeof nd, "%s/nocmd", dir);
+		if (strip_commands(base, data, nd)) {
+			snprintf(r->note, sizeof r->note, "cannot strip the commands");
+			return;
+		}
+		snprintf(data, sizeof data, "%s", nd);
+		snprintf(extra, sizeof extra, "--schedule '%s'", sched);
+	}
+	snprintf(cmd, sizeof cmd, "'%s' explain --config '%s' --data '%s' %s --json --quiet --threads 1 2>/dev/null",
+		 o->hil, base, data, extra);
 	int rc = run(cmd, js, sizeof js);
 	double fitted;
 	parse_answer(js, param, r->verdict, r->answer, &fitted);
@@ -387,8 +450,8 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 	if (o->shuffle_every > 0 && (seed % o->shuffle_every) == 0) {
 		char cmd2[4200];
 		static char js2[1 << 20];
-		snprintf(cmd2, sizeof cmd2, "'%s' explain --config '%s' --data '%s' --json --quiet --threads 1 --shuffle %d 2>/dev/null",
-			 o->hil, base, data, seed + 7);
+		snprintf(cmd2, sizeof cmd2, "'%s' explain --config '%s' --data '%s' %s --json --quiet --threads 1 --shuffle %d 2>/dev/null",
+			 o->hil, base, data, extra, seed + 7);
 		char v2[16], a2[64];
 		double f2;
 		run(cmd2, js2, sizeof js2);
@@ -402,7 +465,9 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 	r->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
 	if (r->correct && (!r->shuffled || r->shuffled_same) && !o->keep) {
 		char fp[1200];   /* a case that passed keeps its config and schedule, not its data */
-		snprintf(fp, sizeof fp, "%s/data.csv", data);
+		snprintf(fp, sizeof fp, "%s/data/data.csv", dir);
+		unlink(fp);
+		snprintf(fp, sizeof fp, "%s/nocmd/data.csv", dir);
 		unlink(fp);
 	}
 	if (!strcmp(h->robot, "fish"))
@@ -420,6 +485,10 @@ static int parse_opts(int argc, char **argv, opts *o)
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 		if (!strcmp(a, "-v")) {
 			o->verbose = 1;
+			continue;
+		}
+		if (!strcmp(a, "--no-commands")) {
+			o->no_commands = 1;
 			continue;
 		}
 		if (!strcmp(a, "--keep")) {   /* keep every case's data, not only the misses' */
@@ -461,7 +530,7 @@ static int parse_opts(int argc, char **argv, opts *o)
 	if (!o->hil || !o->configs || !o->work || o->seeds < 1 || o->jobs < 1 || !(o->duration > 1)) {
 		fprintf(stderr, "usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N] "
 				"[--first S] [--duration S] [--jobs J] [--json FILE] [--class ROBOT/NAME] "
-				"[--shuffle-every K] [--fish-variant A|B|C|D] [--keep] [-v]\n");
+				"[--shuffle-every K] [--fish-variant A|B|C|D] [--no-commands] [--keep] [-v]\n");
 		return -1;
 	}
 	return 0;

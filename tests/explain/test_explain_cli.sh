@@ -8,6 +8,9 @@
 #   - the extended config loads in the bridge as is (`hil run --check`) and
 #     carries the fitted term; the report and its plots are written;
 #   - the shuffled library order gives the same answer;
+#   - a log without the controller's commands, or with a gap in them, is
+#     replayed in closed loop through the reference controller and gives
+#     the delay too;
 #   - bad input is refused with exit status 2 and a message naming the file
 #     and line (a bad number), the option (a missing one), or why (no
 #     channel with a known noise level).
@@ -60,6 +63,56 @@ sfirst=$(first_effect "$W/s.json")
 "$HIL" explain --config "$W/base.yaml" --data "$W/a" --json --quiet > "$W/a.json" 2> "$W/a.err"
 afirst=$(first_effect "$W/a.json")
 [ "$afirst" = delay ] && pass "form (a): the delay too" || fail "form (a): '$afirst' ($(tail -2 "$W/a.err"))"
+
+# closed-loop replay: a log without the controller's command frames, and one
+# with a second of them lost, are replayed through the reference controller
+delay_of() { grep -o '"delay.delay_s": [0-9.e-]*' "$1" | head -1 | sed 's/.*: //'; }
+mkdir -p "$W/nocmd" "$W/gap"
+grep -v -E ' (10[0-3]|12[0-4])#' "$W/a/can.log" > "$W/nocmd/can.log"
+awk '{ t = substr($1, 2) + 0 } !(t >= 2.0 && t < 3.0 && $3 ~ /^(10[0-3]|12[0-4])#/)' "$W/a/can.log" > "$W/gap/can.log"
+cp "$W/a/tracking.csv" "$W/nocmd/"; cp "$W/a/tracking.csv" "$W/gap/"
+"$HIL" explain --config "$W/base.yaml" --data "$W/nocmd" --schedule "$SCHED" --json --quiet \
+	> "$W/nocmd.json" 2> "$W/nocmd.err"
+grep -q '"closed_loop": true' "$W/nocmd.json" && grep -q '"ports_filled": 9,' "$W/nocmd.json" \
+	&& pass "no commands in the log: the controller fills all 9 ports" \
+	|| fail "no commands: $(grep -o '"replay": {[^}]*}' "$W/nocmd.json") $(tail -2 "$W/nocmd.err")"
+d=$(delay_of "$W/nocmd.json")
+[ "$(first_effect "$W/nocmd.json")" = delay ] && awk -v d="$d" 'BEGIN { exit !(d > 0.0036 && d < 0.0044) }' \
+	&& pass "closed loop: delay fitted $d s (0.004)" \
+	|| fail "closed loop: '$(first_effect "$W/nocmd.json")' $d s ($(grep -o '"verdict": "[a-z]*"' "$W/nocmd.json"))"
+"$HIL" explain --config "$W/base.yaml" --data "$W/gap" --schedule "$SCHED" --json --quiet \
+	> "$W/gap.json" 2> "$W/gap.err"
+# the 1 s gap less the gap limit (5 x 5 ms motor, 5 x 10 ms servo frames), 9 ports
+filled=$(grep -o '"port_ticks_filled": [0-9]*' "$W/gap.json" | sed 's/.*: //')
+awk -v n="${filled:-0}" 'BEGIN { exit !(n > 8000 && n <= 9000) }' \
+	&& pass "a 1 s gap: the controller fills $filled port-ticks" || fail "gap: filled '$filled'"
+d=$(delay_of "$W/gap.json")
+[ "$(first_effect "$W/gap.json")" = delay ] && awk -v d="$d" 'BEGIN { exit !(d > 0.0036 && d < 0.0044) }' \
+	&& pass "gap: delay fitted $d s" || fail "gap: '$(first_effect "$W/gap.json")' $d s"
+"$HIL" explain --config "$W/base.yaml" --data "$W/nocmd" --open-loop > /dev/null 2> "$W/ol.err"
+rc=$?
+[ $rc -eq 2 ] && grep -q "no command channel" "$W/ol.err" && pass "--open-loop without commands: exit 2, why" \
+	|| fail "--open-loop without commands: exit $rc, '$(cat "$W/ol.err")'"
+"$HIL" explain --config "$W/base.yaml" --data "$W/nocmd" --schedule "$W/none.sched" > /dev/null 2> "$W/ns.err"
+rc=$?
+[ $rc -eq 2 ] && grep -q -- "--schedule" "$W/ns.err" && pass "a missing --schedule file: exit 2" \
+	|| fail "missing schedule: exit $rc, '$(cat "$W/ns.err")'"
+
+# the fish too: its wheel-speed PI closes the loop on a log without MotorCmd_Wheel
+sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.003, sensor.i_noise_a: 0.01}|" \
+    -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/fish.yaml" > "$W/fish.yaml"
+FSCHED=$ROOT/controllers/schedules/fish_swim.sched
+"$HIL" simulate "$W/fish.yaml" --schedule "$FSCHED" --set gyro_bias.body_radps=0.004 --seed 4 --duration 8 \
+	--form a --out "$W/fa" 2>/dev/null || fail "simulate fish form a"
+mkdir -p "$W/fnocmd"
+grep -v ' 100#' "$W/fa/can.log" > "$W/fnocmd/can.log"
+"$HIL" explain --config "$W/fish.yaml" --data "$W/fnocmd" --schedule "$FSCHED" --json --quiet \
+	> "$W/fnocmd.json" 2> "$W/fnocmd.err"
+b=$(grep -o '"gyro_bias.body_radps": [0-9.e-]*' "$W/fnocmd.json" | head -1 | sed 's/.*: //')
+grep -q '"closed_loop": true' "$W/fnocmd.json" && [ "$(first_effect "$W/fnocmd.json")" = gyro_bias ] \
+	&& awk -v b="$b" 'BEGIN { exit !(b > 0.0032 && b < 0.0048) }' \
+	&& pass "fish, closed loop: gyro bias fitted $b rad/s (0.004)" \
+	|| fail "fish closed loop: '$(first_effect "$W/fnocmd.json")' $b ($(tail -2 "$W/fnocmd.err"))"
 
 # a record that starts mid-run: the plant starts from the measured state
 awk -F, 'NR == 1 || $1 >= 2.0' "$W/b/data.csv" > "$W/mid.csv"
