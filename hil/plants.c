@@ -397,6 +397,59 @@ static void fish_noise_off(void *plant)
 	f->s.p.ext.i_noise_a = 0;
 }
 
+/* The measured initial state: positions set with the velocities kept,
+ * velocities through the momenta (fish_set_qdot).  The current and the
+ * clock are not state; a reading's configured bias is taken off. */
+static int fish_set_output(void *plant, size_t k, double v)
+{
+	fish_plant *f = plant;
+	fish_state *s = &f->s;
+	const fish_ext *e = &s->p.ext;
+	double qd[FISH_NQ];
+	if (!isfinite(v))
+		return -EINVAL;
+	fish_qdot(s, qd);
+	double c = cos(s->q[2]), sn = sin(s->q[2]);
+	double u = qd[0] * c + qd[1] * sn, w = -qd[0] * sn + qd[1] * c;
+	switch (k) {
+	case FO_X: s->q[0] = v; break;
+	case FO_Y: s->q[1] = v; break;
+	case FO_THETA: s->q[2] = v; break;
+	case FO_ENC: s->q[5] = (v + 0.5) * 2 * PI / FISH_CPR; break;   /* mid-count */
+	case FO_VEL: qd[5] = v; break;
+	case FO_GYRO: qd[2] = v - e->gyro_bias_body_radps; break;
+	case FO_R: qd[2] = v; break;
+	case FO_U: u = v; break;
+	case FO_V: w = v; break;
+	case FO_BETA1:
+	case FO_BETA2:
+		if ((int)(k - FO_BETA1) >= s->p.n_seg)
+			return -ENOTSUP;
+		s->q[3 + (k - FO_BETA1)] = v;
+		break;
+	case FO_TAIL1:
+	case FO_TAIL2: {   /* absolute segment rate = r + the hinge rates up to it */
+		int j = (int)(k - FO_TAIL1);
+		if (j >= s->p.n_seg)
+			return -ENOTSUP;
+		double inner = qd[2];
+		for (int i = 0; i < j; i++)
+			inner += qd[3 + i];
+		qd[3 + j] = v - e->gyro_bias_tail_radps - inner;
+		break;
+	}
+	default:
+		return -ENOTSUP;
+	}
+	if (k == FO_U || k == FO_V || k == FO_THETA) {   /* body-frame velocity kept */
+		c = cos(s->q[2]), sn = sin(s->q[2]);
+		qd[0] = u * c - w * sn, qd[1] = u * sn + w * c;
+	}
+	fish_set_qdot(s, qd);
+	fish_outputs_get(s, &f->y);
+	return 0;
+}
+
 static int fish_get_param(const void *plant, const char *name, double *v)
 {
 	const fish_plant *f = plant;
@@ -423,6 +476,7 @@ static const hil_plant_ops fish_ops = {
 	.inputs0 = fish_inputs0,
 	.noise_sd = fish_noise_sd,
 	.get_param = fish_get_param,
+	.set_output = fish_set_output,
 	.noise_off = fish_noise_off,
 	.coast_prefix = "motor_v.",
 };

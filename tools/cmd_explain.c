@@ -42,7 +42,9 @@ static const char help_text[] =
 	"gain is significant against the block sign-flip null.  Accepted terms join\n"
 	"the model and the search repeats.  A residual that stays above the noise is\n"
 	"reported unexplained, never forced onto the nearest term.\n"
-	"\n"
+	"\n";
+
+static const char help_opts[] =
 	"  --config CONFIG     the robot config (the base model and its bindings)\n"
 	"  --data PATH         form (b): a CSV of channels (NAME [UNIT] header);\n"
 	"                      form (a): a candump -L log decoded through the config's\n"
@@ -110,7 +112,7 @@ static int parse(int argc, char **argv, ex_opts *o)
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 		double x;
 		if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-			printf("%s%s", usage, help_text);
+			printf("%s%s%s", usage, help_text, help_opts);
 			return -1;
 		} else if (!strcmp(a, "--json")) {
 			o->json = 1;

@@ -396,10 +396,12 @@ static int fit_df(const gsl_vector *zv, void *arg, gsl_matrix *J)
 	for (size_t k = 0; k < np; k++) {
 		memcpy(z, zv->data, np * sizeof *z);
 		/* a step on the scale of the value's distance from neutral (a 4 ms
-		 * delay in a 0.2 s range), never below 1e-4 of the range */
+		 * delay in a 0.2 s range), never below 1e-4 of the range; in closed
+		 * loop never below 1 % of it: the controller reads whole encoder
+		 * counts, so a tiny step moves the model in steps, not smoothly */
 		const plant_ext_param *p = &f->t->d->params[f->t->pi[k]];
 		double zn = (f->t->value0[k] - p->lo) / (p->hi - p->lo);
-		double hk = fmax(1e-4, 0.03 * fabs(clamp01(z[k]) - zn));
+		double hk = fmax(f->x->closed ? 0.01 : 1e-4, 0.03 * fabs(clamp01(z[k]) - zn));
 		h[k] = clamp01(z[k]) + hk <= 1 ? hk : -hk;
 		z[k] = clamp01(z[k]) + h[k];
 		term_model(f, z, &ms[k]);

@@ -688,14 +688,12 @@ int fish_init(fish_state *s, const fish_params *p, uint64_t seed)
 	return 0;
 }
 
-void fish_set_velocity(fish_state *s, double u_mps, double v_mps, double r_radps)
+void fish_set_qdot(fish_state *s, const double qd_in[FISH_NQ])
 {
 	link L[NL];
-	double M[FISH_NQ][FISH_NQ], qd[FISH_NQ] = {0};
-	double c = cos(s->q[QTH]), sn = sin(s->q[QTH]);
-	qd[QX] = u_mps * c - v_mps * sn;
-	qd[QY] = u_mps * sn + v_mps * c;
-	qd[QTH] = r_radps;
+	double M[FISH_NQ][FISH_NQ], qd[FISH_NQ];
+	for (int i = 0; i < FISH_NQ; i++)   /* a locked DOF does not move */
+		qd[i] = dof_free(&s->p, i) ? qd_in[i] : 0;
 	build_links(&s->p, s->q, L);
 	mass_matrix(&s->p, L, M);
 	for (int i = 0; i < FISH_NQ; i++) {
@@ -706,6 +704,16 @@ void fish_set_velocity(fish_state *s, double u_mps, double v_mps, double r_radps
 	}
 	/* theta row of M qdot is the momentum about the rotor centre */
 	s->mom[QTH] += s->q[QX] * s->mom[QY] - s->q[QY] * s->mom[QX];
+}
+
+void fish_set_velocity(fish_state *s, double u_mps, double v_mps, double r_radps)
+{
+	double qd[FISH_NQ] = {0};
+	double c = cos(s->q[QTH]), sn = sin(s->q[QTH]);
+	qd[QX] = u_mps * c - v_mps * sn;
+	qd[QY] = u_mps * sn + v_mps * c;
+	qd[QTH] = r_radps;
+	fish_set_qdot(s, qd);
 }
 
 int fish_step(fish_state *s, const fish_inputs *in, double dt)

@@ -148,8 +148,12 @@ int fish_robot_from_name(const char *s);
 
 /* At rest at the origin, heading 0, wheel at rest.  seed drives the gyro noise. */
 int fish_init(fish_state *s, const fish_params *p, uint64_t seed);
-/* Set a forward speed (body x) with the fluid at rest, momentum consistent. */
+/* Set a forward speed (body x) with the fluid at rest, momentum consistent
+ * (the hinges and the wheel at rest relative to the body). */
 void fish_set_velocity(fish_state *s, double u_mps, double v_mps, double r_radps);
+/* Set the generalised velocities (order of q; a locked DOF stays at rest):
+ * the momenta follow from the mass matrix at the current q. */
+void fish_set_qdot(fish_state *s, const double qd[FISH_NQ]);
 
 /* Advance by dt [s] (internally RK4, one stage set; no allocation, no I/O). */
 int fish_step(fish_state *s, const fish_inputs *in, double dt);

@@ -114,6 +114,21 @@ grep -q '"closed_loop": true' "$W/fnocmd.json" && [ "$(first_effect "$W/fnocmd.j
 	&& pass "fish, closed loop: gyro bias fitted $b rad/s (0.004)" \
 	|| fail "fish closed loop: '$(first_effect "$W/fnocmd.json")' $b ($(tail -2 "$W/fnocmd.err"))"
 
+# fish A mid-run: the wheel, the body's pose and rates are set from the
+# record (the near wake is not measured, so some residual stays)
+sed "s|^  variant:.*|  variant: A|" "$W/fish.yaml" > "$W/fishA.yaml"
+"$HIL" simulate "$W/fishA.yaml" --schedule "$FSCHED" --seed 4 --duration 6 --state-rate 1000 \
+	--out "$W/fb" 2>/dev/null || fail "simulate fish A form b"
+awk -F, 'NR == 1 || $1 >= 3.0' "$W/fb/data.csv" > "$W/fmid.csv"
+"$HIL" explain --config "$W/fishA.yaml" --data "$W/fmid.csv" --json --quiet > "$W/fmid.json" 2>/dev/null
+"$HIL" explain --config "$W/fishA.yaml" --data "$W/fmid.csv" --json --quiet --no-initial-state \
+	> "$W/fmid0.json" 2>/dev/null
+rb=$(grep -o '"rms_base": [0-9.e+-]*' "$W/fmid.json" | head -1 | sed 's/.*: //')
+rb0=$(grep -o '"rms_base": [0-9.e+-]*' "$W/fmid0.json" | head -1 | sed 's/.*: //')
+grep -q '"initial_state": {"enc_counts.Wheel"' "$W/fmid.json" && awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && b > 2 * a) }' \
+	&& pass "fish mid-run start: base residual $rb x noise from the measured state, $rb0 without" \
+	|| fail "fish mid-run start: $rb with, $rb0 without; $(grep -o '"initial_state": {[^}]*}' "$W/fmid.json" | head -c 160)"
+
 # a record that starts mid-run: the plant starts from the measured state
 awk -F, 'NR == 1 || $1 >= 2.0' "$W/b/data.csv" > "$W/mid.csv"
 "$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --json --quiet > "$W/mid.json" 2>/dev/null
