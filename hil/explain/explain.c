@@ -1409,7 +1409,9 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		block_sse(&x, predc, bse_base);
 		double rho = lag1(r0, x.n_obs);
 		double infl = rho > 0 ? (1 + rho) / (1 - rho) : 1;
-		if (round > 1) {   /* every channel back at its noise: nothing left to explain */
+		{   /* every channel at its noise: nothing (left) to explain; in round 1
+		     * the base model already fits, and a term that would still pass
+		     * the null there is the null's own alpha, not an effect */
 			double rat[128], lim[128];
 			channel_limits(&x, predc, r->n_ch, o.unexplained, rat, lim);
 			int settled = 1;
@@ -1417,7 +1419,8 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 				settled &= rat[ch] <= fmin(lim[ch], o.settled);
 			if (settled) {
 				if (o.progress)
-					fprintf(o.progress, "explain: round %d: every channel at its noise: done\n", round);
+					fprintf(o.progress, "explain: round %d: every channel at its noise%s: done\n", round,
+						round == 1 ? " under the base model" : "");
 				break;
 			}
 		}
@@ -1528,8 +1531,9 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 			 r->n_eff);
 	} else {
 		r->verdict = HIL_EXPLAIN_NONE;
-		snprintf(r->reason, sizeof r->reason,
-			 "no term's held-out gain is significant and every channel is within its noise limit");
+		snprintf(r->reason, sizeof r->reason, "%s",
+			 r->n_cand ? "no term's held-out gain is significant and every channel is within its noise limit"
+				   : "the base model leaves every channel at its noise: nothing to explain");
 	}
 	/* the series for plots */
 	r->t_s = malloc(x.n_obs * sizeof *r->t_s), r->meas = malloc(x.n_obs * sizeof *r->meas);
