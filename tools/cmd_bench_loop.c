@@ -26,7 +26,8 @@
 #include <unistd.h>
 
 static const char help[] =
-	"usage: hil bench loop [--seconds S] [--configs A.yaml,B.yaml] [--no-cyclictest] [--dds] [--json]\n"
+	"usage: hil bench loop [--seconds S] [--configs A.yaml,B.yaml] [--no-cyclictest] [--dds]\n"
+	"                      [--rounds N] [--isolate] [--json]\n"
 	"\n"
 	"Runs the bridge in realtime mode at its configured rate (1 kHz) for S\n"
 	"seconds (default 30) on the first config (default configs/manta.yaml),\n"
@@ -37,9 +38,12 @@ static const char help[] =
 	"lockstep real-time factor: simulated over wall time, as fast as the\n"
 	"responder allows.  Run as root for SCHED_FIFO and mlockall.\n"
 	"\n"
-	"  --dds   then run the realtime case in three alternating rounds without\n"
-	"          and with DDS (the configuration in CYCLONEDDS_URI, `hil monitor`\n"
-	"          subscribed), and print both wake-up p99s and their ratio\n"
+	"  --dds   then run the realtime case in N rounds (--rounds, default 10) of\n"
+	"          S/N seconds without and with DDS (the configuration in\n"
+	"          CYCLONEDDS_URI, `hil monitor` subscribed), the order alternating\n"
+	"          (ABBA), so a shared host's slow drifts fall on both alike; prints\n"
+	"          both wake-up p99s pooled and their ratio, and the median and range\n"
+	"          of the rounds' own ratios\n"
 	"  --isolate  the loop alone on CPU 1, everything else (DDS threads, the\n"
 	"          monitor, the responder) on CPU 0, as a real-time bench is set up\n";
 
@@ -134,6 +138,15 @@ static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, int
 	int big = 1 << 20;
 	setsockopt(sv[0], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
 	setsockopt(sv[1], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
+	if (isolate) {
+		/* as a real bench would: DDS (its threads inherit this), the
+		 * monitor and the responder on CPU 0, the loop alone on CPU 1 */
+		cpu_set_t set;
+		CPU_ZERO(&set);
+		CPU_SET(0, &set);
+		sched_setaffinity(0, sizeof set, &set);
+		c.cpu = 1;
+	}
 	static responder r;
 	memset(&r, 0, sizeof r);
 	r.fd = sv[1];
@@ -149,15 +162,6 @@ static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, int
 			  .bus_fd = sv[0], .quiet = 1};
 	hil_dds *pub = NULL;
 	FILE *mon = NULL;
-	if (isolate) {
-		/* as a real bench would: DDS (its threads inherit this) and the
-		 * monitor on CPU 0, the loop alone on CPU 1 */
-		cpu_set_t set;
-		CPU_ZERO(&set);
-		CPU_SET(0, &set);
-		sched_setaffinity(0, sizeof set, &set);
-		c.cpu = 1;
-	}
 	if (dds) {
 		hil_dds_opts dopt = {.robot = c.robot, .domain = -1, .out = c.ops->out, .n_out = c.ops->n_out};
 		if (hil_dds_start(&pub, &dopt) == 0) {
@@ -264,7 +268,7 @@ int cmd_bench_loop(int argc, char **argv)
 {
 	double seconds = 30;
 	const char *configs = "configs/manta.yaml,configs/fish.yaml";
-	int use_cyc = 1, json = 0, dds = 0, isolate = 0;
+	int use_cyc = 1, json = 0, dds = 0, isolate = 0, rounds = 10;
 	for (int i = 1; i < argc; i++) {
 		if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
 			fputs(help, stdout);
@@ -281,6 +285,14 @@ int cmd_bench_loop(int argc, char **argv)
 			dds = 1;
 		} else if (!strcmp(argv[i], "--isolate")) {
 			isolate = 1;
+		} else if (!strcmp(argv[i], "--rounds") && i + 1 < argc) {
+			double v;
+			if (hil_cmd_num(argv[++i], 1, 1000, &v) || v != floor(v)) {
+				fprintf(stderr, "%s: --rounds '%s': expected a whole number from 1 to 1000\n", argv[0],
+					argv[i]);
+				return HIL_EXIT_BADINPUT;
+			}
+			rounds = (int)v;
 		} else {
 			fprintf(stderr, "%s: unexpected argument '%s'\n\n%s", argv[0], argv[i], help);
 			return HIL_EXIT_BADINPUT;
@@ -320,28 +332,47 @@ int cmd_bench_loop(int argc, char **argv)
 		static hil_histo h0, h1;
 		uint64_t pub = 0, drop = 0;
 		long long recv = 0;
-		for (int round = 0; round < 3; round++) {
-			if (run_once(first, HIL_REALTIME, seconds / 3, 0, isolate, &r0) ||
-			    run_once(first, HIL_REALTIME, seconds / 3, 1, isolate, &r1))
-				return HIL_EXIT_RUNTIME;
+		double ratio[1000];
+		double per = seconds / rounds;
+		for (int round = 0; round < rounds; round++) {
+			int with_first = (round % 4 == 1 || round % 4 == 2);   /* A B B A ... */
+			for (int k = 0; k < 2; k++) {
+				int with = k ? !with_first : with_first;
+				if (run_once(first, HIL_REALTIME, per, with, isolate, with ? &r1 : &r0))
+					return HIL_EXIT_RUNTIME;
+			}
 			histo_merge(&h0, &r0.st.wake);
 			histo_merge(&h1, &r1.st.wake);
+			ratio[round] = hil_histo_pct(&r1.st.wake, 0.99) / hil_histo_pct(&r0.st.wake, 0.99);
 			pub += r1.dds_published;
 			drop += r1.dds_dropped;
 			recv += r1.dds_received;
+			if (!json)
+				fprintf(stderr, "hil bench loop: round %d of %d: wake-up p99 %.1f us without, %.1f us with "
+					"DDS (%.2f)\n", round + 1, rounds, hil_histo_pct(&r0.st.wake, 0.99) / 1e3,
+					hil_histo_pct(&r1.st.wake, 0.99) / 1e3, ratio[round]);
 		}
+		for (int a = 1; a < rounds; a++)   /* sort the rounds' ratios */
+			for (int b = a; b > 0 && ratio[b] < ratio[b - 1]; b--) {
+				double t = ratio[b];
+				ratio[b] = ratio[b - 1], ratio[b - 1] = t;
+			}
+		double med = rounds % 2 ? ratio[rounds / 2] : 0.5 * (ratio[rounds / 2 - 1] + ratio[rounds / 2]);
 		double a99 = hil_histo_pct(&h0, 0.99) / 1e3, d99 = hil_histo_pct(&h1, 0.99) / 1e3;
 		if (json)
-			printf(",\"dds\":{\"wake_p99_without_us\":%.1f,\"wake_p99_with_us\":%.1f,\"ratio\":%.3f,"
-			       "\"published\":%llu,\"received\":%lld,\"dropped\":%llu}", a99, d99, d99 / a99,
+			printf(",\"dds\":{\"rounds\":%d,\"wake_p99_without_us\":%.1f,\"wake_p99_with_us\":%.1f,"
+			       "\"ratio\":%.3f,\"round_ratio_median\":%.3f,\"round_ratio_min\":%.3f,"
+			       "\"round_ratio_max\":%.3f,\"published\":%llu,\"received\":%lld,\"dropped\":%llu}",
+			       rounds, a99, d99, d99 / a99, med, ratio[0], ratio[rounds - 1],
 			       (unsigned long long)pub, recv, (unsigned long long)drop);
 		else
-			printf("realtime, 3 alternating rounds of %.0f s without and with DDS (hil monitor "
-			       "subscribed): wake-up p50 %.1f / %.1f us, p99 %.1f / %.1f us (ratio %.2f), max %.1f / "
-			       "%.1f us; state samples published %llu, received %lld, ring drops %llu\n",
-			       seconds / 3, hil_histo_pct(&h0, 0.5) / 1e3, hil_histo_pct(&h1, 0.5) / 1e3, a99, d99,
-			       d99 / a99, h0.max_ns / 1e3, h1.max_ns / 1e3, (unsigned long long)pub, recv,
-			       (unsigned long long)drop);
+			printf("realtime, %d alternating rounds of %.1f s without and with DDS (hil monitor "
+			       "subscribed): wake-up p50 %.1f / %.1f us, p99 %.1f / %.1f us (ratio %.3f; the rounds' "
+			       "own ratios: median %.3f, %.2f-%.2f), max %.1f / %.1f us; state samples published "
+			       "%llu, received %lld, ring drops %llu\n",
+			       rounds, per, hil_histo_pct(&h0, 0.5) / 1e3, hil_histo_pct(&h1, 0.5) / 1e3, a99, d99,
+			       d99 / a99, med, ratio[0], ratio[rounds - 1], h0.max_ns / 1e3, h1.max_ns / 1e3,
+			       (unsigned long long)pub, recv, (unsigned long long)drop);
 	}
 	int n = 0;
 	for (char *cfg = first; cfg; cfg = strtok_r(NULL, ",", &save), n++) {

@@ -33,15 +33,17 @@ static const char help_text[] =
 	"and measures the gain on data the fit never saw.\n"
 	"\n"
 	"The recorded commands drive the plant open loop, tick by tick at the config's\n"
-	"rate, from the record's first command; each measured output the plant\n"
-	"declares a noise level for is compared with the expected reading, in units\n"
-	"of that noise.  Every term is scored against the residual (a Gauss-Newton\n"
-	"score for smooth parameters, a grid for a delay or a saturation), the best\n"
-	"are fitted (GSL Levenberg-Marquardt) and cross-validated on blocks of the\n"
-	"record they were not fitted on; a term is accepted only when its held-out\n"
-	"gain is significant against the block sign-flip null.  Accepted terms join\n"
-	"the model and the search repeats.  A residual that stays above the noise is\n"
-	"reported unexplained, never forced onto the nearest term.\n"
+	"rate, from the record's first command and its measured initial state (where\n"
+	"commands are missing, the robot's reference controller closes the loop:\n"
+	"--schedule).  Each measured output the plant declares a noise level for is\n"
+	"compared with the expected reading, in units of that noise.  Every term is\n"
+	"scored against the residual (a Gauss-Newton score for smooth parameters, a\n"
+	"grid for a delay or a saturation), the best are fitted (GSL Levenberg-\n"
+	"Marquardt) and cross-validated on blocks of the record they were not fitted\n"
+	"on; a term is accepted only when its held-out gain is significant against\n"
+	"the block sign-flip null.  Accepted terms join the model and the search\n"
+	"repeats.  A residual that stays above the noise is reported unexplained,\n"
+	"never forced onto the nearest term.\n"
 	"\n";
 
 static const char help_opts[] =
@@ -373,6 +375,8 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 		jnum(f, c->ratio_final);
 		fputs(", \"limit\": ", f);
 		jnum(f, c->limit);
+		fputs(", \"loop_floor\": ", f);
+		jnum(f, c->loop_floor);
 		fputs(", \"lag1\": ", f);
 		jnum(f, c->lag1);
 		fputs(", \"f_dom_hz\": ", f);
@@ -403,6 +407,13 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 		fprintf(f, "closed loop: %s commanded %zu input ports where the record holds no command "
 			   "(%.0f%% of their ticks)\n", r->ctrl_name, r->n_ports_filled,
 			100.0 * (double)r->n_missing / (double)(r->n_ticks * (r->n_ports_filled ? r->n_ports_filled : 1)));
+	if (r->closed_loop) {
+		fprintf(f, "closed-loop floor (a right model's residual / sensor noise, the loop answering the noise):");
+		for (size_t i = 0; i < r->n_ch; i++)
+			if (r->ch[i].loop_floor > 1.05)
+				fprintf(f, " %s %.2f", r->ch[i].port, r->ch[i].loop_floor);
+		fputc('\n', f);
+	}
 	if (r->n_init) {
 		fprintf(f, "started from the measured state:");
 		for (size_t i = 0; i < r->n_init; i++)
