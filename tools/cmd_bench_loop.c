@@ -39,8 +39,9 @@ static const char help[] =
 	"responder allows.  Run as root for SCHED_FIFO and mlockall.\n"
 	"\n"
 	"  --dds   then run the realtime case in N rounds (--rounds, default 10) of\n"
-	"          S/N seconds without and with DDS (the configuration in\n"
-	"          CYCLONEDDS_URI, `hil monitor` subscribed), the order alternating\n"
+	"          S/N seconds without and with DDS (state, IMU and joints published\n"
+	"          at the loop's rate; the configuration in CYCLONEDDS_URI; `hil\n"
+	"          monitor` subscribed), the order alternating\n"
 	"          (ABBA), so a shared host's slow drifts fall on both alike; prints\n"
 	"          both wake-up p99s pooled and their ratio, and the median and range\n"
 	"          of the rounds' own ratios\n"
@@ -138,6 +139,9 @@ static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, int
 	int big = 1 << 20;
 	setsockopt(sv[0], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
 	setsockopt(sv[1], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
+	cpu_set_t saved;
+	CPU_ZERO(&saved);
+	sched_getaffinity(0, sizeof saved, &saved);
 	if (isolate) {
 		/* as a real bench would: DDS (its threads inherit this), the
 		 * monitor and the responder on CPU 0, the loop alone on CPU 1 */
@@ -163,7 +167,9 @@ static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, int
 	hil_dds *pub = NULL;
 	FILE *mon = NULL;
 	if (dds) {
-		hil_dds_opts dopt = {.robot = c.robot, .domain = -1, .out = c.ops->out, .n_out = c.ops->n_out};
+		/* the loop's rate on every high-rate topic: DDS at 1 kHz */
+		hil_dds_opts dopt = {.robot = c.robot, .domain = -1, .out = c.ops->out, .n_out = c.ops->n_out,
+				     .state_hz = c.rate_hz, .imu_hz = c.rate_hz, .joints_hz = c.rate_hz};
 		if (hil_dds_start(&pub, &dopt) == 0) {
 			o.sink = hil_dds_sink(pub);
 			char self[400] = "", cmd[600];
@@ -201,6 +207,7 @@ static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, int
 	out->answered = r.answered;
 	close(sv[0]);
 	close(sv[1]);
+	sched_setaffinity(0, sizeof saved, &saved);   /* the next run starts as this one did */
 	char cmd[128];
 	snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
 	if (system(cmd) != 0)
@@ -343,7 +350,7 @@ int cmd_bench_loop(int argc, char **argv)
 			}
 			histo_merge(&h0, &r0.st.wake);
 			histo_merge(&h1, &r1.st.wake);
-			ratio[round] = hil_histo_pct(&r1.st.wake, 0.99) / hil_histo_pct(&r0.st.wake, 0.99);
+			ratio[round] = (double)hil_histo_pct(&r1.st.wake, 0.99) / (double)hil_histo_pct(&r0.st.wake, 0.99);
 			pub += r1.dds_published;
 			drop += r1.dds_dropped;
 			recv += r1.dds_received;
