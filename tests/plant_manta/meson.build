@@ -7,3 +7,5 @@ foreach t : ['linkage', 'invariants', 'symmetry', 'convergence', 'ext', 'sensors
 endforeach
 # Not a test: `bench_manta [sim-seconds]` prints us per step and the real-time factor.
 executable('bench_manta', 'bench_manta.c', dependencies: plant_dep)
+# Not a test: `design_g2` searches a design of the rear group G2 of its own (MODEL.md, "The design of the links").
+executable('design_g2', 'design_g2.c', dependencies: [plant_dep, gsl_dep])
