@@ -335,4 +335,54 @@ void flaw_gains_from(const double *g, double v_lim, flaw_gains *out);
 /* The strategy of schedule line l (NULL: the defaults), begun at t0_s. */
 void flaw_setpoint(const ctrl_sched_line *l, double t0_s, flaw_sp *sp);
 
+/* ------------------------------------------------------------- the boards
+ *
+ * Each robot's board as its law sees it: the messages bound by name in the
+ * catalog, the feedback decoded from them, one cycle of the law and the
+ * command frames it sends through send (the node's ctrl_node_send, or an
+ * in-process bus).  manta-ctrl, fish-ctrl, `hil simulate` and the closed-loop
+ * replay of `hil explain` all run these. */
+
+typedef int (*ctrl_send_fn)(void *arg, ctrl_msg *b, uint32_t tick);
+
+typedef struct mlaw_board {
+	ctrl_msg enc[MLAW_N_MOTORS], cmd[MLAW_N_MOTORS], servo[MLAW_N_SERVOS], depth;
+	ctrl_unwrap unwrap[MLAW_N_MOTORS];
+	double v_voltage, v_coast, v_position;
+	mlaw law;
+	mlaw_fb fb;
+	mlaw_sp sp;
+	mlaw_out out;
+} mlaw_board;
+
+/* Bind MotorCmd_*, Encoder_*, ServoCmd_*, Depth and their modes in dbc; the
+ * law from the gains keys' values g (its clamp held within the command's
+ * range); cpr the encoders' counts per crank turn.  0, or <0 with err. */
+int mlaw_board_bind(mlaw_board *b, const can_dbc *dbc, const double *g, double cpr, char *err,
+		    size_t errn);
+/* One cycle at schedule line l: the feedback received so far, the law (run
+ * 0: coast and re-anchor), each servo frame when its period_s is due at
+ * t_now_s, the four motor frames.  Returns whether all encoders were seen. */
+int mlaw_board_step(mlaw_board *b, const ctrl_sched_line *l, int run, double dt_s, double t_now_s,
+		    double period_s, uint32_t tick, ctrl_send_fn send, void *arg);
+
+typedef struct flaw_board {
+	ctrl_msg enc, cmd;
+	ctrl_unwrap unwrap;
+	double v_voltage, v_coast, cpr;
+	flaw_gains g;
+	ctrl_pid pid;
+	flaw_sp sp;
+	double w_ref, w_meas, v;
+	double pos_rad;
+	int on;
+} flaw_board;
+
+int flaw_board_bind(flaw_board *b, const can_dbc *dbc, const double *g, double cpr, char *err,
+		    size_t errn);
+/* One cycle at schedule line l (begun at sp_t0_s), schedule time t_s; the
+ * wheel PI runs when run and the encoder has been seen.  Returns that. */
+int flaw_board_step(flaw_board *b, const ctrl_sched_line *l, double sp_t0_s, double t_s, int run,
+		    double dt_s, uint32_t tick, ctrl_send_fn send, void *arg);
+
 #endif

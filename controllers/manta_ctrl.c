@@ -13,111 +13,33 @@
 #include <string.h>
 
 static const char *const motor_name[MLAW_N_MOTORS] = {"L1", "L2", "R1", "R2"};
-static const char *const servo_name[MLAW_N_SERVOS] = {"P1", "P2", "B1", "B2", "T"};
 
-typedef struct manta {
-	ctrl_msg enc[MLAW_N_MOTORS], cmd[MLAW_N_MOTORS], servo[MLAW_N_SERVOS], depth;
-	ctrl_unwrap unwrap[MLAW_N_MOTORS];
-	double v_voltage, v_coast, v_position;
-	mlaw law;
-	mlaw_fb fb;
-	mlaw_sp sp;
-	mlaw_out out;
-} manta;
-
-static manta g_manta;
+static mlaw_board g_manta;
 
 static int bind(void *ctx, ctrl_node *n, const double *g, char *err, size_t errn)
 {
-	static const char *const cmd_f[] = {"VoltageCmd", "Mode"};
-	static const char *const enc_f[] = {"Position", "Velocity"};
-	static const char *const servo_f[] = {"AngleCmd", "Mode"};
-	static const char *const depth_f[] = {"Depth"};
-	manta *m = ctx;
-	char pre[8];
-	int rc = 0;
-	for (int j = 0; rc == 0 && j < MLAW_N_MOTORS; j++) {
-		char name[32];
-		snprintf(pre, sizeof pre, "%s_", motor_name[j]);
-		snprintf(name, sizeof name, "MotorCmd_%s", motor_name[j]);
-		rc = ctrl_msg_bind(&m->cmd[j], n->dbc, name, pre, cmd_f, 2, err, errn);
-		snprintf(name, sizeof name, "Encoder_%s", motor_name[j]);
-		if (rc == 0)
-			rc = ctrl_msg_bind(&m->enc[j], n->dbc, name, pre, enc_f, 2, err, errn);
-		if (rc == 0)
-			rc = ctrl_node_rx(n, &m->enc[j]);
-	}
-	for (int j = 0; rc == 0 && j < MLAW_N_SERVOS; j++) {
-		char name[32];
-		snprintf(pre, sizeof pre, "%s_", servo_name[j]);
-		snprintf(name, sizeof name, "ServoCmd_%s", servo_name[j]);
-		rc = ctrl_msg_bind(&m->servo[j], n->dbc, name, pre, servo_f, 2, err, errn);
-	}
-	if (rc == 0)
-		rc = ctrl_msg_bind(&m->depth, n->dbc, "Depth", "Depth_", depth_f, 1, err, errn);
+	mlaw_board *m = ctx;
+	int rc = mlaw_board_bind(m, n->dbc, g, n->o.cpr, err, errn);
+	for (int j = 0; rc == 0 && j < MLAW_N_MOTORS; j++)
+		rc = ctrl_node_rx(n, &m->enc[j]);
 	if (rc == 0)
 		rc = ctrl_node_rx(n, &m->depth);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&m->cmd[0], 1, "VOLTAGE", &m->v_voltage, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&m->cmd[0], 1, "COAST", &m->v_coast, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&m->servo[0], 1, "POSITION", &m->v_position, err, errn);
-	if (rc)
-		return rc;
-	mlaw_gains lg;
-	double lo, hi;
-	ctrl_msg_range(&m->cmd[0], 0, &lo, &hi);
-	mlaw_gains_from(g, fmin(hi, -lo), &lg);
-	mlaw_init(&m->law, &lg);
-	m->fb.cpr = n->o.cpr;
-	m->out.servo_rad[MLAW_B1] = m->out.servo_rad[MLAW_B2] = lg.b0_deg * CTRL_DEG;
-	return 0;
+	return rc;
 }
 
-static void feedback(manta *m)
+static int send(void *arg, ctrl_msg *b, uint32_t tick)
 {
-	m->fb.have_enc = 1;
-	for (int j = 0; j < MLAW_N_MOTORS; j++) {
-		if (!m->enc[j].n_rx) {
-			m->fb.have_enc = 0;
-			continue;
-		}
-		m->fb.counts[j] = ctrl_unwrap_step(&m->unwrap[j], (int32_t)ctrl_msg_get(&m->enc[j], 0));
-	}
-	m->fb.have_depth = m->depth.n_rx > 0;
-	m->fb.depth_m = m->fb.have_depth ? ctrl_msg_get(&m->depth, 0) : NAN;
+	return ctrl_node_send(arg, b, tick);
 }
 
 static void step(void *ctx, ctrl_node *n, const ctrl_cycle *c)
 {
-	manta *m = ctx;
-	mlaw_setpoint(c->sp, &m->sp);
-	feedback(m);
 	int run = c->state == CTRL_ST_RUN;
-	if (run) {
-		mlaw_step(&m->law, &m->sp, &m->fb, c->dt_s, &m->out);
-		if (!m->fb.have_enc)
-			n->faults |= CTRL_FAULT_NO_FB;
-		else
-			n->faults &= ~CTRL_FAULT_NO_FB;
-	} else {
-		mlaw_reset(&m->law);   /* re-anchor when the plant comes back */
-		m->out.motors_on = 0;
-	}
-	for (int j = 0; j < MLAW_N_SERVOS; j++) {
-		if (!ctrl_msg_due(&m->servo[j], n->t_now_s, n->o.period_s))
-			continue;
-		ctrl_msg_set(&m->servo[j], 0, m->out.servo_rad[j] / CTRL_DEG);
-		ctrl_msg_set(&m->servo[j], 1, m->v_position);
-		ctrl_node_send(n, &m->servo[j], c->tick);
-	}
-	for (int j = 0; j < MLAW_N_MOTORS; j++) {
-		int on = m->out.motors_on;
-		ctrl_msg_set(&m->cmd[j], 0, on ? m->out.v[j] : 0.0);
-		ctrl_msg_set(&m->cmd[j], 1, on ? m->v_voltage : m->v_coast);
-		ctrl_node_send(n, &m->cmd[j], c->tick);
-	}
+	int have = mlaw_board_step(ctx, c->sp, run, c->dt_s, n->t_now_s, n->o.period_s, c->tick, send, n);
+	if (run && !have)
+		n->faults |= CTRL_FAULT_NO_FB;
+	else if (run)
+		n->faults &= ~CTRL_FAULT_NO_FB;
 }
 
 static void log_header(void *ctx, FILE *f)
@@ -131,7 +53,7 @@ static void log_header(void *ctx, FILE *f)
 
 static void log_row(void *ctx, FILE *f, const ctrl_cycle *c)
 {
-	manta *m = ctx;
+	const mlaw_board *m = ctx;
 	const mlaw_out *o = &m->out;
 	(void)c;
 	fprintf(f, ",%g,%g,%g", m->sp.f_hz, m->sp.beta_rad[0] / CTRL_DEG, m->sp.beta_rad[1] / CTRL_DEG);

@@ -13,9 +13,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char *const motor_name[MLAW_N_MOTORS] = {"L1", "L2", "R1", "R2"};
-static const char *const servo_name[MLAW_N_SERVOS] = {"P1", "P2", "B1", "B2", "T"};
-
 struct hil_cl {
 	const hil_config *c;
 	double dt_s;
@@ -36,18 +33,8 @@ struct hil_cl {
 	double t_prev_s, elapsed_s;
 	ctrl_msg hb;
 	double hb_run;
-	double v_voltage, v_coast, v_position;
-	/* manta */
-	ctrl_msg enc[MLAW_N_MOTORS], cmd[MLAW_N_MOTORS], servo[MLAW_N_SERVOS], depth;
-	ctrl_unwrap unwrap[MLAW_N_MOTORS];
-	mlaw law;
-	mlaw_fb fb;
-	mlaw_sp sp;
-	mlaw_out out;
-	/* fish */
-	ctrl_unwrap wunwrap;
-	flaw_gains fg;
-	ctrl_pid pid;
+	mlaw_board manta;
+	flaw_board fish_b;
 };
 
 /* ------------------------------------------------------------ the bus */
@@ -69,11 +56,11 @@ static void to_controller(hil_cl *s, const can_msg *f)
 	ctrl_msg *rx[MLAW_N_MOTORS + 1];
 	size_t n = 0;
 	if (s->fish) {
-		rx[n++] = &s->enc[0];
+		rx[n++] = &s->fish_b.enc;
 	} else {
 		for (int j = 0; j < MLAW_N_MOTORS; j++)
-			rx[n++] = &s->enc[j];
-		rx[n++] = &s->depth;
+			rx[n++] = &s->manta.enc[j];
+		rx[n++] = &s->manta.depth;
 	}
 	for (size_t i = 0; i < n; i++) {
 		ctrl_msg *b = rx[i];
@@ -171,117 +158,9 @@ static void sync_frame(hil_cl *s)
 
 /* ------------------------------------------------------ the controllers */
 
-static int bind_manta(hil_cl *k, char *err, size_t errn)
+static int send(void *arg, ctrl_msg *b, uint32_t tick)
 {
-	static const char *const cmd_f[] = {"VoltageCmd", "Mode"};
-	static const char *const enc_f[] = {"Position", "Velocity"};
-	static const char *const servo_f[] = {"AngleCmd", "Mode"};
-	static const char *const depth_f[] = {"Depth"};
-	const can_dbc *dbc = k->c->dbc;
-	char pre[8], name[32];
-	int rc = 0;
-	for (int j = 0; rc == 0 && j < MLAW_N_MOTORS; j++) {
-		snprintf(pre, sizeof pre, "%s_", motor_name[j]);
-		snprintf(name, sizeof name, "MotorCmd_%s", motor_name[j]);
-		rc = ctrl_msg_bind(&k->cmd[j], dbc, name, pre, cmd_f, 2, err, errn);
-		snprintf(name, sizeof name, "Encoder_%s", motor_name[j]);
-		if (rc == 0)
-			rc = ctrl_msg_bind(&k->enc[j], dbc, name, pre, enc_f, 2, err, errn);
-	}
-	for (int j = 0; rc == 0 && j < MLAW_N_SERVOS; j++) {
-		snprintf(pre, sizeof pre, "%s_", servo_name[j]);
-		snprintf(name, sizeof name, "ServoCmd_%s", servo_name[j]);
-		rc = ctrl_msg_bind(&k->servo[j], dbc, name, pre, servo_f, 2, err, errn);
-	}
-	if (rc == 0)
-		rc = ctrl_msg_bind(&k->depth, dbc, "Depth", "Depth_", depth_f, 1, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->cmd[0], 1, "VOLTAGE", &k->v_voltage, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->cmd[0], 1, "COAST", &k->v_coast, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->servo[0], 1, "POSITION", &k->v_position, err, errn);
-	if (rc)
-		return rc;
-	mlaw_gains g;
-	double lo, hi;
-	ctrl_msg_range(&k->cmd[0], 0, &lo, &hi);
-	mlaw_gains_from(k->sched.gains, fmin(hi, -lo), &g);
-	mlaw_init(&k->law, &g);
-	k->fb.cpr = 4680; /* configs/manta.dbc: 13-line Hall x4, 90:1 gearbox */
-	k->out.servo_rad[MLAW_B1] = k->out.servo_rad[MLAW_B2] = g.b0_deg * CTRL_DEG;
-	for (int j = 0; j < MLAW_N_SERVOS; j++)
-		k->servo[j].last_tx_s = -INFINITY;
-	return 0;
-}
-
-static int bind_fish(hil_cl *k, char *err, size_t errn)
-{
-	static const char *const cmd_f[] = {"VoltageCmd", "Mode"};
-	static const char *const enc_f[] = {"Position", "Velocity"};
-	const can_dbc *dbc = k->c->dbc;
-	int rc = ctrl_msg_bind(&k->cmd[0], dbc, "MotorCmd_Wheel", "Wheel_", cmd_f, 2, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_bind(&k->enc[0], dbc, "Encoder_Wheel", "Wheel_", enc_f, 2, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->cmd[0], 1, "VOLTAGE", &k->v_voltage, err, errn);
-	if (rc == 0)
-		rc = ctrl_msg_enum(&k->cmd[0], 1, "COAST", &k->v_coast, err, errn);
-	if (rc)
-		return rc;
-	double lo, hi;
-	ctrl_msg_range(&k->cmd[0], 0, &lo, &hi);
-	flaw_gains_from(k->sched.gains, fmin(hi, -lo), &k->fg);
-	ctrl_pid_init(&k->pid, k->fg.kp_v_per_radps, k->fg.ki_v_per_rad, 0, -k->fg.v_max_v,
-		      k->fg.v_max_v);
-	return 0;
-}
-
-static void manta_step(hil_cl *k, const ctrl_cycle *cy)
-{
-	mlaw_setpoint(cy->sp, &k->sp);
-	k->fb.have_enc = 1;
-	for (int j = 0; j < MLAW_N_MOTORS; j++) {
-		if (!k->enc[j].n_rx) {
-			k->fb.have_enc = 0;
-			continue;
-		}
-		k->fb.counts[j] = ctrl_unwrap_step(&k->unwrap[j], (int32_t)ctrl_msg_get(&k->enc[j], 0));
-	}
-	k->fb.have_depth = k->depth.n_rx > 0;
-	k->fb.depth_m = k->fb.have_depth ? ctrl_msg_get(&k->depth, 0) : NAN;
-	mlaw_step(&k->law, &k->sp, &k->fb, cy->dt_s, &k->out);
-	for (int j = 0; j < MLAW_N_SERVOS; j++) {
-		if (!ctrl_msg_due(&k->servo[j], k->t_now_s, 5e-3))
-			continue;
-		ctrl_msg_set(&k->servo[j], 0, k->out.servo_rad[j] / CTRL_DEG);
-		ctrl_msg_set(&k->servo[j], 1, k->v_position);
-		ctrl_send(k, &k->servo[j], cy->tick);
-	}
-	for (int j = 0; j < MLAW_N_MOTORS; j++) {
-		int on = k->out.motors_on;
-		ctrl_msg_set(&k->cmd[j], 0, on ? k->out.v[j] : 0.0);
-		ctrl_msg_set(&k->cmd[j], 1, on ? k->v_voltage : k->v_coast);
-		ctrl_send(k, &k->cmd[j], cy->tick);
-	}
-}
-
-static void fish_step(hil_cl *k, const ctrl_cycle *cy)
-{
-	flaw_sp sp;
-	flaw_setpoint(cy->sp, cy->sp_t0_s, &sp);
-	double w_ref = flaw_ref(&sp, cy->t_s), w_meas = 0, u = 0;
-	int on = k->enc[0].n_rx > 0;
-	if (on) {
-		ctrl_unwrap_step(&k->wunwrap, (int32_t)ctrl_msg_get(&k->enc[0], 0));
-		w_meas = ctrl_msg_get(&k->enc[0], 1);
-		u = ctrl_pid_step(&k->pid, w_ref - w_meas, 0, k->fg.kff_vs_per_rad * w_ref, cy->dt_s);
-	} else {
-		ctrl_pid_reset(&k->pid);
-	}
-	ctrl_msg_set(&k->cmd[0], 0, u);
-	ctrl_msg_set(&k->cmd[0], 1, on ? k->v_voltage : k->v_coast);
-	ctrl_send(k, &k->cmd[0], cy->tick);
+	return ctrl_send(arg, b, tick);
 }
 
 /* One controller cycle on PlantSync(tick), as ctrl_node's lockstep. */
@@ -302,9 +181,9 @@ static void ctl_cycle(hil_cl *k)
 		ctrl_send(k, &k->hb, cy.tick);
 	}
 	if (k->fish)
-		fish_step(k, &cy);
+		flaw_board_step(&k->fish_b, cy.sp, cy.sp_t0_s, cy.t_s, 1, cy.dt_s, cy.tick, send, k);
 	else
-		manta_step(k, &cy);
+		mlaw_board_step(&k->manta, cy.sp, 1, cy.dt_s, k->t_now_s, 5e-3, cy.tick, send, k);
 }
 
 /* ------------------------------------------------------------ the API */
@@ -344,13 +223,14 @@ int hil_cl_open(hil_cl **out, const hil_config *c, const char *sched, char *err,
 	if (rc)
 		k->hb.m = NULL; /* a catalog without a heartbeat: none sent */
 	k->hb.last_tx_s = -INFINITY;
-	rc = k->fish ? bind_fish(k, e2, sizeof e2) : bind_manta(k, e2, sizeof e2);
+	/* configs/manta.dbc: 13-line Hall x4, 90:1 gearbox; fish.dbc: 4096 */
+	rc = k->fish ? flaw_board_bind(&k->fish_b, c->dbc, k->sched.gains, 4096, e2, sizeof e2)
+		     : mlaw_board_bind(&k->manta, c->dbc, k->sched.gains, 4680, e2, sizeof e2);
 	if (rc) {
 		snprintf(err, errn, "%s: %s", c->dbc_path, e2);
 		hil_cl_close(k);
 		return HIL_EXIT_BADINPUT;
 	}
-	k->cmd[0].last_tx_s = -INFINITY;
 	*out = k;
 	return 0;
 }
