@@ -219,6 +219,12 @@ int ctrl_node_rx(ctrl_node *n, ctrl_msg *b);
 /* Encode b with its alive counter and tick and send it; the alive counter
  * advances on each send (mod 16, or the field's range). */
 int ctrl_node_send(ctrl_node *n, ctrl_msg *b, uint32_t tick);
+/* ctrl_node_send's two halves for a bus of the caller's own: the frame of b
+ * with its alive counter and tick filled (encode's status; *mod the alive
+ * counter's modulus), and, once it is out, the counter advanced and the
+ * time of sending kept. */
+int ctrl_msg_frame(ctrl_msg *b, uint32_t tick, can_msg *f, unsigned *mod);
+void ctrl_msg_sent(ctrl_msg *b, unsigned mod, double t_s);
 /* Is b's DBC cycle due at time t (never sent, or a cycle since last)? */
 int ctrl_msg_due(const ctrl_msg *b, double t_s, double period_s);
 

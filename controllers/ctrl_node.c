@@ -56,20 +56,33 @@ int ctrl_msg_due(const ctrl_msg *b, double t_s, double period_s)
 	return t_s - b->last_tx_s >= cyc - 0.5 * period_s;
 }
 
-int ctrl_node_send(ctrl_node *n, ctrl_msg *b, uint32_t tick)
+int ctrl_msg_frame(ctrl_msg *b, uint32_t tick, can_msg *f, unsigned *mod)
 {
-	can_msg f;
 	int bad = -1;
-	unsigned mod = 16;
+	*mod = 16;
 	if (b->alive_idx >= 0) {
 		const can_sigdef *s = &b->m->sigs[b->alive_idx];
 		if (s->max > 0)
-			mod = (unsigned)s->max + 1;
-		b->phys[b->alive_idx] = b->alive % mod;
+			*mod = (unsigned)s->max + 1;
+		b->phys[b->alive_idx] = b->alive % *mod;
 	}
 	if (b->tick_idx >= 0)
 		b->phys[b->tick_idx] = tick;
-	int rc = can_msg_encode(b->m, b->phys, CAN_RANGE_CLAMP, &f, &bad);
+	memset(f, 0, sizeof *f);
+	return can_msg_encode(b->m, b->phys, CAN_RANGE_CLAMP, f, &bad);
+}
+
+void ctrl_msg_sent(ctrl_msg *b, unsigned mod, double t_s)
+{
+	b->alive = (b->alive + 1) % mod;
+	b->last_tx_s = t_s;
+}
+
+int ctrl_node_send(ctrl_node *n, ctrl_msg *b, uint32_t tick)
+{
+	can_msg f;
+	unsigned mod;
+	int rc = ctrl_msg_frame(b, tick, &f, &mod);
 	if (rc >= 0)
 		rc = can_sock_send(&n->sock, &f);
 	if (rc < 0) {
@@ -77,8 +90,7 @@ int ctrl_node_send(ctrl_node *n, ctrl_msg *b, uint32_t tick)
 		n->faults |= CTRL_FAULT_TX;
 		return rc;
 	}
-	b->alive = (b->alive + 1) % mod;
-	b->last_tx_s = n->t_now_s;
+	ctrl_msg_sent(b, mod, n->t_now_s);
 	return 0;
 }
 

@@ -93,22 +93,12 @@ static void to_plant(hil_cl *s, const can_msg *f)
 static int ctrl_send(hil_cl *s, ctrl_msg *b, uint32_t tick)
 {
 	can_msg f;
-	unsigned mod = 16;
-	if (b->alive_idx >= 0) {
-		const can_sigdef *sd = &b->m->sigs[b->alive_idx];
-		if (sd->max > 0)
-			mod = (unsigned)sd->max + 1;
-		b->phys[b->alive_idx] = b->alive % mod;
-	}
-	if (b->tick_idx >= 0)
-		b->phys[b->tick_idx] = tick;
-	memset(&f, 0, sizeof f);
-	if (can_msg_encode(b->m, b->phys, CAN_RANGE_CLAMP, &f, NULL) < 0)
+	unsigned mod;
+	if (ctrl_msg_frame(b, tick, &f, &mod) < 0)
 		return -ERANGE;
 	put_frame(s, &f);
 	to_plant(s, &f);
-	b->alive = (b->alive + 1) % mod;
-	b->last_tx_s = s->t_now_s;
+	ctrl_msg_sent(b, mod, s->t_now_s);
 	return 0;
 }
 
