@@ -5,6 +5,7 @@ plant_inc = include_directories('.')
 subdir('manta')
 subdir('fish')
 plant_lib = static_library('plant', plant_src,
+  override_options: ['optimization=3'],  # the plant steps in the 1 kHz loop: bench_manta
   include_directories: plant_inc,
   dependencies: m_dep)
 plant_dep = declare_dependency(link_with: plant_lib, include_directories: plant_inc,

@@ -62,7 +62,8 @@ static void strip_build(const manta_fin_params *f, double side_y, double s,
 	v3_axpy(g->t[0], f->l1_m * da * dphi_ds, d1, g->t[1]);
 	for (int j = 0; j < 3; j++)
 		g->t[2][j] = g->t[1][j] + dl2 * e2[j] + l2 * d2[j] * db * dphi_ds;
-	for (int i = 0; i < 3; i++)
+	v3_set(g->tu[0], -1, 0, 0);   /* the hinge line: a unit vector already */
+	for (int i = 1; i < 3; i++)
 		v3_unit(g->t[i], g->tu[i]);
 }
 
