@@ -51,6 +51,13 @@ typedef struct hil_plant_ops {
 	 * behind output port k so that it reads v (before the first step).
 	 * 0, or -ENOTSUP for a port no state can be set from.  NULL: none. */
 	int (*set_output)(void *plant, size_t k, double v);
+	/* States no output port measures but a record that starts mid-run
+	 * carries (the fish's near wake), as a table of "parameters" named
+	 * TERM.PARAM with their neutral (where the plant starts) and range; the
+	 * discrepancy engine fits them at the start of such a record.  set_hidden
+	 * sets state k before the first step.  NULL: none. */
+	const plant_ext_desc *hidden_state;
+	int (*set_hidden)(void *plant, size_t k, double v);
 	/* The value of parameter TERM.PARAM in this plant (its default, or what
 	 * create set).  0, or -ENOENT. */
 	int (*get_param)(const void *plant, const char *name, double *v);

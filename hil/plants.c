@@ -194,6 +194,7 @@ static void manta_noise_off(void *plant)
 	sp->ideal = 1;
 	memset(s->acc_bias, 0, sizeof s->acc_bias);
 	memset(s->gyro_bias, 0, sizeof s->gyro_bias);
+	manta_refresh(s);   /* the readings as they now are: no noise drawn at create */
 }
 
 static int manta_set_output(void *plant, size_t k, double v)
@@ -395,11 +396,14 @@ static void fish_noise_off(void *plant)
 	fish_plant *f = plant;
 	f->s.p.ext.gyro_noise_radps = 0;
 	f->s.p.ext.i_noise_a = 0;
+	memset(f->s.nz, 0, sizeof f->s.nz);   /* no coloured noise left over */
+	fish_outputs_get(&f->s, &f->y);       /* the readings as they now are */
 }
 
 /* The measured initial state: positions set with the velocities kept,
- * velocities through the momenta (fish_set_qdot).  The current and the
- * clock are not state; a reading's configured bias is taken off. */
+ * velocities through the momenta (fish_set_qdot), the current through the
+ * duty it implies (until the first command).  The clock is not state; a
+ * reading's configured bias is taken off. */
 static int fish_set_output(void *plant, size_t k, double v)
 {
 	fish_plant *f = plant;
@@ -417,6 +421,12 @@ static int fish_set_output(void *plant, size_t k, double v)
 	case FO_THETA: s->q[2] = v; break;
 	case FO_ENC: s->q[5] = (v + 0.5) * 2 * PI / FISH_CPR; break;   /* mid-count */
 	case FO_VEL: qd[5] = v; break;
+	case FO_CUR:   /* the current follows the duty in force: that duty, until the first step */
+		if (!(s->p.motor_vbat_v > 0))
+			return -ENOTSUP;
+		s->duty = (v * s->p.motor_r_ohm + s->p.motor_ke_vs * qd[5]) / s->p.motor_vbat_v;
+		fish_outputs_get(s, &f->y);
+		return 0;
 	case FO_GYRO: qd[2] = v - e->gyro_bias_body_radps; break;
 	case FO_R: qd[2] = v; break;
 	case FO_U: u = v; break;
@@ -450,6 +460,25 @@ static int fish_set_output(void *plant, size_t k, double v)
 	return 0;
 }
 
+/* The near wake's lateral velocity at the trailing edge (wake memory): the
+ * fluid's share of the momentum, which no port measures. */
+static const plant_ext_param fish_hidden_p[] = {
+	{"wake_v_mps", "m/s", 0.0, -0.3, 0.3, 1},
+};
+static const plant_ext_desc fish_hidden = {
+	"initial", "the state no port measures at the record's start: the near wake's velocity",
+	1, fish_hidden_p, 0};
+
+static int fish_set_hidden(void *plant, size_t k, double v)
+{
+	fish_plant *f = plant;
+	if (k != 0 || !isfinite(v))
+		return -EINVAL;
+	f->s.wake_v = v;
+	fish_outputs_get(&f->s, &f->y);
+	return 0;
+}
+
 static int fish_get_param(const void *plant, const char *name, double *v)
 {
 	const fish_plant *f = plant;
@@ -477,6 +506,8 @@ static const hil_plant_ops fish_ops = {
 	.noise_sd = fish_noise_sd,
 	.get_param = fish_get_param,
 	.set_output = fish_set_output,
+	.hidden_state = &fish_hidden,
+	.set_hidden = fish_set_hidden,
 	.noise_off = fish_noise_off,
 	.coast_prefix = "motor_v.",
 };

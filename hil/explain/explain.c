@@ -109,8 +109,19 @@ static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 		if (!over)
 			names[n] = c->param_name[i], vals[n++] = c->param_value[i];
 	}
-	for (size_t k = 0; k < m->n; k++)
+	const plant_ext_desc *hd = x->ops->hidden_state;
+	size_t hl = hd ? strlen(hd->name) : 0;
+	double hv[HIL_EXPLAIN_MAX_PARAMS];
+	int hset[HIL_EXPLAIN_MAX_PARAMS] = {0};
+	for (size_t k = 0; k < m->n; k++) {
+		if (hd && !strncmp(m->name[k], hd->name, hl) && m->name[k][hl] == '.') {
+			for (size_t q = 0; q < hd->n_params && q < HIL_EXPLAIN_MAX_PARAMS; q++)
+				if (!strcmp(m->name[k] + hl + 1, hd->params[q].name))
+					hv[q] = m->v[k], hset[q] = 1;
+			continue;   /* a state at the start, not a parameter */
+		}
 		names[n] = m->name[k], vals[n++] = m->v[k];
+	}
 	void *plant = NULL;
 	char err[256];
 	pthread_mutex_lock(&x->mu);
@@ -126,6 +137,9 @@ static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 		x->ops->noise_off(plant);
 	for (size_t i = 0; i < x->n_init; i++)
 		x->ops->set_output(plant, x->init_port[i], x->init_v[i]);
+	for (size_t q = 0; hd && q < hd->n_params && q < HIL_EXPLAIN_MAX_PARAMS; q++)
+		if (hset[q])
+			x->ops->set_hidden(plant, q, hv[q]);
 	double yv[128], ucl[128], umix[128];
 	size_t j = 0;
 	int rc = 0;
@@ -640,8 +654,10 @@ static void initial_state(ctx *x, const hil_data *d, hil_explain_result *r)
 	double y0[128], sd[128];
 	for (size_t p = 0; p < ops->n_out; p++)   /* the declared noise, before it is off */
 		sd[p] = ops->noise_sd(x->plant0, p, x->dt);
+	double ys[128];
 	ops->noise_off(x->plant0);
 	ops->outputs(x->plant0, y0);
+	memcpy(ys, y0, ops->n_out * sizeof *ys);
 	for (size_t p = 0; p < ops->n_out && x->n_init < HIL_EXPLAIN_MAX_INIT; p++) {
 		double sc, of;
 		int ch = hil_replay_source(x->c, d, ops->out[p].name, 0, &sc, &of);
@@ -660,6 +676,13 @@ static void initial_state(ctx *x, const hil_data *d, hil_explain_result *r)
 		x->init_port[x->n_init] = (uint32_t)p, x->init_v[x->n_init++] = v;
 		ops->outputs(x->plant0, y0);
 	}
+	/* settings that cancel (a biased reading set a rate the true state then
+	 * set back) leave the plant where it starts: the record starts there */
+	int moved = 0;
+	for (size_t p = 0; p < ops->n_out; p++)
+		moved |= !(fabs(y0[p] - ys[p]) <= 1e-9 * (1 + fabs(ys[p])));
+	if (!moved)
+		x->n_init = 0;
 	r->n_init = x->n_init;
 	for (size_t i = 0; i < x->n_init; i++) {
 		snprintf(r->init_port[i], sizeof r->init_port[i], "%s", ops->out[x->init_port[i]].name);
@@ -1312,6 +1335,38 @@ static int loop_floor(ctx *x, hil_explain_result *r)
 	return ok ? 0 : -1;
 }
 
+/* A record that starts mid-run carries states no port measures (the fish's
+ * near wake).  They are fitted on the base model (GSL LM, all data) as part
+ * of the initial state, before anything is scored, and listed with it. */
+static void fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_explain_opts *o)
+{
+	const plant_ext_desc *hd = x->ops->hidden_state;
+	term t;
+	memset(&t, 0, sizeof t);
+	t.d = hd;
+	t.np = hd->n_params < HIL_EXPLAIN_MAX_PARAMS ? hd->n_params : HIL_EXPLAIN_MAX_PARAMS;
+	double z[HIL_EXPLAIN_MAX_PARAMS], sd[HIL_EXPLAIN_MAX_PARAMS];
+	for (size_t k = 0; k < t.np; k++) {
+		t.pi[k] = (int)k;
+		t.start[k] = t.value0[k] = hd->params[k].neutral;
+		z[k] = to_unit(&hd->params[k], hd->params[k].neutral);
+	}
+	fit(x, cur, &t, NULL, z, 20, sd, 1);
+	for (size_t k = 0; k < t.np; k++) {
+		char nm[96];
+		double v = from_unit(&hd->params[k], z[k]);
+		pname(hd, k, nm, sizeof nm);
+		model_set(cur, nm, v);
+		if (r->n_init < HIL_EXPLAIN_MAX_INIT) {
+			snprintf(r->init_port[r->n_init], sizeof r->init_port[0], "%.63s", nm);
+			r->init_v[r->n_init++] = v;
+		}
+		if (o->progress)
+			fprintf(o->progress, "explain: the unmeasured initial state %s = %.4g %s (fitted)\n", nm, v,
+				hd->params[k].unit);
+	}
+}
+
 /* The commands at each tick (x->u), and where they are missing and a
  * controller is given, the closed loop set up. */
 static int replay_setup(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_explain_result *r,
@@ -1392,6 +1447,8 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		rc = -EINVAL;
 		goto out;
 	}
+	if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
+		fit_hidden(&x, &cur, r, &o);
 	if (simulate_u(&x, &cur, pred0, x.ub)) {
 		snprintf(err, errn, "the base model failed on the recorded commands");
 		rc = -EINVAL;

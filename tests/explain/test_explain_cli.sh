@@ -114,8 +114,8 @@ grep -q '"closed_loop": true' "$W/fnocmd.json" && [ "$(first_effect "$W/fnocmd.j
 	&& pass "fish, closed loop: gyro bias fitted $b rad/s (0.004)" \
 	|| fail "fish closed loop: '$(first_effect "$W/fnocmd.json")' $b ($(tail -2 "$W/fnocmd.err"))"
 
-# fish A mid-run: the wheel, the body's pose and rates are set from the
-# record (the near wake is not measured, so some residual stays)
+# fish A mid-run: the wheel, the current, the body's pose and rates are set
+# from the record, and the near wake, which no port measures, is fitted
 sed "s|^  variant:.*|  variant: A|" "$W/fish.yaml" > "$W/fishA.yaml"
 "$HIL" simulate "$W/fishA.yaml" --schedule "$FSCHED" --seed 4 --duration 6 --state-rate 1000 \
 	--out "$W/fb" 2>/dev/null || fail "simulate fish A form b"
@@ -125,9 +125,10 @@ awk -F, 'NR == 1 || $1 >= 3.0' "$W/fb/data.csv" > "$W/fmid.csv"
 	> "$W/fmid0.json" 2>/dev/null
 rb=$(grep -o '"rms_base": [0-9.e+-]*' "$W/fmid.json" | head -1 | sed 's/.*: //')
 rb0=$(grep -o '"rms_base": [0-9.e+-]*' "$W/fmid0.json" | head -1 | sed 's/.*: //')
-grep -q '"initial_state": {"enc_counts.Wheel"' "$W/fmid.json" && awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && b > 2 * a) }' \
-	&& pass "fish mid-run start: base residual $rb x noise from the measured state, $rb0 without" \
-	|| fail "fish mid-run start: $rb with, $rb0 without; $(grep -o '"initial_state": {[^}]*}' "$W/fmid.json" | head -c 160)"
+grep -q '"initial_state": {"enc_counts.Wheel"' "$W/fmid.json" && grep -q '"initial.wake_v_mps"' "$W/fmid.json" \
+	&& grep -q '"verdict": "none"' "$W/fmid.json" && awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && a < 1.3 && b > 5 * a) }' \
+	&& pass "fish mid-run start: base residual $rb x noise from the measured and fitted state, $rb0 without; verdict none" \
+	|| fail "fish mid-run start: $rb with, $rb0 without; $(grep -o '"verdict": "[a-z]*"' "$W/fmid.json") $(grep -o '"initial_state": {[^}]*}' "$W/fmid.json" | head -c 200)"
 
 # a record that starts mid-run: the plant starts from the measured state
 awk -F, 'NR == 1 || $1 >= 2.0' "$W/b/data.csv" > "$W/mid.csv"
