@@ -9,7 +9,9 @@
  *    a reference controller closes the loop, opts.ctrl) from the measured initial
  *    state (the ports the plant can start from, hil_plant_ops.set_output,
  *    where the record's first sample differs from the plant's own start by
- *    more than 5 noise SDs); the plant's sensor noise and
+ *    more than 5 noise SDs; states no port measures, hil_plant_ops.
+ *    hidden_state, fitted on the base model when the record starts
+ *    mid-run); the plant's sensor noise and
  *    random sensor biases are off, so each output is the expected reading.
  *    Residual = measured - replayed at the measured stamps, weighed by the
  *    port's declared measurement noise (hil_plant_ops.noise_sd): a model
