@@ -111,6 +111,12 @@ typedef struct hil_tx_msg {
 	int period_ticks, phase_ticks;
 } hil_tx_msg;
 
+/* The physical values of feedback frame t from the plant's outputs y: its
+ * constants, its bound ports (port = sig * scale + offset inverted) and its
+ * alive counter (*alive, advanced).  vals holds t->msg's signals; the config
+ * gives every signal a source, so all of them are set. */
+void hil_tx_values(const hil_tx_msg *t, const double *y, uint8_t *alive, double *vals);
+
 typedef struct hil_config {
 	char path[256];
 	uint64_t config_hash;        /* FNV-1a of the config file, for the manifest */

@@ -340,18 +340,23 @@ static void send_frame(bridge *b, int64_t tick, can_msg *f)
 	rec_push(&b->rec, &it);
 }
 
+void hil_tx_values(const hil_tx_msg *t, const double *y, uint8_t *alive, double *vals)
+{
+	for (size_t k = 0; k < t->n_const; k++)
+		vals[t->const_sig[k]] = t->const_val[k];
+	for (size_t k = 0; k < t->n; k++)
+		vals[t->b[k].sig] = (y[t->b[k].port] - t->b[k].offset) / t->b[k].scale;
+	if (t->alive_sig >= 0)
+		vals[t->alive_sig] = (*alive)++ & 15;
+}
+
 static void send_feedback(bridge *b, int64_t tick)
 {
 	for (size_t i = 0; i < b->c->n_tx; i++) {
 		const hil_tx_msg *t = &b->c->tx[i];
 		if (tick % t->period_ticks != t->phase_ticks)
 			continue;
-		for (size_t k = 0; k < t->n_const; k++)
-			b->vals[t->const_sig[k]] = t->const_val[k];
-		for (size_t k = 0; k < t->n; k++)
-			b->vals[t->b[k].sig] = (b->y[t->b[k].port] - t->b[k].offset) / t->b[k].scale;
-		if (t->alive_sig >= 0)
-			b->vals[t->alive_sig] = b->tx_alive[i]++ & 15;
+		hil_tx_values(t, b->y, &b->tx_alive[i], b->vals);
 		can_msg f;
 		if (can_msg_encode(t->msg, b->vals, CAN_RANGE_CLAMP, &f, NULL) >= 0)
 			send_frame(b, tick, &f);

@@ -110,14 +110,7 @@ static void plant_frames(hil_cl *s)
 		const hil_tx_msg *t = &c->tx[i];
 		if (t->msg->n_sigs > 256 || s->tick % t->period_ticks != t->phase_ticks)
 			continue;
-		for (size_t k = 0; k < t->msg->n_sigs; k++)
-			s->vals[k] = 0;
-		for (size_t k = 0; k < t->n_const; k++)
-			s->vals[t->const_sig[k]] = t->const_val[k];
-		for (size_t k = 0; k < t->n; k++)
-			s->vals[t->b[k].sig] = (s->y[t->b[k].port] - t->b[k].offset) / t->b[k].scale;
-		if (t->alive_sig >= 0)
-			s->vals[t->alive_sig] = s->tx_alive[i]++ & 15;
+		hil_tx_values(t, s->y, &s->tx_alive[i], s->vals);
 		can_msg f;
 		memset(&f, 0, sizeof f);
 		if (can_msg_encode(t->msg, s->vals, CAN_RANGE_CLAMP, &f, NULL) < 0)

@@ -117,14 +117,20 @@ static int residuals(const hil_config *c, const hil_data *d, const run *x, hil_r
 	return 0;
 }
 
+/* The first stamp of the n sources s (INFINITY when none has a sample). */
+static double first_stamp(const hil_data *d, const src *s, size_t n)
+{
+	double t0 = INFINITY;
+	for (size_t i = 0; i < n; i++)
+		if (s[i].ch >= 0 && d->ch[s[i].ch].n)
+			t0 = fmin(t0, d->ch[s[i].ch].t_s[0]);
+	return t0;
+}
+
 /* The first command stamp: where the replay begins. */
 static double start_time(const hil_data *d, const run *x)
 {
-	double t0 = INFINITY;
-	for (size_t i = 0; i < x->n_in; i++)
-		if (x->in[i].ch >= 0 && d->ch[x->in[i].ch].n)
-			t0 = fmin(t0, d->ch[x->in[i].ch].t_s[0]);
-	return t0;
+	return first_stamp(d, x->in, x->n_in);
 }
 
 static double end_time(const hil_data *d, const run *x)
@@ -232,16 +238,6 @@ static int commanded(const hil_config *c, size_t p)
 	return 0;
 }
 
-/* The first output stamp: where a replay without commands begins. */
-static double first_output(const hil_data *d, const run *x)
-{
-	double t0 = INFINITY;
-	for (size_t i = 0; i < x->n_out; i++)
-		if (x->out[i].ch >= 0 && d->ch[x->out[i].ch].n)
-			t0 = fmin(t0, d->ch[x->out[i].ch].t_s[0]);
-	return t0;
-}
-
 static int inputs(const hil_config *c, const hil_data *d, const hil_replay_in_opts *o, double *t0_s,
 		  size_t *n_ticks, double **u, size_t *n_found, size_t *n_missing, char *err,
 		  size_t errn)
@@ -275,7 +271,7 @@ static int inputs(const hil_config *c, const hil_data *d, const hil_replay_in_op
 		goto out;
 	}
 	double dt = 1.0 / c->rate_hz;
-	*t0_s = *n_found ? start_time(d, &x) : first_output(d, &x);
+	*t0_s = *n_found ? start_time(d, &x) : first_stamp(d, x.out, x.n_out);
 	if (!isfinite(*t0_s)) {
 		snprintf(err, errn, "no channel of the record is a port of plant %s", ops->name);
 		goto out;
