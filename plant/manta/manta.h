@@ -121,7 +121,9 @@ typedef struct manta_ext_params {
 typedef struct manta_params {
 	manta_body_params body;
 	manta_fin_params fin;
-	manta_linkage link;
+	manta_linkage link;       /* G1, the front group (its crank origin serves both) */
+	manta_linkage link2;      /* G2, the rear group; the film's strips between
+				     blend crank, coupler and crank pivot linearly */
 	manta_motor_params motor;
 	manta_servo_params servo[MANTA_N_SERVOS];
 	manta_sensor_params sensor;

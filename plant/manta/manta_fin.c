@@ -3,7 +3,8 @@
  * manta_fin.c - the film of one pectoral fin as N strips (Eqs. (10)-(24)).
  *
  * Strip k sits at s = (k + 1/2) W / N between G1 (s = 0, front) and G2
- * (s = W).  Its imaginary rod group turns at the crank angle interpolated
+ * (s = W).  Its imaginary rod group, of crank, coupler and crank pivot
+ * blended linearly between the two groups' designs, turns at the crank angle interpolated
  * between the two real cranks, phi(s) = phi1 - (s/W) beta with
  * beta = phi1 - phi2 (assumption 3 of the paper, Eqs. (10)-(11)), so the
  * fluid's work on the strip is shared between the two cranks with weights
@@ -40,7 +41,7 @@ static double slack_factor(const manta_ext_params *e, double beta)
 
 /* Build the strip's rods, mid points, their crank derivatives and tangents. */
 static void strip_build(const manta_fin_params *f, double side_y, double s,
-			const manta_linkage_vec *lp, double dphi_ds, strip_geo *g)
+			const manta_linkage_vec *lp, double dsa, double dsb, strip_geo *g)
 {
 	double c2 = lp->cs, s2 = lp->ss, c23 = lp->ci, s23 = lp->si;
 	double l2 = f->l2_m - f->k_per_m * s * s, dl2 = -2.0 * f->k_per_m * s;
@@ -59,9 +60,9 @@ static void strip_build(const manta_fin_params *f, double side_y, double s,
 		g->rod[1][j] = l2 * e2[j];
 	}
 	v3_set(g->t[0], -1, 0, 0);
-	v3_axpy(g->t[0], f->l1_m * da * dphi_ds, d1, g->t[1]);
+	v3_axpy(g->t[0], f->l1_m * dsa, d1, g->t[1]);
 	for (int j = 0; j < 3; j++)
-		g->t[2][j] = g->t[1][j] + dl2 * e2[j] + l2 * d2[j] * db * dphi_ds;
+		g->t[2][j] = g->t[1][j] + dl2 * e2[j] + l2 * d2[j] * dsb;
 	v3_set(g->tu[0], -1, 0, 0);   /* the hinge line: a unit vector already */
 	for (int i = 1; i < 3; i++)
 		v3_unit(g->t[i], g->tu[i]);
@@ -133,16 +134,47 @@ void manta_fin_side(const manta_params *p, const manta_linkage_rot *rot, int sid
 	v3_set(f_b, 0, 0, 0);
 	v3_set(m_b, 0, 0, 0);
 	q_crank[0] = q_crank[1] = 0;
+	/* the imaginary group at s blends G1 and G2 linearly: crank, coupler,
+	 * pivot, and the mount and bend angles, whose rotations are stepped from
+	 * strip to strip like the crank angle (rot holds G1's) */
+	const manta_linkage *l1 = &p->link, *l2 = &p->link2;
+	double dq[4] = {(l2->crank_m - l1->crank_m) / fp->w_m, (l2->coupler_m - l1->coupler_m) / fp->w_m,
+			(l2->ground_u_m - l1->ground_u_m) / fp->w_m,
+			(l2->ground_w_m - l1->ground_w_m) / fp->w_m};
+	double dmount = (l2->mount_rad - l1->mount_rad) / fp->w_m;
+	double dbm = (l2->bias_rad + l2->mount_rad - l1->bias_rad - l1->mount_rad) / fp->w_m;
+	int same = dq[0] == 0 && dq[1] == 0 && dq[2] == 0 && dq[3] == 0 && dmount == 0 && dbm == 0;
+	manta_linkage_rot rk = *rot, rstep = {1, 0, 1, 0};
+	if (!same) {
+		double h = 0.5 * ds, a = dmount * h, b = dbm * h;   /* to the first strip's middle */
+		double ca = cos(a), sa = sin(a), cb = cos(b), sb = sin(b);
+		rk.cm = rot->cm * ca - rot->sm * sa, rk.sm = rot->sm * ca + rot->cm * sa;
+		rk.cbm = rot->cbm * cb - rot->sbm * sb, rk.sbm = rot->sbm * cb + rot->cbm * sb;
+		rstep = (manta_linkage_rot){cos(dmount * ds), sin(dmount * ds), cos(dbm * ds), sin(dbm * ds)};
+	}
 	for (int k = 0; k < n; k++) {
 		double w = (k + 0.5) / n, s = w * fp->w_m;
+		manta_linkage lk = *l1;
+		lk.crank_m += s * dq[0], lk.coupler_m += s * dq[1];
+		lk.ground_u_m += s * dq[2], lk.ground_w_m += s * dq[3];
 		manta_linkage_vec lp;
-		int rc = manta_linkage_eval_cs(&p->link, rot, cp, sp, &lp);
+		double qs = 0, qi = 0;
+		int rc = manta_linkage_eval_cs(&lk, &rk, cp, sp, &lp);
+		if (!rc && !same)
+			rc = manta_linkage_eval_dq(&lk, cp, sp, dq, &qs, &qi);
+		qs += dmount, qi += dbm;
 		double t = cp * cd + sp * sd;   /* rotate by -beta / n */
 		sp = sp * cd - cp * sd, cp = t;
+		double c1 = rk.cm * rstep.cm - rk.sm * rstep.sm, c2 = rk.cbm * rstep.cbm - rk.sbm * rstep.sbm;
+		rk.sm = rk.sm * rstep.cm + rk.cm * rstep.sm, rk.cm = c1;
+		rk.sbm = rk.sbm * rstep.cbm + rk.cbm * rstep.sbm, rk.cbm = c2;
 		if (rc)   /* a linkage that cannot close (bad parameters): no film there */
 			continue;
 		strip_geo g;
-		strip_build(fp, sy, s, &lp, -beta / fp->w_m, &g);
+		/* the rod angles' rates along s: through the crank angle phi(s) and
+		 * through the blended lengths */
+		double dphi_ds = -beta / fp->w_m;
+		strip_build(fp, sy, s, &lp, lp.ds * dphi_ds + qs, lp.di * dphi_ds + qi, &g);
 		double phis = (1.0 - w) * phid[0] + w * phid[1];
 		double q = 0;
 		for (int i = 0; i < 2; i++)

@@ -24,6 +24,19 @@ manta_linkage manta_linkage_default(void)
 	return lk;
 }
 
+/* G2's design search: tests/plant_manta/design_g2.c (MODEL.md, "Linkage"). */
+manta_linkage manta_linkage_default_g2(void)
+{
+	manta_linkage lk = manta_linkage_default();
+	lk.crank_m = 0.018976;
+	lk.coupler_m = 0.024463;
+	lk.ground_u_m = 0.059819;
+	lk.ground_w_m = 0.020161;
+	lk.bias_rad = 1.295108;    /* 74.20 deg */
+	lk.mount_rad = 0.000053;   /* 0.00 deg */
+	return lk;
+}
+
 /* z component of the cross product of two plane vectors. */
 static double cross2(double ax, double ay, double bx, double by)
 {
@@ -72,6 +85,28 @@ int manta_linkage_eval_cs(const manta_linkage *lk, const manta_linkage_rot *r, d
 	out->ci = r->cbm * ku - r->sbm * kw, out->si = r->sbm * ku + r->cbm * kw;
 	out->ds = dth;
 	out->di = cross2(eu, ew, dau * dth - dpu, daw * dth - dpw) / (e * e);
+	return 0;
+}
+
+int manta_linkage_eval_dq(const manta_linkage *lk, double cp, double sp, const double dq[4],
+			  double *d_s, double *d_i)
+{
+	double pu = lk->ground_u_m + lk->crank_m * cp;
+	double pw = lk->ground_w_m + lk->crank_m * sp;
+	double l1 = lk->rocker_m, c = lk->coupler_m;
+	double d2 = pu * pu + pw * pw, d = sqrt(d2);
+	double cl = (l1 * l1 + d2 - c * c) / (2.0 * l1 * d);
+	if (!(cl >= -1.0 && cl <= 1.0))
+		return -EDOM;
+	double sl = lk->branch * sqrt(1.0 - cl * cl), ca = pu / d, sa = pw / d;
+	double ct = ca * cl - sa * sl, st = sa * cl + ca * sl;
+	double eu = l1 * ct - pu, ew = l1 * st - pw;
+	double dau = -l1 * st, daw = l1 * ct;
+	/* the crank pin moves with the crank radius and the pivot */
+	double dpu = dq[2] + dq[0] * cp, dpw = dq[3] + dq[0] * sp;
+	double dth = (c * dq[1] + eu * dpu + ew * dpw) / (eu * dau + ew * daw);
+	*d_s = dth;
+	*d_i = cross2(eu, ew, dau * dth - dpu, daw * dth - dpw) / (eu * eu + ew * ew);
 	return 0;
 }
 

@@ -59,8 +59,22 @@ int manta_linkage_eval(const manta_linkage *lk, const manta_linkage_rot *r, doub
 int manta_linkage_eval_cs(const manta_linkage *lk, const manta_linkage_rot *r, double cp, double sp,
 			  manta_linkage_vec *out);
 
-/* The default group geometry (see MODEL.md, "Linkage"). */
+/* The rates of the two rod angles (theta_s and theta_s + theta_l) when the
+ * lengths vary at a fixed crank angle: dq holds d crank_m, d coupler_m,
+ * d ground_u_m and d ground_w_m (per unit of whatever they vary with: the
+ * film's span s between two groups of different design); *d_s and *d_i get
+ * the angles' rates in the mechanism frame (a varying mount and bias add
+ * their own rates).  Implicit differentiation of |A - P|^2 = c^2 as for the
+ * crank. */
+int manta_linkage_eval_dq(const manta_linkage *lk, double cp, double sp, const double dq[4],
+			  double *d_s, double *d_i);
+
+/* The default group geometry (see MODEL.md, "Linkage"): G1, the front group. */
 manta_linkage manta_linkage_default(void);
+/* G2, the rear group: the same rocker and crank origin; its crank, coupler,
+ * crank pivot, bend of rod i and mount designed for its shorter rod i
+ * (tests/plant_manta/design_g2.c). */
+manta_linkage manta_linkage_default_g2(void);
 
 /* Solve the group at motor crank angle phi_rad; returns 0, or -EDOM if the
  * linkage cannot close (never for a Grashof crank-rocker). */

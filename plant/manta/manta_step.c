@@ -315,7 +315,8 @@ static int linkage_ok(const manta_linkage *lk)
 
 int manta_init(manta_state *s, const manta_params *p, double depth_m)
 {
-	if (p->fin.n_strips < 1 || p->fin.n_strips > MANTA_N_STRIPS_MAX || !linkage_ok(&p->link))
+	if (p->fin.n_strips < 1 || p->fin.n_strips > MANTA_N_STRIPS_MAX || !linkage_ok(&p->link) ||
+	    !linkage_ok(&p->link2))
 		return -EINVAL;
 	memset(s, 0, sizeof *s);
 	s->p = *p;

@@ -1,9 +1,8 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /*
  * design_g2.c - the design of the rear crank-rocker group G2 (MODEL.md,
- * "The design of the links").  Not a test: it prints a design of G2 of its
- * own.  The plant does not use it yet: both groups share G1's design, and
- * MODEL.md says what the calibration needs before G2 can have its own.
+ * "The design of the links").  Not a test: it prints the design that
+ * manta_linkage_default_g2() holds.
  *
  * G2 keeps G1's rocker (rod f, 60 mm: the paper's "rod f of the same length")
  * and crank origin, and gets its own crank, coupler, crank pivot, bend of
