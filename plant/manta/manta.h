@@ -72,6 +72,7 @@ typedef struct manta_body_params {
 	double rho_kgpm3;      /* water density */
 	double g_mps2;
 	double area_m2[3];     /* A of Eq. (25): cross sections normal to x, y, z */
+	double cd_axis[3];     /* drag coefficient of each axis over C_B (the flat body's heave) */
 	double cb;             /* C_B, body drag coefficient */
 	double cm_nms[3];      /* C_M, body drag moment coefficients (per axis) */
 	double rb_up_m;        /* buoyancy arm: centre of buoyancy this far above the CM */

@@ -21,7 +21,7 @@ void manta_body_drag(const manta_params *p, const double v_b[3], const double w_
 	double sb = 0;
 	if (v2 > 0) {
 		for (int j = 0; j < 3; j++)
-			sb += b->area_m2[j] * v_b[j] * v_b[j] / v2;   /* V^T A V, unit V */
+			sb += b->area_m2[j] * b->cd_axis[j] * v_b[j] * v_b[j] / v2;   /* V^T A V, unit V */
 	}
 	double ds = p->ext.drag_scale;
 	double k = -0.5 * b->rho_kgpm3 * b->cb * ds * sb * sqrt(v2);

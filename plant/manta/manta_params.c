@@ -17,9 +17,10 @@ static void body_default(manta_body_params *b)
 		.rho_kgpm3 = 1000.0,
 		.g_mps2 = 9.81,
 		.area_m2 = {0.021, 0.027, 0.090},
-		.cb = 0.2189,
-		.cm_nms = {0.05, 0.025, 0.05809},   /* C_M,y: the body alone, MODEL.md */
-		.rb_up_m = 0.0030,
+		.cd_axis = {1.0, 1.0, 3.0},   /* heave: a flat plate broadside, MODEL.md */
+		.cb = 0.1793,
+		.cm_nms = {0.05, 0.025, 0.05773},   /* C_M,y: the body alone, MODEL.md */
+		.rb_up_m = 0.0032,
 		.res_vmax_m3 = 50e-6,
 		.res_fill0 = 0.5,
 		.res_b_m = {{0.12, -0.04, 0.0}, {0.12, 0.04, 0.0}},
@@ -38,7 +39,7 @@ static void fin_default(manta_fin_params *f)
 		.k_per_m = 4.1667,   /* l2(W) = 0.08 m */
 		.pivot_b_m = {0.0, 0.08, -0.04},  /* hinge plane 40 mm above the CM */
 		.n_strips = 4,       /* convergence study, MODEL.md */
-		.cn = {8.183, 8.183},  /* fitted: Cn,i Cp,i^2 with Cp,i = 1 (MODEL.md) */
+		.cn = {8.256, 8.256},  /* fitted: Cn,i Cp,i^2 with Cp,i = 1 (MODEL.md) */
 		.cp = {1.0, 1.0},
 		.ce = {0.8, 0.5},  /* fitted, with CR,i = 1 - CE,i */
 		.cr = {0.2, 0.5},
@@ -94,7 +95,7 @@ void manta_params_default(manta_params *p)
 	body_default(&p->body);
 	fin_default(&p->fin);
 	p->link = manta_linkage_default();
-	p->link.phase0_rad = 2.3038;   /* 132 deg (WIP) */   /* 127 deg: stroke timing against Eq. (4), MODEL.md */
+	p->link.phase0_rad = 2.2689;   /* 130 deg: stroke timing against Eq. (4), MODEL.md */
 	p->link2 = manta_linkage_default_g2();
 	p->link2.phase0_rad = p->link.phase0_rad;
 	motor_default(&p->motor);

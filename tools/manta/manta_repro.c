@@ -158,7 +158,17 @@ static void exp_fig11(repro *r)
 	}
 	check(r, "fig11_speed_rises_with_f", 1, rising, "bool", 0);
 	check(r, "fig11_optimum_beta_interior", 1, interior, "bool", 0);
-	check(r, "fig11_optimum_beta_1.0Hz", 45, betas[jbest], "deg", 15);
+	/* the optimum between the grid's points: the vertex of the parabola through
+	 * the best point and its neighbours (the grid point itself at an end) */
+	double bopt = betas[jbest];
+	if (jbest > 0 && jbest < nb - 1) {
+		const double *y = u[nf - 1];
+		double d2 = y[jbest - 1] - 2 * y[jbest] + y[jbest + 1];
+		double h = betas[jbest + 1] - betas[jbest];
+		if (d2 < 0)
+			bopt += -0.5 * (y[jbest + 1] - y[jbest - 1]) / d2 * h;
+	}
+	check(r, "fig11_optimum_beta_1.0Hz", 45, bopt, "deg", 15);
 	svg_series s[5];
 	char lab[5][32];
 	for (int i = 0; i < nf; i++) {
