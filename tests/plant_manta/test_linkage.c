@@ -57,10 +57,12 @@ static void test_grashof(const manta_linkage *lk)
 	      sum - s - big);
 }
 
-static void test_props(const manta_params *mp)
+/* One group's properties at its own rod i: G1 at the root (l2 = L2), G2 at the
+ * span W (l2 = L2 - k W^2 = 80 mm); the paper's sigma and 0.6:0.4 hold at each. */
+static void test_props(const char *name, const manta_linkage *lk, double l1, double l2)
 {
 	manta_linkage_props pr;
-	int rc = manta_linkage_props_eval(&mp->link, mp->fin.l1_m, mp->fin.l2_m, 4096, &pr);
+	int rc = manta_linkage_props_eval(lk, l1, l2, 4096, &pr);
 	CHECK(rc == 0, "props failed");
 	CHECK(fabs(pr.up_fraction - 0.6) < 0.005, "upstroke fraction %.4f, want 0.600", pr.up_fraction);
 	CHECK(fabs(pr.sigma_rad / D2R - 72.0) < 1.0, "sigma %.2f deg, want 72", pr.sigma_rad / D2R);
@@ -71,9 +73,9 @@ static void test_props(const manta_params *mp)
 	      pr.swing_s_rad / D2R);
 	CHECK(pr.swing_b_m > 0.12 && pr.swing_b_m < 0.25, "tip B stroke %.3f m", pr.swing_b_m);
 	CHECK(fabs(pr.mean_s_rad) < 5 * D2R, "rod f mean %.1f deg, want near level", pr.mean_s_rad / D2R);
-	printf("linkage: upstroke %.4f, sigma %.2f deg, f swing %.1f deg, B stroke %.1f mm, mu %.1f..%.1f deg\n",
-	       pr.up_fraction, pr.sigma_rad / D2R, pr.swing_s_rad / D2R, pr.swing_b_m * 1e3,
-	       pr.mu_min_rad / D2R, pr.mu_max_rad / D2R);
+	printf("linkage %s (rod i %.0f mm): upstroke %.4f, sigma %.2f deg, f swing %.1f deg, B stroke %.1f mm, mu %.1f..%.1f deg\n",
+	       name, l2 * 1e3, pr.up_fraction, pr.sigma_rad / D2R, pr.swing_s_rad / D2R,
+	       pr.swing_b_m * 1e3, pr.mu_min_rad / D2R, pr.mu_max_rad / D2R);
 }
 
 /* A crank too long to let the loop close is refused at init. */
@@ -85,6 +87,9 @@ static void test_refused(void)
 	p.link.crank_m = 0.1;
 	CHECK(manta_init(&s, &p, 0.5) == -EINVAL, "a linkage that cannot close was accepted");
 	manta_params_default(&p);
+	p.link2.crank_m = 0.1;
+	CHECK(manta_init(&s, &p, 0.5) == -EINVAL, "a rear group that cannot close was accepted");
+	manta_params_default(&p);
 	CHECK(manta_init(&s, &p, 0.5) == 0, "the default linkage was refused");
 }
 
@@ -93,9 +98,14 @@ int main(void)
 	manta_params p;
 	test_refused();
 	manta_params_default(&p);
-	test_closure(&p.link);
-	test_derivatives(&p.link);
-	test_grashof(&p.link);
-	test_props(&p);
+	const manta_linkage *g[2] = {&p.link, &p.link2};
+	for (int i = 0; i < 2; i++) {
+		test_closure(g[i]);
+		test_derivatives(g[i]);
+		test_grashof(g[i]);
+	}
+	double w = p.fin.w_m;
+	test_props("G1", &p.link, p.fin.l1_m, p.fin.l2_m);
+	test_props("G2", &p.link2, p.fin.l1_m, p.fin.l2_m - p.fin.k_per_m * w * w);
 	return CHECK_DONE();
 }
