@@ -44,6 +44,42 @@ static void test_derivatives(const manta_linkage *lk)
 	CHECK(worst < 1e-6, "derivative mismatch %.3g", worst);
 }
 
+/* The rod angles' rates when the lengths move from G1's design toward G2's
+ * (the film's strips between the groups) agree with central differences. */
+static void test_length_derivatives(const manta_linkage *g1, const manta_linkage *g2)
+{
+	double dq[4] = {g2->crank_m - g1->crank_m, g2->coupler_m - g1->coupler_m,
+			g2->ground_u_m - g1->ground_u_m, g2->ground_w_m - g1->ground_w_m};
+	double worst = 0, h = 1e-6;
+	for (int j = 0; j <= 4; j++) {
+		double e = 0.25 * j;   /* along the blend: G1 (0) to G2 (1) */
+		manta_linkage lk = *g1, a, b;
+		double *f[4] = {&lk.crank_m, &lk.coupler_m, &lk.ground_u_m, &lk.ground_w_m};
+		for (int i = 0; i < 4; i++)
+			*f[i] += e * dq[i];
+		a = b = lk;
+		double *fa[4] = {&a.crank_m, &a.coupler_m, &a.ground_u_m, &a.ground_w_m};
+		double *fb[4] = {&b.crank_m, &b.coupler_m, &b.ground_u_m, &b.ground_w_m};
+		for (int i = 0; i < 4; i++)
+			*fa[i] += h * dq[i], *fb[i] -= h * dq[i];
+		for (int k = 0; k < 360; k += 11) {
+			double phi = k * D2R, ds, di;
+			manta_linkage_pose pa, pb;
+			int rc = manta_linkage_eval_dq(&lk, cos(phi + lk.phase0_rad), sin(phi + lk.phase0_rad),
+						       dq, &ds, &di);
+			CHECK(rc == 0, "eval_dq failed at %.0f deg, blend %.2f", phi / D2R, e);
+			manta_linkage_solve(&a, phi, &pa);
+			manta_linkage_solve(&b, phi, &pb);
+			double ns = (pa.theta_s_rad - pb.theta_s_rad) / (2 * h);
+			double ni = remainder(pa.theta_s_rad + pa.theta_l_rad - pb.theta_s_rad - pb.theta_l_rad,
+					      6.283185307179586) / (2 * h);
+			worst = fmax(worst, fmax(fabs(ns - ds), fabs(ni - di)));
+		}
+	}
+	CHECK(worst < 1e-6, "length-derivative mismatch %.3g", worst);
+	printf("linkage: rod angles' rates along the G1-G2 blend agree with differences to %.1e\n", worst);
+}
+
 /* Grashof crank-rocker: the crank is the shortest link and s + l <= p + q. */
 static void test_grashof(const manta_linkage *lk)
 {
@@ -104,6 +140,7 @@ int main(void)
 		test_derivatives(g[i]);
 		test_grashof(g[i]);
 	}
+	test_length_derivatives(&p.link, &p.link2);
 	double w = p.fin.w_m;
 	test_props("G1", &p.link, p.fin.l1_m, p.fin.l2_m);
 	test_props("G2", &p.link2, p.fin.l1_m, p.fin.l2_m - p.fin.k_per_m * w * w);
