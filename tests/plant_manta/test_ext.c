@@ -92,9 +92,16 @@ static void test_effects(void)
 	CHECK(y.rpy_rad[1] > y0.rpy_rad[1] + 0.02, "CB forward must pitch nose up: %.3f vs %.3f rad",
 	      y.rpy_rad[1], y0.rpy_rad[1]);
 	p = b;
-	manta_ext_set(&p, "buoyancy.excess", 0.02);
+	/* 5 % of the weight either way (the range's ends): the flat body's heave drag and the
+	 * broadside film hold the vertical speed to a few cm/s in 3 s */
+	manta_ext_set(&p, "buoyancy.excess", 0.05);
 	y = swim(&p, 1.0, 45);
 	CHECK(y.p_w_m[2] < y0.p_w_m[2] - 0.05, "positive buoyancy must rise: z %.3f vs %.3f m",
+	      y.p_w_m[2], y0.p_w_m[2]);
+	p = b;
+	manta_ext_set(&p, "buoyancy.excess", -0.05);
+	y = swim(&p, 1.0, 45);
+	CHECK(y.p_w_m[2] > y0.p_w_m[2] + 0.05, "negative buoyancy must sink: z %.3f vs %.3f m",
 	      y.p_w_m[2], y0.p_w_m[2]);
 	p = b;
 	manta_ext_set(&p, "torque_sat.tau_max_Nm", 0.1);
