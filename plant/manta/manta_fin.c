@@ -159,9 +159,8 @@ void manta_fin_side(const manta_params *p, const manta_linkage_rot *rot, int sid
 		lk.ground_u_m += s * dq[2], lk.ground_w_m += s * dq[3];
 		manta_linkage_vec lp;
 		double qs = 0, qi = 0;
-		int rc = manta_linkage_eval_cs(&lk, &rk, cp, sp, &lp);
-		if (!rc && !same)
-			rc = manta_linkage_eval_dq(&lk, cp, sp, dq, &qs, &qi);
+		int rc = same ? manta_linkage_eval_cs(&lk, &rk, cp, sp, &lp)
+			      : manta_linkage_eval_cs_dq(&lk, &rk, cp, sp, dq, &lp, &qs, &qi);
 		qs += dmount, qi += dbm;
 		double t = cp * cd + sp * sd;   /* rotate by -beta / n */
 		sp = sp * cd - cp * sd, cp = t;

@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stddef.h>
 
 #define TWO_PI 6.283185307179586
 
@@ -64,50 +65,60 @@ int manta_linkage_eval(const manta_linkage *lk, const manta_linkage_rot *r, doub
 	return manta_linkage_eval_cs(lk, r, cos(ph), sin(ph), out);
 }
 
-int manta_linkage_eval_cs(const manta_linkage *lk, const manta_linkage_rot *r, double cp, double sp,
-			  manta_linkage_vec *out)
+/* The core of eval_cs and eval_dq, from one set of intermediates.  |A - P|
+ * is the coupler c itself (the loop is closed), so e needs no square root. */
+static inline int eval_core(const manta_linkage *lk, const manta_linkage_rot *r, double cp,
+			    double sp, const double *dq, manta_linkage_vec *out, double *qs,
+			    double *qi)
 {
 	double pu = lk->ground_u_m + lk->crank_m * cp;
 	double pw = lk->ground_w_m + lk->crank_m * sp;
 	double l1 = lk->rocker_m, c = lk->coupler_m;
-	double d2 = pu * pu + pw * pw, d = sqrt(d2);
-	double cl = (l1 * l1 + d2 - c * c) / (2.0 * l1 * d);
+	double d2 = pu * pu + pw * pw, id = 1.0 / sqrt(d2);
+	double cl = (l1 * l1 + d2 - c * c) * (0.5 / l1) * id;
 	if (!(cl >= -1.0 && cl <= 1.0))
 		return -EDOM;
-	double sl = lk->branch * sqrt(1.0 - cl * cl), ca = pu / d, sa = pw / d;
+	double sl = lk->branch * sqrt(1.0 - cl * cl), ca = pu * id, sa = pw * id;
 	double ct = ca * cl - sa * sl, st = sa * cl + ca * sl;   /* theta in the mechanism frame */
 	double eu = l1 * ct - pu, ew = l1 * st - pw;
-	double dpu = -lk->crank_m * sp, dpw = lk->crank_m * cp;
 	double dau = -l1 * st, daw = l1 * ct;
-	double dth = (eu * dpu + ew * dpw) / (eu * dau + ew * daw);
-	double e = sqrt(eu * eu + ew * ew), ku = eu / e, kw = ew / e;
-	out->cs = r->cm * ct - r->sm * st, out->ss = r->sm * ct + r->cm * st;
-	out->ci = r->cbm * ku - r->sbm * kw, out->si = r->sbm * ku + r->cbm * kw;
-	out->ds = dth;
-	out->di = cross2(eu, ew, dau * dth - dpu, daw * dth - dpw) / (e * e);
+	double iden = 1.0 / (eu * dau + ew * daw), ic = 1.0 / c;
+	if (out) {
+		double dpu = -lk->crank_m * sp, dpw = lk->crank_m * cp;
+		double dth = (eu * dpu + ew * dpw) * iden;
+		double ku = eu * ic, kw = ew * ic;
+		out->cs = r->cm * ct - r->sm * st, out->ss = r->sm * ct + r->cm * st;
+		out->ci = r->cbm * ku - r->sbm * kw, out->si = r->sbm * ku + r->cbm * kw;
+		out->ds = dth;
+		out->di = cross2(eu, ew, dau * dth - dpu, daw * dth - dpw) * ic * ic;
+	}
+	if (dq) {
+		/* the crank pin moves with the crank radius and the pivot */
+		double dpu = dq[2] + dq[0] * cp, dpw = dq[3] + dq[0] * sp;
+		double dth = (c * dq[1] + eu * dpu + ew * dpw) * iden;
+		*qs = dth;
+		*qi = cross2(eu, ew, dau * dth - dpu, daw * dth - dpw) * ic * ic;
+	}
 	return 0;
+}
+
+int manta_linkage_eval_cs(const manta_linkage *lk, const manta_linkage_rot *r, double cp, double sp,
+			  manta_linkage_vec *out)
+{
+	return eval_core(lk, r, cp, sp, NULL, out, NULL, NULL);
+}
+
+int manta_linkage_eval_cs_dq(const manta_linkage *lk, const manta_linkage_rot *r, double cp,
+			     double sp, const double dq[4], manta_linkage_vec *out, double *d_s,
+			     double *d_i)
+{
+	return eval_core(lk, r, cp, sp, dq, out, d_s, d_i);
 }
 
 int manta_linkage_eval_dq(const manta_linkage *lk, double cp, double sp, const double dq[4],
 			  double *d_s, double *d_i)
 {
-	double pu = lk->ground_u_m + lk->crank_m * cp;
-	double pw = lk->ground_w_m + lk->crank_m * sp;
-	double l1 = lk->rocker_m, c = lk->coupler_m;
-	double d2 = pu * pu + pw * pw, d = sqrt(d2);
-	double cl = (l1 * l1 + d2 - c * c) / (2.0 * l1 * d);
-	if (!(cl >= -1.0 && cl <= 1.0))
-		return -EDOM;
-	double sl = lk->branch * sqrt(1.0 - cl * cl), ca = pu / d, sa = pw / d;
-	double ct = ca * cl - sa * sl, st = sa * cl + ca * sl;
-	double eu = l1 * ct - pu, ew = l1 * st - pw;
-	double dau = -l1 * st, daw = l1 * ct;
-	/* the crank pin moves with the crank radius and the pivot */
-	double dpu = dq[2] + dq[0] * cp, dpw = dq[3] + dq[0] * sp;
-	double dth = (c * dq[1] + eu * dpu + ew * dpw) / (eu * dau + ew * daw);
-	*d_s = dth;
-	*d_i = cross2(eu, ew, dau * dth - dpu, daw * dth - dpw) / (eu * eu + ew * ew);
-	return 0;
+	return eval_core(lk, NULL, cp, sp, dq, NULL, d_s, d_i);
 }
 
 int manta_linkage_solve(const manta_linkage *lk, double phi_rad, manta_linkage_pose *out)

@@ -68,6 +68,10 @@ int manta_linkage_eval_cs(const manta_linkage *lk, const manta_linkage_rot *r, d
  * crank. */
 int manta_linkage_eval_dq(const manta_linkage *lk, double cp, double sp, const double dq[4],
 			  double *d_s, double *d_i);
+/* eval_cs and eval_dq in one pass (the film's strips between two designs). */
+int manta_linkage_eval_cs_dq(const manta_linkage *lk, const manta_linkage_rot *r, double cp,
+			     double sp, const double dq[4], manta_linkage_vec *out, double *d_s,
+			     double *d_i);
 
 /* The default group geometry (see MODEL.md, "Linkage"): G1, the front group. */
 manta_linkage manta_linkage_default(void);
