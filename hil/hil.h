@@ -66,6 +66,10 @@ typedef struct hil_plant_ops {
 	void (*noise_off)(void *plant);
 	/* The ports that go to zero under the "coast" safe response. */
 	const char *coast_prefix;
+	/* Per output port, the period its reading wraps at (an attitude from
+	 * atan2 wraps at 2 pi), or 0; NULL: none wraps.  A model's reading is
+	 * compared with a measured one modulo this period. */
+	const double *out_wrap;
 } hil_plant_ops;
 
 const hil_plant_ops *hil_plant_find(const char *name);

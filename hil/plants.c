@@ -84,6 +84,13 @@ static const hil_port manta_out[] = {
 
 _Static_assert(sizeof manta_out / sizeof manta_out[0] == MO_N, "manta ports");
 
+/* roll and yaw come from atan2 (pitch from asin does not wrap, but its
+ * reading joins roll and yaw when the robot rolls over the top) */
+static const double manta_wrap[MO_N] = {
+	[MO_ATT] = 6.283185307179586, [MO_ATT + 1] = 6.283185307179586,
+	[MO_ATT + 2] = 6.283185307179586,
+};
+
 static int manta_create(void **plant, const char *variant, uint64_t seed, size_t n,
 			const char *const *names, const double *values, char *err, size_t errn)
 {
@@ -248,6 +255,7 @@ static const hil_plant_ops manta_ops = {
 	.n_out = MO_N,
 	.in = manta_in,
 	.out = manta_out,
+	.out_wrap = manta_wrap,
 	.create = manta_create,
 	.destroy = manta_destroy,
 	.check_param = manta_check_param,

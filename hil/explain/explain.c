@@ -157,7 +157,9 @@ static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 		if (ci || x->tick[j] == k) {
 			x->ops->outputs(plant, yv);
 			while (j < x->n_obs && x->tick[j] == k) {
-				pred[j] = yv[x->port[j]];
+				double v = yv[x->port[j]], per = x->ops->out_wrap ? x->ops->out_wrap[x->port[j]] : 0;
+				/* a wrapping reading: the model's, taken to the measured one's turn */
+				pred[j] = per > 0 && isfinite(x->y[j]) ? x->y[j] - remainder(x->y[j] - v, per) : v;
 				j++;
 			}
 		}

@@ -143,6 +143,20 @@ awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && a < 2 && b > 10 * a) }' \
 	&& pass "mid-run start: base residual $rb x noise from the measured state, $rb0 without" \
 	|| fail "mid-run start: base residual $rb with, $rb0 without the measured state"
 
+# a pivot turn from the start: the yaw passes +-180 deg, where the reading
+# wraps; the model's reading is compared modulo a turn, so the base residual
+# of att.yaw is the delay's and not 360 deg at every crossing
+printf '0 f=1 beta_l=60 beta_r=-60\n' > "$W/pivot.sched"
+"$HIL" simulate "$W/base.yaml" --schedule "$W/pivot.sched" --set delay.delay_s=0.004 --seed 5 \
+	--duration 6 --state-rate 1000 --out "$W/piv" 2>/dev/null || fail "simulate pivot"
+"$HIL" explain --config "$W/base.yaml" --data "$W/piv" --json --quiet > "$W/piv.json" 2>/dev/null
+yr=$(tr -d '\n' < "$W/piv.json" | grep -o '"port": "att.yaw"[^}]*' | grep -o '"ratio_base": [0-9.e+-]*' \
+	| sed 's/.*: //')
+d=$(delay_of "$W/piv.json")
+awk -v r="$yr" -v d="$d" 'BEGIN { exit !(r > 0 && r < 5 && d > 0.0038 && d < 0.0042) }' \
+	&& pass "pivot through +-180 deg: att.yaw base residual $yr x noise, delay $d s" \
+	|| fail "pivot through +-180 deg: att.yaw base residual '$yr' x noise, delay '$d' s"
+
 # bad input
 printf 't [s],imu_f.x [m/s^2],motor_v.L1 [V]\n0,0,0\n0.001,abc,0\n' > "$W/bad.csv"
 "$HIL" explain --config "$W/base.yaml" --data "$W/bad.csv" > /dev/null 2> "$W/bad.err"
