@@ -81,7 +81,7 @@ static void usage(FILE *f, const char *name)
 		"the panel method, and compares them with the paper:\n"
 		"  rest   wheel at 825 deg/s for 15 s from rest (Fig. 3)\n"
 		"  speed  swim with w(t) = A sin(nu t) to 10 cm/s, then 825 deg/s for 15 s (Fig. 4)\n"
-		"  burst  from 10 cm/s, 3 x (3.5 s spin + 1.5 s rest), then swim (Figs. 15-16)\n"
+		"  burst  from 10 cm/s, 3 x (3.5 s spin + 0.49 s rest), then swim (Figs. 15-16)\n"
 		"  swim   w(t) = A sin(nu t), A = 825 deg/s, nu = 2 pi: tail-body phase (Fig. 7)\n"
 		"  AP_m   Figs. 10-14 with the panel method: rigid foil, tail 30/45 deg vs lag\n"
 		"\n"
