@@ -12,12 +12,19 @@
 #include <stdint.h>
 
 /* One parameter of an extension term. */
+/* How a fit treats a parameter: by derivatives (smooth); by refined grids
+ * (non-smooth: a saturation, an onset); or as a transport delay, by refined
+ * grids and then whole ticks of the replay either side of the best point (a
+ * shift by whole ticks moves the replay's inputs as one, while a fraction of a
+ * tick blends two commands: the cost has wells a tick apart). */
+enum { PLANT_EXT_GRID = 0, PLANT_EXT_SMOOTH = 1, PLANT_EXT_DELAY = 2 };
+
 typedef struct plant_ext_param {
 	const char *name;     /* e.g. "tau_s" */
 	const char *unit;     /* e.g. "s", "kg", "1" */
 	double neutral;       /* the value at which the term has no effect */
 	double lo, hi;        /* the physically meaningful range, for fitting */
-	int smooth;           /* 0 for non-smooth parameters (delay, backlash): grid first */
+	int smooth;           /* PLANT_EXT_SMOOTH, PLANT_EXT_GRID or PLANT_EXT_DELAY */
 } plant_ext_param;
 
 /* One named extension term: base model + this term = extended model. */

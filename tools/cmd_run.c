@@ -117,7 +117,7 @@ static int list_params(const char *name)
 		for (size_t k = 0; k < e[i].n_params; k++) {
 			const plant_ext_param *q = &e[i].params[k];
 			printf("    %s.%-14s [%s] neutral %g, range %g..%g%s\n", e[i].name, q->name, q->unit,
-			       q->neutral, q->lo, q->hi, q->smooth ? "" : " (non-smooth)");
+			       q->neutral, q->lo, q->hi, q->smooth == PLANT_EXT_SMOOTH ? "" : q->smooth == PLANT_EXT_DELAY ? " (a delay: grids, then whole ticks)" : " (non-smooth)");
 		}
 	}
 	return HIL_EXIT_OK;

@@ -22,7 +22,7 @@
 
 #define MAX_SET (HIL_MAX_PARAMS + 4 * HIL_EXPLAIN_MAX_PARAMS)
 #define GRID_N 9
-#define RG_MAX 64   /* evaluated points of a non-smooth parameter kept */
+#define RG_MAX 96   /* evaluated points of a non-smooth parameter kept */
 #define MAX_BLOCKS 20
 
 /* A model: the config's parameters with these set on top. */
@@ -935,7 +935,7 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 			const plant_ext_param *p = &tab[i]->params[k];
 			char nmb[96];
 			pname(tab[i], k, nmb, sizeof nmb);
-			if (p->smooth) {
+			if (p->smooth == PLANT_EXT_SMOOTH) {
 				ms[nm] = *cur;
 				double v0 = current(x, cur, nmb, p->neutral);
 				model_set(&ms[nm], nmb, v0 + fd_step(p, v0));
@@ -981,7 +981,7 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 			if (owner[j] != i)
 				continue;
 			const plant_ext_param *p = &tab[i]->params[par[j]];
-			if (p->smooth) {
+			if (p->smooth == PLANT_EXT_SMOOTH) {
 				double *col = malloc(x->n_obs * sizeof *col), nrm = 0;
 				for (size_t q = 0; q < x->n_obs; q++) {
 					double v = rc[j] ? 0 : -(pred[j][q] - (x->y[q] - r0[q] / x->w[q])) * x->w[q] / val[j];
@@ -1157,6 +1157,47 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 			block_sse(x, pred[i], bs[n + i]);
 		n += 6;
 	}
+	/* a transport delay: the cost has wells a tick apart (a shift by whole
+	 * ticks moves the inputs as one; a fraction blends two commands), so
+	 * from the best point scan the fraction of a tick, then whole ticks
+	 * either side, then a finer fraction */
+	if (p->smooth == PLANT_EXT_DELAY && x->dt > 0) {
+		/* a quarter-tick lattice over 3 ticks either side, then an eighth
+		 * and a sixteenth of a tick around the best of it */
+		double off[2][24];
+		int n_off[2] = {24, 4};
+		for (int j = 0; j < 12; j++)
+			off[0][j] = (j - 12) / 4.0, off[0][12 + j] = (j + 1) / 4.0;
+		off[1][0] = -0.125, off[1][1] = -0.0625, off[1][2] = 0.0625, off[1][3] = 0.125;
+		for (int pass = 0; pass < 2; pass++) {
+			size_t best = 0;
+			double bsum = INFINITY;
+			for (size_t i = 0; i < n; i++) {
+				double s = 0;
+				for (size_t b = 0; b < nb; b++)
+					s += bs[i][b];
+				if (s < bsum)
+					bsum = s, best = i;
+			}
+			double c = v[best];
+			for (int j0 = 0; j0 < n_off[pass]; j0 += 8) {   /* batches of up to 8 */
+				size_t k = 0;
+				for (int j = j0; j < n_off[pass] && j < j0 + 8 && n + k < RG_MAX; j++) {
+					double vv = c + off[pass][j] * x->dt;
+					if (vv <= p->lo || vv > p->hi)
+						continue;
+					ms[k] = *cur;
+					v[n + k] = vv;
+					model_set(&ms[k], nm, vv);
+					k++;
+				}
+				run_batch(x, ms, k, pred, rc);
+				for (size_t i = 0; i < k; i++)
+					block_sse(x, pred[i], bs[n + i]);
+				n += k;
+			}
+		}
+	}
 	size_t bf = 0, ba = 0, bb = 0;
 	double sf = INFINITY, sa = INFINITY, sb = INFINITY;
 	for (size_t i = 0; i < n; i++) {
@@ -1202,7 +1243,7 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 static void cross_validate(ctx *x, const model *cur, const term *t, double *z, double *sdz,
 			   double *sse_ext, double infl)
 {
-	if (t->np == 1 && !t->d->params[t->pi[0]].smooth) {
+	if (t->np == 1 && t->d->params[t->pi[0]].smooth != PLANT_EXT_SMOOTH) {
 		grid_fit(x, cur, t, z, sdz, sse_ext, infl);
 		return;
 	}

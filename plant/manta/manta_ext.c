@@ -25,7 +25,7 @@ static const plant_ext_param buoyancy_p[] = {
 	{"excess", "1", 0, -0.05, 0.05, 1},
 };
 static const plant_ext_param delay_p[] = {
-	{"delay_s", "s", 0, 0, 0.2, 0},
+	{"delay_s", "s", 0, 0, 0.2, PLANT_EXT_DELAY},
 };
 static const plant_ext_param torque_sat_p[] = {
 	{"tau_max_Nm", "N m", 1e3, 0.05, 5, 0},
