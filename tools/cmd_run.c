@@ -116,8 +116,11 @@ static int list_params(const char *name)
 		printf("  %s: %s\n", e[i].name, e[i].doc);
 		for (size_t k = 0; k < e[i].n_params; k++) {
 			const plant_ext_param *q = &e[i].params[k];
+			const char *how = q->smooth == PLANT_EXT_SMOOTH  ? ""
+					  : q->smooth == PLANT_EXT_DELAY ? " (a delay: a grid, then quarter ticks)"
+									 : " (non-smooth)";
 			printf("    %s.%-14s [%s] neutral %g, range %g..%g%s\n", e[i].name, q->name, q->unit,
-			       q->neutral, q->lo, q->hi, q->smooth == PLANT_EXT_SMOOTH ? "" : q->smooth == PLANT_EXT_DELAY ? " (a delay: grids, then whole ticks)" : " (non-smooth)");
+			       q->neutral, q->lo, q->hi, how);
 		}
 	}
 	return HIL_EXIT_OK;
