@@ -1091,6 +1091,21 @@ static double from_unit(const plant_ext_param *p, double z)
 	return p->lo + (p->hi - p->lo) * clamp01(z);
 }
 
+/* The point of least total SSE among n (per-block SSE in bs). */
+static size_t best_point(double (*bs)[MAX_BLOCKS], size_t n, size_t nb)
+{
+	size_t best = 0;
+	double bsum = INFINITY;
+	for (size_t i = 0; i < n; i++) {
+		double s = 0;
+		for (size_t b = 0; b < nb; b++)
+			s += bs[i][b];
+		if (s < bsum)
+			bsum = s, best = i;
+	}
+	return best;
+}
+
 /* A term of one non-smooth parameter: refined grids instead of derivatives.
  * Every point's per-block SSE is kept, so the fold fits (the best point on
  * the training blocks) cost no further simulation. */
@@ -1131,15 +1146,7 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 	}
 	/* refine around the best point */
 	for (int it = 0; it < passes && n + 6 <= RG_MAX; it++) {
-		size_t best = 0;
-		double bsum = INFINITY;
-		for (size_t i = 0; i < n; i++) {
-			double s = 0;
-			for (size_t b = 0; b < nb; b++)
-				s += bs[i][b];
-			if (s < bsum)
-				bsum = s, best = i;
-		}
+		size_t best = best_point(bs, n, nb);
 		double lo = p->lo, hi = p->hi;
 		for (size_t i = 0; i < n; i++) {
 			if (v[i] < v[best] && v[i] > lo)
@@ -1157,29 +1164,18 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 			block_sse(x, pred[i], bs[n + i]);
 		n += 6;
 	}
-	/* a transport delay: the cost has wells a tick apart (a shift by whole
-	 * ticks moves the inputs as one; a fraction blends two commands), so
-	 * from the best point scan the fraction of a tick, then whole ticks
-	 * either side, then a finer fraction */
+	/* a transport delay: its cost has narrow wells (a shift by whole ticks
+	 * moves the inputs as one, a fraction of a tick blends two commands), so
+	 * a quarter-tick lattice over 3 ticks either side of the best point, then
+	 * an eighth and a sixteenth of a tick around the best of it */
 	if (p->smooth == PLANT_EXT_DELAY && x->dt > 0) {
-		/* a quarter-tick lattice over 3 ticks either side, then an eighth
-		 * and a sixteenth of a tick around the best of it */
 		double off[2][24];
 		int n_off[2] = {24, 4};
 		for (int j = 0; j < 12; j++)
 			off[0][j] = (j - 12) / 4.0, off[0][12 + j] = (j + 1) / 4.0;
 		off[1][0] = -0.125, off[1][1] = -0.0625, off[1][2] = 0.0625, off[1][3] = 0.125;
 		for (int pass = 0; pass < 2; pass++) {
-			size_t best = 0;
-			double bsum = INFINITY;
-			for (size_t i = 0; i < n; i++) {
-				double s = 0;
-				for (size_t b = 0; b < nb; b++)
-					s += bs[i][b];
-				if (s < bsum)
-					bsum = s, best = i;
-			}
-			double c = v[best];
+			double c = v[best_point(bs, n, nb)];
 			for (int j0 = 0; j0 < n_off[pass]; j0 += 8) {   /* batches of up to 8 */
 				size_t k = 0;
 				for (int j = j0; j < n_off[pass] && j < j0 + 8 && n + k < RG_MAX; j++) {
