@@ -108,7 +108,7 @@ static int only_keys(cctx *x, const ynode *m, const char *field, const char *con
 
 static int load_plant(cctx *x, const ynode *root)
 {
-	static const char *const keys[] = {"model", "variant", "params", NULL};
+	static const char *const keys[] = {"model", "variant", "fidelity", "params", NULL};
 	const ynode *p = ymap_get(root, "plant");
 	if (!p)
 		return bad(x, root, "plant: missing (required)");
@@ -117,11 +117,31 @@ static int load_plant(cctx *x, const ynode *root)
 		rc = get_str(x, p, "model", "plant.model", x->c->plant, sizeof x->c->plant, 1);
 	if (!rc)
 		rc = get_str(x, p, "variant", "plant.variant", x->c->variant, sizeof x->c->variant, 0);
+	char fid[16] = "";
+	if (!rc)
+		rc = get_str(x, p, "fidelity", "plant.fidelity", fid, sizeof fid, 0);
 	if (rc)
 		return rc;
 	x->c->ops = hil_plant_find(x->c->plant);
 	if (!x->c->ops)
 		return bad(x, ymap_get(p, "model"), "plant.model: no plant '%s' (manta, fish)", x->c->plant);
+	if (strchr(x->c->variant, '/'))
+		return bad(x, ymap_get(p, "variant"), "plant.variant: '%s': a robot's letter; the "
+			   "hydrodynamics are chosen with plant.fidelity", x->c->variant);
+	if (fid[0] && strcmp(fid, "reduced") && strcmp(fid, "panel"))
+		return bad(x, ymap_get(p, "fidelity"), "plant.fidelity: '%s': reduced (the default) "
+			   "or panel", fid);
+	if (!strcmp(fid, "panel")) {
+		if (strcmp(x->c->plant, "fish"))
+			return bad(x, ymap_get(p, "fidelity"), "plant.fidelity: panel is the fish's "
+				   "(the %s has one fidelity)", x->c->plant);
+		char v[sizeof x->c->variant + 8];
+		snprintf(v, sizeof v, "%s/panel", x->c->variant[0] ? x->c->variant : "D");
+		if (strlen(v) >= sizeof x->c->variant)
+			return bad(x, ymap_get(p, "variant"), "plant.variant: '%s': too long",
+				   x->c->variant);
+		memcpy(x->c->variant, v, sizeof x->c->variant);
+	}
 	const ynode *params = ymap_get(p, "params");
 	if (params && params->kind != Y_MAP)
 		return bad(x, params, "plant.params: expected a map of NAME: VALUE");

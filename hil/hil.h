@@ -124,7 +124,7 @@ void hil_tx_values(const hil_tx_msg *t, const double *y, uint8_t *alive, double 
 typedef struct hil_config {
 	char path[256];
 	uint64_t config_hash;        /* FNV-1a of the config file, for the manifest */
-	char robot[32], plant[32], variant[8];
+	char robot[32], plant[32], variant[16]; /* fish: "B" or "B/panel" (plant.fidelity) */
 	char dbc_path[512], iface[32];
 	hil_mode mode;
 	double rate_hz;

@@ -292,12 +292,27 @@ _Static_assert(sizeof fish_out / sizeof fish_out[0] == FO_N, "fish ports");
 typedef struct fish_plant {
 	fish_state s;
 	fish_outputs y;
+	fish_panel *fp; /* the panel fidelity, NULL for the reduced model */
+	double fp_dt;
 } fish_plant;
 
 static int fish_create(void **plant, const char *variant, uint64_t seed, size_t n,
 		       const char *const *names, const double *values, char *err, size_t errn)
 {
-	int r = fish_robot_from_name(variant && *variant ? variant : "D");
+	char robot[2] = "D";
+	int panel = 0;
+	if (variant && *variant) {
+		const char *sl = strchr(variant, '/');
+		size_t n0 = sl ? (size_t)(sl - variant) : strlen(variant);
+		if (n0 != 1 || (sl && strcmp(sl + 1, "panel") && strcmp(sl + 1, "reduced"))) {
+			snprintf(err, errn, "plant.variant: no fish robot '%s' (A, B, C, D; with "
+				 "plant.fidelity: panel, A or B)", variant);
+			return -EINVAL;
+		}
+		robot[0] = variant[0];
+		panel = sl && !strcmp(sl + 1, "panel");
+	}
+	int r = fish_robot_from_name(robot);
 	if (r < 0) {
 		snprintf(err, errn, "plant.variant: no fish robot '%s' (A, B, C, D)", variant);
 		return -EINVAL;
@@ -327,6 +342,24 @@ static int fish_create(void **plant, const char *variant, uint64_t seed, size_t 
 		snprintf(err, errn, "fish_init failed (%d)", rc);
 		return rc;
 	}
+	if (panel) {
+		/* the panel steps with the plant's 1 ms and holds its loads for
+		 * panel_dt_s; a loop at another rate gets its own at the first step */
+		f->fp = malloc(sizeof *f->fp);
+		rc = f->fp ? fish_panel_init(f->fp, &p, 1e-3) : -ENOMEM;
+		if (rc) {
+			if (rc == -ENOTSUP)
+				snprintf(err, errn, "plant.fidelity: panel: the panel outline has one tail "
+					 "hinge, robot %s has two (robots A and B, or passive_tail.free: 0)",
+					 robot);
+			else
+				snprintf(err, errn, "plant.fidelity: panel: setup failed (%d)", rc);
+			free(f->fp);
+			free(f);
+			return rc == -ENOTSUP ? -EINVAL : rc;
+		}
+		f->fp_dt = 1e-3;
+	}
 	fish_outputs_get(&f->s, &f->y);
 	*plant = f;
 	return 0;
@@ -346,6 +379,9 @@ static int fish_check_param(const char *name, double value)
 
 static void fish_destroy(void *plant)
 {
+	fish_plant *f = plant;
+	if (f)
+		free(f->fp);
 	free(plant);
 }
 
@@ -356,7 +392,17 @@ static int fish_step_port(void *plant, const double *in, double dt_s)
 	double vbat = f->s.p.motor_vbat_v;
 	u.duty = vbat > 0 ? in[0] / vbat : 0;
 	u.duty = u.duty > 1 ? 1 : u.duty < -1 ? -1 : u.duty;
-	int rc = fish_step(&f->s, &u, dt_s);
+	int rc;
+	if (f->fp) {
+		if (dt_s != f->fp_dt) { /* a loop rate other than 1 kHz: a fresh panel for it */
+			if ((rc = fish_panel_init(f->fp, &f->s.p, dt_s)))
+				return rc;
+			f->fp_dt = dt_s;
+		}
+		rc = fish_step_panel(&f->s, f->fp, &u, dt_s);
+	} else {
+		rc = fish_step(&f->s, &u, dt_s);
+	}
 	fish_outputs_get(&f->s, &f->y);
 	return rc;
 }

@@ -99,6 +99,10 @@ void fish_params_default(fish_params *p, fish_robot r)
 	p->shed_gain = 0.3218;
 	p->shed_speed_gain = 2.678;
 	p->thrust_gain = 1.34;
+	p->panel_span_m = 0.0319;
+	p->panel_n = 64;
+	p->panel_wake_max = 128;
+	p->panel_dt_s = 0.01;
 	p->tail_rot_max_rad = rot[r] * DEG;
 	switch (r) {
 	case FISH_A:
@@ -507,7 +511,7 @@ static double shed_force(const fish_params *p, const te_kin *te, double wv)
 }
 
 static void hydro_forces(const fish_params *p, const link *L, const double *qd, double wake_v,
-			 double *Q, double *shed)
+			 double spin_f, const double *qcirc, double *Q, double *shed)
 {
 	if (!p->fluid_on)
 		return;
@@ -518,7 +522,9 @@ static void hydro_forces(const fish_params *p, const link *L, const double *qd, 
 		double half = 0.5 * (l->x1 - l->x0), mid = 0.5 * (l->x1 + l->x0);
 		for (int i = 0; i < 3; i++) {
 			double x = mid + half * gl_x[i], ds = half * gl_w[i], h = link_h(l, x);
-			double wl = w + om * x;
+			/* the body's lateral drag is taken relative to the fluid its
+			 * yaw has entrained , turning about the rotor centre */
+			double wl = w + (k == 0 ? om - spin_f : om) * x;
 			double fw = -0.5 * rho * l->cdn * h * ds * fabs(wl) * wl;
 			double fu = -0.5 * rho * p->cf_skin * 2 * h * ds * fabs(u) * u;
 			add_force(l, x, fu, fw, Q);
@@ -528,6 +534,13 @@ static void hydro_forces(const fish_params *p, const link *L, const double *qd, 
 				    fabs(u) * u;
 			add_force(l, 0, fa, 0, Q);
 		}
+	}
+	if (qcirc) { /* panel fidelity: the circulatory loads come from the panel method */
+		for (int j = 0; j < FISH_NQ; j++)
+			Q[j] += qcirc[j];
+		if (shed)
+			*shed = 0;
+		return;
 	}
 	te_kin te;
 	te_velocity(p, L, qd, &te);
@@ -566,10 +579,11 @@ static double motor_torque(const fish_params *p, double duty, double psid)
 
 /* ------------------------------------------------------------ dynamics */
 
-#define NY (2 * FISH_NQ + 1)
+#define NY (2 * FISH_NQ + 2)
 
 /* y = (q, mom, wake_n); the right-hand side at fixed duty. */
-static int deriv(const fish_params *p, const double *y, double duty, double *dy)
+static int deriv(const fish_params *p, const double *y, double duty, const double *qcirc,
+		 double *dy)
 {
 	link L[NL];
 	double qd[FISH_NQ], Q[FISH_NQ] = {0};
@@ -577,7 +591,7 @@ static int deriv(const fish_params *p, const double *y, double duty, double *dy)
 	int rc = velocities(p, q, mom, L, qd);
 	if (rc)
 		return rc;
-	hydro_forces(p, L, qd, y[2 * FISH_NQ], Q, NULL);
+	hydro_forces(p, L, qd, y[2 * FISH_NQ], y[2 * FISH_NQ + 1], qcirc, Q, NULL);
 	Q[QPSI] += motor_torque(p, duty, qd[QPSI]);
 	Q[QTH] += p->ext.dist_yaw_nm;   /* a pure couple: the same about any point */
 	for (int k = 0; k < p->n_seg; k++)
@@ -620,9 +634,13 @@ static int deriv(const fish_params *p, const double *y, double duty, double *dy)
 	te_kin te;
 	te_velocity(p, L, qd, &te);
 	double tau = p->ext.wake_tau_s;
-	dy[2 * FISH_NQ] = tau > 1e-6 && p->fluid_on
+	dy[2 * FISH_NQ] = tau > 1e-6 && p->fluid_on && !qcirc
 				  ? (p->ext.wake_entrain * te.w - y[2 * FISH_NQ]) / tau
 				  : 0;
+	double ts = p->spin_tau_s;
+	dy[2 * FISH_NQ + 1] = ts > 1e-6 && p->fluid_on
+				      ? (p->spin_entrain * qd[QTH] - y[2 * FISH_NQ + 1]) / ts
+				      : 0;
 	return 0;
 }
 
@@ -631,6 +649,7 @@ static void pack(const fish_state *s, double *y)
 	memcpy(y, s->q, sizeof s->q);
 	memcpy(y + FISH_NQ, s->mom, sizeof s->mom);
 	y[2 * FISH_NQ] = s->wake_v;
+	y[2 * FISH_NQ + 1] = s->spin_f;
 }
 
 static void unpack(fish_state *s, const double *y)
@@ -638,6 +657,7 @@ static void unpack(fish_state *s, const double *y)
 	memcpy(s->q, y, sizeof s->q);
 	memcpy(s->mom, y + FISH_NQ, sizeof s->mom);
 	s->wake_v = y[2 * FISH_NQ];
+	s->spin_f = y[2 * FISH_NQ + 1];
 }
 
 /* Hinge stops: clamp the angle and apply a joint-space impulse that leaves
@@ -716,7 +736,16 @@ void fish_set_velocity(fish_state *s, double u_mps, double v_mps, double r_radps
 	fish_set_qdot(s, qd);
 }
 
+static int step_held(fish_state *s, const fish_inputs *in, double dt, const double *qcirc);
+
 int fish_step(fish_state *s, const fish_inputs *in, double dt)
+{
+	return step_held(s, in, dt, NULL);
+}
+
+/* One RK4 step; qcirc (panel fidelity) holds the circulatory generalised
+ * forces over the step, NULL for the reduced model's own terms. */
+static int step_held(fish_state *s, const fish_inputs *in, double dt, const double *qcirc)
 {
 	if (!s || !in || !(dt > 0) || dt > 0.1)
 		return -EINVAL;
@@ -726,27 +755,29 @@ int fish_step(fish_state *s, const fish_inputs *in, double dt)
 		return -EDOM;
 	double duty = motor_duty(s, in, qd[QPSI]);
 	pack(s, y);
-	int rc = deriv(&s->p, y, duty, k1);
+	int rc = deriv(&s->p, y, duty, qcirc, k1);
 	for (int i = 0; i < NY; i++)
 		yt[i] = y[i] + 0.5 * dt * k1[i];
-	rc |= deriv(&s->p, yt, duty, k2);
+	rc |= deriv(&s->p, yt, duty, qcirc, k2);
 	for (int i = 0; i < NY; i++)
 		yt[i] = y[i] + 0.5 * dt * k2[i];
-	rc |= deriv(&s->p, yt, duty, k3);
+	rc |= deriv(&s->p, yt, duty, qcirc, k3);
 	for (int i = 0; i < NY; i++)
 		yt[i] = y[i] + dt * k3[i];
-	rc |= deriv(&s->p, yt, duty, k4);
+	rc |= deriv(&s->p, yt, duty, qcirc, k4);
 	if (rc)
 		return -EDOM;
 	for (int i = 0; i < NY; i++)
 		y[i] += dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
 	unpack(s, y);
-	if (!(s->p.ext.wake_tau_s > 1e-6))
+	if (!(s->p.ext.wake_tau_s > 1e-6) || qcirc)
 		s->wake_v = 0; /* memory off: the fluid at the TE is at rest */
+	if (!(s->p.spin_tau_s > 1e-6))
+		s->spin_f = 0;
 	hinge_stops(s);
 	if (velocities(&s->p, s->q, s->mom, L, qd) == 0) {
 		double Q[FISH_NQ] = {0};
-		hydro_forces(&s->p, L, qd, s->wake_v, Q, &s->shed_n);
+		hydro_forces(&s->p, L, qd, s->wake_v, s->spin_f, qcirc, Q, &s->shed_n);
 	}
 	s->duty = duty;
 	s->tau_m_nm = motor_torque(&s->p, duty, qd[QPSI]);
@@ -813,8 +844,96 @@ void fish_outputs_get(fish_state *s, fish_outputs *o)
 	}
 	o->wake_force_n = s->shed_n;
 	o->wake_v_mps = s->wake_v;
+	o->spin_f_radps = s->spin_f;
 	o->motor_torque_nm = s->tau_m_nm;
 	o->motor_current_a = (s->duty * s->p.motor_vbat_v - s->p.motor_ke_vs * qd[QPSI]) /
 			     s->p.motor_r_ohm + noise(s, 3, e->i_noise_a);
 	o->duty = s->duty;
+}
+
+/* ------------------------------------------------------- panel fidelity */
+
+int fish_panel_init(fish_panel *fp, const fish_params *p, double dt)
+{
+	if (!fp || !p || !(dt > 0) || !(p->panel_span_m > 0))
+		return -EINVAL;
+	int tail = p->n_seg >= 1 && p->ext.tail_free >= 0.5;
+	if (tail && p->n_seg > 1)
+		return -ENOTSUP;
+	memset(fp, 0, sizeof *fp);
+	double c = p->length_total_m;
+	panel_geom g;
+	int rc = panel_geom_naca(&g, 0.30, c, p->panel_n, p->x_nose_m / c,
+				 tail ? p->body_len_m / c : 0);
+	if (rc)
+		return rc;
+	long every = lround(p->panel_dt_s / dt);
+	if (every < 1 || every > 1000)
+		return -EINVAL;
+	panel_cfg pc;
+	panel_cfg_default(&pc);
+	pc.u_inf = 0; /* the stream frame is the world: still water */
+	pc.rho = p->rho_kgm3;
+	pc.dt = (double)every * dt;
+	pc.wake_max = p->panel_wake_max;
+	pc.merge_near = 1;
+	pc.core_frac = 0.05;
+	if ((rc = panel_sim_init(&fp->full, &g, &pc)))
+		return rc;
+	g.sharp_te = 0; /* no Kutta condition, no circulation, no wake */
+	if ((rc = panel_sim_init(&fp->nc, &g, &pc)))
+		return rc;
+	fp->dt = dt;
+	fp->every = (int)every;
+	fp->span_m = p->panel_span_m;
+	fp->tail = tail;
+	return 0;
+}
+
+int fish_panel_loads(fish_panel *fp, const fish_state *s, double Q[FISH_NQ])
+{
+	double qd[FISH_NQ];
+	fish_qdot(s, qd);
+	/* the world frame (x, y, z down) is right-handed, so it serves as the
+	 * stream frame as it is; the outline's +x points to its trailing edge */
+	panel_kin k = {s->q[QX], s->q[QY], s->q[QTH] + M_PI, qd[QX], qd[QY], qd[QTH],
+		       fp->tail ? s->q[QB1] : 0, fp->tail ? qd[QB1] : 0};
+	int rc = panel_sim_step(&fp->full, &k, NULL);
+	if (!rc)
+		rc = panel_sim_step(&fp->nc, &k, NULL);
+	if (rc)
+		return rc;
+	const panel_sim *a = &fp->full, *b = &fp->nc;
+	double hx = k.x0 + cos(k.th) * a->g.hinge_x, hy = k.y0 + sin(k.th) * a->g.hinge_x;
+	double fx = 0, fy = 0, mz = 0, mh = 0;
+	for (int i = 0; i < a->n; i++) {
+		double pr = a->cp[i] - b->cp[i]; /* u_inf = 0: cp holds the pressure */
+		double nx = -a->ty[i], ny = a->tx[i];
+		double fxi = -pr * a->len[i] * nx, fyi = -pr * a->len[i] * ny;
+		fx += fxi, fy += fyi;
+		mz += (a->xm[i] - k.x0) * fyi - (a->ym[i] - k.y0) * fxi;
+		if (fp->tail && a->tail_panel[i])
+			mh += (a->xm[i] - hx) * fyi - (a->ym[i] - hy) * fxi;
+	}
+	memset(Q, 0, sizeof(double) * FISH_NQ);
+	Q[QX] = fp->span_m * fx;
+	Q[QY] = fp->span_m * fy;
+	Q[QTH] = fp->span_m * mz;
+	if (fp->tail)
+		Q[QB1] = fp->span_m * mh;
+	memcpy(fp->q_circ, Q, sizeof fp->q_circ);
+	return 0;
+}
+
+int fish_step_panel(fish_state *s, fish_panel *fp, const fish_inputs *in, double dt)
+{
+	if (!s || !fp || !in || !(fabs(dt - fp->dt) <= 1e-9 * fp->dt))
+		return -EINVAL;
+	if (s->p.fluid_on && fp->count++ % fp->every == 0) {
+		double Q[FISH_NQ];
+		int rc = fish_panel_loads(fp, s, Q);
+		if (rc)
+			return rc;
+	}
+	return step_held(s, in, dt, fp->q_circ);
 }

@@ -21,6 +21,7 @@
 #define FISH_FISH_H
 
 #include "plant.h"
+#include "fish/panel.h"
 
 #include <stddef.h>
 
@@ -99,6 +100,16 @@ typedef struct fish_params {
 	double shed_gain;        /* trailing-edge shedding force coefficient */
 	double shed_speed_gain;  /* weight of the tangential TE speed in the shedding rate */
 	double thrust_gain;      /* Lighthill reactive thrust coefficient at the TE */
+	/* the fluid that the body's yaw entrains around it (0: off): the body's
+	 * lateral drag is taken relative to it (MODEL.md, "Fluid spin") */
+	double spin_tau_s;       /* its time constant */
+	double spin_entrain;     /* the share of the body's yaw rate it takes up */
+	/* panel fidelity (fish_step_panel): the 2-D loads per unit depth times
+	 * panel_span_m replace the shedding, wake memory and reactive thrust */
+	double panel_span_m;
+	int panel_n;             /* panels on the outline */
+	int panel_wake_max;      /* free vortices kept (older ones merged) */
+	double panel_dt_s;       /* panel time step, a multiple of the plant's; loads held between */
 	fish_ext ext;
 } fish_params;
 
@@ -122,6 +133,7 @@ typedef struct fish_outputs {
 	double beta_rad[FISH_MAX_SEG], beta_rate_radps[FISH_MAX_SEG];
 	double wake_force_n;     /* shedding force at the trailing edge */
 	double wake_v_mps;       /* near-wake lateral velocity (wake memory) */
+	double spin_f_radps;     /* yaw rate of the fluid entrained around the body */
 	double motor_torque_nm;  /* on the wheel, after bearing friction */
 	double motor_current_a;  /* armature current */
 	double duty;
@@ -133,6 +145,7 @@ typedef struct fish_state {
 	double q[FISH_NQ];       /* x, y, theta, beta1, beta2, psi (wheel rel. to body) */
 	double mom[FISH_NQ];     /* Px, Py, L about world origin, p_beta1, p_beta2, p_psi */
 	double wake_v;           /* near-wake lateral fluid velocity at the TE [m/s] */
+	double spin_f;           /* yaw rate of the fluid entrained around the body [rad/s] */
 	double shed_n;           /* last shedding force [N] */
 	double duty;             /* last applied duty */
 	double tau_m_nm;         /* last motor torque */
@@ -154,6 +167,32 @@ void fish_set_velocity(fish_state *s, double u_mps, double v_mps, double r_radps
 /* Set the generalised velocities (order of q; a locked DOF stays at rest):
  * the momenta follow from the mass matrix at the current q. */
 void fish_set_qdot(fish_state *s, const double qd[FISH_NQ]);
+
+/* The panel fidelity: the circulatory loads of the 2-D unsteady panel method
+ * (panel.h) on the planform, moving with the plant, replace the reduced
+ * model's trailing-edge shedding, wake memory and reactive thrust.  The
+ * circulatory loads are the panel solution minus the same outline's solution
+ * without circulation (sources only): that part is the acceleration reaction,
+ * which the strip added mass in the kinetic energy already carries
+ * implicitly (an explicit one would be unstable at these mass ratios).  The
+ * outline has one tail hinge: robots A and B (and any robot with its tail
+ * locked).  The caller owns the struct (about 2.5 MB); no allocation. */
+typedef struct fish_panel {
+	panel_sim full;      /* bound circulation, Kutta condition, shed wake */
+	panel_sim nc;        /* the same outline, sources only */
+	double dt, span_m;   /* the plant's step */
+	int every, count;    /* a panel step every `every` plant steps */
+	int tail;            /* the outline's tail follows hinge 1 */
+	double q_circ[FISH_NQ]; /* the last circulatory generalised forces */
+} fish_panel;
+
+/* -ENOTSUP for a robot with two free tail segments. */
+int fish_panel_init(fish_panel *fp, const fish_params *p, double dt);
+/* Advance the panel wake by one panel step at the state's kinematics and
+ * give the circulatory generalised forces (order of q). */
+int fish_panel_loads(fish_panel *fp, const fish_state *s, double q[FISH_NQ]);
+/* fish_step with the panel fidelity; dt must be the one fp was made for. */
+int fish_step_panel(fish_state *s, fish_panel *fp, const fish_inputs *in, double dt);
 
 /* Advance by dt [s] (internally RK4, one stage set; no allocation, no I/O). */
 int fish_step(fish_state *s, const fish_inputs *in, double dt);

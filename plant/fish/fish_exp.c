@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define DEG (M_PI / 180.0)
@@ -29,7 +30,13 @@ void fish_exp_cfg_default(fish_exp_cfg *c, fish_exp_kind kind)
 
 /* Swim with omega(t) = A sin(nu t) until the mean speed over one period
  * reaches the target.  Returns the mean speed reached. */
-static int swim_up(fish_state *s, const fish_exp_cfg *c, double *v, double *t_used)
+static int step(fish_state *s, fish_panel *fp, const fish_inputs *in, double dt)
+{
+	return fp ? fish_step_panel(s, fp, in, dt) : fish_step(s, in, dt);
+}
+
+static int swim_up(fish_state *s, fish_panel *fp, const fish_exp_cfg *c, double *v,
+		   double *t_used)
 {
 	double per = 2 * M_PI / c->swim_nu_radps;
 	long nper = lround(per / c->dt_s), k = 0;
@@ -38,7 +45,7 @@ static int swim_up(fish_state *s, const fish_exp_cfg *c, double *v, double *t_us
 	*v = 0;
 	while (k * c->dt_s < c->swim_max_s) {
 		in.wheel_cmd_radps = c->swim_amp_radps * sin(c->swim_nu_radps * k * c->dt_s);
-		if (fish_step(s, &in, c->dt_s))
+		if (step(s, fp, &in, c->dt_s))
 			return -EDOM;
 		k++;
 		if (k % nper == 0) {
@@ -71,16 +78,32 @@ static double phase_of(double re, double im)
 	return atan2(im, re);
 }
 
+static int run(fish_state *s, fish_panel *fp, const fish_params *p, const fish_exp_cfg *c,
+	       fish_exp_result *r);
+
 int fish_exp_run(const fish_params *p, const fish_exp_cfg *c, fish_exp_result *r)
 {
-	static fish_state st; /* large-ish; experiments are not re-entrant */
-	fish_state *s = &st;
 	memset(r, 0, sizeof *r);
+	fish_state *s = malloc(sizeof *s); /* own state: experiments may run in threads */
+	fish_panel *fp = c->panel ? malloc(sizeof *fp) : NULL;
+	int rc = !s || (c->panel && !fp) ? -ENOMEM : 0;
+	if (!rc && fp)
+		rc = fish_panel_init(fp, p, c->dt_s);
+	if (!rc)
+		rc = run(s, fp, p, c, r);
+	free(fp);
+	free(s);
+	return rc;
+}
+
+static int run(fish_state *s, fish_panel *fp, const fish_params *p, const fish_exp_cfg *c,
+	       fish_exp_result *r)
+{
 	int rc = fish_init(s, p, 1);
 	if (rc)
 		return rc;
 	if (c->kind == FISH_EXP_SPEED || c->kind == FISH_EXP_BURST) {
-		rc = swim_up(s, c, &r->v_start_mps, &r->t_swim_s);
+		rc = swim_up(s, fp, c, &r->v_start_mps, &r->t_swim_s);
 		if (rc)
 			return rc;
 	}
@@ -133,7 +156,7 @@ int fish_exp_run(const fish_params *p, const fish_exp_cfg *c, fish_exp_result *r
 		if (k == nsteps)
 			break;
 		in.wheel_cmd_radps = turn_cmd(c, t);
-		if (fish_step(s, &in, c->dt_s))
+		if (step(s, fp, &in, c->dt_s))
 			return -EDOM;
 	}
 	r->dtheta_deg = r->n ? r->dtheta[r->n - 1] : 0;

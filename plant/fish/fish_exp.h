@@ -31,6 +31,7 @@ typedef struct fish_exp_cfg {
 	double burst_off_s;     /* rest between bursts */
 	int bursts;             /* 3 */
 	double trace_dt_s;      /* sampling of the trace */
+	int panel;              /* 1: the panel fidelity (fish_step_panel) */
 } fish_exp_cfg;
 
 typedef struct fish_exp_result {

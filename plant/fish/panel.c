@@ -270,6 +270,7 @@ void panel_cfg_default(panel_cfg *c)
 	c->shed_frac = 0.3;
 	c->core_frac = 0.01;
 	c->far_frac = 1.5;
+	c->merge_near = 0;
 }
 
 /* Share of the tail rotation at body-frame x: a smooth ramp over +-4 % of
@@ -342,18 +343,42 @@ double panel_total_circulation(const panel_sim *s)
 
 /* Merge the two oldest wake vortices into one at their |Gamma|-weighted
  * centroid: the total circulation is unchanged. */
-static void wake_merge(panel_sim *s)
+/* Merge vortex k into k + 1 at their |Gamma|-weighted centroid with
+ * Gamma = Gamma_k + Gamma_k+1: the total circulation is unchanged. */
+static void wake_merge_at(panel_sim *s, int k)
 {
-	double g0 = s->wg[0], g1 = s->wg[1], a0 = fabs(g0), a1 = fabs(g1);
+	double g0 = s->wg[k], g1 = s->wg[k + 1], a0 = fabs(g0), a1 = fabs(g1);
 	double w = a0 + a1 > 0 ? a0 / (a0 + a1) : 0.5;
-	s->wx[1] = w * s->wx[0] + (1 - w) * s->wx[1];
-	s->wy[1] = w * s->wy[0] + (1 - w) * s->wy[1];
-	s->wg[1] = g0 + g1;
-	memmove(s->wx, s->wx + 1, sizeof(double) * (size_t)(s->nw - 1));
-	memmove(s->wy, s->wy + 1, sizeof(double) * (size_t)(s->nw - 1));
-	memmove(s->wg, s->wg + 1, sizeof(double) * (size_t)(s->nw - 1));
+	s->wx[k + 1] = w * s->wx[k] + (1 - w) * s->wx[k + 1];
+	s->wy[k + 1] = w * s->wy[k] + (1 - w) * s->wy[k + 1];
+	s->wg[k + 1] = g0 + g1;
+	size_t m = (size_t)(s->nw - 1 - k);
+	memmove(s->wx + k, s->wx + k + 1, sizeof(double) * m);
+	memmove(s->wy + k, s->wy + k + 1, sizeof(double) * m);
+	memmove(s->wg + k, s->wg + k + 1, sizeof(double) * m);
 	s->nw--;
 	s->merges++;
+}
+
+static void wake_merge(panel_sim *s)
+{
+	int best = 0;
+	if (s->c.merge_near && s->nw > 2) {
+		/* the consecutive pair (in shedding order) whose separation is the
+		 * smallest against its distance from the body centre: far, close
+		 * pairs act on the body almost as their sum does */
+		double cx = s->xm[s->n / 2], cy = s->ym[s->n / 2], bc = INFINITY;
+		double c0 = 0.25 * s->g.chord;
+		for (int k = 0; k + 1 < s->nw - 8; k++) { /* the newest 8 are never merged */
+			double d = hypot(s->wx[k + 1] - s->wx[k], s->wy[k + 1] - s->wy[k]);
+			double r = hypot(0.5 * (s->wx[k] + s->wx[k + 1]) - cx,
+					 0.5 * (s->wy[k] + s->wy[k + 1]) - cy);
+			double cost = d / (r + c0);
+			if (cost < bc)
+				bc = cost, best = k;
+		}
+	}
+	wake_merge_at(s, best);
 }
 
 /* Velocity induced by the body singularities at a wake point. */

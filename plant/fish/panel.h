@@ -68,6 +68,9 @@ typedef struct panel_cfg {
 	double shed_frac;  /* new vortex at this fraction of the TE relative path in dt */
 	double core_frac;  /* vortex core radius / chord (desingularisation) */
 	double far_frac;   /* beyond this distance / chord the body acts on the wake as a point vortex */
+	int merge_near;    /* 0: merge the two oldest vortices; 1: merge the two consecutive ones
+			      closest together for their distance from the body (a body that
+			      turns in place or moves slowly keeps its old wake near it) */
 } panel_cfg;
 
 void panel_cfg_default(panel_cfg *c);

@@ -7,3 +7,5 @@ test('fish_targets', executable('test_fish_targets', 'test_targets.c', dependenc
   suite: 'plant', timeout: 120)
 # benchmark, not a test: `build/tests/plant_fish/bench_fish`
 executable('bench_fish', 'bench_fish.c', dependencies: plant_dep)
+test('fish_panel_hydro', executable('test_fish_panel_hydro', 'test_fish_panel_hydro.c',
+  dependencies: plant_dep), suite: 'plant', timeout: 120)

@@ -12,6 +12,10 @@
 #include "fish_svg.h"
 
 #include <errno.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_multimin.h>
+#include <pthread.h>
+#include <unistd.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -35,6 +39,10 @@ typedef struct check {
 typedef struct repro_opts {
 	const char *out;
 	int json, strict, quick;
+	int fit, fit_iter;  /* --fit [--fit-iter N] */
+	int nset;           /* --set NAME=VALUE */
+	int set_idx[32];
+	double set_val[32];
 } repro_opts;
 
 #define MAX_CHECKS 64
@@ -69,6 +77,77 @@ static void add_check(const char *name, double paper, double model, const char *
 		c->pass = isfinite(model) && fabs(model - paper) <= tol;
 	else
 		c->pass = model == paper;
+}
+
+/* ---------------------------------------------------------- calibration
+ * The shared coefficients that `--fit` adjusts (MODEL.md, "Calibration"),
+ * each within a physical range; the fit works on log(value), bounded. */
+typedef struct calib_param {
+	const char *name, *what;
+	double lo, hi;
+} calib_param;
+
+enum { CB_BODY_H, CB_CD_BODY, CB_CD_TAIL, CB_CD_AXIAL, CB_SHED, CB_SHED_U, CB_THRUST,
+       CB_WAKE_TAU, CB_WAKE_ENT, CB_SPIN_TAU, CB_SPIN_ENT, CB_H_B, CB_H_C1, CB_TAIL_M,
+       CB_REST, CB_N };
+
+static const calib_param calib[CB_N] = {
+	{"body_h_m", "effective draft of the body", 0.015, 0.06},
+	{"cd_normal_body", "body lateral drag coefficient", 0.5, 4},
+	{"cd_normal_tail", "tail plate normal drag coefficient", 0.5, 3},
+	{"cd_axial", "body axial drag coefficient", 0.05, 0.5},
+	{"shed_gain", "trailing-edge shedding gain", 0.05, 2},
+	{"shed_speed_gain", "weight of the TE tangential speed in the shedding", 0.2, 10},
+	{"thrust_gain", "reactive thrust gain", 0.3, 3},
+	{"wake_memory.tau_s", "near-wake time constant", 0.3, 8},
+	{"wake_memory.entrain", "near-wake entrainment", 0.1, 0.99},
+	{"spin_tau_s", "time constant of the fluid the body's yaw entrains", 0.1, 8},
+	{"spin_entrain", "share of the body's yaw rate the fluid takes up", 0.01, 0.95},
+	{"tail_depth_B_m", "depth of B's 10 cm plate", 0.008, 0.05},
+	{"tail_depth_C1_m", "depth of C's first segment", 0.01, 0.05},
+	{"tail_mass_scale", "tail segment masses against the assumed ones", 0.5, 2},
+	{"burst_rest_s", "rest between bursts (the paper: the wheel slowed to a stop)", 0.3, 1.5},
+};
+
+/* The calibrated values as the defaults hold them. */
+static void calib_get(double *v)
+{
+	fish_params b, c;
+	fish_exp_cfg e;
+	fish_params_default(&b, FISH_B);
+	fish_params_default(&c, FISH_C);
+	fish_exp_cfg_default(&e, FISH_EXP_BURST);
+	v[CB_BODY_H] = b.body_h_m, v[CB_CD_BODY] = b.cd_normal_body;
+	v[CB_CD_TAIL] = b.cd_normal_tail, v[CB_CD_AXIAL] = b.cd_axial;
+	v[CB_SHED] = b.shed_gain, v[CB_SHED_U] = b.shed_speed_gain, v[CB_THRUST] = b.thrust_gain;
+	v[CB_WAKE_TAU] = b.ext.wake_tau_s, v[CB_WAKE_ENT] = b.ext.wake_entrain;
+	v[CB_SPIN_TAU] = b.spin_tau_s, v[CB_SPIN_ENT] = b.spin_entrain;
+	v[CB_H_B] = b.seg[0].h_root_m, v[CB_H_C1] = c.seg[0].h_root_m;
+	v[CB_TAIL_M] = 1, v[CB_REST] = e.burst_off_s;
+}
+
+static void calib_apply(const double *v, fish_params *p, fish_exp_cfg *e)
+{
+	p->body_h_m = v[CB_BODY_H], p->cd_normal_body = v[CB_CD_BODY];
+	p->cd_normal_tail = v[CB_CD_TAIL], p->cd_axial = v[CB_CD_AXIAL];
+	p->shed_gain = v[CB_SHED], p->shed_speed_gain = v[CB_SHED_U], p->thrust_gain = v[CB_THRUST];
+	p->ext.wake_tau_s = v[CB_WAKE_TAU], p->ext.wake_entrain = v[CB_WAKE_ENT];
+	p->spin_tau_s = v[CB_SPIN_TAU], p->spin_entrain = v[CB_SPIN_ENT];
+	if (p->robot == FISH_B)
+		p->seg[0].h_root_m = p->seg[0].h_tip_m = v[CB_H_B];
+	if (p->robot == FISH_C)
+		p->seg[0].h_root_m = p->seg[0].h_tip_m = v[CB_H_C1];
+	if (v[CB_TAIL_M] != 1 && p->n_seg) {
+		double mt = 0;
+		for (int i = 0; i < p->n_seg; i++) {
+			p->seg[i].mass_kg *= v[CB_TAIL_M], p->seg[i].j_root_kgm2 *= v[CB_TAIL_M];
+			mt += p->seg[i].mass_kg;
+		}
+		double m0 = p->body_mass_kg;
+		p->body_mass_kg = p->mass_total_kg - p->rotor_mass_kg - mt;
+		p->body_j_kgm2 *= p->body_mass_kg / m0; /* the same planform */
+	}
+	e->burst_off_s = v[CB_REST];
 }
 
 static void usage(FILE *f, const char *name)
@@ -112,7 +191,37 @@ static int parse(int argc, char **argv, repro_opts *o)
 			o->strict = 1;
 		else if (!strcmp(argv[i], "--quick"))
 			o->quick = 1;
-		else if (!strcmp(argv[i], "--out")) {
+		else if (!strcmp(argv[i], "--fit"))
+			o->fit = 1;
+		else if (!strcmp(argv[i], "--fit-iter")) {
+			char *end;
+			long n = i + 1 < argc ? strtol(argv[i + 1], &end, 10) : 0;
+			if (i + 1 >= argc || *end || n < 1 || n > 100000) {
+				fprintf(stderr, "%s: --fit-iter needs a count of iterations (1-100000)\n",
+					argv[0]);
+				return -EINVAL;
+			}
+			o->fit_iter = (int)n, i++;
+		} else if (!strcmp(argv[i], "--set")) {
+			const char *a = i + 1 < argc ? argv[++i] : "";
+			const char *eq = strchr(a, '=');
+			int k = -1;
+			for (int c = 0; eq && c < CB_N; c++)
+				if (strlen(calib[c].name) == (size_t)(eq - a) &&
+				    !strncmp(calib[c].name, a, eq - a))
+					k = c;
+			char *end = NULL;
+			double v = eq ? strtod(eq + 1, &end) : NAN;
+			if (k < 0 || !eq[1] || *end || !(v >= calib[k].lo && v <= calib[k].hi) ||
+			    o->nset >= 32) {
+				fprintf(stderr, "%s: --set '%s': want NAME=VALUE, NAME one of:\n", argv[0], a);
+				for (int c = 0; c < CB_N; c++)
+					fprintf(stderr, "  %-22s %s, in [%g, %g]\n", calib[c].name, calib[c].what,
+						calib[c].lo, calib[c].hi);
+				return -EINVAL;
+			}
+			o->set_idx[o->nset] = k, o->set_val[o->nset++] = v;
+		} else if (!strcmp(argv[i], "--out")) {
 			if (i + 1 >= argc) {
 				fprintf(stderr, "%s: --out needs a directory\n", argv[0]);
 				return -EINVAL;
@@ -126,19 +235,61 @@ static int parse(int argc, char **argv, repro_opts *o)
 	return 0;
 }
 
+typedef struct plant_job {
+	const double *calib; /* NULL: the defaults */
+	int next, rc;
+	pthread_mutex_t mu;
+} plant_job;
+
+static void *plant_worker(void *arg)
+{
+	plant_job *j = arg;
+	for (;;) {
+		pthread_mutex_lock(&j->mu);
+		int k = j->next++;
+		pthread_mutex_unlock(&j->mu);
+		if (k >= NEXP * FISH_N_ROBOTS)
+			return NULL;
+		int e = k / FISH_N_ROBOTS, r = k % FISH_N_ROBOTS;
+		fish_params p;
+		fish_exp_cfg c;
+		fish_params_default(&p, (fish_robot)r);
+		fish_exp_cfg_default(&c, (fish_exp_kind)e);
+		if (j->calib)
+			calib_apply(j->calib, &p, &c);
+		int rc = fish_exp_run(&p, &c, &res[e][r]);
+		if (rc) {
+			pthread_mutex_lock(&j->mu);
+			j->rc = rc;
+			pthread_mutex_unlock(&j->mu);
+		}
+	}
+}
+
+/* The 16 experiments (4 kinds x 4 robots), on as many threads as the host
+ * has cores (each experiment is deterministic and owns its state). */
+static int run_plants_with(const double *cal)
+{
+	plant_job j = {cal, 0, 0, PTHREAD_MUTEX_INITIALIZER};
+	long nc = sysconf(_SC_NPROCESSORS_ONLN);
+	int nt = nc < 1 ? 1 : nc > 8 ? 8 : (int)nc;
+	pthread_t th[8];
+	int started = 0;
+	for (int i = 1; i < nt; i++)
+		if (pthread_create(&th[started], NULL, plant_worker, &j) == 0)
+			started++;
+	plant_worker(&j);
+	for (int i = 0; i < started; i++)
+		pthread_join(th[i], NULL);
+	return j.rc;
+}
+
+static double cur_cal[CB_N]; /* what run_plants and the ablations use */
+static int have_cal;
+
 static int run_plants(void)
 {
-	for (int e = 0; e < NEXP; e++)
-		for (int r = 0; r < FISH_N_ROBOTS; r++) {
-			fish_params p;
-			fish_exp_cfg c;
-			fish_params_default(&p, (fish_robot)r);
-			fish_exp_cfg_default(&c, (fish_exp_kind)e);
-			int rc = fish_exp_run(&p, &c, &res[e][r]);
-			if (rc)
-				return rc;
-		}
-	return 0;
+	return run_plants_with(have_cal ? cur_cal : NULL);
 }
 
 /* Total turn of an experiment: at the end, or for bursts (the robot turns
@@ -214,6 +365,8 @@ static int run_ablations(void)
 			fish_exp_cfg c;
 			fish_params_default(&p, (fish_robot)r);
 			fish_exp_cfg_default(&c, FISH_EXP_REST);
+			if (have_cal)
+				calib_apply(cur_cal, &p, &c);
 			fish_ext_set(&p, ext[k][0], ext[k][1], 0);
 			int rc = fish_exp_run(&p, &c, &x);
 			if (rc)
@@ -382,6 +535,133 @@ static void print_json(void)
 	printf(" ],\n \"passed\": %d, \"failed\": %d\n}\n", pass, nchecks - pass);
 }
 
+/* ---------------------------------------------------------------- --fit */
+
+/* Each check's deviation in units of its tolerance, squared, with a steep
+ * wall beyond 0.85 of it, so the fit spends its effort on the checks that
+ * fail; an ordering or a yes/no that fails counts as 2 tolerances. */
+static double checks_cost(int *npass)
+{
+	double cost = 0;
+	*npass = 0;
+	for (int i = 0; i < nchecks; i++) {
+		const check *c = &checks[i];
+		double d;
+		if (c->kind == TOL_REL)
+			d = (c->model - c->paper) / (c->tol * fabs(c->paper));
+		else if (c->kind == TOL_ABS)
+			d = (c->model - c->paper) / c->tol;
+		else
+			d = c->pass ? 0 : 2;
+		if (!isfinite(d))
+			d = 3;
+		double over = fabs(d) - 0.85;
+		cost += d * d + (over > 0 ? 10 * over * over : 0);
+		*npass += c->pass;
+	}
+	return cost;
+}
+
+typedef struct fit_ctx {
+	int evals, best_pass;
+	double best_cost, best[CB_N];
+	FILE *log;
+} fit_ctx;
+
+static void fit_decode(const gsl_vector *x, double *v)
+{
+	calib_get(v); /* parameters not in x keep their defaults */
+	for (int i = 0; i < CB_N; i++) {
+		double z = gsl_vector_get(x, i), u = 1 / (1 + exp(-z));
+		v[i] = exp(log(calib[i].lo) + u * (log(calib[i].hi) - log(calib[i].lo)));
+	}
+}
+
+static double fit_f(const gsl_vector *x, void *arg)
+{
+	fit_ctx *f = arg;
+	double v[CB_N];
+	fit_decode(x, v);
+	nchecks = 0;
+	if (run_plants_with(v))
+		return 1e9;
+	plant_checks();
+	int np;
+	double cost = checks_cost(&np);
+	f->evals++;
+	if (cost < f->best_cost) {
+		f->best_cost = cost, f->best_pass = np;
+		memcpy(f->best, v, sizeof f->best);
+	}
+	return cost;
+}
+
+static void print_calib(FILE *out, const double *v)
+{
+	for (int i = 0; i < CB_N; i++)
+		fprintf(out, "  %-22s %10.5g   %s [%g, %g]\n", calib[i].name, v[i], calib[i].what,
+			calib[i].lo, calib[i].hi);
+}
+
+static int run_fit(int max_iter, double *v)
+{
+	fit_ctx f = {0, 0, INFINITY, {0}, stderr};
+	const double *v0 = v; /* the start: the defaults with any --set */
+	gsl_vector *x = gsl_vector_alloc(CB_N), *step = gsl_vector_alloc(CB_N);
+	for (int i = 0; i < CB_N; i++) {
+		double lv = log(v0[i] < calib[i].lo ? calib[i].lo * 1.01
+				     : v0[i] > calib[i].hi ? calib[i].hi * 0.99 : v0[i]);
+		double u = (lv - log(calib[i].lo)) / (log(calib[i].hi) - log(calib[i].lo));
+		u = u < 0.02 ? 0.02 : u > 0.98 ? 0.98 : u;
+		gsl_vector_set(x, i, log(u / (1 - u)));
+		gsl_vector_set(step, i, 0.4);
+	}
+	gsl_multimin_function fn = {fit_f, CB_N, &f};
+	gsl_multimin_fminimizer *m =
+		gsl_multimin_fminimizer_alloc(gsl_multimin_fminimizer_nmsimplex2, CB_N);
+	if (!m) {
+		gsl_vector_free(x), gsl_vector_free(step);
+		return -ENOMEM;
+	}
+	fprintf(stderr, "fit: %d coefficients, Nelder-Mead (GSL nmsimplex2) on bounded logs, "
+			"restarted from the best point when the simplex collapses\n", CB_N);
+	int it = 0;
+	for (int restart = 0; restart < 4 && it < max_iter; restart++) {
+		if (restart) { /* a fresh simplex around the best point */
+			for (int i = 0; i < CB_N; i++) {
+				double u = (log(f.best[i]) - log(calib[i].lo)) /
+					   (log(calib[i].hi) - log(calib[i].lo));
+				u = u < 1e-6 ? 1e-6 : u > 1 - 1e-6 ? 1 - 1e-6 : u;
+				gsl_vector_set(x, i, log(u / (1 - u)));
+			}
+			fprintf(stderr, "fit: restart %d from cost %.3f\n", restart, f.best_cost);
+		}
+		gsl_multimin_fminimizer_set(m, &fn, x, step);
+		for (; it < max_iter; it++) {
+			if (gsl_multimin_fminimizer_iterate(m))
+				break;
+			double size = gsl_multimin_fminimizer_size(m);
+			if (it % 10 == 0)
+				fprintf(stderr, "fit: iteration %4d, %5d runs of the 16 experiments, cost %.3f, "
+						"%d of %d checks pass, simplex %.3g\n",
+					it, f.evals, f.best_cost, f.best_pass, nchecks, size);
+			if (it % 50 == 0) {
+				fprintf(stderr, "fit: best so far:");
+				for (int i = 0; i < CB_N; i++)
+					fprintf(stderr, " --set %s=%.5g", calib[i].name, f.best[i]);
+				fprintf(stderr, "\n");
+			}
+			if (gsl_multimin_test_size(size, 2e-3) == GSL_SUCCESS)
+				break;
+		}
+	}
+	memcpy(v, f.best, sizeof f.best);
+	gsl_multimin_fminimizer_free(m);
+	gsl_vector_free(x), gsl_vector_free(step);
+	fprintf(stderr, "fit: best cost %.3f after %d runs\n", f.best_cost, f.evals);
+	return 0;
+}
+
 int cmd_reproduce_fish(int argc, char **argv)
 {
 	for (int i = 1; i < argc; i++)
@@ -392,8 +672,24 @@ int cmd_reproduce_fish(int argc, char **argv)
 	repro_opts o;
 	if (parse(argc, argv, &o))
 		return HIL_EXIT_BADINPUT;
+	int rc;
+	calib_get(cur_cal);
+	for (int i = 0; i < o.nset; i++)
+		cur_cal[o.set_idx[i]] = o.set_val[i], have_cal = 1;
+	if (o.fit) {
+		if ((rc = run_fit(o.fit_iter ? o.fit_iter : 400, cur_cal))) {
+			fprintf(stderr, "%s: the fit failed (%s)\n", argv[0], strerror(-rc));
+			return HIL_EXIT_RUNTIME;
+		}
+		have_cal = 1;
+	}
+	if (have_cal) {
+		printf("calibration used (defaults are in fish_params_default):\n");
+		print_calib(stdout, cur_cal);
+		printf("\n");
+	}
 	nchecks = 0;
-	int rc = run_plants();
+	rc = run_plants();
 	if (rc) {
 		fprintf(stderr, "%s: plant integration failed (%s)\n", argv[0], strerror(-rc));
 		return HIL_EXIT_RUNTIME;

@@ -1,0 +1,9 @@
+# expect: 3:33: plant.fidelity: panel is the fish's (the manta has one fidelity)
+robot: manta
+plant: {model: manta, fidelity: panel}
+bus: {iface: vcan0, dbc: ../../../configs/manta.dbc}
+sync: {message: PlantSync, tick: Sync_Tick}
+commands:
+  MotorCmd_L1: {alive: L1_Alive, tick: L1_Tick, signals: {L1_VoltageCmd: motor_v.L1}}
+feedback:
+  Encoder_L1: {alive: L1_Alive, signals: {L1_Position: enc_counts.L1, L1_Velocity: enc_vel.L1, L1_Current: motor_i.L1}}
