@@ -44,6 +44,12 @@ static double bench_panel(int n, int wake_max, int tail, int steps, int *nw)
 	return (now_s() - t0) / steps * 1e6;
 }
 
+static int cmp_d(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return (x > y) - (x < y);
+}
+
 int main(int argc, char **argv)
 {
 	long steps = argc > 1 ? atol(argv[1]) : 200000;
@@ -75,6 +81,35 @@ int main(int argc, char **argv)
 		double us = bench_panel(64, wakes[j], 1, 400, &nw);
 		printf("  NACA 0030 body+tail (matrices rebuilt each step), 64 panels, wake %3d: %7.1f us/step\n",
 		       nw, us);
+	}
+	/* the plant with the panel fidelity: a panel step (two solutions: with
+	 * and without circulation) every panel_dt_s, the reduced RK4 every 1 ms;
+	 * the loop's worst tick is a panel tick */
+	printf("plant with the panel fidelity (plant.fidelity: panel), dt = 1 ms, wheel spinning:\n");
+	for (int r = 0; r < 2; r++) {
+		fish_params p;
+		static fish_state s;
+		static fish_panel fp;
+		fish_params_default(&p, (fish_robot)r);
+		fish_init(&s, &p, 1);
+		fish_panel_init(&fp, &p, 1e-3);
+		fish_inputs in = {FISH_DRIVE_SPEED, 0, 825 * M_PI / 180};
+		long n = steps / 10 < 20000 ? 20000 : steps / 10, nt = 0;
+		static double tick[100000];
+		double t0 = now_s();
+		for (long k = 0; k < n; k++) {
+			double a = now_s();
+			fish_step_panel(&s, &fp, &in, 1e-3);
+			double d = now_s() - a;
+			if (k > 2000 && k % fp.every == 0 && nt < 100000) /* panel ticks, wake full */
+				tick[nt++] = d;
+		}
+		double avg = (now_s() - t0) / n * 1e6;
+		qsort(tick, (size_t)nt, sizeof tick[0], cmp_d);
+		printf("  robot %s: %.1f us/step on average; a panel tick: median %.0f us, 99th "
+		       "percentile %.0f us, worst %.0f us (64 panels, every %.0f ms, wake %d)\n",
+		       p.name, avg, 1e6 * tick[nt / 2], 1e6 * tick[nt * 99 / 100], 1e6 * tick[nt - 1],
+		       1e3 * p.panel_dt_s, fp.full.nw);
 	}
 	return 0;
 }

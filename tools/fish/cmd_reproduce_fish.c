@@ -40,6 +40,7 @@ typedef struct repro_opts {
 	const char *out;
 	int json, strict, quick;
 	int fit, fit_iter;  /* --fit [--fit-iter N] */
+	int panel;          /* --panel: A and B again with the panel fidelity */
 	int nset;           /* --set NAME=VALUE */
 	int set_idx[32];
 	double set_val[32];
@@ -153,7 +154,8 @@ static void calib_apply(const double *v, fish_params *p, fish_exp_cfg *e)
 static void usage(FILE *f, const char *name)
 {
 	fprintf(f,
-		"usage: %s [--out DIR] [--json] [--quick] [--strict]\n"
+		"usage: %s [--out DIR] [--json] [--quick] [--strict] [--panel]\n"
+		"          [--set NAME=VALUE]... [--fit [--fit-iter N]]\n"
 		"\n"
 		"Runs the experiments of 'Passive appendages improve the maneuverability of\n"
 		"fishlike robots' on the reduced-order plants of robots A-D (1 kHz, RK4) and\n"
@@ -175,10 +177,27 @@ static void usage(FILE *f, const char *name)
 		"              tolerance, kind, pass}], \"passed\", \"failed\"}\n"
 		"  --quick     AP_m sweep every 30 deg instead of 10 deg\n"
 		"  --strict    exit status 1 if any check fails\n"
+		"  --panel     also run robots A and B with the panel fidelity (the panel\n"
+		"              method's circulatory loads on the moving planform, as\n"
+		"              plant.fidelity: panel in a config) and print them beside the\n"
+		"              reduced model and the paper (JSON: \"panel_fidelity\")\n"
 		"\n"
-		"example:\n"
-		"  %s --out fish-plots --json > fish.json\n",
-		name, name);
+		"calibration (MODEL.md, \"Calibration\"):\n"
+		"  --set NAME=VALUE  run with one shared coefficient changed (repeatable);\n"
+		"              a bad NAME lists them all with their ranges\n"
+		"  --fit       re-fit the shared coefficients to the paper's figures: GSL\n"
+		"              Nelder-Mead on their bounded logarithms, starting from the\n"
+		"              defaults (and any --set), each check's deviation weighed by its\n"
+		"              tolerance; progress on stderr, then the report at the best point\n"
+		"              with the values to put in fish_params_default\n"
+		"  --fit-iter N  iterations of the fit (default 400; about 1.2 runs of the 16\n"
+		"              experiments each, a second a run on 2 cores)\n"
+		"\n"
+		"examples:\n"
+		"  %s --out fish-plots --json > fish.json\n"
+		"  %s --panel\n"
+		"  %s --set spin_entrain=0.5 --set spin_tau_s=2\n",
+		name, name, name, name);
 }
 
 static int parse(int argc, char **argv, repro_opts *o)
@@ -193,6 +212,8 @@ static int parse(int argc, char **argv, repro_opts *o)
 			o->quick = 1;
 		else if (!strcmp(argv[i], "--fit"))
 			o->fit = 1;
+		else if (!strcmp(argv[i], "--panel"))
+			o->panel = 1;
 		else if (!strcmp(argv[i], "--fit-iter")) {
 			char *end;
 			long n = i + 1 < argc ? strtol(argv[i + 1], &end, 10) : 0;
@@ -478,6 +499,54 @@ static int plots(const char *dir)
 			 "AP_m", s, 4, 0);
 }
 
+/* --panel: robots A and B (the panel outline has one hinge) through the same
+ * experiments with the panel fidelity, against the paper and the reduced
+ * model.  Not checks: the panel fidelity is not calibrated (its one scale,
+ * the depth of the 2-D loads, is the body's draft). */
+static fish_exp_result pres[NEXP][2];
+static int have_panel;
+
+static int run_panel(void)
+{
+	for (int e = 0; e < NEXP; e++)
+		for (int r = 0; r < 2; r++) {
+			fish_params p;
+			fish_exp_cfg c;
+			fish_params_default(&p, (fish_robot)r);
+			fish_exp_cfg_default(&c, (fish_exp_kind)e);
+			if (have_cal)
+				calib_apply(cur_cal, &p, &c);
+			c.panel = 1;
+			int rc = fish_exp_run(&p, &c, &pres[e][r]);
+			if (rc)
+				return rc;
+		}
+	have_panel = 1;
+	return 0;
+}
+
+static void print_panel(void)
+{
+	fish_params p;
+	fish_params_default(&p, FISH_A);
+	printf("\npanel fidelity (plant.fidelity: panel): the panel method's circulatory loads on "
+	       "the planform,\n%d panels, a panel step every %.0f ms, wake of %d; loads per unit "
+	       "depth x %.2f cm; not calibrated\n",
+	       p.panel_n, 1e3 * p.panel_dt_s, p.panel_wake_max, 100 * p.panel_span_m);
+	printf("%-6s %-6s %12s %12s %12s %10s %10s %10s\n", "robot", "exp", "paper_deg",
+	       "reduced_deg", "panel_deg", "paper_t180", "reduced", "panel");
+	for (int e = 0; e < 3; e++)
+		for (int r = 0; r < 2; r++)
+			printf("%-6c %-6s %12.0f %12.1f %12.1f %10.2f %10.2f %10.2f\n", 'A' + r,
+			       exp_name[e], paper_turn[e][r][0], turn_of(e, &res[e][r]),
+			       turn_of(e, &pres[e][r]), paper_turn[e][r][1], res[e][r].t180_s,
+			       pres[e][r].t180_s);
+	printf("%-6s %-6s %12s %12.1f %12.1f   (tail gyro against body gyro while swimming)\n",
+	       "B", "swim", "170-180", res[3][1].phase_tail_deg[0], pres[3][1].phase_tail_deg[0]);
+	printf("%-6s %-6s %12s %12.3f %12.3f   (mean speed, m/s)\n", "A", "swim", "-",
+	       res[3][0].v_mean_mps, pres[3][0].v_mean_mps);
+}
+
 static void print_table(void)
 {
 	int pass = 0;
@@ -532,7 +601,22 @@ static void print_json(void)
 		       "\"dtheta_deg\": %.4g, \"dtheta_full_deg\": %.4g, \"t180_s\": %.4g}%s\n",
 		       abl[i].robot, abl[i].ext, abl[i].param, abl[i].dtheta, abl[i].dtheta_full,
 		       abl[i].t180, i + 1 < nabl ? "," : "");
-	printf(" ],\n \"passed\": %d, \"failed\": %d\n}\n", pass, nchecks - pass);
+	printf(" ],\n");
+	if (have_panel) {
+		printf(" \"panel_fidelity\": [\n");
+		for (int e = 0; e < 3; e++)
+			for (int r = 0; r < 2; r++)
+				printf("  {\"robot\": \"%c\", \"experiment\": \"%s\", \"paper_deg\": %.4g, "
+				       "\"reduced_deg\": %.4g, \"panel_deg\": %.4g, \"paper_t180_s\": %.4g, "
+				       "\"reduced_t180_s\": %.4g, \"panel_t180_s\": %.4g},\n",
+				       'A' + r, exp_name[e], paper_turn[e][r][0], turn_of(e, &res[e][r]),
+				       turn_of(e, &pres[e][r]), paper_turn[e][r][1], res[e][r].t180_s,
+				       pres[e][r].t180_s);
+		printf("  {\"robot\": \"B\", \"experiment\": \"swim\", \"reduced_tail_phase_deg\": %.4g, "
+		       "\"panel_tail_phase_deg\": %.4g}\n ],\n",
+		       res[3][1].phase_tail_deg[0], pres[3][1].phase_tail_deg[0]);
+	}
+	printf(" \"passed\": %d, \"failed\": %d\n}\n", pass, nchecks - pass);
 }
 
 /* ---------------------------------------------------------------- --fit */
@@ -710,10 +794,17 @@ int cmd_reproduce_fish(int argc, char **argv)
 			strerror(-rc));
 		return HIL_EXIT_RUNTIME;
 	}
-	if (o.json)
+	if (o.panel && (rc = run_panel())) {
+		fprintf(stderr, "%s: the panel fidelity failed (%s)\n", argv[0], strerror(-rc));
+		return HIL_EXIT_RUNTIME;
+	}
+	if (o.json) {
 		print_json();
-	else
+	} else {
 		print_table();
+		if (o.panel)
+			print_panel();
+	}
 	int failed = 0;
 	for (int i = 0; i < nchecks; i++)
 		failed += !checks[i].pass;
