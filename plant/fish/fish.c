@@ -883,6 +883,7 @@ int fish_panel_init(fish_panel *fp, const fish_params *p, double dt)
 	g.sharp_te = 0; /* no Kutta condition, no circulation, no wake */
 	if ((rc = panel_sim_init(&fp->nc, &g, &pc)))
 		return rc;
+	fp->nc.share = &fp->full; /* the same outline: one set of influence matrices */
 	fp->dt = dt;
 	fp->every = (int)every;
 	fp->span_m = p->panel_span_m;

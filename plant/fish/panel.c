@@ -484,9 +484,14 @@ int panel_sim_step(panel_sim *s, const panel_kin *k, panel_loads *out)
 	d2 *= d2;
 	place_nodes(s, k);
 	panel_frames(s);
-	if (!s->rigid && !s->cached)
+	/* the influence matrices: this outline's own, or those of a sim that
+	 * has just been stepped with the same outline and kinematics */
+	panel_sim *im = s->share ? s->share : s;
+	if (s->share && (s->share->n != n || s->share->step != s->step + 1))
+		return -EINVAL;
+	if (!s->share && !s->rigid && !s->cached)
 		fill_cache(s);
-	if (!s->rigid || !s->factored) {
+	if (!s->share && (!s->rigid || !s->factored)) {
 		if ((rc = build_influence(s)))
 			return rc;
 		s->factored = 1;
@@ -522,19 +527,19 @@ int panel_sim_step(panel_sim *s, const panel_kin *k, panel_loads *out)
 		if (!s->g.sharp_te)
 			wsn[i] = wst[i] = 0;
 		a[i] = -(vx * nx + vy * ny) - gold * wsn[i];
-		b[i] = -(s->bn[i] - s->per * wsn[i]);
+		b[i] = -(im->bn[i] - s->per * wsn[i]);
 		vt0[i] = vx * s->tx[i] + vy * s->ty[i];
 	}
-	lu_solve(n, s->an, s->piv, a);
-	lu_solve(n, s->an, s->piv, b);
+	lu_solve(n, im->an, im->piv, a);
+	lu_solve(n, im->an, im->piv, b);
 	/* tangential velocity q_i = c_i + d_i gamma at the TE panels */
 	double cc[2], dd[2];
 	int te[2] = {0, n - 1};
 	for (int e = 0; e < 2; e++) {
 		int i = te[e];
-		double c1 = vt0[i] + gold * wst[i], d1 = s->bt[i] - s->per * wst[i];
+		double c1 = vt0[i] + gold * wst[i], d1 = im->bt[i] - s->per * wst[i];
 		for (int j = 0; j < n; j++)
-			c1 += s->at[i][j] * a[j], d1 += s->at[i][j] * b[j];
+			c1 += im->at[i][j] * a[j], d1 += im->at[i][j] * b[j];
 		cc[e] = c1, dd[e] = d1;
 	}
 	double gam = 0;
@@ -555,9 +560,9 @@ int panel_sim_step(panel_sim *s, const panel_kin *k, panel_loads *out)
 	/* surface velocity, potential by integration along the surface, Bernoulli */
 	double qt[PANEL_MAX_N];
 	for (int i = 0; i < n; i++) {
-		double q = vt0[i] + gold * wst[i] + gam * (s->bt[i] - s->per * wst[i]);
+		double q = vt0[i] + gold * wst[i] + gam * (im->bt[i] - s->per * wst[i]);
 		for (int j = 0; j < n; j++)
-			q += s->at[i][j] * s->sig[j];
+			q += im->at[i][j] * s->sig[j];
 		qt[i] = q;
 	}
 	double phi = 0;

@@ -87,7 +87,8 @@ typedef struct panel_loads {
 	double gamma_shed;   /* vortex shed this step */
 } panel_loads;
 
-typedef struct panel_sim {
+typedef struct panel_sim panel_sim;
+struct panel_sim {
 	panel_geom g;
 	panel_cfg c;
 	int n, step, rigid, factored;
@@ -116,7 +117,12 @@ typedef struct panel_sim {
 	double bb[4];                                      /* body bounding box */
 	unsigned long merges;
 	panel_loads last;
-} panel_sim;
+	/* NULL, or a sim of the same outline that each step is stepped first at
+	 * the same kinematics: its influence matrices are used instead of
+	 * building this sim's own (the sources-only twin of the fish's panel
+	 * fidelity) */
+	panel_sim *share;
+};
 
 /* The caller owns the (large) struct; init and step never allocate. */
 int panel_sim_init(panel_sim *s, const panel_geom *g, const panel_cfg *c);
