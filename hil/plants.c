@@ -305,8 +305,7 @@ static int fish_create(void **plant, const char *variant, uint64_t seed, size_t 
 		const char *sl = strchr(variant, '/');
 		size_t n0 = sl ? (size_t)(sl - variant) : strlen(variant);
 		if (n0 != 1 || (sl && strcmp(sl + 1, "panel") && strcmp(sl + 1, "reduced"))) {
-			snprintf(err, errn, "plant.variant: no fish robot '%s' (A, B, C, D; with "
-				 "plant.fidelity: panel, A or B)", variant);
+			snprintf(err, errn, "plant.variant: no fish robot '%s' (A, B, C, D)", variant);
 			return -EINVAL;
 		}
 		robot[0] = variant[0];
@@ -348,15 +347,10 @@ static int fish_create(void **plant, const char *variant, uint64_t seed, size_t 
 		f->fp = malloc(sizeof *f->fp);
 		rc = f->fp ? fish_panel_init(f->fp, &p, 1e-3) : -ENOMEM;
 		if (rc) {
-			if (rc == -ENOTSUP)
-				snprintf(err, errn, "plant.fidelity: panel: the panel outline has one tail "
-					 "hinge, robot %s has two (robots A and B, or passive_tail.free: 0)",
-					 robot);
-			else
-				snprintf(err, errn, "plant.fidelity: panel: setup failed (%d)", rc);
+			snprintf(err, errn, "plant.fidelity: panel: setup failed (%d)", rc);
 			free(f->fp);
 			free(f);
-			return rc == -ENOTSUP ? -EINVAL : rc;
+			return rc;
 		}
 		f->fp_dt = 1e-3;
 	}

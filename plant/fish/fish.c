@@ -102,7 +102,7 @@ void fish_params_default(fish_params *p, fish_robot r)
 	p->panel_span_m = 0.0319;
 	p->panel_n = 64;
 	p->panel_wake_max = 128;
-	p->panel_dt_s = 0.01;
+	p->panel_dt_s = 0.005; /* 2.5 ms changes the turns by < 0.5 % (MODEL.md) */
 	p->tail_rot_max_rad = rot[r] * DEG;
 	switch (r) {
 	case FISH_A:
@@ -767,8 +767,11 @@ static int step_held(fish_state *s, const fish_inputs *in, double dt, const doub
 	rc |= deriv(&s->p, yt, duty, qcirc, k4);
 	if (rc)
 		return -EDOM;
-	for (int i = 0; i < NY; i++)
+	for (int i = 0; i < NY; i++) {
 		y[i] += dt / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+		if (!isfinite(y[i]))
+			return -EDOM; /* the state is left as it was */
+	}
 	unpack(s, y);
 	if (!(s->p.ext.wake_tau_s > 1e-6) || qcirc)
 		s->wake_v = 0; /* memory off: the fluid at the TE is at rest */
@@ -857,14 +860,13 @@ int fish_panel_init(fish_panel *fp, const fish_params *p, double dt)
 {
 	if (!fp || !p || !(dt > 0) || !(p->panel_span_m > 0))
 		return -EINVAL;
-	int tail = p->n_seg >= 1 && p->ext.tail_free >= 0.5;
-	if (tail && p->n_seg > 1)
-		return -ENOTSUP;
+	int tail = p->ext.tail_free >= 0.5 ? p->n_seg : 0;
 	memset(fp, 0, sizeof *fp);
-	double c = p->length_total_m;
+	double c = p->length_total_m, xp = p->x_nose_m / c;
 	panel_geom g;
-	int rc = panel_geom_naca(&g, 0.30, c, p->panel_n, p->x_nose_m / c,
-				 tail ? p->body_len_m / c : 0);
+	int rc = panel_geom_naca(&g, 0.30, c, p->panel_n, xp, tail ? p->body_len_m / c : 0);
+	if (!rc && tail == 2)
+		rc = panel_geom_hinge2(&g, xp, (p->body_len_m + p->seg[0].len_m) / c);
 	if (rc)
 		return rc;
 	long every = lround(p->panel_dt_s / dt);
@@ -898,15 +900,22 @@ int fish_panel_loads(fish_panel *fp, const fish_state *s, double Q[FISH_NQ])
 	/* the world frame (x, y, z down) is right-handed, so it serves as the
 	 * stream frame as it is; the outline's +x points to its trailing edge */
 	panel_kin k = {s->q[QX], s->q[QY], s->q[QTH] + M_PI, qd[QX], qd[QY], qd[QTH],
-		       fp->tail ? s->q[QB1] : 0, fp->tail ? qd[QB1] : 0};
+		       fp->tail ? s->q[QB1] : 0, fp->tail ? qd[QB1] : 0,
+		       fp->tail > 1 ? s->q[QB2] : 0, fp->tail > 1 ? qd[QB2] : 0};
 	int rc = panel_sim_step(&fp->full, &k, NULL);
 	if (!rc)
 		rc = panel_sim_step(&fp->nc, &k, NULL);
 	if (rc)
 		return rc;
 	const panel_sim *a = &fp->full, *b = &fp->nc;
-	double hx = k.x0 + cos(k.th) * a->g.hinge_x, hy = k.y0 + sin(k.th) * a->g.hinge_x;
-	double fx = 0, fy = 0, mz = 0, mh = 0;
+	double ct = cos(k.th), st_ = sin(k.th), h1 = a->g.hinge_x;
+	double hx = k.x0 + ct * h1, hy = k.y0 + st_ * h1;
+	double h2x = 0, h2y = 0; /* the second hinge, carried by the first */
+	if (fp->tail > 1) {
+		double d = a->g.hinge2_x - h1, lx = h1 + cos(k.beta) * d, ly = sin(k.beta) * d;
+		h2x = k.x0 + ct * lx - st_ * ly, h2y = k.y0 + st_ * lx + ct * ly;
+	}
+	double fx = 0, fy = 0, mz = 0, mh = 0, mh2 = 0;
 	for (int i = 0; i < a->n; i++) {
 		double pr = a->cp[i] - b->cp[i]; /* u_inf = 0: cp holds the pressure */
 		double nx = -a->ty[i], ny = a->tx[i];
@@ -915,6 +924,8 @@ int fish_panel_loads(fish_panel *fp, const fish_state *s, double Q[FISH_NQ])
 		mz += (a->xm[i] - k.x0) * fyi - (a->ym[i] - k.y0) * fxi;
 		if (fp->tail && a->tail_panel[i])
 			mh += (a->xm[i] - hx) * fyi - (a->ym[i] - hy) * fxi;
+		if (fp->tail > 1 && a->tail2_panel[i])
+			mh2 += (a->xm[i] - h2x) * fyi - (a->ym[i] - h2y) * fxi;
 	}
 	memset(Q, 0, sizeof(double) * FISH_NQ);
 	Q[QX] = fp->span_m * fx;
@@ -922,6 +933,8 @@ int fish_panel_loads(fish_panel *fp, const fish_state *s, double Q[FISH_NQ])
 	Q[QTH] = fp->span_m * mz;
 	if (fp->tail)
 		Q[QB1] = fp->span_m * mh;
+	if (fp->tail > 1)
+		Q[QB2] = fp->span_m * mh2;
 	memcpy(fp->q_circ, Q, sizeof fp->q_circ);
 	return 0;
 }

@@ -175,18 +175,17 @@ void fish_set_qdot(fish_state *s, const double qd[FISH_NQ]);
  * without circulation (sources only): that part is the acceleration reaction,
  * which the strip added mass in the kinetic energy already carries
  * implicitly (an explicit one would be unstable at these mass ratios).  The
- * outline has one tail hinge: robots A and B (and any robot with its tail
- * locked).  The caller owns the struct (about 2.5 MB); no allocation. */
+ * outline's tail bends at the robot's hinges (robots B-D).  The caller owns
+ * the struct (about 2.5 MB); no allocation. */
 typedef struct fish_panel {
 	panel_sim full;      /* bound circulation, Kutta condition, shed wake */
 	panel_sim nc;        /* the same outline, sources only */
 	double dt, span_m;   /* the plant's step */
 	int every, count;    /* a panel step every `every` plant steps */
-	int tail;            /* the outline's tail follows hinge 1 */
+	int tail;            /* free hinges the outline follows (0, 1, 2) */
 	double q_circ[FISH_NQ]; /* the last circulatory generalised forces */
 } fish_panel;
 
-/* -ENOTSUP for a robot with two free tail segments. */
 int fish_panel_init(fish_panel *fp, const fish_params *p, double dt);
 /* Advance the panel wake by one panel step at the state's kinematics and
  * give the circulatory generalised forces (order of q). */

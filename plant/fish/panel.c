@@ -40,6 +40,18 @@ int panel_geom_naca(panel_geom *g, double t_c, double chord, int n, double x_piv
 	}
 	g->has_tail = hinge_frac > 0 && hinge_frac < 1;
 	g->hinge_x = g->has_tail ? (hinge_frac - x_pivot) * chord : 1e30;
+	g->hinge2_x = 1e30;
+	return 0;
+}
+
+int panel_geom_hinge2(panel_geom *g, double x_pivot, double hinge_frac)
+{
+	double h2 = (hinge_frac - x_pivot) * g->chord;
+	double te = (1 - x_pivot) * g->chord;
+	if (!g->has_tail || !(h2 >= g->hinge_x + 0.08 * g->chord) || !(h2 <= te - 0.08 * g->chord))
+		return -EINVAL;
+	g->hinge2_x = h2;
+	g->has_tail2 = 1;
 	return 0;
 }
 
@@ -50,7 +62,7 @@ int panel_geom_ellipse(panel_geom *g, double a, double b, int n)
 	memset(g, 0, sizeof *g);
 	g->n = n;
 	g->chord = 2 * a;
-	g->hinge_x = 1e30;
+	g->hinge_x = g->hinge2_x = 1e30;
 	for (int k = 0; k <= n; k++) {
 		double f = TWO_PI * (k % n) / n;
 		g->x[k] = a * cos(f);
@@ -183,7 +195,7 @@ static int build_influence(panel_sim *s)
 	for (int i = 0; i < n; i++)
 		for (int j = 0; j < n; j++) {
 			double an, at, vn, vt;
-			if (use && s->group[i] == s->group[j] && s->group[i] < 2) {
+			if (use && s->group[i] == s->group[j] && s->group[i] < 3) {
 				an = s->an0[i][j], at = s->at0[i][j];
 				vn = s->vn0[i][j], vt = s->vt0[i][j];
 			} else {
@@ -276,11 +288,9 @@ void panel_cfg_default(panel_cfg *c)
 /* Share of the tail rotation at body-frame x: a smooth ramp over +-4 % of
  * the chord around the hinge, so a thick foil bends instead of folding into
  * itself at large tail angles. */
-static double tail_share(const panel_geom *g, double x)
+static double ramp(const panel_geom *g, double x, double h)
 {
-	if (!g->has_tail)
-		return 0;
-	double d = 0.04 * g->chord, f = (x - (g->hinge_x - d)) / (2 * d);
+	double d = 0.04 * g->chord, f = (x - (h - d)) / (2 * d);
 	if (f <= 0)
 		return 0;
 	if (f >= 1)
@@ -288,35 +298,62 @@ static double tail_share(const panel_geom *g, double x)
 	return f * f * (3 - 2 * f);
 }
 
-/* Nodes and node velocities in the stream frame for kinematics k. */
+static double tail_share(const panel_geom *g, double x)
+{
+	return g->has_tail ? ramp(g, x, g->hinge_x) : 0;
+}
+
+static double tail2_share(const panel_geom *g, double x)
+{
+	return g->has_tail2 ? ramp(g, x, g->hinge2_x) : 0;
+}
+
+/* Nodes and node velocities in the stream frame for kinematics k.  A node
+ * aft of the second hinge turns about it by its share of beta2, then with
+ * everything aft of the first hinge about that one by its share of beta. */
 static void place_nodes(panel_sim *s, const panel_kin *k)
 {
-	double c = cos(k->th), sn = sin(k->th), hx = s->g.hinge_x;
+	double c = cos(k->th), sn = sin(k->th), h1 = s->g.hinge_x, h2 = s->g.hinge2_x;
 	for (int i = 0; i <= s->n; i++) {
-		double x = s->g.x[i], y = s->g.y[i], rx = 0, ry = 0;
-		double f = tail_share(&s->g, x);
-		if (f > 0) { /* rotate about the hinge (hx, 0) in the body frame */
-			double b = f * k->beta, cb = cos(b), sb = sin(b), dx = x - hx, dy = y;
-			x = hx + cb * dx - sb * dy;
+		double x = s->g.x[i], y = s->g.y[i], vrx = 0, vry = 0; /* foil frame, rel. body */
+		double f1 = tail_share(&s->g, x), f2 = tail2_share(&s->g, x);
+		if (f2 > 0) {
+			double b = f2 * k->beta2, cb = cos(b), sb = sin(b), dx = x - h2, dy = y;
+			x = h2 + cb * dx - sb * dy;
 			y = sb * dx + cb * dy;
-			rx = x - hx, ry = y;
+			double w = f2 * k->beta2_dot;
+			vrx = -w * y, vry = w * (x - h2);
+		}
+		if (f1 > 0) {
+			double b = f1 * k->beta, cb = cos(b), sb = sin(b), dx = x - h1, dy = y;
+			x = h1 + cb * dx - sb * dy;
+			y = sb * dx + cb * dy;
+			double w = f1 * k->beta_dot;
+			double ux = cb * vrx - sb * vry, uy = sb * vrx + cb * vry; /* carried by b */
+			vrx = ux - w * y, vry = uy + w * (x - h1);
 		}
 		double X = k->x0 + c * x - sn * y, Y = k->y0 + sn * x + c * y;
 		s->X[i] = X, s->Y[i] = Y;
 		double vx = k->u0 - k->om * (Y - k->y0), vy = k->v0 + k->om * (X - k->x0);
-		if (f > 0) { /* relative rotation, vector rotated to the stream frame */
-			double wx = c * rx - sn * ry, wy = sn * rx + c * ry;
-			vx -= f * k->beta_dot * wy;
-			vy += f * k->beta_dot * wx;
-		}
+		vx += c * vrx - sn * vry, vy += sn * vrx + c * vry;
 		s->VX[i] = vx, s->VY[i] = vy;
 	}
 	for (int i = 0; i < s->n; i++) {
 		s->vmx[i] = 0.5 * (s->VX[i] + s->VX[i + 1]);
 		s->vmy[i] = 0.5 * (s->VY[i] + s->VY[i + 1]);
-		s->tail_panel[i] = s->g.has_tail && 0.5 * (s->g.x[i] + s->g.x[i + 1]) > s->g.hinge_x;
-		double f0 = tail_share(&s->g, s->g.x[i]), f1 = tail_share(&s->g, s->g.x[i + 1]);
-		s->group[i] = f0 == 0 && f1 == 0 ? 0 : f0 == 1 && f1 == 1 ? 1 : 2;
+		double xm = 0.5 * (s->g.x[i] + s->g.x[i + 1]);
+		s->tail_panel[i] = s->g.has_tail && xm > s->g.hinge_x;
+		s->tail2_panel[i] = s->g.has_tail2 && xm > s->g.hinge2_x;
+		double a0 = tail_share(&s->g, s->g.x[i]), a1 = tail_share(&s->g, s->g.x[i + 1]);
+		double b0 = tail2_share(&s->g, s->g.x[i]), b1 = tail2_share(&s->g, s->g.x[i + 1]);
+		int g = 3; /* bending */
+		if (a0 == 0 && a1 == 0)
+			g = 0;
+		else if (a0 == 1 && a1 == 1 && b0 == 0 && b1 == 0)
+			g = 1;
+		else if (a0 == 1 && a1 == 1 && b0 == 1 && b1 == 1)
+			g = 2;
+		s->group[i] = g;
 	}
 }
 

@@ -32,6 +32,8 @@ typedef struct panel_geom {
 	double chord;
 	double hinge_x;  /* tail hinge (in the foil frame); > TE if no tail */
 	int has_tail;
+	double hinge2_x; /* a second hinge aft of the first (panel_geom_hinge2), or > TE */
+	int has_tail2;
 	int sharp_te;    /* 1 for foils (Kutta), 0 for smooth bodies */
 } panel_geom;
 
@@ -40,6 +42,9 @@ typedef struct panel_geom {
  * becomes the origin.  hinge_frac in (0,1) adds a tail hinge, else <= 0. */
 int panel_geom_naca(panel_geom *g, double t_c, double chord, int n, double x_pivot,
 		    double hinge_frac);
+/* A second tail hinge at hinge_frac of the chord, aft of the first and at
+ * least 8 % of the chord from it and from the trailing edge. */
+int panel_geom_hinge2(panel_geom *g, double x_pivot, double hinge_frac);
 /* Ellipse of semi-axes a (x) and b (y) centred at the origin. */
 int panel_geom_ellipse(panel_geom *g, double a, double b, int n);
 
@@ -58,6 +63,7 @@ typedef struct panel_kin {
 	double x0, y0, th;     /* origin position and rotation (ccw) */
 	double u0, v0, om;     /* velocity of the origin and rotation rate */
 	double beta, beta_dot; /* tail angle relative to the body (ccw) */
+	double beta2, beta2_dot; /* second segment relative to the first (ccw) */
 } panel_kin;
 
 typedef struct panel_cfg {
@@ -106,11 +112,12 @@ struct panel_sim {
 	 * as one rigid piece (body-body, tail-tail) they never change */
 	double an0[PANEL_MAX_N][PANEL_MAX_N], at0[PANEL_MAX_N][PANEL_MAX_N];
 	double vn0[PANEL_MAX_N][PANEL_MAX_N], vt0[PANEL_MAX_N][PANEL_MAX_N];
-	int group[PANEL_MAX_N];                            /* 0 body, 1 tail, 2 bending */
+	int group[PANEL_MAX_N];                            /* 0 body, 1 tail, 2 second segment, 3 bending */
 	int cached;
 	double sig[PANEL_MAX_N], gam, gamma_b;
 	double phi[PANEL_MAX_N], phi_prev[PANEL_MAX_N], cp[PANEL_MAX_N];
-	int tail_panel[PANEL_MAX_N];
+	int tail_panel[PANEL_MAX_N];                       /* aft of the hinge */
+	int tail2_panel[PANEL_MAX_N];                      /* aft of the second hinge */
 	int nw;
 	double wx[PANEL_MAX_WAKE], wy[PANEL_MAX_WAKE], wg[PANEL_MAX_WAKE];
 	double wu[PANEL_MAX_WAKE], wv[PANEL_MAX_WAKE];

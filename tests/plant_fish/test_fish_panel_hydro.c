@@ -71,22 +71,29 @@ static void test_towed(void)
 /* Robot A spins up from rest (wheel 825 deg/s for 15 s).  The rigid foil's
  * shed vorticity resists the rotation on average (the paper's stall and its
  * AP_m of about 0.03): the circulatory moment does negative work, and the turn
- * is smaller than the same run without circulation.  Robot B's passive tail
- * turns it further than A (Fig. 3's ordering), without a gain of energy. */
+ * is smaller than the same run without circulation.  The passive tails turn
+ * the robots further and faster, in Fig. 3's order (D > C > B > A, t180
+ * D < C < B): the paper's finding, from the panel method with nothing fitted
+ * to it. */
 static void test_spin(void)
 {
-	double turn[3];
-	for (int k = 0; k < 3; k++) {
+	double turn[5], t180[5];
+	for (int k = 0; k < 5; k++) {
 		fish_params p;
-		fish_params_default(&p, k == 2 ? FISH_B : FISH_A);
+		fish_params_default(&p, k <= 1 ? FISH_A : (fish_robot)(k - 1));
 		if (k == 1)
 			p.panel_span_m = 1e-9; /* no circulation: drag and added mass only */
 		fish_exp_cfg c;
 		fish_exp_cfg_default(&c, FISH_EXP_REST);
 		c.panel = 1;
 		CHECK(fish_exp_run(&p, &c, &res) == 0, "run %d", k);
-		turn[k] = res.dtheta_deg;
+		turn[k] = res.dtheta_deg, t180[k] = res.t180_s;
 	}
+	printf("turn from rest, panel fidelity: A %.1f, B %.1f, C %.1f, D %.1f deg; t180 B %.2f, "
+	       "C %.2f, D %.2f s\n", turn[0], turn[2], turn[3], turn[4], t180[2], t180[3], t180[4]);
+	CHECK(turn[4] > turn[3] && turn[3] > turn[2] && turn[2] > turn[0], "turn order");
+	CHECK(t180[4] > 0 && t180[3] > t180[4] && t180[2] > t180[3], "t180 order");
+	CHECK(t180[0] < 0, "the rigid foil A reached 180 deg");
 	/* the circulatory moment's work over the first 5 s of A's spin */
 	fish_params p;
 	fish_params_default(&p, FISH_A);
@@ -102,8 +109,8 @@ static void test_spin(void)
 		fish_qdot(&st, qd);
 		work += fp->q_circ[2] * qd[2] * 1e-3;
 	}
-	printf("turn from rest, panel fidelity: A %.1f deg (no circulation %.1f), B %.1f deg; "
-	       "A's circulatory moment did %.3g J in 5 s\n", turn[0], turn[1], turn[2], work);
+	printf("A without circulation %.1f deg; A's circulatory moment did %.3g J in 5 s\n",
+	       turn[1], work);
 	CHECK(work < 0, "the circulation assisted the rigid foil's spin (%g J)", work);
 	CHECK(turn[0] < 0.8 * turn[1], "no stall from the shed vorticity: %.1f vs %.1f", turn[0],
 	      turn[1]);
@@ -144,10 +151,50 @@ static void test_contract(void)
 	}
 	CHECK(h[0] == h[1], "two runs differ: %.17g %.17g", h[0], h[1]);
 	fish_params_default(&p, FISH_D);
-	CHECK(fish_panel_init(fp, &p, 1e-3) == -ENOTSUP, "robot D's two hinges accepted");
+	CHECK(fish_panel_init(fp, &p, 1e-3) == 0 && fp->tail == 2, "robot D's two hinges");
 	p.ext.tail_free = 0;
-	CHECK(fish_panel_init(fp, &p, 1e-3) == 0, "robot D with its tail locked refused");
+	CHECK(fish_panel_init(fp, &p, 1e-3) == 0 && fp->tail == 0, "robot D, tail locked");
 	free(fp);
+	panel_geom g;
+	panel_geom_naca(&g, 0.3, 1, 64, 0.3, 0.72);
+	CHECK(panel_geom_hinge2(&g, 0.3, 0.76) == -EINVAL, "hinges 4 %% of the chord apart");
+	CHECK(panel_geom_hinge2(&g, 0.3, 0.96) == -EINVAL, "a hinge 4 %% from the TE");
+}
+
+/* The outline's two hinges: every node's velocity is the time derivative of
+ * its position (central differences of the placed nodes), with the body
+ * turning and translating and both segments swinging. */
+static panel_sim ks[3];
+static void test_two_hinges(void)
+{
+	panel_geom g;
+	panel_cfg c;
+	panel_geom_naca(&g, 0.3, 0.375, 64, 0.293, 0.72);
+	CHECK(panel_geom_hinge2(&g, 0.293, 0.84) == 0, "second hinge");
+	panel_cfg_default(&c);
+	c.u_inf = 0;
+	double t = 0.37, e = 1e-6, err = 0, vmax = 0;
+	panel_sim_init(&ks[0], &g, &c);
+	for (int j = 0; j < 3; j++) {
+		double tj = t + (j - 1) * e;
+		panel_kin k = {0.1 * tj, -0.05 * tj, 0.3 + 0.8 * tj, 0.1, -0.05, 0.8,
+			       0.6 * sin(3 * tj), 1.8 * cos(3 * tj), -0.7 * sin(5 * tj), -3.5 * cos(5 * tj)};
+		panel_sim_init(&ks[j], &g, &c);
+		CHECK(panel_sim_step(&ks[j], &k, NULL) == 0, "step");
+	}
+	for (int i = 0; i <= g.n; i++) {
+		double dx = (ks[2].X[i] - ks[0].X[i]) / (2 * e), dy = (ks[2].Y[i] - ks[0].Y[i]) / (2 * e);
+		err = fmax(err, hypot(dx - ks[1].VX[i], dy - ks[1].VY[i]));
+		vmax = fmax(vmax, hypot(ks[1].VX[i], ks[1].VY[i]));
+	}
+	int n1 = 0, n2 = 0;
+	for (int i = 0; i < g.n; i++)
+		n1 += ks[1].tail_panel[i], n2 += ks[1].tail2_panel[i];
+	printf("two hinges: node velocity against the derivative of the position: max %.2e m/s "
+	       "(nodes up to %.3f m/s); %d panels aft of hinge 1, %d aft of hinge 2\n",
+	       err, vmax, n1, n2);
+	CHECK(err < 1e-6 * vmax, "node velocities off by %.3g", err);
+	CHECK(n2 > 0 && n1 > n2, "tail panels %d / %d", n1, n2);
 }
 
 int main(void)
@@ -155,5 +202,6 @@ int main(void)
 	test_towed();
 	test_spin();
 	test_contract();
+	test_two_hinges();
 	return check_done("test_fish_panel_hydro");
 }

@@ -177,7 +177,7 @@ static void usage(FILE *f, const char *name)
 		"              tolerance, kind, pass}], \"passed\", \"failed\"}\n"
 		"  --quick     AP_m sweep every 30 deg instead of 10 deg\n"
 		"  --strict    exit status 1 if any check fails\n"
-		"  --panel     also run robots A and B with the panel fidelity (the panel\n"
+		"  --panel     also run the robots with the panel fidelity (the panel\n"
 		"              method's circulatory loads on the moving planform, as\n"
 		"              plant.fidelity: panel in a config) and print them beside the\n"
 		"              reduced model and the paper (JSON: \"panel_fidelity\")\n"
@@ -499,17 +499,17 @@ static int plots(const char *dir)
 			 "AP_m", s, 4, 0);
 }
 
-/* --panel: robots A and B (the panel outline has one hinge) through the same
- * experiments with the panel fidelity, against the paper and the reduced
- * model.  Not checks: the panel fidelity is not calibrated (its one scale,
- * the depth of the 2-D loads, is the body's draft). */
-static fish_exp_result pres[NEXP][2];
+/* --panel: the four robots through the same experiments with the panel
+ * fidelity, against the paper and the reduced model.  Not checks: the panel
+ * fidelity is not calibrated (its one scale, the depth of the 2-D loads, is
+ * the body's draft). */
+static fish_exp_result pres[NEXP][FISH_N_ROBOTS];
 static int have_panel;
 
 static int run_panel(void)
 {
 	for (int e = 0; e < NEXP; e++)
-		for (int r = 0; r < 2; r++) {
+		for (int r = 0; r < FISH_N_ROBOTS; r++) {
 			fish_params p;
 			fish_exp_cfg c;
 			fish_params_default(&p, (fish_robot)r);
@@ -536,13 +536,15 @@ static void print_panel(void)
 	printf("%-6s %-6s %12s %12s %12s %10s %10s %10s\n", "robot", "exp", "paper_deg",
 	       "reduced_deg", "panel_deg", "paper_t180", "reduced", "panel");
 	for (int e = 0; e < 3; e++)
-		for (int r = 0; r < 2; r++)
+		for (int r = 0; r < FISH_N_ROBOTS; r++)
 			printf("%-6c %-6s %12.0f %12.1f %12.1f %10.2f %10.2f %10.2f\n", 'A' + r,
 			       exp_name[e], paper_turn[e][r][0], turn_of(e, &res[e][r]),
 			       turn_of(e, &pres[e][r]), paper_turn[e][r][1], res[e][r].t180_s,
 			       pres[e][r].t180_s);
-	printf("%-6s %-6s %12s %12.1f %12.1f   (tail gyro against body gyro while swimming)\n",
-	       "B", "swim", "170-180", res[3][1].phase_tail_deg[0], pres[3][1].phase_tail_deg[0]);
+	for (int r = 1; r < FISH_N_ROBOTS; r++)
+		printf("%-6c %-6s %12s %12.1f %12.1f   (last tail gyro against the body gyro, swimming)\n",
+		       'A' + r, "swim", "170-180", res[3][r].phase_tail_deg[r > 1],
+		       pres[3][r].phase_tail_deg[r > 1]);
 	printf("%-6s %-6s %12s %12.3f %12.3f   (mean speed, m/s)\n", "A", "swim", "-",
 	       res[3][0].v_mean_mps, pres[3][0].v_mean_mps);
 }
@@ -605,16 +607,19 @@ static void print_json(void)
 	if (have_panel) {
 		printf(" \"panel_fidelity\": [\n");
 		for (int e = 0; e < 3; e++)
-			for (int r = 0; r < 2; r++)
+			for (int r = 0; r < FISH_N_ROBOTS; r++)
 				printf("  {\"robot\": \"%c\", \"experiment\": \"%s\", \"paper_deg\": %.4g, "
 				       "\"reduced_deg\": %.4g, \"panel_deg\": %.4g, \"paper_t180_s\": %.4g, "
 				       "\"reduced_t180_s\": %.4g, \"panel_t180_s\": %.4g},\n",
 				       'A' + r, exp_name[e], paper_turn[e][r][0], turn_of(e, &res[e][r]),
 				       turn_of(e, &pres[e][r]), paper_turn[e][r][1], res[e][r].t180_s,
 				       pres[e][r].t180_s);
-		printf("  {\"robot\": \"B\", \"experiment\": \"swim\", \"reduced_tail_phase_deg\": %.4g, "
-		       "\"panel_tail_phase_deg\": %.4g}\n ],\n",
-		       res[3][1].phase_tail_deg[0], pres[3][1].phase_tail_deg[0]);
+		for (int r = 1; r < FISH_N_ROBOTS; r++)
+			printf("  {\"robot\": \"%c\", \"experiment\": \"swim\", \"reduced_tail_phase_deg\": "
+			       "%.4g, \"panel_tail_phase_deg\": %.4g}%s\n", 'A' + r,
+			       res[3][r].phase_tail_deg[r > 1], pres[3][r].phase_tail_deg[r > 1],
+			       r + 1 < FISH_N_ROBOTS ? "," : "");
+		printf(" ],\n");
 	}
 	printf(" \"passed\": %d, \"failed\": %d\n}\n", pass, nchecks - pass);
 }
