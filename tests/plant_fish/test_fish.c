@@ -2,6 +2,7 @@
 /* test_fish.c - the reduced-order fish plant: conservation, stops, extensions. */
 #include "fish/fish.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -198,6 +199,27 @@ static void test_stall(void)
 	CHECK(-s.q[2] > 0, "body turned with the wheel");
 }
 
+/* A step whose result would not be finite is refused and leaves the state as
+ * it was (an absurd shedding gain makes the forces overflow). */
+static void test_nonfinite(void)
+{
+	fish_params p;
+	static fish_state s;
+	fish_params_default(&p, FISH_B);
+	p.shed_gain = 1e300;
+	fish_init(&s, &p, 1);
+	fish_inputs in = {FISH_DRIVE_SPEED, 0, 825 * DEG};
+	int rc = 0, k;
+	for (k = 0; k < 2000 && rc == 0; k++)
+		rc = fish_step(&s, &in, 1e-3);
+	int finite = 1;
+	for (int j = 0; j < FISH_NQ; j++)
+		finite &= isfinite(s.q[j]) && isfinite(s.mom[j]);
+	printf("absurd shedding gain: step %d refused (%d), state finite: %d\n", k, rc, finite);
+	CHECK(rc == -EDOM, "the overflow was not refused (%d)", rc);
+	CHECK(finite, "the refused step left a non-finite state");
+}
+
 int main(void)
 {
 	test_geometry();
@@ -206,5 +228,6 @@ int main(void)
 	test_motor();
 	test_extensions();
 	test_stall();
+	test_nonfinite();
 	return check_done("test_fish");
 }
