@@ -8,6 +8,7 @@ robot: fish
 plant:
   model: fish
   variant: D
+  fidelity: reduced     # or panel: the panel method's circulatory loads (plant/fish/MODEL.md)
   params: {}            # extension terms, e.g. passive_tail.free: 0 (a rigid foil)
 
 bus:
