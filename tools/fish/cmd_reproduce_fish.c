@@ -86,28 +86,30 @@ static void add_check(const char *name, double paper, double model, const char *
 typedef struct calib_param {
 	const char *name, *what;
 	double lo, hi;
+	int fitted; /* 0: --set only (the panel fidelity's, which the fit does not run) */
 } calib_param;
 
 enum { CB_BODY_H, CB_CD_BODY, CB_CD_TAIL, CB_CD_AXIAL, CB_SHED, CB_SHED_U, CB_THRUST,
        CB_WAKE_TAU, CB_WAKE_ENT, CB_SPIN_TAU, CB_SPIN_ENT, CB_H_B, CB_H_C1, CB_TAIL_M,
-       CB_REST, CB_N };
+       CB_REST, CB_PANEL_SPAN, CB_N };
 
 static const calib_param calib[CB_N] = {
-	{"body_h_m", "effective draft of the body", 0.015, 0.06},
-	{"cd_normal_body", "body lateral drag coefficient", 0.5, 4},
-	{"cd_normal_tail", "tail plate normal drag coefficient", 0.5, 3},
-	{"cd_axial", "body axial drag coefficient", 0.05, 0.5},
-	{"shed_gain", "trailing-edge shedding gain", 0.05, 2},
-	{"shed_speed_gain", "weight of the TE tangential speed in the shedding", 0.2, 10},
-	{"thrust_gain", "reactive thrust gain", 0.3, 3},
-	{"wake_memory.tau_s", "near-wake time constant", 0.3, 8},
-	{"wake_memory.entrain", "near-wake entrainment", 0.1, 0.99},
-	{"spin_tau_s", "time constant of the fluid the body's yaw entrains", 0.1, 8},
-	{"spin_entrain", "share of the body's yaw rate the fluid takes up", 0.01, 0.95},
-	{"tail_depth_B_m", "depth of B's 10 cm plate", 0.008, 0.05},
-	{"tail_depth_C1_m", "depth of C's first segment", 0.01, 0.05},
-	{"tail_mass_scale", "tail segment masses against the assumed ones", 0.5, 2},
-	{"burst_rest_s", "rest between bursts (the paper: the wheel slowed to a stop)", 0.3, 1.5},
+	{"body_h_m", "effective draft of the body", 0.015, 0.06, 1},
+	{"cd_normal_body", "body lateral drag coefficient", 0.5, 4, 1},
+	{"cd_normal_tail", "tail plate normal drag coefficient", 0.5, 3, 1},
+	{"cd_axial", "body axial drag coefficient", 0.05, 0.5, 1},
+	{"shed_gain", "trailing-edge shedding gain", 0.05, 2, 1},
+	{"shed_speed_gain", "weight of the TE tangential speed in the shedding", 0.2, 10, 1},
+	{"thrust_gain", "reactive thrust gain", 0.3, 3, 1},
+	{"wake_memory.tau_s", "near-wake time constant", 0.3, 8, 1},
+	{"wake_memory.entrain", "near-wake entrainment", 0.1, 0.99, 1},
+	{"spin_tau_s", "time constant of the fluid the body's yaw entrains", 0.1, 8, 1},
+	{"spin_entrain", "share of the body's yaw rate the fluid takes up", 0.01, 0.95, 1},
+	{"tail_depth_B_m", "depth of B's 10 cm plate", 0.008, 0.05, 1},
+	{"tail_depth_C1_m", "depth of C's first segment", 0.01, 0.05, 1},
+	{"tail_mass_scale", "tail segment masses against the assumed ones", 0.5, 2, 1},
+	{"burst_rest_s", "rest between bursts (the paper: the wheel slowed to a stop)", 0.3, 1.5, 1},
+	{"panel_span_m", "panel fidelity: depth the 2-D loads act over (--panel)", 0.005, 0.05, 0},
 };
 
 /* The calibrated values as the defaults hold them. */
@@ -124,7 +126,7 @@ static void calib_get(double *v)
 	v[CB_WAKE_TAU] = b.ext.wake_tau_s, v[CB_WAKE_ENT] = b.ext.wake_entrain;
 	v[CB_SPIN_TAU] = b.spin_tau_s, v[CB_SPIN_ENT] = b.spin_entrain;
 	v[CB_H_B] = b.seg[0].h_root_m, v[CB_H_C1] = c.seg[0].h_root_m;
-	v[CB_TAIL_M] = 1, v[CB_REST] = e.burst_off_s;
+	v[CB_TAIL_M] = 1, v[CB_REST] = e.burst_off_s, v[CB_PANEL_SPAN] = b.panel_span_m;
 }
 
 static void calib_apply(const double *v, fish_params *p, fish_exp_cfg *e)
@@ -149,6 +151,7 @@ static void calib_apply(const double *v, fish_params *p, fish_exp_cfg *e)
 		p->body_j_kgm2 *= p->body_mass_kg / m0; /* the same planform */
 	}
 	e->burst_off_s = v[CB_REST];
+	p->panel_span_m = v[CB_PANEL_SPAN];
 }
 
 static void usage(FILE *f, const char *name)
@@ -654,15 +657,28 @@ static double checks_cost(int *npass)
 typedef struct fit_ctx {
 	int evals, best_pass;
 	double best_cost, best[CB_N];
-	FILE *log;
+	double base[CB_N]; /* the start: what is not fitted keeps it */
+	int idx[CB_N], n;  /* the fitted coefficients */
 } fit_ctx;
 
-static void fit_decode(const gsl_vector *x, double *v)
+static void fit_decode(const fit_ctx *f, const gsl_vector *x, double *v)
 {
-	calib_get(v); /* parameters not in x keep their defaults */
-	for (int i = 0; i < CB_N; i++) {
-		double z = gsl_vector_get(x, i), u = 1 / (1 + exp(-z));
+	memcpy(v, f->base, sizeof f->base);
+	for (int k = 0; k < f->n; k++) {
+		int i = f->idx[k];
+		double z = gsl_vector_get(x, k), u = 1 / (1 + exp(-z));
 		v[i] = exp(log(calib[i].lo) + u * (log(calib[i].hi) - log(calib[i].lo)));
+	}
+}
+
+static void fit_encode(const fit_ctx *f, const double *v, gsl_vector *x)
+{
+	for (int k = 0; k < f->n; k++) {
+		int i = f->idx[k];
+		double lv = log(v[i] < calib[i].lo ? calib[i].lo : v[i] > calib[i].hi ? calib[i].hi : v[i]);
+		double u = (lv - log(calib[i].lo)) / (log(calib[i].hi) - log(calib[i].lo));
+		u = u < 0.02 ? 0.02 : u > 0.98 ? 0.98 : u;
+		gsl_vector_set(x, k, log(u / (1 - u)));
 	}
 }
 
@@ -670,7 +686,7 @@ static double fit_f(const gsl_vector *x, void *arg)
 {
 	fit_ctx *f = arg;
 	double v[CB_N];
-	fit_decode(x, v);
+	fit_decode(f, x, v);
 	nchecks = 0;
 	if (run_plants_with(v))
 		return 1e9;
@@ -694,35 +710,30 @@ static void print_calib(FILE *out, const double *v)
 
 static int run_fit(int max_iter, double *v)
 {
-	fit_ctx f = {0, 0, INFINITY, {0}, stderr};
-	const double *v0 = v; /* the start: the defaults with any --set */
-	gsl_vector *x = gsl_vector_alloc(CB_N), *step = gsl_vector_alloc(CB_N);
-	for (int i = 0; i < CB_N; i++) {
-		double lv = log(v0[i] < calib[i].lo ? calib[i].lo * 1.01
-				     : v0[i] > calib[i].hi ? calib[i].hi * 0.99 : v0[i]);
-		double u = (lv - log(calib[i].lo)) / (log(calib[i].hi) - log(calib[i].lo));
-		u = u < 0.02 ? 0.02 : u > 0.98 ? 0.98 : u;
-		gsl_vector_set(x, i, log(u / (1 - u)));
-		gsl_vector_set(step, i, 0.4);
-	}
-	gsl_multimin_function fn = {fit_f, CB_N, &f};
+	static fit_ctx f;
+	memset(&f, 0, sizeof f);
+	f.best_cost = INFINITY;
+	memcpy(f.base, v, sizeof f.base); /* the start: the defaults with any --set */
+	memcpy(f.best, v, sizeof f.best);
+	for (int i = 0; i < CB_N; i++)
+		if (calib[i].fitted)
+			f.idx[f.n++] = i;
+	gsl_vector *x = gsl_vector_alloc(f.n), *step = gsl_vector_alloc(f.n);
+	fit_encode(&f, v, x);
+	gsl_vector_set_all(step, 0.4);
+	gsl_multimin_function fn = {fit_f, (size_t)f.n, &f};
 	gsl_multimin_fminimizer *m =
-		gsl_multimin_fminimizer_alloc(gsl_multimin_fminimizer_nmsimplex2, CB_N);
+		gsl_multimin_fminimizer_alloc(gsl_multimin_fminimizer_nmsimplex2, (size_t)f.n);
 	if (!m) {
 		gsl_vector_free(x), gsl_vector_free(step);
 		return -ENOMEM;
 	}
 	fprintf(stderr, "fit: %d coefficients, Nelder-Mead (GSL nmsimplex2) on bounded logs, "
-			"restarted from the best point when the simplex collapses\n", CB_N);
+			"restarted from the best point when the simplex collapses\n", f.n);
 	int it = 0;
 	for (int restart = 0; restart < 4 && it < max_iter; restart++) {
 		if (restart) { /* a fresh simplex around the best point */
-			for (int i = 0; i < CB_N; i++) {
-				double u = (log(f.best[i]) - log(calib[i].lo)) /
-					   (log(calib[i].hi) - log(calib[i].lo));
-				u = u < 1e-6 ? 1e-6 : u > 1 - 1e-6 ? 1 - 1e-6 : u;
-				gsl_vector_set(x, i, log(u / (1 - u)));
-			}
+			fit_encode(&f, f.best, x);
 			fprintf(stderr, "fit: restart %d from cost %.3f\n", restart, f.best_cost);
 		}
 		gsl_multimin_fminimizer_set(m, &fn, x, step);
@@ -736,8 +747,8 @@ static int run_fit(int max_iter, double *v)
 					it, f.evals, f.best_cost, f.best_pass, nchecks, size);
 			if (it % 50 == 0) {
 				fprintf(stderr, "fit: best so far:");
-				for (int i = 0; i < CB_N; i++)
-					fprintf(stderr, " --set %s=%.5g", calib[i].name, f.best[i]);
+				for (int k = 0; k < f.n; k++)
+					fprintf(stderr, " --set %s=%.5g", calib[f.idx[k]].name, f.best[f.idx[k]]);
 				fprintf(stderr, "\n");
 			}
 			if (gsl_multimin_test_size(size, 2e-3) == GSL_SUCCESS)
