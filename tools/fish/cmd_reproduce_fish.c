@@ -236,8 +236,12 @@ static int parse(int argc, char **argv, repro_opts *o)
 					k = c;
 			char *end = NULL;
 			double v = eq ? strtod(eq + 1, &end) : NAN;
-			if (k < 0 || !eq[1] || *end || !(v >= calib[k].lo && v <= calib[k].hi) ||
-			    o->nset >= 32) {
+			if (k >= 0 && eq[1] && !*end && !(v >= calib[k].lo && v <= calib[k].hi)) {
+				fprintf(stderr, "%s: --set %s: %g is outside [%g, %g] (%s)\n", argv[0],
+					calib[k].name, v, calib[k].lo, calib[k].hi, calib[k].what);
+				return -EINVAL;
+			}
+			if (k < 0 || !eq[1] || *end || o->nset >= 32) {
 				fprintf(stderr, "%s: --set '%s': want NAME=VALUE, NAME one of:\n", argv[0], a);
 				for (int c = 0; c < CB_N; c++)
 					fprintf(stderr, "  %-22s %s, in [%g, %g]\n", calib[c].name, calib[c].what,
