@@ -611,6 +611,12 @@ static void print_json(void)
 		       abl[i].robot, abl[i].ext, abl[i].param, abl[i].dtheta, abl[i].dtheta_full,
 		       abl[i].t180, i + 1 < nabl ? "," : "");
 	printf(" ],\n");
+	if (have_cal) {
+		printf(" \"calibration\": {");
+		for (int i = 0; i < CB_N; i++)
+			printf("\"%s\": %.6g%s", calib[i].name, cur_cal[i], i + 1 < CB_N ? ", " : "");
+		printf("},\n");
+	}
 	if (have_panel) {
 		printf(" \"panel_fidelity\": [\n");
 		for (int e = 0; e < 3; e++)
@@ -787,7 +793,7 @@ int cmd_reproduce_fish(int argc, char **argv)
 		}
 		have_cal = 1;
 	}
-	if (have_cal) {
+	if (have_cal && !o.json) {
 		printf("calibration used (defaults are in fish_params_default):\n");
 		print_calib(stdout, cur_cal);
 		printf("\n");
