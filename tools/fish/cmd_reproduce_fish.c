@@ -640,8 +640,10 @@ static void print_json(void)
 /* ---------------------------------------------------------------- --fit */
 
 /* Each check's deviation in units of its tolerance, squared, with a steep
- * wall beyond 0.85 of it, so the fit spends its effort on the checks that
- * fail; an ordering or a yes/no that fails counts as 2 tolerances. */
+ * wall beyond 0.8 of it, so the fit spends its effort on the checks near
+ * their bound; capped at 25, so a check the model cannot meet does not
+ * outweigh the rest; an ordering or a yes/no that fails counts as 2
+ * tolerances. */
 static double checks_cost(int *npass)
 {
 	double cost = 0;
@@ -657,8 +659,8 @@ static double checks_cost(int *npass)
 			d = c->pass ? 0 : 2;
 		if (!isfinite(d))
 			d = 3;
-		double over = fabs(d) - 0.85;
-		cost += d * d + (over > 0 ? 10 * over * over : 0);
+		double over = fabs(d) - 0.8, ci = d * d + (over > 0 ? 30 * over * over : 0);
+		cost += ci < 25 ? ci : 25;
 		*npass += c->pass;
 	}
 	return cost;
