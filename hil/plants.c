@@ -508,21 +508,27 @@ static int fish_set_output(void *plant, size_t k, double v)
 	return 0;
 }
 
-/* The near wake's lateral velocity at the trailing edge (wake memory): the
- * fluid's share of the momentum, which no port measures. */
+/* The states no port measures: the near wake's lateral velocity at the
+ * trailing edge (wake memory) and the yaw rate of the fluid the body has
+ * entrained: the fluid's share of the momentum. */
 static const plant_ext_param fish_hidden_p[] = {
 	{"wake_v_mps", "m/s", 0.0, -0.3, 0.3, 1},
+	{"spin_f_radps", "rad/s", 0.0, -3, 3, 1},
 };
 static const plant_ext_desc fish_hidden = {
-	"initial", "the state no port measures at the record's start: the near wake's velocity",
-	1, fish_hidden_p, 0};
+	"initial", "the states no port measures at the record's start: the near wake's velocity "
+	"and the yaw rate of the fluid entrained around the body",
+	2, fish_hidden_p, 0};
 
 static int fish_set_hidden(void *plant, size_t k, double v)
 {
 	fish_plant *f = plant;
-	if (k != 0 || !isfinite(v))
+	if (k > 1 || !isfinite(v))
 		return -EINVAL;
-	f->s.wake_v = v;
+	if (k == 0)
+		f->s.wake_v = v;
+	else
+		f->s.spin_f = v;
 	fish_outputs_get(&f->s, &f->y);
 	return 0;
 }

@@ -88,22 +88,28 @@ void fish_params_default(fish_params *p, fish_robot r)
 	p->rho_kgm3 = 1000;
 	/* Calibrated (MODEL.md) to the paper's turns from rest, from 10 cm/s and
 	 * with bursts and to the tail phase while swimming, shared by all four
-	 * robots: body draft and drag, shedding, thrust, wake memory; the tail
-	 * plate depths the paper does not give (B, C's first segment). */
-	p->body_h_m = 0.0319;
-	p->cd_normal_body = 1.5;
-	p->cd_normal_tail = 1.797;
-	p->cd_axial = 0.1762;
+	 * robots: body draft and drag, shedding, thrust, wake memory, the fluid
+	 * the body's yaw entrains; the tail plate depths the paper does not give
+	 * (B, C's first segment) and the tail masses (`hil reproduce fish --fit`). */
+	p->body_h_m = 0.020644;
+	p->cd_normal_body = 3.8822;
+	p->cd_normal_tail = 0.56305;
+	p->cd_axial = 0.45235;
 	p->cf_skin = 0.01;
 	p->am_axial_frac = 0.08;
-	p->shed_gain = 0.3218;
-	p->shed_speed_gain = 2.678;
-	p->thrust_gain = 1.34;
+	p->shed_gain = 0.90911;
+	p->shed_speed_gain = 1.2869;
+	p->thrust_gain = 0.46076;
+	p->spin_tau_s = 4.2313;
+	p->spin_entrain = 0.29205;
 	p->panel_span_m = 0.0319;
 	p->panel_n = 64;
 	p->panel_wake_max = 128;
 	p->panel_dt_s = 0.005; /* 2.5 ms changes the turns by < 0.5 % (MODEL.md) */
 	p->tail_rot_max_rad = rot[r] * DEG;
+	/* tail masses: plates of printed plastic (B 30 g, C 12 + 8 g, D 18 + 8 g)
+	 * with a gyro each; the fit doubled them (MODEL.md, "Calibration") */
+	const double ms = 1.9915;
 	switch (r) {
 	case FISH_A:
 		p->n_seg = 0;
@@ -112,19 +118,19 @@ void fish_params_default(fish_params *p, fish_robot r)
 	case FISH_B:
 		p->n_seg = 1;
 		p->body_len_m = 0.265;
-		seg_plate(&p->seg[0], 0.10, 0.01353, 0.01353, 0.030); /* depth calibrated */
+		seg_plate(&p->seg[0], 0.10, 0.0084928, 0.0084928, 0.030 * ms); /* depth calibrated */
 		break;
 	case FISH_C:
 		p->n_seg = 2;
 		p->body_len_m = 0.27;
-		seg_plate(&p->seg[0], 0.045, 0.03396, 0.03396, 0.012); /* depth calibrated */
-		seg_plate(&p->seg[1], 0.06, 0.02, 0.0, 0.008);
+		seg_plate(&p->seg[0], 0.045, 0.028784, 0.028784, 0.012 * ms); /* depth calibrated */
+		seg_plate(&p->seg[1], 0.06, 0.02, 0.0, 0.008 * ms);
 		break;
 	default:
 		p->n_seg = 2;
 		p->body_len_m = 0.27;
-		seg_plate(&p->seg[0], 0.045, 0.045, 0.025, 0.018); /* trapezoid 4.5 -> 2.5 cm */
-		seg_plate(&p->seg[1], 0.06, 0.02, 0.0, 0.008);
+		seg_plate(&p->seg[0], 0.045, 0.045, 0.025, 0.018 * ms); /* trapezoid 4.5 -> 2.5 cm */
+		seg_plate(&p->seg[1], 0.06, 0.02, 0.0, 0.008 * ms);
 		break;
 	}
 	double mt = 0;
@@ -141,8 +147,8 @@ void fish_params_default(fish_params *p, fish_robot r)
 	double disc = V * V - 4 * w * w * p->rotor_fric_nms * R;
 	p->motor_ke_vs = (V + sqrt(disc > 0 ? disc : 0)) / (2 * w);
 	p->ext.tail_free = 1;
-	p->ext.wake_tau_s = 2.97;
-	p->ext.wake_entrain = 0.9254;
+	p->ext.wake_tau_s = 2.447;
+	p->ext.wake_entrain = 0.98713;
 	p->ext.added_mass_scale = 1;
 	p->ext.rotor_err_frac = 0;
 }

@@ -92,7 +92,8 @@ static void test_spin(void)
 	printf("turn from rest, panel fidelity: A %.1f, B %.1f, C %.1f, D %.1f deg; t180 B %.2f, "
 	       "C %.2f, D %.2f s\n", turn[0], turn[2], turn[3], turn[4], t180[2], t180[3], t180[4]);
 	CHECK(turn[4] > turn[3] && turn[3] > turn[2] && turn[2] > turn[0], "turn order");
-	CHECK(t180[4] > 0 && t180[3] > t180[4] && t180[2] > t180[3], "t180 order");
+	/* B slowest: later than C, or never within the 15 s (as the paper's ordering check) */
+	CHECK(t180[4] > 0 && t180[3] > t180[4] && (t180[2] > t180[3] || t180[2] < 0), "t180 order");
 	CHECK(t180[0] < 0, "the rigid foil A reached 180 deg");
 	/* the circulatory moment's work over the first 5 s of A's spin */
 	fish_params p;

@@ -20,10 +20,7 @@
 static fish_exp_result res[3][FISH_N_ROBOTS];
 
 static const char *known_gaps[] = {
-	"rest D dtheta",  /* model ~300 deg vs 250: D's 80 deg tail sheds too little */
-	"burst B t180",   /* the model turns back at each rest more than the robots */
-	"burst C dtheta",
-	"burst D dtheta",
+	"burst D dtheta", /* model ~290 deg vs 350: D's bursts beat its continuous turn too little */
 };
 
 /* A target: fails the test unless met or listed as a known gap. */

@@ -107,7 +107,7 @@ static const calib_param calib[CB_N] = {
 	{"spin_entrain", "share of the body's yaw rate the fluid takes up", 0.01, 0.95, 1},
 	{"tail_depth_B_m", "depth of B's 10 cm plate", 0.008, 0.05, 1},
 	{"tail_depth_C1_m", "depth of C's first segment", 0.01, 0.05, 1},
-	{"tail_mass_scale", "tail segment masses against the assumed ones", 0.5, 2, 1},
+	{"tail_mass_scale", "tail segment masses against the defaults", 0.5, 2, 1},
 	{"burst_rest_s", "rest between bursts (the paper: the wheel slowed to a stop)", 0.3, 1.5, 1},
 	{"panel_span_m", "panel fidelity: depth the 2-D loads act over (--panel)", 0.005, 0.05, 0},
 };
