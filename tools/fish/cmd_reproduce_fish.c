@@ -50,6 +50,7 @@ typedef struct repro_opts {
 static check checks[MAX_CHECKS];
 static int nchecks;
 static fish_exp_result res[NEXP][FISH_N_ROBOTS];
+static fish_exp_result res_locked[FISH_N_ROBOTS]; /* from rest, tail locked (B-D) */
 static panel_sim psim;
 
 static const char *exp_name[NEXP] = {"rest", "speed", "burst", "swim"};
@@ -276,16 +277,21 @@ static void *plant_worker(void *arg)
 		pthread_mutex_lock(&j->mu);
 		int k = j->next++;
 		pthread_mutex_unlock(&j->mu);
-		if (k >= NEXP * FISH_N_ROBOTS)
+		if (k >= NEXP * FISH_N_ROBOTS + FISH_N_ROBOTS - 1)
 			return NULL;
-		int e = k / FISH_N_ROBOTS, r = k % FISH_N_ROBOTS;
+		/* the 16 experiments, then B-D from rest with the tail locked */
+		int locked = k >= NEXP * FISH_N_ROBOTS;
+		int e = locked ? 0 : k / FISH_N_ROBOTS;
+		int r = locked ? k - NEXP * FISH_N_ROBOTS + 1 : k % FISH_N_ROBOTS;
 		fish_params p;
 		fish_exp_cfg c;
 		fish_params_default(&p, (fish_robot)r);
 		fish_exp_cfg_default(&c, (fish_exp_kind)e);
 		if (j->calib)
 			calib_apply(j->calib, &p, &c);
-		int rc = fish_exp_run(&p, &c, &res[e][r]);
+		if (locked)
+			p.ext.tail_free = 0;
+		int rc = fish_exp_run(&p, &c, locked ? &res_locked[r] : &res[e][r]);
 		if (rc) {
 			pthread_mutex_lock(&j->mu);
 			j->rc = rc;
@@ -294,8 +300,9 @@ static void *plant_worker(void *arg)
 	}
 }
 
-/* The 16 experiments (4 kinds x 4 robots), on as many threads as the host
- * has cores (each experiment is deterministic and owns its state). */
+/* The 16 experiments (4 kinds x 4 robots) and the turns from rest of B-D
+ * with the tail locked, on as many threads as the host has cores (each
+ * experiment is deterministic and owns its state). */
 static int run_plants_with(const double *cal)
 {
 	plant_job j = {cal, 0, 0, PTHREAD_MUTEX_INITIALIZER};
@@ -366,6 +373,12 @@ static void plant_checks(void)
 	}
 	add_check("swim.A.mean_speed_reaches_10cm/s", 1, res[1][0].v_start_mps >= 0.095, "bool", 0,
 		  TOL_BOOL);
+	/* the paper's mechanism (Sec. IV-V, Fig. 8): the passive tail is what
+	 * turns a tailed robot further; locked, the same robot is a rigid foil */
+	for (int r = 1; r < FISH_N_ROBOTS; r++) {
+		snprintf(nm, sizeof nm, "rest.%c.free_tail_beats_locked", 'A' + r);
+		add_check(nm, 1, res[0][r].dtheta_deg > res_locked[r].dtheta_deg, "bool", 0, TOL_BOOL);
+	}
 }
 
 /* Ablations: the rest turn of each tailed robot with one extension term set
@@ -662,6 +675,13 @@ static double checks_cost(int *npass)
 		double over = fabs(d) - 0.8, ci = d * d + (over > 0 ? 30 * over * over : 0);
 		cost += ci < 25 ? ci : 25;
 		*npass += c->pass;
+	}
+	/* the free_tail_beats_locked checks, smooth: the free tail's turn should
+	 * exceed the locked one's by at least 3 % */
+	for (int r = 1; r < FISH_N_ROBOTS; r++) {
+		double lk = res_locked[r].dtheta_deg, m = lk > 0 ? res[0][r].dtheta_deg / lk - 1 : 0;
+		if (m < 0.03)
+			cost += (0.03 - m) / 0.03 * ((0.03 - m) / 0.03);
 	}
 	return cost;
 }
