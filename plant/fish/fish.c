@@ -91,25 +91,25 @@ void fish_params_default(fish_params *p, fish_robot r)
 	 * robots: body draft and drag, shedding, thrust, wake memory, the fluid
 	 * the body's yaw entrains; the tail plate depths the paper does not give
 	 * (B, C's first segment) and the tail masses (`hil reproduce fish --fit`). */
-	p->body_h_m = 0.020644;
-	p->cd_normal_body = 3.8822;
-	p->cd_normal_tail = 0.56305;
-	p->cd_axial = 0.45235;
+	p->body_h_m = 0.021056;
+	p->cd_normal_body = 3.8302;
+	p->cd_normal_tail = 0.56554;
+	p->cd_axial = 0.45098;
 	p->cf_skin = 0.01;
 	p->am_axial_frac = 0.08;
-	p->shed_gain = 0.90911;
-	p->shed_speed_gain = 1.2869;
-	p->thrust_gain = 0.46076;
-	p->spin_tau_s = 4.2313;
-	p->spin_entrain = 0.29205;
+	p->shed_gain = 1.0479;
+	p->shed_speed_gain = 0.69637;
+	p->thrust_gain = 0.46238;
+	p->spin_tau_s = 4.3509;
+	p->spin_entrain = 0.3371;
 	p->panel_span_m = 0.0319;
 	p->panel_n = 64;
 	p->panel_wake_max = 128;
 	p->panel_dt_s = 0.005; /* 2.5 ms changes the turns by < 0.5 % (MODEL.md) */
 	p->tail_rot_max_rad = rot[r] * DEG;
 	/* tail masses: plates of printed plastic (B 30 g, C 12 + 8 g, D 18 + 8 g)
-	 * with a gyro each; the fit doubled them (MODEL.md, "Calibration") */
-	const double ms = 1.9915;
+	 * with a gyro each; the fit made them 3 times that (MODEL.md, "Calibration") */
+	const double ms = 2.9681;
 	switch (r) {
 	case FISH_A:
 		p->n_seg = 0;
@@ -118,12 +118,12 @@ void fish_params_default(fish_params *p, fish_robot r)
 	case FISH_B:
 		p->n_seg = 1;
 		p->body_len_m = 0.265;
-		seg_plate(&p->seg[0], 0.10, 0.0084928, 0.0084928, 0.030 * ms); /* depth calibrated */
+		seg_plate(&p->seg[0], 0.10, 0.0085225, 0.0085225, 0.030 * ms); /* depth calibrated */
 		break;
 	case FISH_C:
 		p->n_seg = 2;
 		p->body_len_m = 0.27;
-		seg_plate(&p->seg[0], 0.045, 0.028784, 0.028784, 0.012 * ms); /* depth calibrated */
+		seg_plate(&p->seg[0], 0.045, 0.022025, 0.022025, 0.012 * ms); /* depth calibrated */
 		seg_plate(&p->seg[1], 0.06, 0.02, 0.0, 0.008 * ms);
 		break;
 	default:
@@ -147,8 +147,8 @@ void fish_params_default(fish_params *p, fish_robot r)
 	double disc = V * V - 4 * w * w * p->rotor_fric_nms * R;
 	p->motor_ke_vs = (V + sqrt(disc > 0 ? disc : 0)) / (2 * w);
 	p->ext.tail_free = 1;
-	p->ext.wake_tau_s = 2.447;
-	p->ext.wake_entrain = 0.98713;
+	p->ext.wake_tau_s = 3.1988;
+	p->ext.wake_entrain = 0.94539;
 	p->ext.added_mass_scale = 1;
 	p->ext.rotor_err_frac = 0;
 }

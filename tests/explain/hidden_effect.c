@@ -74,7 +74,7 @@ static const hclass classes[] = {
 	{"manta", "film_slack", "film_slack.gain", 0.3, 1, NULL, 0, 1, 0, 0, 0},
 	{"manta", "decoy", "disturbance.yaw_Nm", 0.003, 0, NULL, 0, 0, 0, 0, 0},
 	{"fish", "none", NULL, 0, 0, NULL, 0, 0, 0, 0, 0},
-	{"fish", "wake_memory", "wake_memory.tau_s", 0.3, 3, "wake_memory.entrain", 0.2, 0, 2.447, 0.98713, -1},
+	{"fish", "wake_memory", "wake_memory.tau_s", 0.3, 3, "wake_memory.entrain", 0.2, 0, 3.1988, 0.94539, -1},
 	{"fish", "added_mass", "added_mass.scale", 0.3, 3, NULL, 0, 0, 1, 1, 0},
 	{"fish", "gyro_bias", "gyro_bias.body_radps", 0.002, 0, NULL, 0, 0, 0, 0, 0},
 	{"fish", "decoy", "disturbance.yaw_Nm", 0.0005, 0, NULL, 0, 0, 0, 0, 0},

@@ -75,6 +75,20 @@ int main(void)
 		CHECK(res[e][3].t180_s < res[e][2].t180_s && res[e][2].t180_s < res[e][1].t180_s,
 		      "%s: t180 not D < C < B", ename[e]);
 	}
+	/* the paper's mechanism: locked, a tailed robot is a rigid foil and turns less */
+	for (int r = 1; r < FISH_N_ROBOTS; r++) {
+		fish_params p;
+		fish_exp_cfg c;
+		static fish_exp_result lk;
+		fish_params_default(&p, (fish_robot)r);
+		p.ext.tail_free = 0;
+		fish_exp_cfg_default(&c, FISH_EXP_REST);
+		CHECK(fish_exp_run(&p, &c, &lk) == 0, "run");
+		printf("rest  %s: tail locked %6.1f deg, free %6.1f deg\n", p.name, lk.dtheta_deg,
+		       res[0][r].dtheta_deg);
+		CHECK(res[0][r].dtheta_deg > lk.dtheta_deg, "robot %s: the free tail does not turn it further",
+		      p.name);
+	}
 	const fish_exp_result *s = res[1];
 	printf("turning displacement from 10 cm/s: B %.2f C %.2f D %.2f BL\n", s[1].disp_bl,
 	       s[2].disp_bl, s[3].disp_bl);
