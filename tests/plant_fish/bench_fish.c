@@ -86,7 +86,7 @@ int main(int argc, char **argv)
 	 * and without circulation) every panel_dt_s, the reduced RK4 every 1 ms;
 	 * the loop's worst tick is a panel tick */
 	printf("plant with the panel fidelity (plant.fidelity: panel), dt = 1 ms, wheel spinning:\n");
-	for (int r = 0; r < 2; r++) {
+	for (int r = 0; r < FISH_N_ROBOTS; r++) {
 		fish_params p;
 		static fish_state s;
 		static fish_panel fp;
