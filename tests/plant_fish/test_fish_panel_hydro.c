@@ -19,6 +19,17 @@
 static fish_state st;
 static fish_exp_result res;
 
+/* Robot A's defaults, a panel for them at 1 ms, and the state at rest. */
+static fish_panel *robot_a(fish_params *p)
+{
+	fish_params_default(p, FISH_A);
+	fish_panel *fp = malloc(sizeof *fp);
+	CHECK(fp && fish_panel_init(fp, p, 1e-3) == 0, "panel init");
+	if (fp)
+		fish_init(&st, p, 1);
+	return fp;
+}
+
 /* Towed at a fixed angle of attack (the kinematics prescribed, the panel
  * stepped at its own 10 ms): the circulatory lift per unit depth grows as
  * Wagner's and settles at the steady Hess-Smith lift of the outline; the
@@ -28,12 +39,9 @@ static fish_exp_result res;
 static void test_towed(void)
 {
 	fish_params p;
-	fish_params_default(&p, FISH_A);
-	fish_panel *fp = malloc(sizeof *fp);
-	CHECK(fp && fish_panel_init(fp, &p, 1e-3) == 0, "panel init");
+	fish_panel *fp = robot_a(&p);
 	if (!fp)
 		return;
-	fish_init(&st, &p, 1);
 	st.q[2] = 30 * DEG; /* any heading: the loads turn with it */
 	double U = 1, al = 4 * DEG, th = st.q[2];
 	double vx = U * cos(th - al), vy = U * sin(th - al); /* moving ahead and to port */
@@ -97,12 +105,9 @@ static void test_spin(void)
 	CHECK(t180[0] < 0, "the rigid foil A reached 180 deg");
 	/* the circulatory moment's work over the first 5 s of A's spin */
 	fish_params p;
-	fish_params_default(&p, FISH_A);
-	fish_panel *fp = malloc(sizeof *fp);
-	CHECK(fp && fish_panel_init(fp, &p, 1e-3) == 0, "panel init");
+	fish_panel *fp = robot_a(&p);
 	if (!fp)
 		return;
-	fish_init(&st, &p, 1);
 	fish_inputs in = {FISH_DRIVE_SPEED, 0, 825 * DEG};
 	double work = 0, qd[FISH_NQ];
 	for (int i = 0; i < 5000; i++) {
