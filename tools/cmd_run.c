@@ -12,7 +12,8 @@
 
 static const char run_help[] =
 	"usage: hil run CONFIG [--mode realtime|lockstep|replay] [--duration S]\n"
-	"               [--iface IF] [--variant V] [--out DIR] [--replay DIR] [--progress] [--check]\n"
+	"               [--iface IF] [--variant V] [--fidelity F] [--out DIR] [--replay DIR]\n"
+	"               [--progress] [--check]\n"
 	"               [--dds [--domain N] [--partition P] [--dds-rate HZ]]\n"
 	"       hil run --ports PLANT | --params PLANT\n"
 	"\n"
@@ -33,6 +34,8 @@ static const char run_help[] =
 	"  --duration S  simulated seconds (default: the config's)\n"
 	"  --iface IF    CAN interface instead of the config's\n"
 	"  --variant V   the robot of the family instead of the config's (fish: A..D)\n"
+	"  --fidelity F  the fish's hydrodynamics instead of the config's: reduced, or\n"
+	"                panel (the panel method's circulatory loads, plant/fish/MODEL.md)\n"
 	"  --out DIR     the recording (default out/run): can.log (candump -L),\n"
 	"                applied.csv, state.csv, events.csv, manifest.json\n"
 	"  --progress    a live line on stderr\n"
@@ -189,7 +192,7 @@ static int parse_mode(const char *s, hil_mode *m)
 int cmd_run(int argc, char **argv)
 {
 	hil_run_opts o = {.out_dir = "out/run"};
-	const char *cfg = NULL, *variant = NULL;
+	const char *cfg = NULL, *variant = NULL, *fidelity = NULL;
 	int check = 0;
 	dds_args dds = {.domain = -1};
 	for (int i = 1; i < argc; i++) {
@@ -216,6 +219,13 @@ int cmd_run(int argc, char **argv)
 			i++;
 		} else if (!strcmp(a, "--variant") && v) {
 			variant = v;
+			i++;
+		} else if (!strcmp(a, "--fidelity") && v) {
+			if (strcmp(v, "reduced") && strcmp(v, "panel")) {
+				fprintf(stderr, "%s: --fidelity: reduced or panel, not '%s'\n", argv[0], v);
+				return HIL_EXIT_BADINPUT;
+			}
+			fidelity = v;
 			i++;
 		} else if (!strcmp(a, "--out") && v) {
 			o.out_dir = v;
@@ -260,8 +270,26 @@ int cmd_run(int argc, char **argv)
 			fprintf(stderr, "%s: error: %s\n", d.file, d.msg);
 		return HIL_EXIT_BADINPUT;
 	}
-	if (variant)
-		snprintf(c.variant, sizeof c.variant, "%s", variant);
+	if (variant || fidelity) {
+		/* the config's variant carries its fidelity as "B/panel" */
+		char robot[sizeof c.variant], *sl;
+		snprintf(robot, sizeof robot, "%s", variant ? variant : c.variant);
+		if ((sl = strchr(robot, '/')))
+			*sl = 0;
+		int panel = fidelity ? !strcmp(fidelity, "panel") : strstr(c.variant, "/panel") != NULL;
+		if (panel && strcmp(c.plant, "fish")) {
+			fprintf(stderr, "%s: --fidelity panel: the %s has one fidelity\n", argv[0], c.plant);
+			hil_config_free(&c);
+			return HIL_EXIT_BADINPUT;
+		}
+		if (strlen(robot) > 7) {
+			fprintf(stderr, "%s: --variant '%s': too long\n", argv[0], robot);
+			hil_config_free(&c);
+			return HIL_EXIT_BADINPUT;
+		}
+		snprintf(c.variant, sizeof c.variant, "%s%s", robot[0] ? robot : panel ? "D" : "",
+			 panel ? "/panel" : "");
+	}
 	if (check) {
 		print_bindings(&c);
 		hil_config_free(&c);
