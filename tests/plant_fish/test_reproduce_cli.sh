@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# test_reproduce_cli.sh HIL - `hil reproduce fish`: --set, --panel, bad input.
+# test_reproduce_cli.sh HIL - the fish's command-line faces: `hil reproduce
+# fish` (--set, --panel, bad input) and `hil run --fidelity`.
 set -u
 HIL=$1
 T=$(mktemp -d)
@@ -45,5 +46,20 @@ for x in p:
 rest = {x["robot"]: x["panel_deg"] for x in turns if x["experiment"] == "rest"}
 assert rest["D"] > rest["C"] > rest["B"] > rest["A"], rest
 PY
+# hil run --fidelity: the plant line names the fidelity; --variant keeps it;
+# the manta has none; an unknown one is refused
+CFG=$(cd "$(dirname "$0")/../../configs" && pwd)/fish.yaml
+MCFG=$(dirname "$CFG")/manta.yaml
+"$HIL" run "$CFG" --variant B --fidelity panel --check 2>&1 | grep -q "plant fish B/panel" &&
+	ok "run --variant B --fidelity panel" || fail "run --fidelity panel: $("$HIL" run "$CFG" --variant B --fidelity panel --check 2>&1 | head -1)"
+sed 's/^  fidelity: reduced.*/  fidelity: panel/' "$CFG" > "$T/fp.yaml"
+sed -i "s|dbc: fish.dbc|dbc: $(dirname "$CFG")/fish.dbc|" "$T/fp.yaml"
+"$HIL" run "$T/fp.yaml" --variant C --check 2>&1 | grep -q "plant fish C/panel" &&
+	ok "config fidelity: panel kept by --variant C" || fail "--variant dropped the config's fidelity: $("$HIL" run "$T/fp.yaml" --variant C --check 2>&1 | head -1)"
+"$HIL" run "$MCFG" --fidelity panel --check >/dev/null 2>"$T/e"
+[ $? -eq 2 ] && grep -q "one fidelity" "$T/e" && ok "manta --fidelity panel refused" || fail "manta panel: $(cat "$T/e")"
+"$HIL" run "$CFG" --fidelity exact --check >/dev/null 2>"$T/e"
+[ $? -eq 2 ] && ok "--fidelity exact refused" || fail "--fidelity exact accepted"
+
 echo "$fails failed"
 [ $fails -eq 0 ]
