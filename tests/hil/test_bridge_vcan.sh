@@ -30,7 +30,7 @@ cd_pid=$!
 sleep 0.3
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!
-"$HIL" run "$ROOT/configs/manta.yaml" --duration 2 --out "$W/run" > "$W/run.txt" 2>&1 &
+"$HIL" run "$ROOT/configs/manta.yaml" --duration 4 --out "$W/run" > "$W/run.txt" 2>&1 &
 run_pid=$!
 wait $ready     # the bridge is up: its first PlantSync is on the bus
 # the bad frames first, while the 2 s run surely lasts (a loaded sandbox is
@@ -85,7 +85,7 @@ awk 'BEGIN { for (k = 0; k < 100; k++)
 	"$HIL" dbc encode "$ROOT/configs/manta.dbc" --batch > "$W/frozen.log"
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!
-"$HIL" run "$ROOT/configs/manta.yaml" --duration 1 --out "$W/frozen" > "$W/frozen.txt" 2>&1 &
+"$HIL" run "$ROOT/configs/manta.yaml" --duration 2 --out "$W/frozen" > "$W/frozen.txt" 2>&1 &
 run_pid=$!
 wait $ready
 "$HIL" can play vcan0 "$W/frozen.log" --timing
@@ -106,7 +106,7 @@ fi
 # a float command: NaN and infinity rejected as nan, 30 V as out of range, 5 V applied
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!
-"$HIL" run "$ROOT/tests/hil/float.yaml" --duration 1 --out "$W/float" > "$W/float.txt" 2>&1 &
+"$HIL" run "$ROOT/tests/hil/float.yaml" --duration 2 --out "$W/float" > "$W/float.txt" 2>&1 &
 run_pid=$!
 wait $ready
 cansend vcan0 100#0000C07F00000000          # NaN
