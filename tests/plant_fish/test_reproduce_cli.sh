@@ -23,7 +23,9 @@ rc=$?
 [ $? -eq 2 ] && ok "--fit-iter 0 refused" || fail "--fit-iter 0 accepted"
 
 # --set changes the model: a heavier tail plate drag slows C's turn from rest
-"$HIL" reproduce fish --quick --json >"$T/base.json" || fail "reproduce fish --json"
+# (the base is the --panel run below, whose checks are the defaults')
+"$HIL" reproduce fish --quick --panel --json >"$T/panel.json" || fail "reproduce fish --panel"
+cp "$T/panel.json" "$T/base.json"
 "$HIL" reproduce fish --quick --json --set cd_normal_tail=3 >"$T/set.json" || fail "--set run"
 pick() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print([c['model'] for c in d['checks'] if c['name']==sys.argv[2]][0])" "$@"; }
 b=$(pick "$T/base.json" rest.C.dtheta) s=$(pick "$T/set.json" rest.C.dtheta)
@@ -32,7 +34,6 @@ python3 -c "import sys; sys.exit(0 if float(sys.argv[2]) < float(sys.argv[1]) - 
 
 # --panel: the four robots with the panel fidelity, every figure finite, the
 # paper's order of the turn from rest
-"$HIL" reproduce fish --quick --panel --json >"$T/panel.json" || fail "reproduce fish --panel"
 python3 - "$T/panel.json" <<'PY' && ok "--panel: 12 turns and 3 tail phases, finite, D > C > B > A from rest" || fail "--panel JSON"
 import json, math, sys
 d = json.load(open(sys.argv[1]))
