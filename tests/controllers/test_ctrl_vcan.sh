@@ -200,7 +200,7 @@ fi
 candump -L vcan0 > "$W/r.cap" &
 cd_pid=$!
 settle
-"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --duration 1.2 2> "$W/r.err" &
+"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --duration 2.5 2> "$W/r.err" &
 ctl=$!
 settle
 "$HIL" can play vcan0 "$W/rt.log" --timing
