@@ -21,7 +21,7 @@ pass() { echo "ok   $*"; }
 fail() { echo "FAIL $*"; fails=$((fails + 1)); }
 # Wait until a background capture has bound its socket (it shows in /proc/net/can/raw
 # only on some kernels, so give it a moment and a first frame to prove it).
-settle() { sleep 0.4; }
+settle() { sleep 1; } # a listener started in the background is up (0.4 s was too short under UBSan in the sandbox)
 
 for t in candump cansend cangen canplayer; do
 	command -v $t >/dev/null || { echo "FAIL can-utils missing: $t"; exit 1; }
