@@ -525,9 +525,7 @@ static void record_state(bridge *b, int64_t tick)
 {
 	if (tick % b->state_every)
 		return;
-	rec_item it = {.kind = REC_STATE, .tick = tick};
-	memcpy(it.v, b->y, sizeof(double) * (b->ops->n_out < REC_MAX_VALS ? b->ops->n_out : REC_MAX_VALS));
-	rec_push(&b->rec, &it);
+	rec_push_state(&b->rec, tick, b->y, b->ops->n_out);
 }
 
 /* Outputs of tick `tick` out on the bus, then the sync (lockstep waits). */

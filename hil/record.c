@@ -31,11 +31,7 @@ static void write_item(recorder *r, const rec_item *it)
 			fprintf(r->applied, "%ld,%lld,%s\n", r->can_lines, (long long)it->tick,
 				it->code ? "applied" : "rejected");
 		break;
-	case REC_STATE:
-		fprintf(r->state, "%.9f", (double)it->tick * r->dt_s);
-		for (size_t i = 0; i < r->ops->n_out && i < REC_MAX_VALS; i++)
-			fprintf(r->state, ",%.17g", it->v[i]);
-		fputc('\n', r->state);
+	case REC_STATE:   /* rows go through the other ring */
 		break;
 	case REC_EVENT: {
 		const char *what = "";
@@ -53,24 +49,74 @@ static void write_item(recorder *r, const rec_item *it)
 	}
 }
 
+static void write_row(recorder *r, const rec_row *row)
+{
+	fprintf(r->state, "%.9f", (double)row->tick * r->dt_s);
+	for (size_t i = 0; i < r->ops->n_out && i < REC_MAX_VALS; i++)
+		fprintf(r->state, ",%.17g", row->v[i]);
+	fputc('\n', r->state);
+}
+
+static int ring_init(rec_ring *g, size_t cap, size_t size)
+{
+	g->cap = cap;
+	g->size = size;
+	g->buf = calloc(cap, size);
+	if (!g->buf)
+		return -ENOMEM;
+	memset(g->buf, 0, cap * size);   /* touched now, not in the loop */
+	return 0;
+}
+
+/* The next free slot, or NULL (counted as a drop) when the ring is full. */
+static void *ring_slot(recorder *r, rec_ring *g)
+{
+	size_t h = atomic_load_explicit(&g->head, memory_order_relaxed);
+	size_t t = atomic_load_explicit(&g->tail, memory_order_acquire);
+	if (h - t >= g->cap) {
+		atomic_fetch_add(&r->dropped, 1);
+		return NULL;
+	}
+	return g->buf + (h & (g->cap - 1)) * g->size;
+}
+
+static void ring_commit(rec_ring *g)
+{
+	size_t h = atomic_load_explicit(&g->head, memory_order_relaxed);
+	atomic_store_explicit(&g->head, h + 1, memory_order_release);
+}
+
+/* Writes what is in the ring; returns how many. */
+static size_t ring_drain(recorder *r, rec_ring *g, int rows)
+{
+	size_t t = atomic_load_explicit(&g->tail, memory_order_relaxed);
+	size_t h = atomic_load_explicit(&g->head, memory_order_acquire);
+	size_t n = h - t;
+	for (; t != h; t++) {
+		const void *p = g->buf + (t & (g->cap - 1)) * g->size;
+		if (rows)
+			write_row(r, p);
+		else
+			write_item(r, p);
+	}
+	atomic_store_explicit(&g->tail, t, memory_order_release);
+	return n;
+}
+
 static void *writer(void *arg)
 {
 	recorder *r = arg;
 	for (;;) {
-		size_t t = atomic_load_explicit(&r->tail, memory_order_relaxed);
-		size_t h = atomic_load_explicit(&r->head, memory_order_acquire);
-		if (t == h) {
-			if (atomic_load(&r->stop))
-				break;
-			struct timespec ts = {0, 2000000};
-			nanosleep(&ts, NULL);
+		if (ring_drain(r, &r->items, 0) + ring_drain(r, &r->rows, 1))
 			continue;
+		if (atomic_load(&r->stop)) {
+			/* what was pushed before the stop */
+			ring_drain(r, &r->items, 0);
+			ring_drain(r, &r->rows, 1);
+			break;
 		}
-		while (t != h) {
-			write_item(r, &r->ring[t & (r->cap - 1)]);
-			t++;
-		}
-		atomic_store_explicit(&r->tail, t, memory_order_release);
+		struct timespec ts = {0, 2000000};
+		nanosleep(&ts, NULL);
 	}
 	return NULL;
 }
@@ -90,19 +136,22 @@ int rec_open(recorder *r, const char *dir, const hil_plant_ops *ops, const char 
 	r->ops = ops;
 	r->iface = iface;
 	r->dt_s = dt_s;
-	r->cap = 1u << 15;
 	if (mkdir(dir, 0777) && errno != EEXIST)
 		return -errno;
-	r->ring = calloc(r->cap, sizeof *r->ring); /* touched now, not in the loop */
+	int rc_i = ring_init(&r->items, REC_ITEM_SLOTS, sizeof(rec_item));
+	int rc_r = ring_init(&r->rows, REC_ROW_SLOTS, sizeof(rec_row));
 	r->can = open_in(r, "can.log");
 	r->applied = open_in(r, "applied.csv");
 	r->state = open_in(r, "state.csv");
 	r->events = open_in(r, "events.csv");
-	if (!r->ring || !r->can || !r->applied || !r->state || !r->events) {
+	if (rc_i || rc_r) {
+		rec_close(r);
+		return -ENOMEM;
+	}
+	if (!r->can || !r->applied || !r->state || !r->events) {
 		rec_close(r);
 		return -EIO;
 	}
-	memset(r->ring, 0, r->cap * sizeof *r->ring);
 	fprintf(r->applied, "can_log_line,tick,result\n");
 	fprintf(r->events, "t [s],tick,event,what\n");
 	state_header(r);
@@ -116,14 +165,21 @@ int rec_open(recorder *r, const char *dir, const hil_plant_ops *ops, const char 
 
 void rec_push(recorder *r, const rec_item *it)
 {
-	size_t h = atomic_load_explicit(&r->head, memory_order_relaxed);
-	size_t t = atomic_load_explicit(&r->tail, memory_order_acquire);
-	if (h - t >= r->cap) {
-		atomic_fetch_add(&r->dropped, 1);
-		return;
+	rec_item *slot = ring_slot(r, &r->items);
+	if (slot) {
+		*slot = *it;
+		ring_commit(&r->items);
 	}
-	r->ring[h & (r->cap - 1)] = *it;
-	atomic_store_explicit(&r->head, h + 1, memory_order_release);
+}
+
+void rec_push_state(recorder *r, int64_t tick, const double *v, size_t n)
+{
+	rec_row *slot = ring_slot(r, &r->rows);
+	if (slot) {
+		slot->tick = tick;
+		memcpy(slot->v, v, sizeof(double) * (n < REC_MAX_VALS ? n : REC_MAX_VALS));
+		ring_commit(&r->rows);
+	}
 }
 
 void rec_close(recorder *r)
@@ -139,6 +195,7 @@ void rec_close(recorder *r)
 			fclose(*fs[i]);
 		*fs[i] = NULL;
 	}
-	free(r->ring);
-	r->ring = NULL;
+	free(r->items.buf);
+	free(r->rows.buf);
+	r->items.buf = r->rows.buf = NULL;
 }

@@ -24,20 +24,39 @@
 
 typedef enum rec_kind { REC_RX = 0, REC_TX, REC_STATE, REC_EVENT } rec_kind;
 
+/* A frame or an event (REC_STATE rows go through rec_push_state). */
 typedef struct rec_item {
 	rec_kind kind;
 	int64_t tick;
 	int code;          /* REC_EVENT: what; REC_RX: 1 applied, 0 rejected */
 	int arg;
 	can_msg f;         /* REC_RX, REC_TX */
-	double v[REC_MAX_VALS];
 } rec_item;
 
-typedef struct recorder {
-	rec_item *ring;
-	size_t cap;                 /* a power of two */
+typedef struct rec_row {
+	int64_t tick;
+	double v[REC_MAX_VALS];
+} rec_row;
+
+/* A single-producer single-consumer ring of fixed-size slots. */
+typedef struct rec_ring {
+	unsigned char *buf;
+	size_t cap, size;           /* slots (a power of two), bytes per slot */
 	_Atomic size_t head, tail;  /* head: next to write (loop), tail: next to read */
-	_Atomic uint64_t dropped;   /* items lost to a full ring (counted, reported) */
+} rec_ring;
+
+/* Frames and events come at up to several per tick, state rows at the
+ * state rate: two rings, so that the frequent items stay small.  Both are
+ * allocated and touched when the recording opens (no page fault in the
+ * loop), and that costs little: under user-mode-linux a page fault is
+ * slow, and one ring of 32768 slots the size of a state row (18 MB) kept
+ * the bridge a second from its first tick. */
+#define REC_ITEM_SLOTS 16384
+#define REC_ROW_SLOTS 2048
+
+typedef struct recorder {
+	rec_ring items, rows;
+	_Atomic uint64_t dropped;   /* items and rows lost to a full ring (counted, reported) */
 	_Atomic int stop;
 	pthread_t th;
 	int started;
@@ -52,8 +71,9 @@ typedef struct recorder {
 } recorder;
 
 int rec_open(recorder *r, const char *dir, const hil_plant_ops *ops, const char *iface, double dt_s);
-/* From the loop thread: never blocks; a full ring counts a drop. */
+/* From the loop thread: never block; a full ring counts a drop. */
 void rec_push(recorder *r, const rec_item *it);
+void rec_push_state(recorder *r, int64_t tick, const double *v, size_t n);
 void rec_close(recorder *r);
 
 #endif

@@ -13,4 +13,4 @@ if get_option('b_sanitize') == 'none'
     suite: 'explain', timeout: 900, is_parallel: false)
 endif
 test('explain_cli', find_program('test_explain_cli.sh'), args: [hil_exe, meson.project_source_root()],
-  suite: 'explain', timeout: 300)
+  suite: 'explain', timeout: 300, priority: 10)

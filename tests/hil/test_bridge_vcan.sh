@@ -40,7 +40,9 @@ cansend vcan0 100#0011                      # MotorCmd_L1 of 2 bytes
 cansend vcan0 101#3075010000000000          # L2_VoltageCmd = 30 V, past its 24 V
 cansend vcan0 110#0000000000000000          # an Encoder frame: not a command
 cansend vcan0 20000004#0010000000000000     # an error frame
-"$HIL" can play vcan0 "$W/cmds.log" --timing
+# (a player that fails says so: without this a run that applied nothing
+# would not tell whether the commands were sent)
+"$HIL" can play vcan0 "$W/cmds.log" --timing 2> "$W/play.txt" || fail "can play exited $?: $(cat "$W/play.txt")"
 wait $run_pid || fail "hil run exited $?"
 sleep 0.3
 kill $cd_pid; wait $cd_pid 2>/dev/null
@@ -50,7 +52,12 @@ for r in unknown_id wrong_dlc out_of_range not_a_command error_frame; do
 	if grep -q "\"$r\": 1[,}]" "$m"; then pass "rejected and counted once: $r"; else fail "reject $r: $(grep rejects "$m")"; fi
 done
 n_applied=$(grep -c ',applied$' "$W/run/applied.csv")
-[ "$n_applied" = 800 ] && pass "all 800 commands applied" || fail "applied $n_applied of 800 commands"
+if [ "$n_applied" = 800 ]; then
+	pass "all 800 commands applied"
+else
+	fail "applied $n_applied of 800 commands ($(grep -c ',rejected$' "$W/run/applied.csv") rejected in the recording)"
+	sed 's/^/     run| /' "$W/run.txt"
+fi
 
 if diff <(cut -d' ' -f3 "$W/candump.log" | sort) <(cut -d' ' -f3 "$W/run/can.log" | sort) > "$W/d"; then
 	pass "candump beside the bridge captured exactly the $(wc -l < "$W/candump.log") frames the recording holds"
@@ -88,7 +95,7 @@ ready=$!
 "$HIL" run "$ROOT/configs/manta.yaml" --duration 2 --out "$W/frozen" > "$W/frozen.txt" 2>&1 &
 run_pid=$!
 wait $ready
-"$HIL" can play vcan0 "$W/frozen.log" --timing
+"$HIL" can play vcan0 "$W/frozen.log" --timing 2> "$W/play.txt" || fail "can play exited $?: $(cat "$W/play.txt")"
 wait $run_pid || fail "frozen run exited $?"
 first=$(awk -F, '$3 == "applied" { print $2; exit }' "$W/frozen/applied.csv")
 fz=$(awk -F, -v a="$first" '$3 == "stale" && $4 == "MotorCmd_L1" && $2 > a { print $2; exit }' "$W/frozen/events.csv")

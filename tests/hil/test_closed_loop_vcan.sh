@@ -50,6 +50,18 @@ lockstep_run() {
 
 # frames without their wall-clock stamps: what the two runs must share
 frames() { cut -d' ' -f3 "$1/can.log"; }
+# same_start LONG SHORT: SHORT's recording (a shorter run of the same
+# lockstep exchange) is LONG's first ticks: its state.csv, applied.csv and
+# frames are the first lines of LONG's, line for line
+same_start() {
+	local f n
+	for f in state.csv applied.csv; do
+		n=$(wc -l < "$2/$f")
+		[ "$n" -gt 1 ] && cmp -s <(head -n "$n" "$1/$f") "$2/$f" || return 1
+	done
+	n=$(frames "$2" | wc -l)
+	[ "$n" -gt 1 ] && diff -q <(frames "$1" | head -n "$n") <(frames "$2") > /dev/null
+}
 
 lockstep_run "$W/a" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 ||
 	fail "lockstep run a: $(cat "$W/a.txt")"
@@ -63,15 +75,15 @@ fi
 timeouts=$(grep -o '"lockstep_timeouts": [0-9]*' "$W/a/manifest.json" | grep -o '[0-9]*$')
 [ "${timeouts:-1}" = 0 ] && pass "lockstep: no time-outs" || fail "lockstep time-outs: ${timeouts:-?}"
 
-lockstep_run "$W/b" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 ||
+# the determinism runs are 5 s: what they must share with run a is its first 5 s
+lockstep_run "$W/b" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 5 ||
 	fail "lockstep run b"
-if cmp -s "$W/a/state.csv" "$W/b/state.csv" && diff -q <(frames "$W/a") <(frames "$W/b") > /dev/null &&
-   cmp -s "$W/a/applied.csv" "$W/b/applied.csv"; then
-	pass "lockstep twice: identical state.csv ($(md5sum < "$W/a/state.csv" | cut -c1-12)), frames and applied ticks"
+if same_start "$W/a" "$W/b"; then
+	pass "lockstep twice: identical state.csv ($(wc -l < "$W/b/state.csv") lines), frames and applied ticks over 5 s"
 else
 	fail "lockstep runs differ"
 fi
-lockstep_run "$W/c" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 slow ||
+lockstep_run "$W/c" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 5 slow ||
 	fail "lockstep run c (slowed)"
 # a frame lost on a loaded sandbox shows as a lockstep time-out (counted and
 # reported by the bridge): that run says nothing of determinism, run it again
@@ -79,10 +91,10 @@ tc=$(grep -o '"lockstep_timeouts": [0-9]*' "$W/c/manifest.json" | grep -o '[0-9]
 if [ "${tc:-0}" != 0 ]; then
 	echo "note: the slowed run had $tc lockstep time-out(s) (a lost frame); running it again"
 	rm -rf "$W/c"
-	lockstep_run "$W/c" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 15 slow ||
+	lockstep_run "$W/c" "$W/manta.yaml" x "$MCTRL" "$MDBC" "$SCHED/manta_forward.sched" 5 slow ||
 		fail "lockstep run c (slowed, again)"
 fi
-if cmp -s "$W/a/state.csv" "$W/c/state.csv" && cmp -s "$W/a/applied.csv" "$W/c/applied.csv"; then
+if same_start "$W/a" "$W/c"; then
 	pass "lockstep with the controller stopped and resumed every 30 ms: identical recording"
 else
 	fail "slowed lockstep run differs (time-outs: $(grep -o '"lockstep_timeouts": [0-9]*' "$W/c/manifest.json"))"

@@ -9,5 +9,7 @@ test('fish_targets', executable('test_fish_targets', 'test_targets.c', dependenc
 executable('bench_fish', 'bench_fish.c', dependencies: plant_dep)
 test('fish_panel_hydro', executable('test_fish_panel_hydro', 'test_fish_panel_hydro.c',
   dependencies: plant_dep), suite: 'plant', timeout: 120)
+# the long tests that may share the machine start first (priority), so the
+# short ones fill in beside them before the tests that run alone
 test('fish_reproduce_cli', find_program('test_reproduce_cli.sh'), args: [hil_exe],
-  suite: 'plant', timeout: 300)
+  suite: 'plant', timeout: 300, priority: 10)
