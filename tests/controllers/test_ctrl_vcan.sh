@@ -200,10 +200,16 @@ fi
 candump -L vcan0 > "$W/r.cap" &
 cd_pid=$!
 settle
-"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --duration 2.5 2> "$W/r.err" &
+# the controller runs until stopped with SIGINT: once it has logged RUN -> SAFE
+# after the played plant's silence, or 20 s after the play (a fixed --duration
+# ended before a slow sandbox got there)
+"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" 2> "$W/r.err" &
 ctl=$!
 settle
 "$HIL" can play vcan0 "$W/rt.log" --timing
+for _ in $(seq 200); do grep -q 'RUN -> SAFE' "$W/r.err" && break; sleep 0.1; done
+sleep 0.2
+kill -INT $ctl
 wait_pid $ctl 10
 rc=$?
 sleep 0.2

@@ -17,6 +17,15 @@ trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$W"' EXIT
 fails=0
 pass() { echo "ok   $*"; }
 fail() { echo "FAIL $*"; fails=$((fails + 1)); }
+# The runs are long (60 s) and are ended, after the traffic and 0.3 s more (300
+# ticks: the 50-tick stale window and room), with SIGINT, which stops the loop
+# cleanly and writes the recording; a run of fixed length ended before a slow
+# sandbox had sent its commands.  finish PID NAME: stops it, checks exit 0.
+finish() {
+	sleep 0.3
+	kill -INT "$1" 2>/dev/null
+	wait "$1" || fail "$2 exited $?"
+}
 
 # one second of commands: four motors at 200 Hz, the alive counters advancing
 awk 'BEGIN { split("L1 L2 R1 R2", m, " ")
@@ -25,16 +34,15 @@ awk 'BEGIN { split("L1 L2 R1 R2", m, " ")
 			0.3 + k * 0.005, m[i], m[i], 6 + 2 * sin(6.283 * k * 0.005), m[i], m[i], k % 16, m[i] }' |
 	"$HIL" dbc encode "$ROOT/configs/manta.dbc" --batch > "$W/cmds.log" || { echo "FAIL encode"; exit 1; }
 
-candump -r 8388608 -L vcan0,0:0,#FFFFFFFF > "$W/candump.log" &
+stdbuf -oL candump -r 8388608 -L vcan0,0:0,#FFFFFFFF > "$W/candump.log" &
 cd_pid=$!
 sleep 0.3
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!
-"$HIL" run "$ROOT/configs/manta.yaml" --duration 4 --out "$W/run" > "$W/run.txt" 2>&1 &
+"$HIL" run "$ROOT/configs/manta.yaml" --duration 60 --out "$W/run" > "$W/run.txt" 2>&1 &
 run_pid=$!
 wait $ready     # the bridge is up: its first PlantSync is on the bus
-# the bad frames first, while the 2 s run surely lasts (a loaded sandbox is
-# slow to start five processes), then the command stream
+# the bad frames first, then the command stream
 cansend vcan0 7FF#00                        # unknown id
 cansend vcan0 100#0011                      # MotorCmd_L1 of 2 bytes
 cansend vcan0 101#3075010000000000          # L2_VoltageCmd = 30 V, past its 24 V
@@ -43,7 +51,13 @@ cansend vcan0 20000004#0010000000000000     # an error frame
 # (a player that fails says so: without this a run that applied nothing
 # would not tell whether the commands were sent)
 "$HIL" can play vcan0 "$W/cmds.log" --timing 2> "$W/play.txt" || fail "can play exited $?: $(cat "$W/play.txt")"
-wait $run_pid || fail "hil run exited $?"
+finish $run_pid "hil run"
+# candump, a process of its own, may lag on a loaded sandbox: it is stopped
+# when it holds as many frames as the recording (or after 30 s)
+for _ in $(seq 150); do
+	[ "$(wc -l < "$W/candump.log")" -ge "$(wc -l < "$W/run/can.log")" ] && break
+	sleep 0.2
+done
 sleep 0.3
 kill $cd_pid; wait $cd_pid 2>/dev/null
 
@@ -72,7 +86,7 @@ last=$(awk 'NR == FNR { split($3, f, "#"); id[FNR] = f[1]; next }
 	FNR > 1 { split($0, c, ","); if (c[3] == "applied" && id[c[1]] == "100") t = c[2] }
 	END { print t }' "$W/run/can.log" "$W/run/applied.csv")
 stale=$(awk -F, -v a="$last" '$3 == "stale" && $4 == "MotorCmd_L1" && $2 > a { print $2; exit }' "$W/run/events.csv")
-if [ -n "$stale" ] && [ $((stale - last)) -le 51 ] && [ $((stale - last)) -ge 50 ]; then
+if [ -n "$last" ] && [ -n "$stale" ] && [ $((stale - last)) -le 51 ] && [ $((stale - last)) -ge 50 ]; then
 	pass "commands stopped at tick $last: stale at tick $stale (window 50 ms)"
 else
 	fail "stale event: last command at tick $last, stale at ${stale:-none}"
@@ -92,11 +106,11 @@ awk 'BEGIN { for (k = 0; k < 100; k++)
 	"$HIL" dbc encode "$ROOT/configs/manta.dbc" --batch > "$W/frozen.log"
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!
-"$HIL" run "$ROOT/configs/manta.yaml" --duration 2 --out "$W/frozen" > "$W/frozen.txt" 2>&1 &
+"$HIL" run "$ROOT/configs/manta.yaml" --duration 60 --out "$W/frozen" > "$W/frozen.txt" 2>&1 &
 run_pid=$!
 wait $ready
 "$HIL" can play vcan0 "$W/frozen.log" --timing 2> "$W/play.txt" || fail "can play exited $?: $(cat "$W/play.txt")"
-wait $run_pid || fail "frozen run exited $?"
+finish $run_pid "frozen run"
 first=$(awk -F, '$3 == "applied" { print $2; exit }' "$W/frozen/applied.csv")
 fz=$(awk -F, -v a="$first" '$3 == "stale" && $4 == "MotorCmd_L1" && $2 > a { print $2; exit }' "$W/frozen/events.csv")
 n_app=$(grep -c ',applied$' "$W/frozen/applied.csv")
@@ -113,14 +127,14 @@ fi
 # a float command: NaN and infinity rejected as nan, 30 V as out of range, 5 V applied
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!
-"$HIL" run "$ROOT/tests/hil/float.yaml" --duration 2 --out "$W/float" > "$W/float.txt" 2>&1 &
+"$HIL" run "$ROOT/tests/hil/float.yaml" --duration 60 --out "$W/float" > "$W/float.txt" 2>&1 &
 run_pid=$!
 wait $ready
 cansend vcan0 100#0000C07F00000000          # NaN
 cansend vcan0 100#0000807F01000000          # +infinity
 cansend vcan0 100#0000F04102000000          # 30 V
 cansend vcan0 100#0000A04003000000          # 5 V
-wait $run_pid || fail "float run exited $?"
+finish $run_pid "float run"
 if grep -q '"nan": 2,' "$W/float/manifest.json" && grep -q '"out_of_range": 1,' "$W/float/manifest.json" &&
    grep -q '"rx_applied": 1,' "$W/float/manifest.json"; then
 	pass "float command: NaN and infinity rejected as nan, 30 V as out of range, 5 V applied"

@@ -116,17 +116,22 @@ fi
 # realtime: kill the controller, the stale response follows within its window
 "$MCTRL" --iface vcan0 --dbc "$MDBC" --schedule "$SCHED/manta_forward.sched" --mode realtime 2> /dev/null &
 ctrl=$!
-"$HIL" can dump vcan0 --filter 100:7FF --count 1 --timeout 20 > /dev/null &
+"$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!
-"$HIL" run "$ROOT/configs/manta.yaml" --duration 4 --out "$W/k" > "$W/k.txt" 2>&1 &
+# (a long run, ended with SIGINT 0.5 s after the kill: a run of fixed length
+# may end before a slow sandbox gets there)
+"$HIL" run "$ROOT/configs/manta.yaml" --duration 60 --out "$W/k" > "$W/k.txt" 2>&1 &
 run=$!
-wait $ready     # the controller is driving the motors
-sleep 1
+wait $ready     # the bridge is ticking: its first PlantSync is on the bus
+sleep 1         # the controller drives it for a second
 kill -9 $ctrl
-wait $run
+sleep 0.5
+kill -INT $run
+wait $run || fail "realtime run exited $?"
 last=$(awk -F, '$3 == "applied" { t = $2 } END { print t }' "$W/k/applied.csv")
 stale=$(awk -F, -v a="$last" '$3 == "stale" && $4 == "MotorCmd_L1" && $2 > a { print $2; exit }' "$W/k/events.csv")
-if [ -n "$stale" ] && [ $((stale - last)) -le 51 ]; then
+# (last >= 500: commands were applied by a running loop, not all at its start)
+if [ -n "$last" ] && [ "$last" -ge 500 ] && [ -n "$stale" ] && [ $((stale - last)) -le 51 ]; then
 	pass "controller killed: last command at tick $last, stale response at tick $stale (window 50)"
 else
 	fail "kill: last command $last, stale ${stale:-none}"
