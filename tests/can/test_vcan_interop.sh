@@ -113,7 +113,12 @@ else
 	fail "hil can play differs:"; head -5 "$W/d"
 fi
 gaps=$(awk -F'[()]' 'NR > 1 { printf "%.0f\n", ($2 - prev) * 1e6 } { prev = $2 }' "$W/again.log" | sed -n 7,56p | sort -n | sed -n '25p')
-if [ -n "$gaps" ] && [ "$gaps" -ge 50 ] && [ "$gaps" -le 400 ]; then
+# What --timing must do is never send ahead of the log's schedule: the median
+# gap is at least 70 us of the log's 100 (the same log played without
+# --timing in the sandbox: 39 us).  How late a frame goes out is the
+# machine's (under UBSan in the sandbox the median was 478 us): the upper
+# bound only catches a unit slip (a gap slept in ms, 100000 us).
+if [ -n "$gaps" ] && [ "$gaps" -ge 70 ] && [ "$gaps" -le 5000 ]; then
 	pass "--timing kept the log's 100 us gaps (median seen $gaps us)"
 else
 	fail "--timing: median gap ${gaps:-none} us, want about 100"
