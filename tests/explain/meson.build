@@ -12,5 +12,9 @@ if get_option('b_sanitize') == 'none'
            '--work', meson.current_build_dir() / 'hidden', '--seeds', '10', '--jobs', '2', '--duration', '4'],
     suite: 'explain', timeout: 900, is_parallel: false)
 endif
-test('explain_cli', find_program('test_explain_cli.sh'), args: [hil_exe, meson.project_source_root()],
-  suite: 'explain', timeout: 300, priority: 10)
+# in two halves that run side by side (under ASan the whole took 190 s)
+foreach part : ['1', '2']
+  test('explain_cli_' + part, find_program('test_explain_cli.sh'),
+    args: [hil_exe, meson.project_source_root(), part],
+    suite: 'explain', timeout: 300, priority: 10)
+endforeach

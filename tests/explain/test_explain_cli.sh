@@ -15,10 +15,15 @@
 #     and line (a bad number), the option (a missing one), or why (no
 #     channel with a known noise level).
 #
-# usage: test_explain_cli.sh HIL_EXECUTABLE SOURCE_ROOT
+# usage: test_explain_cli.sh HIL_EXECUTABLE SOURCE_ROOT [PART]
+# PART 1 (the manta record and its forms, mid-run start, bad input) or 2
+# (closed-loop replay, the fish, the pivot) runs half of it, so that the two
+# halves run side by side; none runs all.
 set -u
 HIL=$1
 ROOT=$2
+part=${3:-all}
+want() { [ "$part" = all ] || [ "$part" = "$1" ]; }
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
 fails=0
@@ -30,11 +35,12 @@ first_effect() { sed -n '/"effects"/,/"candidates"/p' "$1" | grep -o '"name": "[
 sed -e "s|^  params:.*|  params: {sensor.acc_bias_sd_mps2: 0, sensor.gyro_bias_sd_radps: 0}|" \
     -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/manta.yaml" > "$W/base.yaml"
 SCHED=$ROOT/controllers/schedules/manta_forward.sched
-"$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
-	--state-rate 1000 --out "$W/b" 2>/dev/null || fail "simulate form b"
+want 1 && { "$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
+	--state-rate 1000 --out "$W/b" 2>/dev/null || fail "simulate form b"; }
 "$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
 	--form a --out "$W/a" 2>/dev/null || fail "simulate form a"
 
+if want 1; then
 "$HIL" explain --config "$W/base.yaml" --data "$W/b" --json --report "$W/rep" \
 	--out-config "$W/ext.yaml" > "$W/b.json" 2> "$W/b.err"
 rc=$?
@@ -63,7 +69,9 @@ sfirst=$(first_effect "$W/s.json")
 "$HIL" explain --config "$W/base.yaml" --data "$W/a" --json --quiet > "$W/a.json" 2> "$W/a.err"
 afirst=$(first_effect "$W/a.json")
 [ "$afirst" = delay ] && pass "form (a): the delay too" || fail "form (a): '$afirst' ($(tail -2 "$W/a.err"))"
+fi
 
+if want 2; then
 # closed-loop replay: a log without the controller's command frames, and one
 # with a second of them lost, are replayed through the reference controller
 delay_of() { grep -o '"delay.delay_s": [0-9.e-]*' "$1" | head -1 | sed 's/.*: //'; }
@@ -129,7 +137,9 @@ grep -q '"initial_state": {"enc_counts.Wheel"' "$W/fmid.json" && grep -q '"initi
 	&& grep -q '"verdict": "none"' "$W/fmid.json" && awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && a < 1.3 && b > 5 * a) }' \
 	&& pass "fish mid-run start: base residual $rb x noise from the measured and fitted state, $rb0 without; verdict none" \
 	|| fail "fish mid-run start: $rb with, $rb0 without; $(grep -o '"verdict": "[a-z]*"' "$W/fmid.json") $(grep -o '"initial_state": {[^}]*}' "$W/fmid.json" | head -c 200)"
+fi
 
+if want 1; then
 # a record that starts mid-run: the plant starts from the measured state
 awk -F, 'NR == 1 || $1 >= 2.0' "$W/b/data.csv" > "$W/mid.csv"
 "$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --json --quiet > "$W/mid.json" 2>/dev/null
@@ -142,7 +152,9 @@ grep -q '"initial_state": {"enc_counts.L1"' "$W/mid.json" && pass "initial state
 awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && a < 2 && b > 10 * a) }' \
 	&& pass "mid-run start: base residual $rb x noise from the measured state, $rb0 without" \
 	|| fail "mid-run start: base residual $rb with, $rb0 without the measured state"
+fi
 
+if want 2; then
 # a pivot turn from the start: the yaw passes +-180 deg, where the reading
 # wraps; the model's reading is compared modulo a turn, so the base residual
 # of att.yaw is the delay's and not 360 deg at every crossing
@@ -156,7 +168,9 @@ d=$(delay_of "$W/piv.json")
 awk -v r="$yr" -v d="$d" 'BEGIN { exit !(r > 0 && r < 5 && d > 0.0038 && d < 0.0042) }' \
 	&& pass "pivot through +-180 deg: att.yaw base residual $yr x noise, delay $d s" \
 	|| fail "pivot through +-180 deg: att.yaw base residual '$yr' x noise, delay '$d' s"
+fi
 
+if want 1; then
 # bad input
 printf 't [s],imu_f.x [m/s^2],motor_v.L1 [V]\n0,0,0\n0.001,abc,0\n' > "$W/bad.csv"
 "$HIL" explain --config "$W/base.yaml" --data "$W/bad.csv" > /dev/null 2> "$W/bad.err"
@@ -173,6 +187,7 @@ rc=$?
 	|| fail "no channel: exit $rc, '$(cat "$W/nochan.err")'"
 "$HIL" explain --config "$W/base.yaml" --data "$W/b" --blocks 7 > /dev/null 2> "$W/blk.err"
 [ $? -eq 2 ] && grep -q -- "--blocks" "$W/blk.err" && pass "--blocks 7 refused" || fail "--blocks 7 accepted"
+fi
 
 [ $fails -eq 0 ] && { echo "all passed"; exit 0; }
 echo "$fails failed"
