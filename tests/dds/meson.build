@@ -13,7 +13,10 @@ bench_dds_exe = executable('bench_dds', files('bench_dds.c'),
   link_with: dds_harness, dependencies: [hil_dds_dep, thread_dep, m_dep])
 
 dds_xml = meson.project_source_root() / 'configs' / 'cyclonedds-local.xml'
-foreach t : [['roundtrip', [], 30], ['late', [], 30], ['rate_30s', ['rate', '30'], 90],
+# the delivery test runs 30 s in the plain build; under the sanitizers, which
+# are there for memory and undefined behaviour, 10 s (the same >= 99.9 %)
+rate_s = get_option('b_sanitize') == 'none' ? '30' : '10'
+foreach t : [['roundtrip', [], 30], ['late', [], 30], ['rate_' + rate_s + 's', ['rate', rate_s], 90],
              ['kill', [], 30], ['stall', [], 30]]
   test('dds_' + t[0], test_dds_exe,
     args: [dds_monitor_exe, dds_xml] + (t[1].length() > 0 ? t[1] : [t[0]]),

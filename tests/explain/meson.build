@@ -2,14 +2,16 @@
 # The discrepancy engine's hidden-effect tests: a harness hides one term of
 # each robot's extension table (or none, or a decoy outside it) in data it
 # generates with `hil simulate`, and `hil explain`, in its own process, must
-# name it.  Under the sanitizers the plant runs ~10x slower, so the suite
-# runs in the plain build only.
+# name it (every 10th case is analysed again with the library shuffled: 14
+# such checks, each another whole analysis).  Under the sanitizers the plant
+# runs ~10x slower, so the suite runs in the plain build only.
 hidden_effect = executable('hidden_effect', 'hidden_effect.c',
   dependencies: [hil_explain_dep, hil_data_dep, hil_dep])
 if get_option('b_sanitize') == 'none'
   test('hidden_effect', hidden_effect,
     args: ['--hil', hil_exe, '--configs', meson.project_source_root() / 'configs',
-           '--work', meson.current_build_dir() / 'hidden', '--seeds', '10', '--jobs', '2', '--duration', '4'],
+           '--work', meson.current_build_dir() / 'hidden', '--seeds', '10', '--jobs', '2', '--duration', '4',
+           '--shuffle-every', '10'],
     suite: 'explain', timeout: 900, is_parallel: false)
 endif
 # in two halves that run side by side (under ASan the whole took 190 s)
