@@ -13,3 +13,5 @@ test('fish_panel_hydro', executable('test_fish_panel_hydro', 'test_fish_panel_hy
 # short ones fill in beside them before the tests that run alone
 test('fish_reproduce_cli', find_program('test_reproduce_cli.sh'), args: [hil_exe],
   suite: 'plant', timeout: 300, priority: 10)
+# diagnostic, not a test: `build/tests/plant_fish/swim_phase B --stop-scale 2`
+executable('swim_phase', 'swim_phase.c', dependencies: plant_dep)

@@ -160,6 +160,8 @@ static void calib_apply(const double *v, fish_params *p, fish_exp_cfg *e)
 
 static void usage(FILE *f, const char *name)
 {
+	fish_exp_cfg bc;
+	fish_exp_cfg_default(&bc, FISH_EXP_BURST);
 	fprintf(f,
 		"usage: %s [--out DIR] [--json] [--quick] [--strict] [--panel]\n"
 		"          [--set NAME=VALUE]... [--fit [--fit-iter N]]\n"
@@ -169,7 +171,7 @@ static void usage(FILE *f, const char *name)
 		"the panel method, and compares them with the paper:\n"
 		"  rest   wheel at 825 deg/s for 15 s from rest (Fig. 3)\n"
 		"  speed  swim with w(t) = A sin(nu t) to 10 cm/s, then 825 deg/s for 15 s (Fig. 4)\n"
-		"  burst  from 10 cm/s, 3 x (3.5 s spin + 0.49 s rest), then swim (Figs. 15-16)\n"
+		"  burst  from 10 cm/s, %d x (%.1f s spin + %.2f s rest), then swim (Figs. 15-16)\n"
 		"  swim   w(t) = A sin(nu t), A = 825 deg/s, nu = 2 pi: tail-body phase (Fig. 7)\n"
 		"  AP_m   Figs. 10-14 with the panel method: rigid foil, tail 30/45 deg vs lag\n"
 		"\n"
@@ -204,7 +206,7 @@ static void usage(FILE *f, const char *name)
 		"  %s --out fish-plots --json > fish.json\n"
 		"  %s --panel\n"
 		"  %s --set spin_entrain=0.5 --set spin_tau_s=2\n",
-		name, name, name, name);
+		name, bc.bursts, bc.burst_on_s, bc.burst_off_s, name, name, name);
 }
 
 static int parse(int argc, char **argv, repro_opts *o)

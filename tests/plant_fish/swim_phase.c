@@ -1,0 +1,138 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * swim_phase.c - the straight-swimming analysis of one fish robot, with the
+ * tail's properties changed one at a time: what sets the phase of the last
+ * tail gyro against the body gyro (the paper: 170-180 deg), and where the
+ * body's yaw oscillation turns.  A diagnostic, not a test.
+ *
+ * usage: swim_phase ROBOT [--stop-scale K] [--restitution E] [--depth-scale K]
+ *                         [--mass-scale K] [--hinge-damp NMS] [--trace]
+ *
+ * The wheel runs omega(t) = 825 deg/s sin(2 pi t) for 30 s; the last 15 s
+ * are analysed on the first harmonic of the forcing.  It prints the phase,
+ * the body's and the last hinge's amplitudes, the share of time the hinge
+ * lies at its stop, and the point about which the body turns (where the
+ * first harmonic of its lateral velocity, v + r x, vanishes).
+ */
+#include "fish/fish.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define DEG (M_PI / 180)
+
+static void usage(FILE *f)
+{
+	fprintf(f, "usage: swim_phase A|B|C|D [--stop-scale K] [--restitution E] [--depth-scale K]\n"
+		   "                  [--mass-scale K] [--hinge-damp NMS] [--trace]\n"
+		   "  --stop-scale K    hinge stops times K (the tail's degree of rotation)\n"
+		   "  --restitution E   hinge stop restitution in [0, 1]\n"
+		   "  --depth-scale K   tail plate depths times K\n"
+		   "  --mass-scale K    tail segment masses and inertias times K\n"
+		   "  --hinge-damp NMS  viscous hinge friction [N m s/rad]\n"
+		   "  --trace           body and last-tail gyro, hinge angle, 28-29 s\n");
+}
+
+int main(int argc, char **argv)
+{
+	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+		usage(argc < 2 ? stderr : stdout);
+		return argc < 2 ? 2 : 0;
+	}
+	int rob = fish_robot_from_name(argv[1]);
+	if (rob < 0) {
+		fprintf(stderr, "swim_phase: unknown robot '%s' (A, B, C or D)\n", argv[1]);
+		return 2;
+	}
+	double stop = 1, res = -1, depth = 1, mass = 1, damp = -1;
+	int trace = 0;
+	for (int i = 2; i < argc; i++) {
+		double *v = NULL;
+		if (!strcmp(argv[i], "--trace")) {
+			trace = 1;
+			continue;
+		}
+		if (!strcmp(argv[i], "--stop-scale"))
+			v = &stop;
+		else if (!strcmp(argv[i], "--restitution"))
+			v = &res;
+		else if (!strcmp(argv[i], "--depth-scale"))
+			v = &depth;
+		else if (!strcmp(argv[i], "--mass-scale"))
+			v = &mass;
+		else if (!strcmp(argv[i], "--hinge-damp"))
+			v = &damp;
+		char *end = NULL;
+		if (!v || i + 1 >= argc || (*v = strtod(argv[i + 1], &end), end == argv[i + 1] || *end) ||
+		    !isfinite(*v) || (v != &res && v != &damp && !(*v > 0))) {
+			fprintf(stderr, "swim_phase: bad option or value at '%s'\n", argv[i]);
+			usage(stderr);
+			return 2;
+		}
+		i++;
+	}
+	fish_params p;
+	fish_params_default(&p, (fish_robot)rob);
+	if (p.n_seg == 0) {
+		fprintf(stderr, "swim_phase: robot %s has no tail\n", argv[1]);
+		return 2;
+	}
+	p.tail_rot_max_rad *= stop;
+	for (int j = 0; j < p.n_seg; j++) {
+		p.seg[j].beta_max_rad *= stop;
+		p.seg[j].h_root_m *= depth, p.seg[j].h_tip_m *= depth;
+		p.seg[j].mass_kg *= mass, p.seg[j].j_root_kgm2 *= mass;
+	}
+	if (res >= 0)
+		p.restitution = res > 1 ? 1 : res;
+	if (damp >= 0)
+		p.hinge_damp_nms = damp;
+	static fish_state s;
+	if (fish_init(&s, &p, 1)) {
+		fprintf(stderr, "swim_phase: the changed robot is not valid\n");
+		return 1;
+	}
+	const double dt = 1e-3, nu = 2 * M_PI, amp = 825 * DEG;
+	fish_inputs in = {FISH_DRIVE_SPEED, 0, 0};
+	double br = 0, bi = 0, tr = 0, ti = 0, ar = 0, ai = 0, vr = 0, vi = 0;
+	long n = 0, at_stop = 0;
+	int j = p.n_seg - 1;
+	for (long k = 0; k <= 30000; k++) {
+		double t = k * dt;
+		fish_outputs o;
+		fish_outputs_get(&s, &o);
+		if (t >= 15) {
+			double c = cos(nu * t), sn = sin(nu * t), b = o.beta_rad[j];
+			br += o.gyro_body_radps * c, bi += o.gyro_body_radps * sn;
+			tr += o.gyro_tail_radps[j] * c, ti += o.gyro_tail_radps[j] * sn;
+			vr += o.v_mps * c, vi += o.v_mps * sn;
+			ar += b * c, ai += b * sn;
+			n++;
+			if (fabs(b) > 0.98 * p.seg[j].beta_max_rad)
+				at_stop++;
+			if (trace && t >= 28 && t < 29 && k % 20 == 0)
+				printf("t %.2f s  body %7.1f  tail %7.1f deg/s  hinge %6.1f deg\n", t,
+				       o.gyro_body_radps / DEG, o.gyro_tail_radps[j] / DEG, b / DEG);
+		}
+		in.wheel_cmd_radps = amp * sin(nu * t);
+		if (fish_step(&s, &in, dt)) {
+			fprintf(stderr, "swim_phase: the plant step failed at %.3f s\n", t);
+			return 1;
+		}
+	}
+	double d = fmod((atan2(ti, tr) - atan2(bi, br)) / DEG + 540, 360) - 180;
+	/* v + r x = 0 on the first harmonic: x = -v / r, complex */
+	double den = br * br + bi * bi;
+	double xr = -(vr * br + vi * bi) / den, xi = -(vi * br - vr * bi) / den;
+	printf("robot %s: stop %.1f deg, restitution %.2f, depth x %.2f, mass x %.2f, hinge friction %.3g N m s\n",
+	       p.name, p.seg[j].beta_max_rad / DEG, p.restitution, depth, mass, p.hinge_damp_nms);
+	printf("phase of the last tail gyro against the body gyro  %6.1f deg (paper 170-180)\n", fabs(d));
+	printf("body yaw amplitude %.1f deg, last hinge amplitude %.1f deg, at its stop %.1f %% of the time\n",
+	       2 * sqrt(den) / n / nu / DEG, 2 * hypot(ar, ai) / n / DEG, 100.0 * at_stop / n);
+	printf("the body turns about x = %.3f m (%+.3f m in quadrature) from the rotor centre, "
+	       "forward positive; the body's trailing edge is at %.3f m\n",
+	       xr, xi, p.x_nose_m - p.body_len_m);
+	return 0;
+}
