@@ -44,6 +44,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -567,17 +568,26 @@ int main(int argc, char **argv)
 	mkdir(o.work, 0777);
 	struct timespec t0, t1;
 	clock_gettime(CLOCK_MONOTONIC, &t0);
-	/* J worker processes, each its share of the cases, results over a pipe */
+	/* J worker processes that take the next case from a counter they share
+	 * (cases differ in cost by 100x, and a fixed share per worker left one
+	 * of two busy 100 s longer), results over a pipe */
 	int fds[16][2];
 	pid_t pid[16];
 	int jobs = o.jobs > 16 ? 16 : o.jobs;
+	size_t *next = mmap(NULL, sizeof *next, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+	if (next == MAP_FAILED)
+		return 1;
+	*next = 0;
 	for (int j = 0; j < jobs; j++) {
 		if (pipe(fds[j]))
 			return 1;
 		pid[j] = fork();
 		if (pid[j] == 0) {
 			close(fds[j][0]);
-			for (size_t i = (size_t)j; i < n; i += (size_t)jobs) {
+			for (;;) {
+				size_t i = __atomic_fetch_add(next, 1, __ATOMIC_RELAXED);
+				if (i >= n)
+					break;
 				outcome r;
 				run_case(&o, seeds[i], cls[i], &r);
 				if (write(fds[j][1], &r, sizeof r) != (ssize_t)sizeof r)
@@ -617,6 +627,7 @@ int main(int argc, char **argv)
 	}
 	for (int j = 0; j < jobs; j++)
 		waitpid(pid[j], NULL, 0);
+	munmap(next, sizeof *next);
 	clock_gettime(CLOCK_MONOTONIC, &t1);
 	double wall = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
 	/* confusion matrix: rows the hidden class, columns the answer */
