@@ -17,7 +17,7 @@
 #
 # usage: test_explain_cli.sh HIL_EXECUTABLE SOURCE_ROOT [PART]
 # PART 1 (the manta record and its forms, mid-run start, bad input) or 2
-# (closed-loop replay, the fish, the pivot) runs half of it, so that the two
+# (the shuffled library, closed-loop replay, the fish, the pivot) runs half of it, so that the two
 # halves run side by side; none runs all.
 set -u
 HIL=$1
@@ -35,8 +35,8 @@ first_effect() { sed -n '/"effects"/,/"candidates"/p' "$1" | grep -o '"name": "[
 sed -e "s|^  params:.*|  params: {sensor.acc_bias_sd_mps2: 0, sensor.gyro_bias_sd_radps: 0}|" \
     -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/manta.yaml" > "$W/base.yaml"
 SCHED=$ROOT/controllers/schedules/manta_forward.sched
-want 1 && { "$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
-	--state-rate 1000 --out "$W/b" 2>/dev/null || fail "simulate form b"; }
+"$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
+	--state-rate 1000 --out "$W/b" 2>/dev/null || fail "simulate form b"
 "$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
 	--form a --out "$W/a" 2>/dev/null || fail "simulate form a"
 
@@ -62,9 +62,6 @@ grep -q "delay.delay_s: 0.00" "$W/ext.yaml" && pass "extended config carries the
 "$HIL" run "$W/ext.yaml" --check > "$W/check.out" 2>&1 && pass "the bridge loads the extended config" \
 	|| fail "hil run --check on the extended config: $(tail -3 "$W/check.out")"
 
-"$HIL" explain --config "$W/base.yaml" --data "$W/b" --json --quiet --shuffle 9 > "$W/s.json" 2>/dev/null
-sfirst=$(first_effect "$W/s.json")
-[ -n "$sfirst" ] && [ "$sfirst" = "$first" ] && pass "shuffled library: same answer" || fail "shuffled: '$sfirst' vs '$first'"
 
 "$HIL" explain --config "$W/base.yaml" --data "$W/a" --json --quiet > "$W/a.json" 2> "$W/a.err"
 afirst=$(first_effect "$W/a.json")
@@ -72,6 +69,12 @@ afirst=$(first_effect "$W/a.json")
 fi
 
 if want 2; then
+# the library in a shuffled order: the same answer as in order (part 1 asserts
+# that the answer in order is the delay)
+"$HIL" explain --config "$W/base.yaml" --data "$W/b" --json --quiet --shuffle 9 > "$W/s.json" 2>/dev/null
+sfirst=$(first_effect "$W/s.json")
+[ "$sfirst" = delay ] && pass "shuffled library: same answer (the delay)" || fail "shuffled: '$sfirst', not delay"
+
 # closed-loop replay: a log without the controller's command frames, and one
 # with a second of them lost, are replayed through the reference controller
 delay_of() { grep -o '"delay.delay_s": [0-9.e-]*' "$1" | head -1 | sed 's/.*: //'; }
