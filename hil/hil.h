@@ -203,6 +203,8 @@ typedef struct hil_stats {
 	uint64_t ticks, overruns, skipped_ticks;
 	uint64_t rx_frames, rx_applied, tx_frames;
 	uint64_t rx_overflow;        /* received but dropped: the tick's pending list was full */
+	uint64_t rx_after_end;       /* received after the last tick (lockstep: the answer to the
+					last PlantSync): recorded as after_end, not applied */
 	uint64_t rejects[HIL_REJ_N];
 	uint64_t stale_events, lockstep_timeouts;
 	hil_histo wake;              /* wake-up latency */

@@ -771,8 +771,9 @@ static void write_manifest(bridge *b, const char *dir)
 	fprintf(f, "  \"params\": {");
 	for (size_t i = 0; i < b->c->n_params; i++)
 		fprintf(f, "%s\"%s\": %.17g", i ? ", " : "", b->c->param_name[i], b->c->param_value[i]);
-	fprintf(f, "},\n  \"rx_frames\": %llu,\n  \"rx_applied\": %llu,\n  \"tx_frames\": %llu,\n"
-		   "  \"rejects\": {", (unsigned long long)st->rx_frames, (unsigned long long)st->rx_applied,
+	fprintf(f, "},\n  \"rx_frames\": %llu,\n  \"rx_applied\": %llu,\n  \"rx_after_end\": %llu,\n"
+		   "  \"tx_frames\": %llu,\n  \"rejects\": {", (unsigned long long)st->rx_frames,
+		(unsigned long long)st->rx_applied, (unsigned long long)st->rx_after_end,
 		(unsigned long long)st->tx_frames);
 	for (int r = 0; r < HIL_REJ_N; r++)
 		fprintf(f, "%s\"%s\": %llu", r ? ", " : "", hil_reject_name((hil_reject)r),
@@ -836,6 +837,15 @@ int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st)
 		atomic_store(&pc.stop, 1);
 		pthread_join(pth, NULL);
 	}
+	/* frames still pending came after the last tick (in lockstep the
+	 * controller's answer to the last PlantSync): in the recording, as
+	 * after_end at the tick that did not run, and counted, not applied */
+	for (size_t i = 0; i < b.n_pend; i++) {
+		rec_item it = {.kind = REC_RX, .tick = (int64_t)st->ticks, .code = 2, .f = b.pend[i]};
+		rec_push(&b.rec, &it);
+	}
+	st->rx_after_end = b.n_pend;
+	b.n_pend = 0;
 	rec_close(&b.rec);
 	write_manifest(&b, o->out_dir);
 	write_histograms(st, o->out_dir);

@@ -29,7 +29,7 @@ static void write_item(recorder *r, const rec_item *it)
 		r->can_lines++;
 		if (it->kind == REC_RX)
 			fprintf(r->applied, "%ld,%lld,%s\n", r->can_lines, (long long)it->tick,
-				it->code ? "applied" : "rejected");
+				it->code == 2 ? "after_end" : it->code ? "applied" : "rejected");
 		break;
 	case REC_STATE:   /* rows go through the other ring */
 		break;

@@ -6,7 +6,8 @@
  *
  *   can.log      every frame in and out, candump -L format (can-utils reads it)
  *   applied.csv  for every received frame: its line in can.log and the tick
- *                at which it was applied (what replay needs, bit for bit)
+ *                at which it was applied (what replay needs, bit for bit), or
+ *                rejected, or after_end (came after the last tick)
  *   state.csv    the plant's outputs at the state rate, a header of names and units
  *   events.csv   stale commands, lockstep time-outs, rejects (first of a kind)
  *   manifest.json  config, seed, catalog hash, version, mode, figures
@@ -28,7 +29,7 @@ typedef enum rec_kind { REC_RX = 0, REC_TX, REC_STATE, REC_EVENT } rec_kind;
 typedef struct rec_item {
 	rec_kind kind;
 	int64_t tick;
-	int code;          /* REC_EVENT: what; REC_RX: 1 applied, 0 rejected */
+	int code;          /* REC_EVENT: what; REC_RX: 1 applied, 0 rejected, 2 after the end */
 	int arg;
 	can_msg f;         /* REC_RX, REC_TX */
 } rec_item;

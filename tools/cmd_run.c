@@ -157,6 +157,9 @@ static void summary(const hil_config *c, const hil_stats *st, const char *out)
 	       (double)st->ticks / c->rate_hz, hil_mode_name(c->mode));
 	printf("  frames: rx %llu (applied %llu), tx %llu\n", (unsigned long long)st->rx_frames,
 	       (unsigned long long)st->rx_applied, (unsigned long long)st->tx_frames);
+	if (st->rx_after_end)
+		printf("  %llu frames came after the last tick: recorded (after_end), not applied\n",
+		       (unsigned long long)st->rx_after_end);
 	if (st->rx_overflow)
 		printf("  DROPPED %llu received frames: the loop stalled and its pending list (%d) filled\n",
 		       (unsigned long long)st->rx_overflow, HIL_PEND_MAX);

@@ -55,9 +55,11 @@ frames() { cut -d' ' -f3 "$1/can.log"; }
 # frames are the first lines of LONG's, line for line
 same_start() {
 	local f n
+	# (the shorter run's answer to its last PlantSync is after_end in its
+	# applied.csv, where the longer run applied it)
 	for f in state.csv applied.csv; do
-		n=$(wc -l < "$2/$f")
-		[ "$n" -gt 1 ] && cmp -s <(head -n "$n" "$1/$f") "$2/$f" || return 1
+		n=$(grep -vc ',after_end$' "$2/$f")
+		[ "$n" -gt 1 ] && cmp -s <(head -n "$n" "$1/$f") <(grep -v ',after_end$' "$2/$f") || return 1
 	done
 	n=$(frames "$2" | wc -l)
 	[ "$n" -gt 1 ] && diff -q <(frames "$1" | head -n "$n") <(frames "$2") > /dev/null
