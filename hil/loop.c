@@ -254,7 +254,8 @@ static void apply_pending(bridge *b, int64_t tick)
 		can_msg f = b->pend[i];
 		int pass = b->faults.rx_frame ? b->faults.rx_frame(b->faults.ctx, tick, &f) : 1;
 		int ok = pass ? apply_frame(b, tick, &f) : 0;
-		rec_item it = {.kind = REC_RX, .tick = tick, .code = ok, .f = b->pend[i]};
+		rec_item it = {.kind = REC_RX, .tick = tick, .code = ok ? REC_RX_APPLIED : REC_RX_REJECTED,
+			       .f = b->pend[i]};
 		rec_push(&b->rec, &it);
 	}
 	b->n_pend = 0;
@@ -841,7 +842,8 @@ int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st)
 	 * controller's answer to the last PlantSync): in the recording, as
 	 * after_end at the tick that did not run, and counted, not applied */
 	for (size_t i = 0; i < b.n_pend; i++) {
-		rec_item it = {.kind = REC_RX, .tick = (int64_t)st->ticks, .code = 2, .f = b.pend[i]};
+		rec_item it = {.kind = REC_RX, .tick = (int64_t)st->ticks, .code = REC_RX_AFTER_END,
+			       .f = b.pend[i]};
 		rec_push(&b.rec, &it);
 	}
 	st->rx_after_end = b.n_pend;

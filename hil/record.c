@@ -29,9 +29,9 @@ static void write_item(recorder *r, const rec_item *it)
 		r->can_lines++;
 		if (it->kind == REC_RX)
 			fprintf(r->applied, "%ld,%lld,%s\n", r->can_lines, (long long)it->tick,
-				it->code == 2 ? "after_end" : it->code ? "applied" : "rejected");
-		break;
-	case REC_STATE:   /* rows go through the other ring */
+				it->code == REC_RX_AFTER_END ? "after_end"
+				: it->code == REC_RX_APPLIED ? "applied"
+							     : "rejected");
 		break;
 	case REC_EVENT: {
 		const char *what = "";
@@ -61,7 +61,7 @@ static int ring_init(rec_ring *g, size_t cap, size_t size)
 {
 	g->cap = cap;
 	g->size = size;
-	g->buf = calloc(cap, size);
+	g->buf = malloc(cap * size);
 	if (!g->buf)
 		return -ENOMEM;
 	memset(g->buf, 0, cap * size);   /* touched now, not in the loop */

@@ -23,13 +23,16 @@
 
 #define REC_MAX_VALS 64
 
-typedef enum rec_kind { REC_RX = 0, REC_TX, REC_STATE, REC_EVENT } rec_kind;
+typedef enum rec_kind { REC_RX = 0, REC_TX, REC_EVENT } rec_kind;
 
-/* A frame or an event (REC_STATE rows go through rec_push_state). */
+/* What became of a received frame (rec_item.code of REC_RX). */
+enum { REC_RX_REJECTED = 0, REC_RX_APPLIED = 1, REC_RX_AFTER_END = 2 };
+
+/* A frame or an event (state rows go through rec_push_state). */
 typedef struct rec_item {
 	rec_kind kind;
 	int64_t tick;
-	int code;          /* REC_EVENT: what; REC_RX: 1 applied, 0 rejected, 2 after the end */
+	int code;          /* REC_EVENT: what; REC_RX: REC_RX_* */
 	int arg;
 	can_msg f;         /* REC_RX, REC_TX */
 } rec_item;
