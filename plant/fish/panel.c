@@ -728,6 +728,23 @@ void panel_motion_kin(const panel_motion *m, double t, panel_kin *k)
 	}
 }
 
+const char *const panel_lag_reading_name[PANEL_LAG_READINGS] = {"lag", "lead", "abs-lag",
+								  "abs-lead"};
+
+double panel_rel_lag(panel_lag_reading r, double a0, double tail_amp, double lag)
+{
+	double sg = (r == PANEL_LEAD_REL || r == PANEL_LEAD_ABS) ? -1 : 1;
+	if (r == PANEL_LAG_REL || r == PANEL_LEAD_REL)
+		return sg * lag;
+	/* absolute tail angle P e^{-i sg lag}; beta = P e^{-i sg lag} - a0 with
+	 * |beta| = tail_amp: P^2 - 2 a0 P cos(lag) + a0^2 - tail_amp^2 = 0, the
+	 * larger root (P > 0 for tail_amp >= a0) */
+	double s = a0 * sin(lag), d = tail_amp * tail_amp - s * s;
+	double P = a0 * cos(lag) + sqrt(d > 0 ? d : 0);
+	double br = P * cos(lag) - a0, bi = -sg * P * sin(lag);
+	return -atan2(bi, br);
+}
+
 int panel_bodytail_apm(panel_sim *s, double tail_amp_rad, double lag_rad, int n_panels,
 		       int steps_per_period, panel_apm_result *r)
 {

@@ -173,6 +173,26 @@ typedef struct panel_apm_result {
 int panel_bodytail_apm(panel_sim *scratch, double tail_amp_rad, double lag_rad, int n_panels,
 		       int steps_per_period, panel_apm_result *r);
 
+/* How the paper's "phase lag between the angular velocity of the tail and
+ * the main body" is read.  The paper's text admits four readings: the lag is
+ * of the tail's rate relative to the body (the hinge rate) or of its absolute
+ * rate (what the tail gyro of Fig. 7 measures), and the tail lags the body
+ * or leads it.  A_t is relative to the body in all four. */
+typedef enum panel_lag_reading {
+	PANEL_LAG_REL = 0, /* hinge angle lags the body angle by the lag (the default) */
+	PANEL_LEAD_REL,    /* hinge angle leads the body angle */
+	PANEL_LAG_ABS,     /* absolute tail rate lags the body rate */
+	PANEL_LEAD_ABS,    /* absolute tail rate leads the body rate */
+	PANEL_LAG_READINGS
+} panel_lag_reading;
+extern const char *const panel_lag_reading_name[PANEL_LAG_READINGS];
+/* The lag of the hinge angle behind the body angle (what panel_motion's
+ * tail_lag takes) for a body amplitude a0, a tail amplitude tail_amp relative
+ * to the body and a lag read as r.  For the absolute readings the absolute
+ * tail angle a0 e^{i w t} + beta has phase -/+lag, and |beta| = tail_amp;
+ * needs tail_amp > a0 (so that one such beta exists for every lag). */
+double panel_rel_lag(panel_lag_reading r, double a0, double tail_amp, double lag);
+
 /* Theodorsen lift coefficient, complex amplitude (re, im) per unit heave
  * amplitude h0/b (heave) or pitch amplitude (pitch about a, in semichords
  * from mid-chord), for reduced frequency k = w b / U; heave positive up. */

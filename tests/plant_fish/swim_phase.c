@@ -6,7 +6,7 @@
  * body's yaw oscillation turns.  A diagnostic, not a test.
  *
  * usage: swim_phase ROBOT [--stop-scale K] [--restitution E] [--depth-scale K]
- *                         [--mass-scale K] [--hinge-damp NMS] [--trace]
+ *                         [--mass-scale K] [--hinge-damp NMS] [--com-x M] [--trace]
  *
  * The wheel runs omega(t) = 825 deg/s sin(2 pi t) for 30 s; the last 15 s
  * are analysed on the first harmonic of the forcing.  It prints the phase,
@@ -26,12 +26,15 @@
 static void usage(FILE *f)
 {
 	fprintf(f, "usage: swim_phase A|B|C|D [--stop-scale K] [--restitution E] [--depth-scale K]\n"
-		   "                  [--mass-scale K] [--hinge-damp NMS] [--trace]\n"
+		   "                  [--mass-scale K] [--hinge-damp NMS] [--com-x M] [--trace]\n"
 		   "  --stop-scale K    hinge stops times K (the tail's degree of rotation)\n"
 		   "  --restitution E   hinge stop restitution in [0, 1]\n"
 		   "  --depth-scale K   tail plate depths times K\n"
 		   "  --mass-scale K    tail segment masses and inertias times K\n"
 		   "  --hinge-damp NMS  viscous hinge friction [N m s/rad]\n"
+		   "  --com-x M         body centre of mass ahead of the rotor centre [m]\n"
+		   "                    (default: the planform ellipse's, -0.0725; the paper\n"
+		   "                    puts the robot's at the gyro, just ahead of the motor)\n"
 		   "  --trace           body and last-tail gyro, hinge angle, 28-29 s\n");
 }
 
@@ -46,7 +49,7 @@ int main(int argc, char **argv)
 		fprintf(stderr, "swim_phase: unknown robot '%s' (A, B, C or D)\n", argv[1]);
 		return 2;
 	}
-	double stop = 1, res = -1, depth = 1, mass = 1, damp = -1;
+	double stop = 1, res = -1, depth = 1, mass = 1, damp = -1, comx = NAN;
 	int trace = 0;
 	for (int i = 2; i < argc; i++) {
 		double *v = NULL;
@@ -64,9 +67,12 @@ int main(int argc, char **argv)
 			v = &mass;
 		else if (!strcmp(argv[i], "--hinge-damp"))
 			v = &damp;
+		else if (!strcmp(argv[i], "--com-x"))
+			v = &comx;
 		char *end = NULL;
 		if (!v || i + 1 >= argc || (*v = strtod(argv[i + 1], &end), end == argv[i + 1] || *end) ||
-		    !isfinite(*v) || (v != &res && v != &damp && !(*v > 0))) {
+		    !isfinite(*v) || (v != &res && v != &damp && v != &comx && !(*v > 0)) ||
+		    (v == &comx && fabs(*v) > 0.15)) {
 			fprintf(stderr, "swim_phase: bad option or value at '%s'\n", argv[i]);
 			usage(stderr);
 			return 2;
@@ -89,6 +95,11 @@ int main(int argc, char **argv)
 		p.restitution = res > 1 ? 1 : res;
 	if (damp >= 0)
 		p.hinge_damp_nms = damp;
+	if (!isnan(comx)) { /* the same solid ellipse, moved: its yaw inertia about the rotor centre */
+		double a = 0.5 * 0.365, b = 0.5 * p.body_width_m;
+		p.body_xc_m = comx;
+		p.body_j_kgm2 = p.body_mass_kg * ((a * a + b * b) / 4 + comx * comx);
+	}
 	static fish_state s;
 	if (fish_init(&s, &p, 1)) {
 		fprintf(stderr, "swim_phase: the changed robot is not valid\n");
@@ -126,8 +137,10 @@ int main(int argc, char **argv)
 	/* v + r x = 0 on the first harmonic: x = -v / r, complex */
 	double den = br * br + bi * bi;
 	double xr = -(vr * br + vi * bi) / den, xi = -(vi * br - vr * bi) / den;
-	printf("robot %s: stop %.1f deg, restitution %.2f, depth x %.2f, mass x %.2f, hinge friction %.3g N m s\n",
-	       p.name, p.seg[j].beta_max_rad / DEG, p.restitution, depth, mass, p.hinge_damp_nms);
+	printf("robot %s: stop %.1f deg, restitution %.2f, depth x %.2f, mass x %.2f, hinge friction %.3g N m s, "
+	       "body centre of mass %+.4f m\n",
+	       p.name, p.seg[j].beta_max_rad / DEG, p.restitution, depth, mass, p.hinge_damp_nms,
+	       p.body_xc_m);
 	printf("phase of the last tail gyro against the body gyro  %6.1f deg (paper 170-180)\n", fabs(d));
 	printf("body yaw amplitude %.1f deg, last hinge amplitude %.1f deg, at its stop %.1f %% of the time\n",
 	       2 * sqrt(den) / n / nu / DEG, 2 * hypot(ar, ai) / n / DEG, 100.0 * at_stop / n);

@@ -135,9 +135,42 @@ static void test_added_mass(void)
 	CHECK(fabs(m[0][1]) < 1e-9 && fabs(m[0][2]) < 1e-9, "ellipse couplings");
 }
 
+/* The four readings of the Fig. 14 lag: the relative ones pass the lag
+ * through (negated for a lead); the absolute ones give a hinge motion beta
+ * with |beta| = A_t whose absolute tail angle a0 + beta lags (leads) the body
+ * by the lag, and coincide with the relative ones at 0 and 180 deg. */
+static void test_lag_readings(void)
+{
+	const double a0 = 15 * DEG, amps[] = {16 * DEG, 30 * DEG, 45 * DEG};
+	double worst_amp = 0, worst_ph = 0;
+	for (int i = 0; i < 3; i++)
+		for (int lag = 0; lag <= 180; lag += 5) {
+			double L = lag * DEG, A = amps[i];
+			CHECK(panel_rel_lag(PANEL_LAG_REL, a0, A, L) == L, "lag reading changes the lag");
+			CHECK(panel_rel_lag(PANEL_LEAD_REL, a0, A, L) == -L, "lead is not the negated lag");
+			for (int lead = 0; lead < 2; lead++) {
+				double h = panel_rel_lag(lead ? PANEL_LEAD_ABS : PANEL_LAG_ABS, a0, A, L);
+				double complex beta = A * cexp(-I * h), abs_tail = a0 + beta;
+				double want = lead ? L : -L;
+				if (lag == 0 || lag == 180)
+					CHECK(fabs(remainder(h - L, 2 * M_PI)) < 1e-12,
+					      "absolute reading at %d deg differs from the relative one", lag);
+				double dp = fabs(remainder(carg(abs_tail) - want, 2 * M_PI));
+				double da = fabs(cabs(beta) - A);
+				worst_amp = da > worst_amp ? da : worst_amp;
+				worst_ph = dp > worst_ph ? dp : worst_ph;
+			}
+		}
+	CHECK(worst_amp < 1e-12 && worst_ph < 1e-9,
+	      "absolute readings: |beta| off by %.2e rad, phase off by %.2e rad", worst_amp, worst_ph);
+	printf("lag readings: absolute phase within %.1e rad, |beta| within %.1e rad\n", worst_ph,
+	       worst_amp);
+}
+
 int main(int argc, char **argv)
 {
 	(void)argv;
+	test_lag_readings();
 	test_steady();
 	test_added_mass();
 	test_wagner();

@@ -62,5 +62,33 @@ sed -i "s|dbc: fish.dbc|dbc: $(dirname "$CFG")/fish.dbc|" "$T/fp.yaml"
 "$HIL" run "$CFG" --fidelity exact --check >/dev/null 2>"$T/e"
 [ $? -eq 2 ] && ok "--fidelity exact refused" || fail "--fidelity exact accepted"
 
+# hil panel --lag-reading: an unknown reading is refused with the four names;
+# an absolute reading needs a tail amplitude above the body's; the sweep names
+# its reading, and for abs-lead the hinge leads the body (negative lag) by more
+# than the quoted lag at 90 deg, by exactly it at 180 deg
+"$HIL" panel --motion bodytail --lag-reading sideways >/dev/null 2>"$T/e"
+[ $? -eq 2 ] && grep -q "lag, lead, abs-lag or abs-lead" "$T/e" && ok "panel --lag-reading sideways refused" ||
+	fail "panel --lag-reading sideways: $(cat "$T/e")"
+"$HIL" panel --motion bodytail --lag-reading abs-lag --tail-amp 10 >/dev/null 2>"$T/e"
+[ $? -eq 2 ] && grep -q "tail-amp > 15" "$T/e" && ok "panel abs-lag with a 10 deg tail refused" ||
+	fail "panel abs-lag --tail-amp 10: $(cat "$T/e")"
+"$HIL" panel --motion heave --lag-reading lead >/dev/null 2>"$T/e"
+[ $? -eq 2 ] && ok "panel --lag-reading without bodytail refused" || fail "panel heave --lag-reading accepted"
+"$HIL" panel --motion bodytail --apm-sweep --lag-reading abs-lead --panels 32 --steps-per-period 60 --json >"$T/sw.json" 2>"$T/e" ||
+	fail "panel --apm-sweep --lag-reading abs-lead: $(cat "$T/e")"
+python3 - "$T/sw.json" <<'PY' && ok "panel sweep abs-lead: reading named, hinge lags -109.5/-180 deg at 90/180" || fail "panel sweep JSON"
+import json, math, sys
+d = json.load(open(sys.argv[1]))
+assert d["lag_reading"] == "abs-lead", d["lag_reading"]
+sw = {x["lag_deg"]: x for x in d["sweep"]}
+assert len(sw) == 19
+# 45 deg tail, body 15 deg: the absolute tail rate leads the body's by 90 deg
+# when the hinge leads by 180 - atan(sqrt(45^2 - 15^2) / 15) = 109.47 deg
+assert abs(sw[90]["hinge_lag45_deg"] + 109.47) < 0.01, sw[90]
+assert abs(abs(sw[180]["hinge_lag45_deg"]) - 180) < 0.01, sw[180]
+for x in d["sweep"]:
+    assert math.isfinite(x["apm_30"]) and math.isfinite(x["apm_45"]), x
+PY
+
 echo "$fails failed"
 [ $fails -eq 0 ]

@@ -20,6 +20,7 @@ typedef struct panel_opts {
 	double amp, k, pivot, alpha_deg, tail_amp_deg, tail_lag_deg, body_amp_deg;
 	double thickness, hinge, periods, time, dt, spp;
 	int panels, wake_max, every, json, apm_sweep;
+	panel_lag_reading reading;
 } panel_opts;
 
 static void usage(FILE *f, const char *name)
@@ -50,6 +51,13 @@ static void usage(FILE *f, const char *name)
 		"  --alpha DEG      mean / starting angle of attack (default 0, impulsive 2)\n"
 		"  --tail-amp DEG   bodytail tail amplitude relative to the body (default 45)\n"
 		"  --tail-lag DEG   bodytail phase lag of the tail (default 180)\n"
+		"  --lag-reading R  bodytail: how the lag is read (default lag):\n"
+		"                     lag       the hinge angle lags the body angle\n"
+		"                     lead      the hinge angle leads the body angle\n"
+		"                     abs-lag   the tail's absolute rate (its gyro) lags the body's\n"
+		"                     abs-lead  the tail's absolute rate leads the body's\n"
+		"                   (--tail-amp stays relative to the body; the abs readings\n"
+		"                   need --tail-amp > the body's 15 deg)\n"
 		"  --apm-sweep      bodytail: AP_m against lag 0..180 for 30 and 45 deg\n"
 		"  --thickness T    NACA 00xx thickness ratio (default 0.06)\n"
 		"  --panels N       panels, even, 8..%d (default 64)\n"
@@ -65,9 +73,10 @@ static void usage(FILE *f, const char *name)
 		"  %s --motion heave --amp 0.02 --k 0.5\n"
 		"  %s --motion impulsive --alpha 2 --time 10 --every 25\n"
 		"  %s --motion bodytail --tail-amp 45 --tail-lag 160 --json\n"
+		"  %s --motion bodytail --apm-sweep --lag-reading abs-lead\n"
 		"\n"
 		"exit status: 0 ok, 1 solver failure, 2 bad arguments.\n",
-		name, PANEL_MAX_N, name, name, name);
+		name, PANEL_MAX_N, name, name, name, name);
 }
 
 static int num(const char *name, const char *opt, const char *v, double lo, double hi,
@@ -105,6 +114,17 @@ static int parse(int argc, char **argv, panel_opts *o)
 			o->json = 1, used = 0;
 		} else if (!strcmp(a, "--apm-sweep")) {
 			o->apm_sweep = 1, used = 0;
+		} else if (!strcmp(a, "--lag-reading")) {
+			int r = PANEL_LAG_READINGS;
+			for (int j = 0; v && j < PANEL_LAG_READINGS; j++)
+				if (!strcmp(v, panel_lag_reading_name[j]))
+					r = j;
+			if (r == PANEL_LAG_READINGS) {
+				fprintf(stderr, "%s: --lag-reading takes lag, lead, abs-lag or abs-lead, not '%s'\n",
+					name, v ? v : "(nothing)");
+				return -EINVAL;
+			}
+			o->reading = (panel_lag_reading)r;
 		} else if (!strcmp(a, "--motion")) {
 			if (v && !strcmp(v, "heave"))
 				o->kind = PANEL_HEAVE;
@@ -173,24 +193,30 @@ static int run_sweep(const panel_opts *o)
 	int rc = panel_bodytail_apm(&sim, 0, 0, o->panels, (int)o->spp, &r);
 	if (rc)
 		return rc;
+	const char *rd = panel_lag_reading_name[o->reading];
 	if (o->json)
-		printf("{\"rigid_apm\": %.4f, \"sweep\": [", r.apm);
+		printf("{\"lag_reading\": \"%s\", \"rigid_apm\": %.4f, \"sweep\": [", rd, r.apm);
 	else
-		printf("rigid foil: AP_m %.3f\n%8s %8s %8s\n", r.apm, "lag_deg", "At=30", "At=45");
+		printf("rigid foil: AP_m %.3f\nlag read as '%s'; hinge lag: the lag of the hinge angle "
+		       "behind the body's\n%8s %8s %8s %12s %12s\n",
+		       r.apm, rd, "lag_deg", "At=30", "At=45", "hinge_lag30", "hinge_lag45");
 	for (int lag = 0; lag <= 180; lag += 10) {
-		double a[2];
+		double a[2], hl[2];
 		for (int j = 0; j < 2; j++) {
-			rc = panel_bodytail_apm(&sim, (j ? 45 : 30) * DEG, lag * DEG, o->panels,
-						(int)o->spp, &r);
+			double at = (j ? 45 : 30) * DEG;
+			hl[j] = panel_rel_lag(o->reading, o->body_amp_deg * DEG, at, lag * DEG);
+			rc = panel_bodytail_apm(&sim, at, hl[j], o->panels, (int)o->spp, &r);
 			if (rc)
 				return rc;
 			a[j] = r.apm;
 		}
 		if (o->json)
-			printf("%s{\"lag_deg\": %d, \"apm_30\": %.4f, \"apm_45\": %.4f}", lag ? ", " : "",
-			       lag, a[0], a[1]);
+			printf("%s{\"lag_deg\": %d, \"apm_30\": %.4f, \"apm_45\": %.4f, "
+			       "\"hinge_lag30_deg\": %.2f, \"hinge_lag45_deg\": %.2f}",
+			       lag ? ", " : "", lag, a[0], a[1], hl[0] / DEG, hl[1] / DEG);
 		else
-			printf("%8d %8.3f %8.3f\n", lag, a[0], a[1]);
+			printf("%8d %8.3f %8.3f %12.1f %12.1f\n", lag, a[0], a[1], hl[0] / DEG,
+			       hl[1] / DEG);
 	}
 	if (o->json)
 		printf("]}\n");
@@ -208,6 +234,16 @@ int cmd_panel(int argc, char **argv)
 	panel_opts o;
 	if (parse(argc, argv, &o))
 		return HIL_EXIT_BADINPUT;
+	if (o.reading != PANEL_LAG_REL && o.kind != PANEL_BODYTAIL) {
+		fprintf(stderr, "%s: --lag-reading needs --motion bodytail\n", name);
+		return HIL_EXIT_BADINPUT;
+	}
+	if ((o.reading == PANEL_LAG_ABS || o.reading == PANEL_LEAD_ABS) && !o.apm_sweep &&
+	    o.tail_amp_deg <= o.body_amp_deg) {
+		fprintf(stderr, "%s: --lag-reading %s needs --tail-amp > %g deg (the body's)\n", name,
+			panel_lag_reading_name[o.reading], o.body_amp_deg);
+		return HIL_EXIT_BADINPUT;
+	}
 	if (o.kind == PANEL_BODYTAIL && o.apm_sweep)
 		return run_sweep(&o) ? HIL_EXIT_RUNTIME : HIL_EXIT_OK;
 	if (o.apm_sweep) {
@@ -227,7 +263,8 @@ int cmd_panel(int argc, char **argv)
 		thick = 0.30, pivot = 0.3, hinge = o.tail_amp_deg > 0 ? o.hinge : 0;
 		c.u_inf = 0.5, c.core_frac = 0.05;
 		m.omega = 2 * M_PI, m.a0 = o.body_amp_deg * DEG;
-		m.tail_amp = o.tail_amp_deg * DEG, m.tail_lag = o.tail_lag_deg * DEG;
+		m.tail_amp = o.tail_amp_deg * DEG;
+		m.tail_lag = panel_rel_lag(o.reading, m.a0, m.tail_amp, o.tail_lag_deg * DEG);
 	} else if (o.kind == PANEL_HEAVE) {
 		m.omega = 2 * o.k, m.h0 = isnan(o.amp) ? 0.02 : o.amp;
 	} else if (o.kind == PANEL_PITCH) {
