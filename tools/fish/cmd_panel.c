@@ -363,9 +363,14 @@ int cmd_panel(int argc, char **argv)
 			       "steady CL %.4f\n",
 			       s, sim.last.cl / clss, panel_wagner_jones(s), clss);
 	} else if (o.kind == PANEL_BODYTAIL) {
-		snprintf(summ, sizeof summ, "\"apm\": %.4f", ia > 0 ? ip / ia : 0);
+		snprintf(summ, sizeof summ,
+			 "\"apm\": %.4f, \"lag_reading\": \"%s\", \"hinge_lag_deg\": %.2f",
+			 ia > 0 ? ip / ia : 0, panel_lag_reading_name[o.reading], m.tail_lag / DEG);
 		if (!o.json)
-			printf("AP_m over the last two periods: %.3f\n", ia > 0 ? ip / ia : 0);
+			printf("AP_m over the last two periods: %.3f (lag %g deg read as '%s': the hinge "
+			       "lags the body by %.1f deg)\n",
+			       ia > 0 ? ip / ia : 0, o.tail_lag_deg, panel_lag_reading_name[o.reading],
+			       m.tail_lag / DEG);
 	}
 	if (o.json)
 		printf("], \"kelvin_max\": %.3g, \"merges\": %lu%s%s}\n", kel, sim.merges,
