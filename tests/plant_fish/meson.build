@@ -15,3 +15,5 @@ test('fish_reproduce_cli', find_program('test_reproduce_cli.sh'), args: [hil_exe
   suite: 'plant', timeout: 300, priority: 10)
 # diagnostic, not a test: `build/tests/plant_fish/swim_phase B --stop-scale 2`
 executable('swim_phase', 'swim_phase.c', dependencies: plant_dep)
+# diagnostic, not a test: `build/tests/plant_fish/panel_turn A --speed`
+executable('panel_turn', 'panel_turn.c', dependencies: plant_dep)
