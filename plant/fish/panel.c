@@ -748,6 +748,13 @@ double panel_rel_lag(panel_lag_reading r, double a0, double tail_amp, double lag
 int panel_bodytail_apm(panel_sim *s, double tail_amp_rad, double lag_rad, int n_panels,
 		       int steps_per_period, panel_apm_result *r)
 {
+	return panel_bodytail_apm_ex(s, tail_amp_rad, lag_rad, n_panels, steps_per_period, NAN, NAN, r);
+}
+
+int panel_bodytail_apm_ex(panel_sim *s, double tail_amp_rad, double lag_rad, int n_panels,
+			  int steps_per_period, double core_frac, double shed_frac,
+			  panel_apm_result *r)
+{
 	panel_geom g;
 	panel_cfg c;
 	int rigid = tail_amp_rad == 0, rc;
@@ -757,7 +764,9 @@ int panel_bodytail_apm(panel_sim *s, double tail_amp_rad, double lag_rad, int n_
 	c.u_inf = 0.5;
 	c.dt = 1.0 / steps_per_period; /* period 1 s at w = 2 pi */
 	c.wake_max = 3 * steps_per_period;
-	c.core_frac = 0.05;
+	c.core_frac = isnan(core_frac) ? 0.05 : core_frac;
+	if (!isnan(shed_frac))
+		c.shed_frac = shed_frac;
 	if (c.wake_max > PANEL_MAX_WAKE)
 		c.wake_max = PANEL_MAX_WAKE;
 	if ((rc = panel_sim_init(s, &g, &c)))

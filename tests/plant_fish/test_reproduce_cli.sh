@@ -72,6 +72,13 @@ sed -i "s|dbc: fish.dbc|dbc: $(dirname "$CFG")/fish.dbc|" "$T/fp.yaml"
 "$HIL" panel --motion bodytail --lag-reading abs-lag --tail-amp 10 >/dev/null 2>"$T/e"
 [ $? -eq 2 ] && grep -q "tail-amp > 15" "$T/e" && ok "panel abs-lag with a 10 deg tail refused" ||
 	fail "panel abs-lag --tail-amp 10: $(cat "$T/e")"
+"$HIL" panel --motion bodytail --shed-frac 3 >/dev/null 2>"$T/e"
+[ $? -eq 2 ] && grep -q "shed-frac '3': expected a number in \[0.05, 1.5\]" "$T/e" &&
+	ok "panel --shed-frac 3 refused with its range" || fail "panel --shed-frac 3: $(cat "$T/e")"
+a=$("$HIL" panel --motion bodytail --tail-lag 60 --periods 3 --every 1000 --json | python3 -c "import json,sys; print(json.load(sys.stdin)['apm'])")
+b=$("$HIL" panel --motion bodytail --tail-lag 60 --periods 3 --every 1000 --json --shed-frac 1.2 | python3 -c "import json,sys; print(json.load(sys.stdin)['apm'])")
+[ -n "$a" ] && [ -n "$b" ] && [ "$a" != "$b" ] && ok "panel --shed-frac moves the shed vortex: AP_m $a -> $b" ||
+	fail "panel --shed-frac had no effect: '$a' '$b'"
 "$HIL" panel --motion heave --lag-reading lead >/dev/null 2>"$T/e"
 [ $? -eq 2 ] && ok "panel --lag-reading without bodytail refused" || fail "panel heave --lag-reading accepted"
 "$HIL" panel --motion bodytail --apm-sweep --lag-reading abs-lead --panels 32 --steps-per-period 60 --json >"$T/sw.json" 2>"$T/e" ||

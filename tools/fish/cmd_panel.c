@@ -18,7 +18,7 @@
 typedef struct panel_opts {
 	panel_motion_kind kind;
 	double amp, k, pivot, alpha_deg, tail_amp_deg, tail_lag_deg, body_amp_deg;
-	double thickness, hinge, periods, time, dt, spp;
+	double thickness, hinge, periods, time, dt, spp, core, shed;
 	int panels, wake_max, every, json, apm_sweep;
 	panel_lag_reading reading;
 } panel_opts;
@@ -66,6 +66,10 @@ static void usage(FILE *f, const char *name)
 		"  --steps-per-period N  time steps per period (default 120)\n"
 		"  --dt X           time step (impulsive default 0.02)\n"
 		"  --wake-max N     wake vortices kept, older ones merged (default 256)\n"
+		"  --core X         wake vortex core radius in chords (default 0.05 bodytail,\n"
+		"                   0.01 otherwise)\n"
+		"  --shed-frac X    the new vortex sits at X of the trailing edge's path in\n"
+		"                   one step relative to the fluid (default 0.3)\n"
 		"  --every N        print every N-th step (default 1)\n"
 		"  --json           one JSON document instead of the table\n"
 		"\n"
@@ -106,6 +110,7 @@ static int parse(int argc, char **argv, panel_opts *o)
 	o->tail_amp_deg = 45, o->tail_lag_deg = 180, o->body_amp_deg = 15;
 	o->thickness = 0.06, o->hinge = 0.75, o->periods = 4, o->time = NAN, o->dt = NAN;
 	o->spp = 120, o->panels = 64, o->wake_max = 256, o->every = 1;
+	o->core = NAN, o->shed = NAN;
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 		double d;
@@ -171,6 +176,10 @@ static int parse(int argc, char **argv, panel_opts *o)
 		} else if (!strcmp(a, "--wake-max")) {
 			rc = num(name, a, v, 2, PANEL_MAX_WAKE, &d);
 			o->wake_max = (int)d;
+		} else if (!strcmp(a, "--core")) {
+			rc = num(name, a, v, 1e-4, 0.5, &o->core);
+		} else if (!strcmp(a, "--shed-frac")) {
+			rc = num(name, a, v, 0.05, 1.5, &o->shed);
 		} else if (!strcmp(a, "--every")) {
 			rc = num(name, a, v, 1, 1e9, &d);
 			o->every = (int)d;
@@ -190,7 +199,7 @@ static panel_sim sim; /* ~0.5 MB: static, the solver never allocates */
 static int run_sweep(const panel_opts *o)
 {
 	panel_apm_result r;
-	int rc = panel_bodytail_apm(&sim, 0, 0, o->panels, (int)o->spp, &r);
+	int rc = panel_bodytail_apm_ex(&sim, 0, 0, o->panels, (int)o->spp, o->core, o->shed, &r);
 	if (rc)
 		return rc;
 	const char *rd = panel_lag_reading_name[o->reading];
@@ -205,7 +214,8 @@ static int run_sweep(const panel_opts *o)
 		for (int j = 0; j < 2; j++) {
 			double at = (j ? 45 : 30) * DEG;
 			hl[j] = panel_rel_lag(o->reading, o->body_amp_deg * DEG, at, lag * DEG);
-			rc = panel_bodytail_apm(&sim, at, hl[j], o->panels, (int)o->spp, &r);
+			rc = panel_bodytail_apm_ex(&sim, at, hl[j], o->panels, (int)o->spp, o->core,
+						   o->shed, &r);
 			if (rc)
 				return rc;
 			a[j] = r.apm;
@@ -270,6 +280,10 @@ int cmd_panel(int argc, char **argv)
 	} else if (o.kind == PANEL_PITCH) {
 		m.omega = 2 * o.k, m.a0 = (isnan(o.amp) ? 1 : o.amp) * DEG;
 	}
+	if (!isnan(o.core))
+		c.core_frac = o.core;
+	if (!isnan(o.shed))
+		c.shed_frac = o.shed;
 	if (panel_geom_naca(&g, thick, 1, o.panels, pivot, hinge)) {
 		fprintf(stderr, "%s: cannot build the foil (panels %d, thickness %g)\n", name, o.panels,
 			thick);
