@@ -28,15 +28,13 @@ void fish_exp_cfg_default(fish_exp_cfg *c, fish_exp_kind kind)
 		c->turn_s = 30;
 }
 
-/* Swim with omega(t) = A sin(nu t) until the mean speed over one period
- * reaches the target.  Returns the mean speed reached. */
 static int step(fish_state *s, fish_panel *fp, const fish_inputs *in, double dt)
 {
 	return fp ? fish_step_panel(s, fp, in, dt) : fish_step(s, in, dt);
 }
 
-static int swim_up(fish_state *s, fish_panel *fp, const fish_exp_cfg *c, double *v,
-		   double *t_used)
+int fish_exp_swim_up(fish_state *s, fish_panel *fp, const fish_exp_cfg *c, double *v,
+		     double *t_used)
 {
 	double per = 2 * M_PI / c->swim_nu_radps;
 	long nper = lround(per / c->dt_s), k = 0;
@@ -103,7 +101,7 @@ static int run(fish_state *s, fish_panel *fp, const fish_params *p, const fish_e
 	if (rc)
 		return rc;
 	if (c->kind == FISH_EXP_SPEED || c->kind == FISH_EXP_BURST) {
-		rc = swim_up(s, fp, c, &r->v_start_mps, &r->t_swim_s);
+		rc = fish_exp_swim_up(s, fp, c, &r->v_start_mps, &r->t_swim_s);
 		if (rc)
 			return rc;
 	}

@@ -54,5 +54,11 @@ typedef struct fish_exp_result {
 void fish_exp_cfg_default(fish_exp_cfg *c, fish_exp_kind kind);
 /* Runs one experiment on robot params p.  Returns 0 or a negative errno. */
 int fish_exp_run(const fish_params *p, const fish_exp_cfg *c, fish_exp_result *r);
+/* Swim with omega(t) = swim_amp sin(swim_nu t) (the plant's own fidelity, or
+ * the panel's when fp is not NULL) until the mean speed over one period
+ * reaches swim_target_mps or swim_max_s runs out: the start of the turns
+ * from 10 cm/s.  *v is the last period's mean speed, *t_used the time. */
+int fish_exp_swim_up(fish_state *s, fish_panel *fp, const fish_exp_cfg *c, double *v,
+		     double *t_used);
 
 #endif

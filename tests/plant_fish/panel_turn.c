@@ -10,6 +10,7 @@
  * usage: panel_turn ROBOT [--speed]
  */
 #include "fish/fish.h"
+#include "fish/fish_exp.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -46,20 +47,12 @@ int main(int argc, char **argv)
 		return 1;
 	}
 	double th0[2], W_yaw = 0, W_tr = 0;
+	fish_exp_cfg ec;
+	fish_exp_cfg_default(&ec, FISH_EXP_SPEED);
 	for (int f = 0; f < 2; f++) {
-		fish_inputs in = {FISH_DRIVE_SPEED, 0, 0};
-		double x0 = 0, y0 = 0;
-		for (long k = 1; speed && k <= 60000; k++) {
-			in.wheel_cmd_radps = 825 * DEG * sin(2 * M_PI * (k - 1) * dt);
-			if (step(f, &in, dt))
-				return 1;
-			if (k % 1000 == 0) {
-				double v = hypot(s[f].q[0] - x0, s[f].q[1] - y0);
-				x0 = s[f].q[0], y0 = s[f].q[1];
-				if (v >= 0.10)
-					break;
-			}
-		}
+		double v, t;
+		if (speed && fish_exp_swim_up(&s[f], f ? &fp : NULL, &ec, &v, &t))
+			return 1;
 		th0[f] = s[f].q[2];
 	}
 	printf("robot %s, turn %s; per second: heading change [deg], yaw rate [deg/s], surge u and sway v [cm/s]\n",
