@@ -207,6 +207,9 @@ typedef struct hil_stats {
 					last PlantSync): recorded as after_end, not applied */
 	uint64_t rejects[HIL_REJ_N];
 	uint64_t stale_events, lockstep_timeouts;
+	uint64_t plant_errors;       /* ticks whose plant step failed (the plant held its state) */
+	int64_t plant_error_tick;    /* the first of them, -1 if none */
+	int plant_error_code;        /* its errno value (EDOM: the model left its valid range) */
 	hil_histo wake;              /* wake-up latency */
 	hil_histo compute;           /* compute time per tick */
 	hil_histo response;          /* controller RX->TX: our sync sent -> its command in */
@@ -231,8 +234,12 @@ typedef struct hil_sink {
 	void *ctx;
 	void (*state)(void *ctx, int64_t tick, double t_s, const double *y, size_t n);
 	void (*stats)(void *ctx, const hil_stats *st);        /* every 100 ticks */
-	void (*event)(void *ctx, int64_t tick, int kind, const char *what);
+	void (*event)(void *ctx, int64_t tick, int kind, const char *what); /* HIL_EVK_* */
 } hil_sink;
+
+/* The kinds of the sink's events (hil_dds publishes them as Event_.kind). */
+enum { HIL_EVK_INFO = 0, HIL_EVK_STALE, HIL_EVK_FRESH, HIL_EVK_LOCKSTEP_TIMEOUT, HIL_EVK_REJECT,
+       HIL_EVK_OVERRUN, HIL_EVK_FAULT, HIL_EVK_WATCHDOG, HIL_EVK_PLANT_ERROR };
 
 typedef struct hil_run_opts {
 	const char *out_dir;     /* recording directory (created) */

@@ -33,6 +33,7 @@
 #define EV_LOCKSTEP_TIMEOUT 2
 #define EV_REJECT 3
 #define EV_OVERRUN 4
+#define EV_PLANT_ERROR 5
 
 typedef struct rx_track {
 	int64_t last_tick;   /* tick of the last frame applied */
@@ -137,11 +138,14 @@ static void event(bridge *b, int64_t tick, int code, int arg)
 	rec_item it = {.kind = REC_EVENT, .tick = tick, .code = code, .arg = arg};
 	rec_push(&b->rec, &it);
 	if (b->o->sink.event) {
-		/* kinds: the EV_ codes + 1 (0 is "info") */
+		static const int kinds[] = {HIL_EVK_STALE, HIL_EVK_FRESH, HIL_EVK_LOCKSTEP_TIMEOUT,
+					    HIL_EVK_REJECT, HIL_EVK_OVERRUN, HIL_EVK_PLANT_ERROR};
 		const char *what = code == EV_REJECT ? hil_reject_name((hil_reject)arg)
 				   : (code == EV_STALE || code == EV_FRESH) ? b->c->rx[arg].msg->name
-				   : code == EV_OVERRUN ? "overrun" : "lockstep timeout";
-		b->o->sink.event(b->o->sink.ctx, tick, code + 1, what);
+				   : code == EV_OVERRUN ? "overrun"
+				   : code == EV_PLANT_ERROR ? strerror(arg)
+							    : "lockstep timeout";
+		b->o->sink.event(b->o->sink.ctx, tick, kinds[code], what);
 	}
 }
 
@@ -604,6 +608,15 @@ static int one_tick(bridge *b, int64_t k)
 	if (b->faults.params)
 		b->faults.params(b->faults.ctx, k, b->plant);
 	int rc = b->ops->step(b->plant, b->u, (double)b->period_ns * 1e-9);
+	if (rc) {
+		/* the plant keeps its last valid state and the loop goes on (the
+		 * controller still gets its frames); counted, recorded, reported */
+		if (b->st->plant_errors++ == 0) {
+			b->st->plant_error_tick = k;
+			b->st->plant_error_code = rc < 0 ? -rc : rc;
+			event(b, k, EV_PLANT_ERROR, b->st->plant_error_code);
+		}
+	}
 	publish(b, k + 1);
 	return rc;
 }
@@ -688,6 +701,7 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 	const char *names[HIL_MAX_PARAMS];
 	memset(b, 0, sizeof *b);
 	memset(st, 0, sizeof *st);
+	st->plant_error_tick = -1;
 	b->c = c;
 	b->o = o;
 	b->st = st;
@@ -779,7 +793,11 @@ static void write_manifest(bridge *b, const char *dir)
 	for (int r = 0; r < HIL_REJ_N; r++)
 		fprintf(f, "%s\"%s\": %llu", r ? ", " : "", hil_reject_name((hil_reject)r),
 			(unsigned long long)st->rejects[r]);
-	fprintf(f, "},\n  \"stale_events\": %llu,\n  \"lockstep_timeouts\": %llu,\n"
+	fprintf(f, "},\n  \"plant_errors\": %llu,\n  \"plant_error_tick\": %lld,\n"
+		   "  \"plant_error\": \"%s\",\n", (unsigned long long)st->plant_errors,
+		(long long)st->plant_error_tick,
+		st->plant_errors ? strerror(st->plant_error_code) : "");
+	fprintf(f, "  \"stale_events\": %llu,\n  \"lockstep_timeouts\": %llu,\n"
 		   "  \"overruns\": %llu,\n  \"recording_dropped\": %llu,\n  \"pending_overflow\": %llu,\n"
 		   "  \"wake_p50_us\": %.1f,\n  \"wake_p99_us\": %.1f,\n  \"wake_max_us\": %.1f,\n"
 		   "  \"compute_p99_us\": %.1f,\n  \"response_p50_us\": %.1f\n}\n",

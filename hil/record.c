@@ -9,7 +9,7 @@
 #include <time.h>
 
 static const char *const event_names[] = {"stale", "fresh", "lockstep_timeout", "reject",
-					  "overrun"};
+					  "overrun", "plant_error"};
 
 static FILE *open_in(const recorder *r, const char *name)
 {
@@ -40,10 +40,12 @@ static void write_item(recorder *r, const rec_item *it)
 			what = r->rx_names[it->arg];
 		else if (it->code == 3)
 			what = hil_reject_name((hil_reject)it->arg);
+		else if (it->code == 5)
+			what = strerror(it->arg);
 		else
 			what = (snprintf(num, sizeof num, "%d", it->arg), num);
 		fprintf(r->events, "%.9f,%lld,%s,%s\n", (double)it->tick * r->dt_s, (long long)it->tick,
-			it->code >= 0 && it->code < 5 ? event_names[it->code] : "?", what);
+			it->code >= 0 && it->code < 6 ? event_names[it->code] : "?", what);
 		break;
 	}
 	}

@@ -51,7 +51,11 @@ static const char run_help[] =
 	"Rejected frames are counted by reason (unknown id, wrong length, out of\n"
 	"range, NaN, not a command, error frame); a command frame missing past its\n"
 	"window or with a frozen alive counter is stale and meets the configured\n"
-	"response (hold, zero, coast), with an event in events.csv.\n";
+	"response (hold, zero, coast), with an event in events.csv.  A plant step\n"
+	"that fails (the model left its valid range, e.g. a diverging panel\n"
+	"fidelity) leaves the plant at its last valid state; the loop goes on, the\n"
+	"failed ticks are counted (manifest.json plant_errors), the first is a\n"
+	"plant_error event, and the exit status is 1.\n";
 
 typedef struct dds_args {
 	int on, domain;
@@ -163,6 +167,11 @@ static void summary(const hil_config *c, const hil_stats *st, const char *out)
 	if (st->rx_overflow)
 		printf("  DROPPED %llu received frames: the loop stalled and its pending list (%d) filled\n",
 		       (unsigned long long)st->rx_overflow, HIL_PEND_MAX);
+	if (st->plant_errors)
+		printf("  PLANT STEP FAILED on %llu ticks, the first at tick %lld (%s): the plant held\n"
+		       "  its last valid state from there; the run's state after it is not the model's\n",
+		       (unsigned long long)st->plant_errors, (long long)st->plant_error_tick,
+		       strerror(st->plant_error_code));
 	printf("  rejects:");
 	for (int r = 0; r < HIL_REJ_N; r++)
 		printf(" %s %llu", hil_reject_name((hil_reject)r), (unsigned long long)st->rejects[r]);
@@ -317,5 +326,5 @@ int cmd_run(int argc, char **argv)
 	if (!rc)
 		summary(&c, &st, o.out_dir);
 	hil_config_free(&c);
-	return rc ? HIL_EXIT_RUNTIME : HIL_EXIT_OK;
+	return rc || st.plant_errors ? HIL_EXIT_RUNTIME : HIL_EXIT_OK;
 }

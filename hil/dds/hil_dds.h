@@ -47,8 +47,11 @@ typedef enum hil_dds_topic {
 const char *hil_dds_topic_suffix(hil_dds_topic t);
 
 /* Event kinds (hil_dds_push_event's `kind`). */
-enum { HIL_DDS_EV_INFO = 0, HIL_DDS_EV_STALE, HIL_DDS_EV_FRESH, HIL_DDS_EV_LOCKSTEP_TIMEOUT,
-       HIL_DDS_EV_REJECT, HIL_DDS_EV_OVERRUN, HIL_DDS_EV_FAULT, HIL_DDS_EV_WATCHDOG };
+enum { HIL_DDS_EV_INFO = HIL_EVK_INFO, HIL_DDS_EV_STALE = HIL_EVK_STALE,
+       HIL_DDS_EV_FRESH = HIL_EVK_FRESH, HIL_DDS_EV_LOCKSTEP_TIMEOUT = HIL_EVK_LOCKSTEP_TIMEOUT,
+       HIL_DDS_EV_REJECT = HIL_EVK_REJECT, HIL_DDS_EV_OVERRUN = HIL_EVK_OVERRUN,
+       HIL_DDS_EV_FAULT = HIL_EVK_FAULT, HIL_DDS_EV_WATCHDOG = HIL_EVK_WATCHDOG,
+       HIL_DDS_EV_PLANT_ERROR = HIL_EVK_PLANT_ERROR };
 
 typedef struct hil_dds_opts {
 	const char *robot;        /* topic names rt/<robot>/...; required */

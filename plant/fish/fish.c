@@ -778,6 +778,17 @@ static int step_held(fish_state *s, const fish_inputs *in, double dt, const doub
 		if (!isfinite(y[i]))
 			return -EDOM; /* the state is left as it was */
 	}
+	/* A state no robot reaches is a diverging model (e.g. the panel
+	 * fidelity at a span whose circulatory hinge loads outweigh the tail's
+	 * inertia, MODEL.md): refused at once, not some hundred steps later
+	 * when it overflows.  The wheel tops out at 14.4 rad/s, the paper's
+	 * experiments swing a hinge at 13 rad/s at most and swim at 0.2 m/s:
+	 * the bounds are some 40 and 50 times those. */
+	if (velocities(&s->p, y, y + FISH_NQ, L, qd))
+		return -EDOM;
+	for (int i = 0; i < FISH_NQ; i++)
+		if (fabs(qd[i]) > (i < QTH ? FISH_V_MAX_MPS : FISH_W_MAX_RADPS))
+			return -EDOM;
 	unpack(s, y);
 	if (!(s->p.ext.wake_tau_s > 1e-6) || qcirc)
 		s->wake_v = 0; /* memory off: the fluid at the TE is at rest */

@@ -193,6 +193,11 @@ int fish_panel_loads(fish_panel *fp, const fish_state *s, double q[FISH_NQ]);
 /* fish_step with the panel fidelity; dt must be the one fp was made for. */
 int fish_step_panel(fish_state *s, fish_panel *fp, const fish_inputs *in, double dt);
 
+/* The bounds of a valid state: a step that would leave them (or go
+ * non-finite) returns -EDOM and leaves the state as it was. */
+#define FISH_V_MAX_MPS 10.0    /* x, y rates */
+#define FISH_W_MAX_RADPS 500.0 /* heading, hinge and wheel rates */
+
 /* Advance by dt [s] (internally RK4, one stage set; no allocation, no I/O). */
 int fish_step(fish_state *s, const fish_inputs *in, double dt);
 void fish_outputs_get(fish_state *s, fish_outputs *o);

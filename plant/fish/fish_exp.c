@@ -87,8 +87,8 @@ int fish_exp_run(const fish_params *p, const fish_exp_cfg *c, fish_exp_result *r
 	int rc = !s || (c->panel && !fp) ? -ENOMEM : 0;
 	if (!rc && fp)
 		rc = fish_panel_init(fp, p, c->dt_s);
-	if (!rc)
-		rc = run(s, fp, p, c, r);
+	if (!rc && (rc = run(s, fp, p, c, r)) == -EDOM)
+		r->t_fail_s = s->t_s;
 	free(fp);
 	free(s);
 	return rc;

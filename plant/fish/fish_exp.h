@@ -45,6 +45,8 @@ typedef struct fish_exp_result {
 	double phase_tail_deg[FISH_MAX_SEG]; /* SWIM: phase of tail vs body yaw rate */
 	double body_amp_deg;    /* SWIM: body yaw oscillation amplitude */
 	double tail_amp_deg;    /* SWIM: last hinge oscillation amplitude */
+	double t_fail_s;        /* a run that failed (-EDOM): the plant's time at the refused
+				   step, swim-up included; 0 for a run that finished */
 	int n;                  /* trace samples (from the start of the turn / swim) */
 	double t[FISH_TRACE_MAX], dtheta[FISH_TRACE_MAX]; /* [s], [deg] */
 	double x[FISH_TRACE_MAX], y[FISH_TRACE_MAX];      /* [m] */

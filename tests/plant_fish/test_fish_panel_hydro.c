@@ -167,6 +167,100 @@ static void test_contract(void)
 	CHECK(panel_geom_hinge2(&g, 0.3, 0.96) == -EINVAL, "a hinge 4 %% from the TE");
 }
 
+/* A span whose circulatory hinge loads outweigh the tail's inertia makes
+ * the panel fidelity diverge (MODEL.md): the step that would leave the valid
+ * state is refused with -EDOM at once, the state stays the last valid one
+ * (finite, its rates within the bounds), and the next step is refused too
+ * rather than going on from garbage. */
+static void test_diverging(void)
+{
+	fish_params p;
+	fish_params_default(&p, FISH_D);
+	p.panel_span_m = 0.2;
+	fish_panel *fp = malloc(sizeof *fp);
+	if (!fp)
+		return;
+	CHECK(fish_panel_init(fp, &p, 1e-3) == 0, "init D, 20 cm span");
+	fish_init(&st, &p, 1);
+	fish_inputs in = {FISH_DRIVE_SPEED, 0, 825 * DEG};
+	int rc = 0, k = 0;
+	for (; k < 15000 && rc == 0; k++) { /* swimming: w(t) = A sin(2 pi t) */
+		in.wheel_cmd_radps = 825 * DEG * sin(2 * M_PI * k * 1e-3);
+		rc = fish_step_panel(&st, fp, &in, 1e-3);
+	}
+	CHECK(rc == -EDOM, "a 20 cm span ran %d steps without refusal (rc %d)", k, rc);
+	double qd[FISH_NQ], q0[FISH_NQ];
+	fish_qdot(&st, qd);
+	int ok = 1;
+	for (int i = 0; i < FISH_NQ; i++)
+		ok &= isfinite(st.q[i]) &&
+		      fabs(qd[i]) <= (i < 2 ? FISH_V_MAX_MPS : FISH_W_MAX_RADPS);
+	CHECK(ok && fabs(st.q[2]) < 2 * M_PI, "the state held is not a valid one: heading %g rad",
+	      st.q[2]);
+	memcpy(q0, st.q, sizeof q0);
+	CHECK(fish_step_panel(&st, fp, &in, 1e-3) == -EDOM, "the step after the refusal went on");
+	CHECK(memcmp(q0, st.q, sizeof q0) == 0, "a refused step changed the state");
+	printf("20 cm span: refused at step %d, heading %.3f rad, hinge rate %.1f rad/s\n", k,
+	       st.q[2], qd[3]);
+	free(fp);
+}
+
+/* The held circulatory hinge moment, and how it answers the hinge rate
+ * within one panel step: from robot B swimming 1 s, the panel stepped once
+ * from copies of its state with the hinge rate as it is and raised by d.
+ * The answer is a damping (dQ/dbeta_dot < 0) that does not depend on the
+ * panel step (5 ms and 2 ms within 2 %): rate-proportional, not the 1/dt of
+ * an acceleration reaction, so holding it explicitly is stable while
+ * c dt / J (J the hinge's inertia with its strip added mass) is well below 2. */
+static fish_panel pc[3];
+static fish_state sq;
+static void copy_panel(fish_panel *d, const fish_panel *s)
+{
+	memcpy(d, s, sizeof *d);
+	d->nc.share = &d->full;
+}
+
+static void test_hinge_response(void)
+{
+	double c[2] = {0, 0}, ratio = 0, J = 0;
+	const double dtp[2] = {0.005, 0.002};
+	for (int r = 0; r < 2; r++) {
+		fish_params p;
+		fish_params_default(&p, FISH_B);
+		p.panel_dt_s = dtp[r];
+		CHECK(fish_panel_init(&pc[0], &p, 1e-3) == 0, "init B at %g s", dtp[r]);
+		fish_init(&st, &p, 1);
+		fish_inputs in = {FISH_DRIVE_SPEED, 0, 0};
+		for (int k = 0; k < 1000; k++) {
+			in.wheel_cmd_radps = 825 * DEG * sin(2 * M_PI * k * 1e-3);
+			fish_step_panel(&st, &pc[0], &in, 1e-3);
+		}
+		double qd[FISH_NQ], e[FISH_NQ] = {0}, Q0[FISH_NQ], Q1[FISH_NQ], d = 0.05;
+		fish_qdot(&st, qd);
+		sq = st;
+		e[3] = 1;
+		fish_set_qdot(&sq, e); /* the momentum of a unit hinge rate: J */
+		J = sq.mom[3];
+		sq = st;
+		qd[3] += d;
+		fish_set_qdot(&sq, qd);
+		copy_panel(&pc[1], &pc[0]);
+		copy_panel(&pc[2], &pc[0]);
+		CHECK(fish_panel_loads(&pc[1], &st, Q0) == 0 && fish_panel_loads(&pc[2], &sq, Q1) == 0,
+		      "panel steps");
+		c[r] = -(Q1[3] - Q0[3]) / d;
+		if (r == 0)
+			ratio = c[0] * dtp[0] / J;
+	}
+	printf("hinge moment against hinge rate in one panel step, B at 3.19 cm: damping %.3e N m s "
+	       "(5 ms) and %.3e (2 ms); c dt / J = %.2f at 5 ms (J %.3e kg m^2)\n",
+	       c[0], c[1], ratio, J);
+	CHECK(c[0] > 0 && c[1] > 0, "the hinge moment does not resist the hinge rate");
+	CHECK(fabs(c[1] / c[0] - 1) < 0.02, "the response scales with the panel step: %.3e vs %.3e",
+	      c[0], c[1]);
+	CHECK(ratio < 0.5, "c dt / J = %.2f near the explicit limit of 2", ratio);
+}
+
 /* The outline's two hinges: every node's velocity is the time derivative of
  * its position (central differences of the placed nodes), with the body
  * turning and translating and both segments swinging. */
@@ -208,6 +302,8 @@ int main(void)
 	test_towed();
 	test_spin();
 	test_contract();
+	test_diverging();
+	test_hinge_response();
 	test_two_hinges();
 	return check_done("test_fish_panel_hydro");
 }

@@ -15,10 +15,15 @@ ok() { echo "ok   $*"; }
 rc=$?
 [ $rc -eq 2 ] && grep -q "cd_normal_body" "$T/e" && ok "unknown --set name (exit 2, names listed)" ||
 	fail "unknown --set name: exit $rc: $(head -c 200 "$T/e")"
-"$HIL" reproduce fish --set panel_span_m=0.2 >"$T/o" 2>"$T/e"
+"$HIL" reproduce fish --set panel_span_m=0.5 >"$T/o" 2>"$T/e"
 rc=$?
-[ $rc -eq 2 ] && grep -q "outside \[0.005, 0.05\]" "$T/e" && ok "--set out of range (exit 2)" ||
+[ $rc -eq 2 ] && grep -q "outside \[0.005, 0.2\]" "$T/e" && ok "--set out of range (exit 2)" ||
 	fail "--set out of range: exit $rc: $(cat "$T/e")"
+"$HIL" reproduce fish --set panel_dt_s=0.0025 >"$T/o" 2>"$T/e"
+rc=$?
+[ $rc -eq 2 ] && grep -q "not a whole number of the plant's 1 ms steps" "$T/e" &&
+	ok "--set panel_dt_s off the 1 ms grid refused (exit 2)" ||
+	fail "--set panel_dt_s=0.0025: exit $rc: $(cat "$T/e")"
 "$HIL" reproduce fish --fit-iter 0 >"$T/o" 2>"$T/e"
 [ $? -eq 2 ] && ok "--fit-iter 0 refused" || fail "--fit-iter 0 accepted"
 

@@ -92,7 +92,7 @@ typedef struct calib_param {
 
 enum { CB_BODY_H, CB_CD_BODY, CB_CD_TAIL, CB_CD_AXIAL, CB_SHED, CB_SHED_U, CB_THRUST,
        CB_WAKE_TAU, CB_WAKE_ENT, CB_SPIN_TAU, CB_SPIN_ENT, CB_H_B, CB_H_C1, CB_TAIL_M,
-       CB_REST, CB_HINGE_DAMP, CB_PANEL_SPAN, CB_N };
+       CB_REST, CB_HINGE_DAMP, CB_PANEL_SPAN, CB_PANEL_DT, CB_N };
 
 static const calib_param calib[CB_N] = {
 	{"body_h_m", "effective draft of the body", 0.015, 0.06, 1},
@@ -111,7 +111,8 @@ static const calib_param calib[CB_N] = {
 	{"tail_mass_scale", "tail segment masses against the defaults", 0.5, 2, 1},
 	{"burst_rest_s", "rest between bursts (the paper: the wheel slowed to a stop)", 0.3, 1.5, 1},
 	{"hinge_damp_nms", "viscous friction of each tail hinge [N m s/rad]", 1e-6, 3e-3, 1},
-	{"panel_span_m", "panel fidelity: depth the 2-D loads act over (--panel)", 0.005, 0.05, 0},
+	{"panel_span_m", "panel fidelity: depth the 2-D loads act over (--panel)", 0.005, 0.2, 0},
+	{"panel_dt_s", "panel fidelity: time between panel steps (--panel)", 0.001, 0.01, 0},
 };
 
 /* The calibrated values as the defaults hold them. */
@@ -130,6 +131,7 @@ static void calib_get(double *v)
 	v[CB_H_B] = b.seg[0].h_root_m, v[CB_H_C1] = c.seg[0].h_root_m;
 	v[CB_TAIL_M] = 1, v[CB_REST] = e.burst_off_s, v[CB_PANEL_SPAN] = b.panel_span_m;
 	v[CB_HINGE_DAMP] = b.hinge_damp_nms;
+	v[CB_PANEL_DT] = b.panel_dt_s;
 }
 
 static void calib_apply(const double *v, fish_params *p, fish_exp_cfg *e)
@@ -156,6 +158,7 @@ static void calib_apply(const double *v, fish_params *p, fish_exp_cfg *e)
 	e->burst_off_s = v[CB_REST];
 	p->hinge_damp_nms = v[CB_HINGE_DAMP];
 	p->panel_span_m = v[CB_PANEL_SPAN];
+	p->panel_dt_s = v[CB_PANEL_DT];
 }
 
 static void usage(FILE *f, const char *name)
@@ -245,6 +248,12 @@ static int parse(int argc, char **argv, repro_opts *o)
 			if (k >= 0 && eq[1] && !*end && !(v >= calib[k].lo && v <= calib[k].hi)) {
 				fprintf(stderr, "%s: --set %s: %g is outside [%g, %g] (%s)\n", argv[0],
 					calib[k].name, v, calib[k].lo, calib[k].hi, calib[k].what);
+				return -EINVAL;
+			}
+			if (k == CB_PANEL_DT && eq[1] && !*end &&
+			    fabs(v * 1e3 - round(v * 1e3)) > 1e-6) {
+				fprintf(stderr, "%s: --set panel_dt_s: %g s is not a whole number of the "
+					"plant's 1 ms steps\n", argv[0], v);
 				return -EINVAL;
 			}
 			if (k < 0 || !eq[1] || *end || o->nset >= 32) {
@@ -543,8 +552,9 @@ static int run_panel(void)
 				calib_apply(cur_cal, &p, &c);
 			c.panel = 1;
 			int rc = fish_exp_run(&p, &c, &pres[e][r]);
-			if (rc)
+			if (rc && rc != -EDOM)
 				return rc;
+			/* a diverging run (t_fail_s) is shown as such, the rest go on */
 		}
 	have_panel = 1;
 	return 0;
@@ -553,25 +563,51 @@ static int run_panel(void)
 static void print_panel(void)
 {
 	fish_params p;
+	fish_exp_cfg ec;
 	fish_params_default(&p, FISH_A);
+	fish_exp_cfg_default(&ec, FISH_EXP_REST);
+	if (have_cal)
+		calib_apply(cur_cal, &p, &ec);
 	printf("\npanel fidelity (plant.fidelity: panel): the panel method's circulatory loads on "
 	       "the planform,\n%d panels, a panel step every %.0f ms, wake of %d; loads per unit "
 	       "depth x %.2f cm; not calibrated\n",
 	       p.panel_n, 1e3 * p.panel_dt_s, p.panel_wake_max, 100 * p.panel_span_m);
 	printf("%-6s %-6s %12s %12s %12s %10s %10s %10s\n", "robot", "exp", "paper_deg",
 	       "reduced_deg", "panel_deg", "paper_t180", "reduced", "panel");
+	int failed = 0;
 	for (int e = 0; e < 3; e++)
-		for (int r = 0; r < FISH_N_ROBOTS; r++)
+		for (int r = 0; r < FISH_N_ROBOTS; r++) {
+			const fish_exp_result *x = &pres[e][r];
+			if (x->t_fail_s > 0) {
+				printf("%-6c %-6s %12.0f %12.1f %12s %10.2f %10.2f   diverged at %.2f s",
+				       'A' + r, exp_name[e], paper_turn[e][r][0], turn_of(e, &res[e][r]),
+				       "-", paper_turn[e][r][1], res[e][r].t180_s, x->t_fail_s);
+				if (x->t_swim_s > 0 && x->t_fail_s > x->t_swim_s)
+					printf(", %.2f s after the swim-up", x->t_fail_s - x->t_swim_s);
+				printf("\n");
+				failed++;
+				continue;
+			}
 			printf("%-6c %-6s %12.0f %12.1f %12.1f %10.2f %10.2f %10.2f\n", 'A' + r,
 			       exp_name[e], paper_turn[e][r][0], turn_of(e, &res[e][r]),
-			       turn_of(e, &pres[e][r]), paper_turn[e][r][1], res[e][r].t180_s,
-			       pres[e][r].t180_s);
-	for (int r = 1; r < FISH_N_ROBOTS; r++)
+			       turn_of(e, x), paper_turn[e][r][1], res[e][r].t180_s, x->t180_s);
+		}
+	for (int r = 1; r < FISH_N_ROBOTS; r++) {
+		if (pres[3][r].t_fail_s > 0) {
+			printf("%-6c %-6s %12s %12.1f %12s   diverged at %.2f s\n", 'A' + r, "swim",
+			       "170-180", res[3][r].phase_tail_deg[r > 1], "-", pres[3][r].t_fail_s);
+			failed++;
+			continue;
+		}
 		printf("%-6c %-6s %12s %12.1f %12.1f   (last tail gyro against the body gyro, swimming)\n",
 		       'A' + r, "swim", "170-180", res[3][r].phase_tail_deg[r > 1],
 		       pres[3][r].phase_tail_deg[r > 1]);
+	}
 	printf("%-6s %-6s %12s %12.3f %12.3f   (mean speed, m/s)\n", "A", "swim", "-",
 	       res[3][0].v_mean_mps, pres[3][0].v_mean_mps);
+	if (failed)
+		printf("%d panel-fidelity runs diverged (a step left the valid state, plant/fish/MODEL.md, "
+		       "'Panel fidelity'); their figures are not shown\n", failed);
 }
 
 static void print_table(void)
@@ -638,18 +674,33 @@ static void print_json(void)
 	if (have_panel) {
 		printf(" \"panel_fidelity\": [\n");
 		for (int e = 0; e < 3; e++)
-			for (int r = 0; r < FISH_N_ROBOTS; r++)
+			for (int r = 0; r < FISH_N_ROBOTS; r++) {
+				const fish_exp_result *x = &pres[e][r];
 				printf("  {\"robot\": \"%c\", \"experiment\": \"%s\", \"paper_deg\": %.4g, "
-				       "\"reduced_deg\": %.4g, \"panel_deg\": %.4g, \"paper_t180_s\": %.4g, "
-				       "\"reduced_t180_s\": %.4g, \"panel_t180_s\": %.4g},\n",
-				       'A' + r, exp_name[e], paper_turn[e][r][0], turn_of(e, &res[e][r]),
-				       turn_of(e, &pres[e][r]), paper_turn[e][r][1], res[e][r].t180_s,
-				       pres[e][r].t180_s);
-		for (int r = 1; r < FISH_N_ROBOTS; r++)
+				       "\"reduced_deg\": %.4g, ", 'A' + r, exp_name[e], paper_turn[e][r][0],
+				       turn_of(e, &res[e][r]));
+				if (x->t_fail_s > 0)
+					printf("\"panel_deg\": null, \"panel_diverged_at_s\": %.4g, ",
+					       x->t_fail_s);
+				else
+					printf("\"panel_deg\": %.4g, ", turn_of(e, x));
+				printf("\"paper_t180_s\": %.4g, \"reduced_t180_s\": %.4g, ",
+				       paper_turn[e][r][1], res[e][r].t180_s);
+				if (x->t_fail_s > 0)
+					printf("\"panel_t180_s\": null},\n");
+				else
+					printf("\"panel_t180_s\": %.4g},\n", x->t180_s);
+			}
+		for (int r = 1; r < FISH_N_ROBOTS; r++) {
+			const fish_exp_result *x = &pres[3][r];
 			printf("  {\"robot\": \"%c\", \"experiment\": \"swim\", \"reduced_tail_phase_deg\": "
-			       "%.4g, \"panel_tail_phase_deg\": %.4g}%s\n", 'A' + r,
-			       res[3][r].phase_tail_deg[r > 1], pres[3][r].phase_tail_deg[r > 1],
-			       r + 1 < FISH_N_ROBOTS ? "," : "");
+			       "%.4g, ", 'A' + r, res[3][r].phase_tail_deg[r > 1]);
+			if (x->t_fail_s > 0)
+				printf("\"panel_tail_phase_deg\": null, \"panel_diverged_at_s\": %.4g}", x->t_fail_s);
+			else
+				printf("\"panel_tail_phase_deg\": %.4g}", x->phase_tail_deg[r > 1]);
+			printf("%s\n", r + 1 < FISH_N_ROBOTS ? "," : "");
+		}
 		printf(" ],\n");
 	}
 	printf(" \"passed\": %d, \"failed\": %d\n}\n", pass, nchecks - pass);
