@@ -302,6 +302,22 @@ static int opt_sig(cctx *x, const can_msgdef *m, const ynode *spec, const char *
 	return *out < 0 ? *out : 0;
 }
 
+/* A tick signal (the sync's, or the echo in a command) carries the bridge's
+ * tick, which wraps at 2^32: it must hold it whole, or lockstep would stop
+ * matching once the tick outgrew it (a 16-bit tick after 65 s at 1 kHz). */
+static int tick_sig_ok(cctx *x, const can_msgdef *m, int sig, const ynode *spec, const char *field)
+{
+	if (sig < 0)
+		return 0;
+	const can_sigdef *g = &m->sigs[sig];
+	if (g->len < 32 || g->is_signed || g->valtype != CAN_VAL_INT || g->factor != 1 ||
+	    g->offset != 0 || (g->max != 0 && g->max < 4294967295.0))
+		return bad(x, ymap_get(spec, "tick"), "%s.tick: %s must be an unsigned integer of 32 "
+			   "bits or more, factor 1, offset 0, no maximum below 4294967295 (the tick "
+			   "wraps at 2^32)", field, g->name);
+	return 0;
+}
+
 static int load_commands(cctx *x, const ynode *root)
 {
 	static const char *const keys[] = {"alive", "tick", "signals", NULL};
@@ -322,6 +338,8 @@ static int load_commands(cctx *x, const ynode *root)
 			rc = opt_sig(x, r->msg, spec, "alive", field, &r->alive_sig);
 		if (!rc)
 			rc = opt_sig(x, r->msg, spec, "tick", field, &r->tick_sig);
+		if (!rc)
+			rc = tick_sig_ok(x, r->msg, r->tick_sig, spec, field);
 		if (rc)
 			return rc;
 		const ynode *sg = ymap_get(spec, "signals");
@@ -443,6 +461,8 @@ static int load_sync(cctx *x, const ynode *root)
 		rc = opt_sig(x, x->c->sync_msg, s, "alive", "sync", &x->c->sync_alive_sig);
 	if (!rc && x->c->sync_tick_sig < 0)
 		return bad(x, s, "sync.tick: missing (required)");
+	if (!rc)
+		rc = tick_sig_ok(x, x->c->sync_msg, x->c->sync_tick_sig, s, "sync");
 	if (!rc && x->c->sync_msg->cycle_ms <= 0)
 		return bad(x, mn, "sync.message: the catalog gives no GenMsgCycleTime for it");
 	return rc;
@@ -463,7 +483,7 @@ static int phase_load(const int *load, int span, int period, int phase)
 	return sum;
 }
 
-static int schedule(cctx *x)
+static int schedule(cctx *x, const ynode *root)
 {
 	hil_config *c = x->c;
 	static int load[SCHED_SPAN];
@@ -476,8 +496,10 @@ static int schedule(cctx *x)
 	for (size_t i = 0; i < c->n_tx; i++) {
 		hil_tx_msg *t = &c->tx[i];
 		t->period_ticks = (int)lround(t->msg->cycle_ms / tick_ms);
-		if (t->period_ticks < 1)
-			t->period_ticks = 1;
+		if (t->period_ticks < 1 || fabs(t->period_ticks * tick_ms - t->msg->cycle_ms) > 1e-9)
+			return bad(x, ymap_get(ymap_get(root, "feedback"), t->msg->name),
+				   "feedback.%s: its cycle of %d ms is not a whole number of ticks "
+				   "(%g ms at loop.rate_hz)", t->msg->name, t->msg->cycle_ms, tick_ms);
 		if (t->period_ticks > span)
 			span = t->period_ticks;
 	}
@@ -593,7 +615,7 @@ int hil_config_load(const char *path, hil_config *c, hil_cdiag *d)
 	if (!rc)
 		rc = load_feedback(&x, root);
 	if (!rc)
-		rc = schedule(&x);
+		rc = schedule(&x, root);
 	c->config_hash = file_hash(path);
 out:
 	ytree_free(root);

@@ -207,6 +207,10 @@ typedef struct hil_stats {
 					last PlantSync): recorded as after_end, not applied */
 	uint64_t rejects[HIL_REJ_N];
 	uint64_t stale_events, lockstep_timeouts;
+	uint64_t tx_errors;          /* frames the socket refused (link down, bad length): not
+					sent, not in can.log */
+	int tx_error_code;           /* the first refusal's errno */
+	can_sock_stats sock;         /* the socket's own counters at the end of the run */
 	uint64_t plant_errors;       /* ticks whose plant step failed (the plant held its state) */
 	int64_t plant_error_tick;    /* the first of them, -1 if none */
 	int plant_error_code;        /* its errno value (EDOM: the model left its valid range) */

@@ -25,6 +25,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/stat.h>
 #include <time.h>
 
 #define PEND_MAX HIL_PEND_MAX
@@ -79,6 +80,9 @@ typedef struct bridge {
 	int64_t replay_next_tick;
 	long replay_line;
 	int replay_eof;
+	long replay_aline;       /* lines of applied.csv read (the header is line 1) */
+	long replay_last_tick;
+	char replay_err[300];    /* why the recording stopped reading as one */
 } bridge;
 
 static volatile sig_atomic_t g_stop;
@@ -338,7 +342,15 @@ static void send_frame(bridge *b, int64_t tick, can_msg *f)
 	if (b->faults.tx_frame && !b->faults.tx_frame(b->faults.ctx, tick, f))
 		return;
 	f->t_ns = now_ns(CLOCK_REALTIME);
-	can_sock_send(&b->sock, f);
+	int rc = can_sock_send(&b->sock, f);
+	if (rc < 0 && rc != -ENOBUFS) {
+		/* refused, not sent and not queued: counted, and not in can.log,
+		 * which holds what went on the bus (ENOBUFS under the DROP policy
+		 * is the socket's own tx_dropped) */
+		if (b->st->tx_errors++ == 0)
+			b->st->tx_error_code = -rc;
+		return;
+	}
 	b->st->tx_frames++;
 	count_id(b->st, f, 1);
 	rec_item it = {.kind = REC_TX, .tick = tick, .f = *f};
@@ -438,8 +450,9 @@ static int open_replay(bridge *b, const char *dir)
 	if (!b->replay_log || !b->replay_applied)
 		return -ENOENT;
 	char hdr[128];
-	if (!fgets(hdr, sizeof hdr, b->replay_applied))
+	if (!fgets(hdr, sizeof hdr, b->replay_applied) || strcmp(hdr, "can_log_line,tick,result\n"))
 		return -EINVAL;
+	b->replay_aline = 1;
 	b->replay_next_tick = -1;
 	/* as many ticks as the recording ran, unless told otherwise */
 	snprintf(p, sizeof p, "%s/manifest.json", dir);
@@ -454,25 +467,45 @@ static int open_replay(bridge *b, const char *dir)
 	return 0;
 }
 
-/* The next received frame of the recording and the tick it was applied at. */
+/* A recording that does not read as one: the replay stops there, and the
+ * run fails with the file, line and reason (hil_run returns -EBADMSG). */
+static int replay_bad(bridge *b, const char *file, long line, const char *why)
+{
+	if (!b->replay_err[0])
+		snprintf(b->replay_err, sizeof b->replay_err, "%s/%s:%ld: %s", b->o->replay_dir, file,
+			 line, why);
+	return -2;
+}
+
+/* The next received frame of the recording and the tick it was applied at:
+ * 0, -1 at the end of applied.csv, -2 for a recording that is not one. */
 static int replay_advance(bridge *b)
 {
-	char a[128], line[512];
+	char a[128], line[512] = "", res[32], tail;
 	long want_line, tick;
-	char res[32];
-	if (!fgets(a, sizeof a, b->replay_applied) ||
-	    sscanf(a, "%ld,%ld,%31s", &want_line, &tick, res) != 3)
+	if (!fgets(a, sizeof a, b->replay_applied))
 		return -1;
+	b->replay_aline++;
+	if (sscanf(a, "%ld,%ld,%31[a-z_]%c", &want_line, &tick, res, &tail) != 4 || tail != '\n' ||
+	    (strcmp(res, "applied") && strcmp(res, "rejected") && strcmp(res, "after_end")))
+		return replay_bad(b, "applied.csv", b->replay_aline,
+				  "want can_log_line,tick,applied|rejected|after_end");
+	if (want_line <= b->replay_line)
+		return replay_bad(b, "applied.csv", b->replay_aline,
+				  "can_log_line does not increase");
+	if (tick < b->replay_last_tick)
+		return replay_bad(b, "applied.csv", b->replay_aline, "tick goes backwards");
 	while (b->replay_line < want_line) {
 		if (!fgets(line, sizeof line, b->replay_log))
-			return -1;
+			return replay_bad(b, "applied.csv", b->replay_aline,
+					  "can_log_line past the end of can.log");
 		b->replay_line++;
 	}
 	char iface[32];
 	can_diag d;
 	if (can_log_parse(line, &b->replay_next, iface, sizeof iface, &d))
-		return -1;
-	b->replay_next_tick = tick;
+		return replay_bad(b, "can.log", b->replay_line, d.msg[0] ? d.msg : "not a candump -L line");
+	b->replay_next_tick = b->replay_last_tick = tick;
 	return 0;
 }
 
@@ -484,7 +517,13 @@ static void replay_feed(bridge *b, int64_t tick)
 		b->replay_eof = 1;
 		return;
 	}
-	while (b->replay_next_tick == tick && b->n_pend < PEND_MAX) {
+	while (b->replay_next_tick == tick) {
+		if (b->n_pend == PEND_MAX) { /* the bridge never records more */
+			replay_bad(b, "applied.csv", b->replay_aline, "more frames in one tick than "
+				   "the bridge takes");
+			b->replay_eof = 1;
+			return;
+		}
 		b->pend[b->n_pend++] = b->replay_next;
 		b->st->rx_frames++;
 		if (replay_advance(b)) {
@@ -750,6 +789,13 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 		}
 	} else {
 		b->sock.fd = -1;
+		struct stat si, so_;
+		if (o->replay_dir && stat(o->replay_dir, &si) == 0 && stat(o->out_dir, &so_) == 0 &&
+		    si.st_dev == so_.st_dev && si.st_ino == so_.st_ino) {
+			fprintf(stderr, "hil run: --out %s is the recording being replayed: it would be "
+				"overwritten as it is read; give another --out\n", o->out_dir);
+			return -EINVAL;
+		}
 		if (!o->replay_dir || open_replay(b, o->replay_dir)) {
 			fprintf(stderr, "hil run: replay needs a recording (--replay DIR with can.log and "
 				"applied.csv)\n");
@@ -767,13 +813,33 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 	return 0;
 }
 
-static void write_manifest(bridge *b, const char *dir)
+/* s as a JSON string. */
+static void json_str(FILE *f, const char *s)
+{
+	fputc('"', f);
+	for (; *s; s++) {
+		unsigned char ch = (unsigned char)*s;
+		if (ch == '"' || ch == '\\')
+			fprintf(f, "\\%c", ch);
+		else if (ch < 0x20)
+			fprintf(f, "\\u%04x", ch);
+		else
+			fputc(ch, f);
+	}
+	fputc('"', f);
+}
+
+/* manifest.json; rec_err: why the recording is incomplete ("" when it is
+ * whole).  A manifest that cannot be written says why in err. */
+static void write_manifest(bridge *b, const char *dir, const char *rec_err, char *err, size_t n)
 {
 	char p[600];
 	snprintf(p, sizeof p, "%s/manifest.json", dir);
 	FILE *f = fopen(p, "w");
-	if (!f)
+	if (!f) {
+		snprintf(err, n, "%s: %s", p, strerror(errno));
 		return;
+	}
 	const hil_stats *st = b->st;
 	fprintf(f, "{\n  \"version\": \"%s\",\n  \"config\": \"%s\",\n  \"config_hash\": \"%016llx\",\n"
 		   "  \"robot\": \"%s\",\n"
@@ -797,6 +863,21 @@ static void write_manifest(bridge *b, const char *dir)
 		   "  \"plant_error\": \"%s\",\n", (unsigned long long)st->plant_errors,
 		(long long)st->plant_error_tick,
 		st->plant_errors ? strerror(st->plant_error_code) : "");
+	const can_sock_stats *ss = &st->sock;
+	fprintf(f, "  \"tx_errors\": %llu,\n  \"tx_error\": \"%s\",\n"
+		   "  \"socket\": {\"rx_dropped\": %llu, \"rx_error_frames\": %llu, \"tx_enobufs\": %llu, "
+		   "\"tx_dropped\": %llu, \"tx_queued\": %llu, \"link_down\": %llu, \"link_up\": %llu, "
+		   "\"reopen\": %llu},\n", (unsigned long long)st->tx_errors,
+		st->tx_errors ? strerror(st->tx_error_code) : "", (unsigned long long)ss->rx_dropped,
+		(unsigned long long)ss->rx_errors, (unsigned long long)ss->tx_enobufs,
+		(unsigned long long)ss->tx_dropped, (unsigned long long)ss->tx_queued,
+		(unsigned long long)ss->link_down, (unsigned long long)ss->link_up,
+		(unsigned long long)ss->reopen);
+	fprintf(f, "  \"recording_error\": ");
+	json_str(f, rec_err);
+	fprintf(f, ",\n  \"replay_error\": ");
+	json_str(f, b->replay_err);
+	fprintf(f, ",\n");
 	fprintf(f, "  \"stale_events\": %llu,\n  \"lockstep_timeouts\": %llu,\n"
 		   "  \"overruns\": %llu,\n  \"recording_dropped\": %llu,\n  \"pending_overflow\": %llu,\n"
 		   "  \"wake_p50_us\": %.1f,\n  \"wake_p99_us\": %.1f,\n  \"wake_max_us\": %.1f,\n"
@@ -806,7 +887,9 @@ static void write_manifest(bridge *b, const char *dir)
 		(unsigned long long)b->pend_overflow, hil_histo_pct(&st->wake, 0.5) / 1e3,
 		hil_histo_pct(&st->wake, 0.99) / 1e3, st->wake.max_ns / 1e3,
 		hil_histo_pct(&st->compute, 0.99) / 1e3, hil_histo_pct(&st->response, 0.5) / 1e3);
-	fclose(f);
+	int bad = ferror(f);
+	if (fclose(f) || bad)
+		snprintf(err, n, "%s: %s", p, strerror(errno ? errno : EIO));
 }
 
 /* The latency histograms, 1 us buckets, as cyclictest -h writes them. */
@@ -866,9 +949,19 @@ int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st)
 	}
 	st->rx_after_end = b.n_pend;
 	b.n_pend = 0;
-	rec_close(&b.rec);
-	write_manifest(&b, o->out_dir);
+	st->sock = b.sock.st;
+	char rerr[700] = "", merr[700] = "";
+	rec_close(&b.rec, rerr, sizeof rerr);
+	write_manifest(&b, o->out_dir, rerr, merr, sizeof merr);
 	write_histograms(st, o->out_dir);
+	if (rerr[0] || merr[0]) {
+		fprintf(stderr, "hil run: the recording is incomplete: %s\n", rerr[0] ? rerr : merr);
+		rc = -EIO;
+	}
+	if (b.replay_err[0]) {
+		fprintf(stderr, "hil run: replay stopped: %s\n", b.replay_err);
+		rc = -EBADMSG;
+	}
 out:
 	if (b.plant)
 		b.ops->destroy(b.plant);

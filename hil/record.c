@@ -147,18 +147,18 @@ int rec_open(recorder *r, const char *dir, const hil_plant_ops *ops, const char 
 	r->state = open_in(r, "state.csv");
 	r->events = open_in(r, "events.csv");
 	if (rc_i || rc_r) {
-		rec_close(r);
+		rec_close(r, NULL, 0);
 		return -ENOMEM;
 	}
 	if (!r->can || !r->applied || !r->state || !r->events) {
-		rec_close(r);
+		rec_close(r, NULL, 0);
 		return -EIO;
 	}
 	fprintf(r->applied, "can_log_line,tick,result\n");
 	fprintf(r->events, "t [s],tick,event,what\n");
 	state_header(r);
 	if (pthread_create(&r->th, NULL, writer, r)) {
-		rec_close(r);
+		rec_close(r, NULL, 0);
 		return -EAGAIN;
 	}
 	r->started = 1;
@@ -184,7 +184,7 @@ void rec_push_state(recorder *r, int64_t tick, const double *v, size_t n)
 	}
 }
 
-void rec_close(recorder *r)
+int rec_close(recorder *r, char *err, size_t n)
 {
 	if (r->started) {
 		atomic_store(&r->stop, 1);
@@ -192,12 +192,22 @@ void rec_close(recorder *r)
 		r->started = 0;
 	}
 	FILE **fs[] = {&r->can, &r->applied, &r->state, &r->events};
+	static const char *const names[] = {"can.log", "applied.csv", "state.csv", "events.csv"};
+	int failed = 0;
 	for (size_t i = 0; i < 4; i++) {
-		if (*fs[i])
-			fclose(*fs[i]);
+		if (*fs[i]) {
+			/* a write that failed (disk full, a file-size limit) sets the
+			 * stream's error flag; fclose reports what was still buffered */
+			int bad = ferror(*fs[i]);
+			errno = 0;
+			if ((fclose(*fs[i]) || bad) && failed++ == 0 && err)
+				snprintf(err, n, "%s/%s: %s", r->dir, names[i],
+					 strerror(errno ? errno : EIO));
+		}
 		*fs[i] = NULL;
 	}
 	free(r->items.buf);
 	free(r->rows.buf);
 	r->items.buf = r->rows.buf = NULL;
+	return failed;
 }

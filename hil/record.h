@@ -78,6 +78,8 @@ int rec_open(recorder *r, const char *dir, const hil_plant_ops *ops, const char 
 /* From the loop thread: never block; a full ring counts a drop. */
 void rec_push(recorder *r, const rec_item *it);
 void rec_push_state(recorder *r, int64_t tick, const double *v, size_t n);
-void rec_close(recorder *r);
+/* Stop the writer and close the files: the number of files whose writes
+ * failed (err: the first, "DIR/FILE: reason"; err may be NULL). */
+int rec_close(recorder *r, char *err, size_t n);
 
 #endif

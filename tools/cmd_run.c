@@ -55,7 +55,13 @@ static const char run_help[] =
 	"that fails (the model left its valid range, e.g. a diverging panel\n"
 	"fidelity) leaves the plant at its last valid state; the loop goes on, the\n"
 	"failed ticks are counted (manifest.json plant_errors), the first is a\n"
-	"plant_error event, and the exit status is 1.\n";
+	"plant_error event, and the exit status is 1.  A frame the socket refuses\n"
+	"(link down) is counted (tx_errors) and left out of can.log, which holds\n"
+	"what went on the bus; a recording that could not be written whole (disk\n"
+	"full) is named on stderr and in manifest.json, exit status 1.  A replayed\n"
+	"recording that does not read as one (a malformed line, ticks going\n"
+	"backwards) stops the replay with the file and line, exit status 2; --out\n"
+	"must not be the directory being replayed.\n";
 
 typedef struct dds_args {
 	int on, domain;
@@ -167,6 +173,16 @@ static void summary(const hil_config *c, const hil_stats *st, const char *out)
 	if (st->rx_overflow)
 		printf("  DROPPED %llu received frames: the loop stalled and its pending list (%d) filled\n",
 		       (unsigned long long)st->rx_overflow, HIL_PEND_MAX);
+	if (st->tx_errors)
+		printf("  NOT SENT: %llu frames the socket refused (%s); can.log holds only what was sent\n",
+		       (unsigned long long)st->tx_errors, strerror(st->tx_error_code));
+	const can_sock_stats *ss = &st->sock;
+	if (ss->rx_dropped || ss->tx_enobufs || ss->tx_dropped || ss->link_down || ss->rx_errors)
+		printf("  socket: %llu received frames dropped by the kernel, %llu error frames, %llu sends "
+		       "met a full queue (%llu queued, %llu dropped), link down %llu times\n",
+		       (unsigned long long)ss->rx_dropped, (unsigned long long)ss->rx_errors,
+		       (unsigned long long)ss->tx_enobufs, (unsigned long long)ss->tx_queued,
+		       (unsigned long long)ss->tx_dropped, (unsigned long long)ss->link_down);
 	if (st->plant_errors)
 		printf("  PLANT STEP FAILED on %llu ticks, the first at tick %lld (%s): the plant held\n"
 		       "  its last valid state from there; the run's state after it is not the model's\n",
@@ -224,7 +240,10 @@ int cmd_run(int argc, char **argv)
 			o.mode_set = 1;
 			i++;
 		} else if (!strcmp(a, "--duration") && v) {
-			o.duration_s = strtod(v, NULL);
+			if (hil_cmd_num(v, 1e-3, 1e6, &o.duration_s)) {
+				fprintf(stderr, "%s: --duration: seconds in [0.001, 1e6], not '%s'\n", argv[0], v);
+				return HIL_EXIT_BADINPUT;
+			}
 			i++;
 		} else if (!strcmp(a, "--iface") && v) {
 			o.iface = v;
@@ -254,13 +273,21 @@ int cmd_run(int argc, char **argv)
 		} else if (!strcmp(a, "--dds")) {
 			dds.on = 1;
 		} else if (!strcmp(a, "--domain") && v) {
-			dds.domain = atoi(v);
+			double dv;
+			if (hil_cmd_num(v, 0, 232, &dv) || dv != (int)dv) {
+				fprintf(stderr, "%s: --domain: a DDS domain id, 0-232, not '%s'\n", argv[0], v);
+				return HIL_EXIT_BADINPUT;
+			}
+			dds.domain = (int)dv;
 			i++;
 		} else if (!strcmp(a, "--partition") && v) {
 			dds.partition = v;
 			i++;
 		} else if (!strcmp(a, "--dds-rate") && v) {
-			dds.rate_hz = strtod(v, NULL);
+			if (hil_cmd_num(v, 0.1, 20000, &dds.rate_hz)) {
+				fprintf(stderr, "%s: --dds-rate: Hz in [0.1, 20000], not '%s'\n", argv[0], v);
+				return HIL_EXIT_BADINPUT;
+			}
 			i++;
 		} else if (a[0] != '-' && !cfg) {
 			cfg = a;
@@ -323,8 +350,10 @@ int cmd_run(int argc, char **argv)
 	}
 	int rc = hil_run(&c, &o, &st);
 	dds_close(dd, o.quiet);
-	if (!rc)
+	if (!rc || rc == -EIO || rc == -EBADMSG) /* the run ran: what it did, then why it failed */
 		summary(&c, &st, o.out_dir);
 	hil_config_free(&c);
+	if (rc == -EBADMSG) /* a replayed recording that is not one */
+		return HIL_EXIT_BADINPUT;
 	return rc || st.plant_errors ? HIL_EXIT_RUNTIME : HIL_EXIT_OK;
 }

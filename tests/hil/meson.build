@@ -2,7 +2,7 @@
 bad_cfg = files(run_command('sh', '-c', 'ls bad/*.yaml', check: true).stdout().strip().split('\n'))
 test('config_malformed', executable('test_config_bad', 'test_config_bad.c', dependencies: hil_dep),
   args: bad_cfg + files('../../configs/manta.yaml', '../../configs/fish.yaml'), suite: 'hil')
-test('plant_error', executable('test_plant_error', 'test_plant_error.c', dependencies: hil_dep),
+test('run_errors', executable('test_run_errors', 'test_run_errors.c', dependencies: hil_dep),
   args: files('../../configs/fish.yaml'), suite: 'hil', timeout: 60)
 if in_sandbox_ok
   test('bridge_vcan', vcan_sandbox,

@@ -1,0 +1,226 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * test_run_errors.c - what goes wrong in a run is not lost (on a socket pair
+ * for the bus, so on any host):
+ *  - a plant step that fails: the bridge counts the ticks it failed on,
+ *    records the first as a plant_error event (events.csv), reports it in
+ *    manifest.json and goes on ticking (the controller keeps its frames);
+ *  - frames the socket refuses: counted as tx_errors, not in can.log;
+ *  - a recording that cannot be written whole (a file-size limit): the run
+ *    fails with the file named, in manifest.json too;
+ *  - a replayed recording that is not one (malformed line, ticks going
+ *    backwards, a line past the end of can.log): the replay stops with the
+ *    file and line and the run fails (-EBADMSG); a good one replays whole;
+ *    --out the replayed directory is refused before anything is written.
+ */
+#include "hil.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "../check.h"
+
+#define FAIL_AT 50
+
+static hil_plant_ops wrapped;
+static const hil_plant_ops *real;
+static long calls;
+
+static int failing_step(void *plant, const double *in, double dt_s)
+{
+	if (calls++ >= FAIL_AT)
+		return -EDOM; /* as a model leaving its valid range: the state held */
+	return real->step(plant, in, dt_s);
+}
+
+static int file_has(const char *dir, const char *name, const char *what)
+{
+	char p[600], line[512];
+	snprintf(p, sizeof p, "%s/%s", dir, name);
+	FILE *f = fopen(p, "r");
+	int hit = 0;
+	while (f && !hit && fgets(line, sizeof line, f))
+		hit = strstr(line, what) != NULL;
+	if (f)
+		fclose(f);
+	return hit;
+}
+
+static hil_config c;
+static hil_stats st;
+
+static int run(const char *cfg, hil_mode mode, double dur, int bus, const char *out,
+	       const char *replay)
+{
+	hil_cdiag d;
+	if (hil_config_load(cfg, &c, &d)) {
+		CHECK(0, "%s:%d: %s", d.file, d.line, d.msg);
+		return -EINVAL;
+	}
+	hil_run_opts o = {.out_dir = out, .duration_s = dur, .mode_set = 1, .mode = mode,
+			  .bus_fd = bus, .replay_dir = replay, .quiet = 1};
+	int rc = hil_run(&c, &o, &st);
+	hil_config_free(&c);
+	return rc;
+}
+
+static void write_file(const char *dir, const char *name, const char *text)
+{
+	char p[600];
+	snprintf(p, sizeof p, "%s/%s", dir, name);
+	FILE *f = fopen(p, "w");
+	if (f) {
+		fputs(text, f);
+		fclose(f);
+	}
+}
+
+static char cfg[400];
+
+static void test_plant_error(void)
+{
+	int sv[2];
+	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
+	char dir[] = "/tmp/hil-run-errors-XXXXXX";
+	CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+	hil_cdiag d;
+	CHECK(hil_config_load(cfg, &c, &d) == 0, "load");
+	wrapped = *c.ops;
+	real = c.ops;
+	wrapped.step = failing_step;
+	c.ops = &wrapped;
+	hil_run_opts o = {.out_dir = dir, .duration_s = 0.2, .mode_set = 1, .mode = HIL_REALTIME,
+			  .bus_fd = sv[0], .quiet = 1};
+	CHECK(hil_run(&c, &o, &st) == 0, "the run itself failed");
+	hil_config_free(&c);
+	CHECK(st.ticks > FAIL_AT, "only %llu ticks", (unsigned long long)st.ticks);
+	CHECK(st.plant_errors == st.ticks - FAIL_AT, "%llu plant errors in %llu ticks",
+	      (unsigned long long)st.plant_errors, (unsigned long long)st.ticks);
+	CHECK(st.plant_error_tick == FAIL_AT, "first plant error at tick %lld",
+	      (long long)st.plant_error_tick);
+	CHECK(st.plant_error_code == EDOM, "plant error code %d", st.plant_error_code);
+	CHECK(st.tx_frames > 0 && st.tx_errors == 0, "sent %llu, refused %llu",
+	      (unsigned long long)st.tx_frames, (unsigned long long)st.tx_errors);
+	char want[160];
+	snprintf(want, sizeof want, ",%d,plant_error,%s", FAIL_AT, strerror(EDOM));
+	CHECK(file_has(dir, "events.csv", want), "events.csv has no '%s'", want);
+	snprintf(want, sizeof want, "\"plant_errors\": %llu,", (unsigned long long)st.plant_errors);
+	CHECK(file_has(dir, "manifest.json", want), "manifest.json has no '%s'", want);
+	snprintf(want, sizeof want, "\"plant_error_tick\": %d,", FAIL_AT);
+	CHECK(file_has(dir, "manifest.json", want), "manifest.json has no '%s'", want);
+	printf("plant error: %llu ticks, the step failed on %llu from tick %lld (%s); %llu frames sent\n",
+	       (unsigned long long)st.ticks, (unsigned long long)st.plant_errors,
+	       (long long)st.plant_error_tick, strerror(st.plant_error_code),
+	       (unsigned long long)st.tx_frames);
+	close(sv[0]);
+	close(sv[1]);
+
+	/* the bus's far end gone: every send refused (EPIPE), counted, not recorded */
+	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
+	close(sv[1]);
+	signal(SIGPIPE, SIG_IGN);
+	CHECK(run(cfg, HIL_REALTIME, 0.1, sv[0], dir, NULL) == 0, "run with the peer gone");
+	CHECK(st.tx_frames == 0 && st.tx_errors > 0 && st.tx_error_code == EPIPE,
+	      "peer gone: sent %llu, refused %llu (%s)", (unsigned long long)st.tx_frames,
+	      (unsigned long long)st.tx_errors, strerror(st.tx_error_code));
+	snprintf(want, sizeof want, "\"tx_errors\": %llu,", (unsigned long long)st.tx_errors);
+	CHECK(file_has(dir, "manifest.json", want), "manifest.json has no '%s'", want);
+	char p[600];
+	snprintf(p, sizeof p, "%s/can.log", dir);
+	FILE *f = fopen(p, "r");
+	CHECK(f && fgetc(f) == EOF, "can.log holds frames that were never sent");
+	if (f)
+		fclose(f);
+	printf("peer gone: %llu frames refused (%s), none in can.log\n",
+	       (unsigned long long)st.tx_errors, strerror(st.tx_error_code));
+	close(sv[0]);
+
+	/* a file-size limit: the recording cannot be written whole */
+	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
+	signal(SIGXFSZ, SIG_IGN);
+	struct rlimit old, lim;
+	getrlimit(RLIMIT_FSIZE, &old);
+	lim = old;
+	lim.rlim_cur = 4096;
+	setrlimit(RLIMIT_FSIZE, &lim);
+	int rc = run(cfg, HIL_REALTIME, 0.5, sv[0], dir, NULL);
+	setrlimit(RLIMIT_FSIZE, &old);
+	CHECK(rc == -EIO, "a recording cut at 4 KiB: rc %d", rc);
+	CHECK(file_has(dir, "manifest.json", "\"recording_error\": \"/tmp/hil-run-errors-"),
+	      "manifest.json does not say the recording is incomplete");
+	printf("file-size limit: the run failed (rc %d), manifest names the file\n", rc);
+	close(sv[0]);
+	close(sv[1]);
+	snprintf(p, sizeof p, "rm -rf '%s'", dir);
+	if (system(p) != 0)
+		fprintf(stderr, "could not remove %s\n", dir);
+}
+
+/* A hand-made recording: three frames (ids the catalog does not know, so
+ * rejected as unknown, as a replay must reject them again). */
+static const char *const can_log = "(0.000100) vcan0 7A1#01\n(0.000200) vcan0 7A2#02\n"
+				   "(0.000300) vcan0 7A3#03\n";
+
+static void test_replay(void)
+{
+	char rec[] = "/tmp/hil-replay-XXXXXX", out[700], p[800];
+	CHECK(mkdtemp(rec) != NULL, "mkdtemp");
+	snprintf(out, sizeof out, "%s/out", rec);
+	write_file(rec, "can.log", can_log);
+	write_file(rec, "manifest.json", "{\n  \"ticks\": 20,\n}\n");
+	static const struct {
+		const char *applied, *why;
+		int rc;
+	} cases[] = {
+		{"can_log_line,tick,result\n1,2,rejected\n2,5,rejected\n3,5,rejected\n", "", 0},
+		{"can_log_line,tick,result\n1,2,rejected\n2;5;rejected\n", "applied.csv:3: want", -EBADMSG},
+		{"can_log_line,tick,result\n1,5,rejected\n2,4,rejected\n", "applied.csv:3: tick goes back",
+		 -EBADMSG},
+		{"can_log_line,tick,result\n2,5,rejected\n1,6,rejected\n", "applied.csv:3: can_log_line does",
+		 -EBADMSG},
+		{"can_log_line,tick,result\n1,2,rejected\n9,5,rejected\n", "applied.csv:3: can_log_line past",
+		 -EBADMSG},
+		{"can_log_line,tick,result\n1,2,maybe\n", "applied.csv:2: want", -EBADMSG},
+	};
+	for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+		write_file(rec, "applied.csv", cases[k].applied);
+		int rc = run(cfg, HIL_REPLAY, 0, -1, out, rec);
+		CHECK(rc == cases[k].rc, "replay case %zu: rc %d, want %d", k, rc, cases[k].rc);
+		if (cases[k].rc == 0)
+			CHECK(st.rx_frames == 3 && st.rejects[HIL_REJ_UNKNOWN_ID] == 3 && st.ticks == 20,
+			      "good recording: %llu frames replayed, %llu unknown, %llu ticks",
+			      (unsigned long long)st.rx_frames,
+			      (unsigned long long)st.rejects[HIL_REJ_UNKNOWN_ID],
+			      (unsigned long long)st.ticks);
+		else
+			CHECK(file_has(out, "manifest.json", cases[k].why),
+			      "replay case %zu: manifest has no '%s'", k, cases[k].why);
+	}
+	/* --out the directory being replayed: refused, the recording untouched */
+	write_file(rec, "applied.csv", cases[0].applied);
+	CHECK(run(cfg, HIL_REPLAY, 0, -1, rec, rec) == -EINVAL, "--out the replayed directory");
+	CHECK(file_has(rec, "can.log", "7A3#03") && file_has(rec, "applied.csv", "3,5,rejected"),
+	      "the replayed recording was overwritten");
+	snprintf(p, sizeof p, "rm -rf '%s'", rec);
+	if (system(p) != 0)
+		fprintf(stderr, "could not remove %s\n", rec);
+	printf("replay: a good recording replays whole, 5 broken ones stop with file and line, "
+	       "--out = --replay refused\n");
+}
+
+int main(int argc, char **argv)
+{
+	CHECK(argc == 2, "usage: test_run_errors configs/fish.yaml");
+	if (argc != 2)
+		return check_done("test_run_errors");
+	snprintf(cfg, sizeof cfg, "%s", argv[1]);
+	test_plant_error();
+	test_replay();
+	return check_done("test_run_errors");
+}
