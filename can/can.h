@@ -191,6 +191,7 @@ typedef struct can_sock_stats {
 	uint64_t rx_frames, tx_frames;
 	uint64_t rx_errors;        /* error frames received */
 	uint64_t rx_dropped;       /* kernel socket-queue overflows (SO_RXQ_OVFL) */
+	uint64_t rx_bad_size;      /* reads that were not a CAN or CAN FD frame (-EPROTO) */
 	uint64_t tx_enobufs;       /* sends that met ENOBUFS */
 	uint64_t tx_dropped;       /* frames dropped by the TX policy */
 	uint64_t tx_queued;        /* frames put in the backlog */
@@ -238,7 +239,9 @@ void can_sock_close(can_sock *s);
 
 /* Receive one frame into f.  Returns 1 with a frame, 0 when none is waiting
  * (-EAGAIN is not an error), or a negative code (-ENETDOWN when the link
- * went down).  Error frames are returned with CAN_MSG_ERR set and also
+ * went down, -EPROTO for a read that was not a CAN frame, counted in
+ * rx_bad_size, after which the next may be one; -ENOTCONN for the end of a
+ * socket-pair bus).  Error frames are returned with CAN_MSG_ERR set and also
  * update s->state. */
 int can_sock_recv(can_sock *s, can_msg *f);
 /* Send f.  Returns 1 sent, 0 queued (QUEUE policy), or negative: -ENOBUFS

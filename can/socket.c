@@ -232,8 +232,12 @@ int can_sock_recv(can_sock *s, can_msg *f)
 		}
 		return -errno;
 	}
-	if (n != CAN_MTU && n != CANFD_MTU)
+	if (n == 0)
+		return -ENOTCONN; /* a socket-pair bus whose far end is gone */
+	if (n != CAN_MTU && n != CANFD_MTU) {
+		s->st.rx_bad_size++; /* not a CAN frame: counted, and the caller reads on */
 		return -EPROTO;
+	}
 	from_kernel(&k, n == CANFD_MTU, f);
 	f->t_ns = -1;
 	read_cmsgs(s, &mh, f);

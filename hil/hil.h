@@ -207,6 +207,11 @@ typedef struct hil_stats {
 					last PlantSync): recorded as after_end, not applied */
 	uint64_t rejects[HIL_REJ_N];
 	uint64_t stale_events, lockstep_timeouts;
+	uint64_t rx_fault_dropped;   /* received frames an rx fault hook dropped (applied.csv:
+					fault_dropped; a replay drops them again) */
+	uint64_t tx_clamped;         /* feedback signals sent at their range's limit (the
+					plant's output was past it; first per message: an event) */
+	uint64_t tx_encode_errors;   /* feedback frames not sent: an output was NaN */
 	uint64_t tx_errors;          /* frames the socket refused (link down, bad length): not
 					sent, not in can.log */
 	int tx_error_code;           /* the first refusal's errno */
@@ -243,7 +248,7 @@ typedef struct hil_sink {
 
 /* The kinds of the sink's events (hil_dds publishes them as Event_.kind). */
 enum { HIL_EVK_INFO = 0, HIL_EVK_STALE, HIL_EVK_FRESH, HIL_EVK_LOCKSTEP_TIMEOUT, HIL_EVK_REJECT,
-       HIL_EVK_OVERRUN, HIL_EVK_FAULT, HIL_EVK_WATCHDOG, HIL_EVK_PLANT_ERROR };
+       HIL_EVK_OVERRUN, HIL_EVK_FAULT, HIL_EVK_WATCHDOG, HIL_EVK_PLANT_ERROR, HIL_EVK_TX_CLAMP };
 
 typedef struct hil_run_opts {
 	const char *out_dir;     /* recording directory (created) */

@@ -35,6 +35,7 @@
 #define EV_REJECT 3
 #define EV_OVERRUN 4
 #define EV_PLANT_ERROR 5
+#define EV_TX_CLAMP 6
 
 typedef struct rx_track {
 	int64_t last_tick;   /* tick of the last frame applied */
@@ -79,9 +80,11 @@ typedef struct bridge {
 	can_msg replay_next;
 	int64_t replay_next_tick;
 	long replay_line;
+	uint64_t clamp_seen;     /* feedback messages (bit i: c->tx[i]) that have clamped */
 	int replay_eof;
 	long replay_aline;       /* lines of applied.csv read (the header is line 1) */
 	long replay_last_tick;
+	int replay_next_dropped; /* replay_next was lost to an rx fault in the recorded run */
 	char replay_err[300];    /* why the recording stopped reading as one */
 } bridge;
 
@@ -143,12 +146,14 @@ static void event(bridge *b, int64_t tick, int code, int arg)
 	rec_push(&b->rec, &it);
 	if (b->o->sink.event) {
 		static const int kinds[] = {HIL_EVK_STALE, HIL_EVK_FRESH, HIL_EVK_LOCKSTEP_TIMEOUT,
-					    HIL_EVK_REJECT, HIL_EVK_OVERRUN, HIL_EVK_PLANT_ERROR};
+					    HIL_EVK_REJECT, HIL_EVK_OVERRUN, HIL_EVK_PLANT_ERROR,
+					    HIL_EVK_TX_CLAMP};
 		const char *what = code == EV_REJECT ? hil_reject_name((hil_reject)arg)
 				   : (code == EV_STALE || code == EV_FRESH) ? b->c->rx[arg].msg->name
 				   : code == EV_OVERRUN ? "overrun"
 				   : code == EV_PLANT_ERROR ? strerror(arg)
-							    : "lockstep timeout";
+				   : code == EV_TX_CLAMP ? b->c->tx[arg].msg->name
+							 : "lockstep timeout";
 		b->o->sink.event(b->o->sink.ctx, tick, kinds[code], what);
 	}
 }
@@ -262,7 +267,10 @@ static void apply_pending(bridge *b, int64_t tick)
 		can_msg f = b->pend[i];
 		int pass = b->faults.rx_frame ? b->faults.rx_frame(b->faults.ctx, tick, &f) : 1;
 		int ok = pass ? apply_frame(b, tick, &f) : 0;
-		rec_item it = {.kind = REC_RX, .tick = tick, .code = ok ? REC_RX_APPLIED : REC_RX_REJECTED,
+		if (!pass)
+			b->st->rx_fault_dropped++; /* a scripted loss: recorded as such */
+		rec_item it = {.kind = REC_RX, .tick = tick,
+			       .code = !pass ? REC_RX_FAULT_DROPPED : ok ? REC_RX_APPLIED : REC_RX_REJECTED,
 			       .f = b->pend[i]};
 		rec_push(&b->rec, &it);
 	}
@@ -274,7 +282,10 @@ static void receive(bridge *b)
 {
 	can_msg f;
 	int rc;
-	while ((rc = can_sock_recv(&b->sock, &f)) == 1) {
+	int bad = 0;
+	while ((rc = can_sock_recv(&b->sock, &f)) == 1 || (rc == -EPROTO && bad++ < PEND_MAX)) {
+		if (rc == -EPROTO)
+			continue; /* not a frame: counted by the socket (rx_bad_size) */
 		b->st->rx_frames++;
 		count_id(b->st, &f, 0);
 		if (b->n_pend == PEND_MAX) {
@@ -375,8 +386,19 @@ static void send_feedback(bridge *b, int64_t tick)
 			continue;
 		hil_tx_values(t, b->y, &b->tx_alive[i], b->vals);
 		can_msg f;
-		if (can_msg_encode(t->msg, b->vals, CAN_RANGE_CLAMP, &f, NULL) >= 0)
-			send_frame(b, tick, &f);
+		int nc = can_msg_encode(t->msg, b->vals, CAN_RANGE_CLAMP, &f, NULL);
+		if (nc < 0) { /* a NaN output: nothing to send */
+			b->st->tx_encode_errors++;
+			continue;
+		}
+		if (nc > 0) { /* an output past its signal's range: sent at the limit */
+			b->st->tx_clamped += (uint64_t)nc;
+			if (!(b->clamp_seen & (1ull << (i & 63)))) {
+				b->clamp_seen |= 1ull << (i & 63);
+				event(b, tick, EV_TX_CLAMP, (int)i);
+			}
+		}
+		send_frame(b, tick, &f);
 	}
 }
 
@@ -487,9 +509,10 @@ static int replay_advance(bridge *b)
 		return -1;
 	b->replay_aline++;
 	if (sscanf(a, "%ld,%ld,%31[a-z_]%c", &want_line, &tick, res, &tail) != 4 || tail != '\n' ||
-	    (strcmp(res, "applied") && strcmp(res, "rejected") && strcmp(res, "after_end")))
+	    (strcmp(res, "applied") && strcmp(res, "rejected") && strcmp(res, "after_end") &&
+	     strcmp(res, "fault_dropped")))
 		return replay_bad(b, "applied.csv", b->replay_aline,
-				  "want can_log_line,tick,applied|rejected|after_end");
+				  "want can_log_line,tick,applied|rejected|after_end|fault_dropped");
 	if (want_line <= b->replay_line)
 		return replay_bad(b, "applied.csv", b->replay_aline,
 				  "can_log_line does not increase");
@@ -506,6 +529,7 @@ static int replay_advance(bridge *b)
 	if (can_log_parse(line, &b->replay_next, iface, sizeof iface, &d))
 		return replay_bad(b, "can.log", b->replay_line, d.msg[0] ? d.msg : "not a candump -L line");
 	b->replay_next_tick = b->replay_last_tick = tick;
+	b->replay_next_dropped = !strcmp(res, "fault_dropped");
 	return 0;
 }
 
@@ -523,6 +547,18 @@ static void replay_feed(bridge *b, int64_t tick)
 				   "the bridge takes");
 			b->replay_eof = 1;
 			return;
+		}
+		if (b->replay_next_dropped) { /* lost to a fault in the run: lost again */
+			b->st->rx_frames++;
+			b->st->rx_fault_dropped++;
+			rec_item it = {.kind = REC_RX, .tick = tick, .code = REC_RX_FAULT_DROPPED,
+				       .f = b->replay_next};
+			rec_push(&b->rec, &it);
+			if (replay_advance(b)) {
+				b->replay_eof = 1;
+				return;
+			}
+			continue;
 		}
 		b->pend[b->n_pend++] = b->replay_next;
 		b->st->rx_frames++;
@@ -782,6 +818,14 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 		can_sock_opts_default(&so);
 		so.tx_policy = CAN_TX_QUEUE;
 		so.rcvbuf = 1 << 20;
+		/* a catalog with frames longer than 8 bytes is CAN FD: the socket
+		 * must send and take them (an FD-less socket refuses them) */
+		int fd = c->sync_msg->dlc > 8;
+		for (size_t i = 0; i < c->n_rx; i++)
+			fd |= c->rx[i].msg->dlc > 8;
+		for (size_t i = 0; i < c->n_tx; i++)
+			fd |= c->tx[i].msg->dlc > 8;
+		so.fd_frames = fd;
 		rc = can_sock_open(&b->sock, iface, &so);
 		if (rc) {
 			fprintf(stderr, "hil run: cannot open CAN interface %s: %s\n", iface, strerror(-rc));
@@ -806,6 +850,9 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 	for (size_t i = 0; !rc && i < c->n_rx; i++)
 		b->rec.rx_names[i] = c->rx[i].msg->name;
 	b->rec.n_rx = c->n_rx;
+	for (size_t i = 0; !rc && i < c->n_tx; i++)
+		b->rec.tx_names[i] = c->tx[i].msg->name;
+	b->rec.n_tx = c->n_tx;
 	if (rc) {
 		fprintf(stderr, "hil run: cannot write the recording in %s: %s\n", o->out_dir, strerror(-rc));
 		return rc;
@@ -864,12 +911,15 @@ static void write_manifest(bridge *b, const char *dir, const char *rec_err, char
 		(long long)st->plant_error_tick,
 		st->plant_errors ? strerror(st->plant_error_code) : "");
 	const can_sock_stats *ss = &st->sock;
+	fprintf(f, "  \"rx_fault_dropped\": %llu,\n", (unsigned long long)st->rx_fault_dropped);
+	fprintf(f, "  \"tx_clamped\": %llu,\n  \"tx_encode_errors\": %llu,\n",
+		(unsigned long long)st->tx_clamped, (unsigned long long)st->tx_encode_errors);
 	fprintf(f, "  \"tx_errors\": %llu,\n  \"tx_error\": \"%s\",\n"
-		   "  \"socket\": {\"rx_dropped\": %llu, \"rx_error_frames\": %llu, \"tx_enobufs\": %llu, "
+		   "  \"socket\": {\"rx_dropped\": %llu, \"rx_bad_size\": %llu, \"rx_error_frames\": %llu, \"tx_enobufs\": %llu, "
 		   "\"tx_dropped\": %llu, \"tx_queued\": %llu, \"link_down\": %llu, \"link_up\": %llu, "
 		   "\"reopen\": %llu},\n", (unsigned long long)st->tx_errors,
 		st->tx_errors ? strerror(st->tx_error_code) : "", (unsigned long long)ss->rx_dropped,
-		(unsigned long long)ss->rx_errors, (unsigned long long)ss->tx_enobufs,
+		(unsigned long long)ss->rx_bad_size, (unsigned long long)ss->rx_errors, (unsigned long long)ss->tx_enobufs,
 		(unsigned long long)ss->tx_dropped, (unsigned long long)ss->tx_queued,
 		(unsigned long long)ss->link_down, (unsigned long long)ss->link_up,
 		(unsigned long long)ss->reopen);

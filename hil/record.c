@@ -9,7 +9,7 @@
 #include <time.h>
 
 static const char *const event_names[] = {"stale", "fresh", "lockstep_timeout", "reject",
-					  "overrun", "plant_error"};
+					  "overrun", "plant_error", "clamped"};
 
 static FILE *open_in(const recorder *r, const char *name)
 {
@@ -30,6 +30,7 @@ static void write_item(recorder *r, const rec_item *it)
 		if (it->kind == REC_RX)
 			fprintf(r->applied, "%ld,%lld,%s\n", r->can_lines, (long long)it->tick,
 				it->code == REC_RX_AFTER_END ? "after_end"
+				: it->code == REC_RX_FAULT_DROPPED ? "fault_dropped"
 				: it->code == REC_RX_APPLIED ? "applied"
 							     : "rejected");
 		break;
@@ -42,10 +43,12 @@ static void write_item(recorder *r, const rec_item *it)
 			what = hil_reject_name((hil_reject)it->arg);
 		else if (it->code == 5)
 			what = strerror(it->arg);
+		else if (it->code == 6 && it->arg >= 0 && (size_t)it->arg < r->n_tx)
+			what = r->tx_names[it->arg];
 		else
 			what = (snprintf(num, sizeof num, "%d", it->arg), num);
 		fprintf(r->events, "%.9f,%lld,%s,%s\n", (double)it->tick * r->dt_s, (long long)it->tick,
-			it->code >= 0 && it->code < 6 ? event_names[it->code] : "?", what);
+			it->code >= 0 && it->code < 7 ? event_names[it->code] : "?", what);
 		break;
 	}
 	}

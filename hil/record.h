@@ -26,7 +26,7 @@
 typedef enum rec_kind { REC_RX = 0, REC_TX, REC_EVENT } rec_kind;
 
 /* What became of a received frame (rec_item.code of REC_RX). */
-enum { REC_RX_REJECTED = 0, REC_RX_APPLIED = 1, REC_RX_AFTER_END = 2 };
+enum { REC_RX_REJECTED = 0, REC_RX_APPLIED = 1, REC_RX_AFTER_END = 2, REC_RX_FAULT_DROPPED = 3 };
 
 /* A frame or an event (state rows go through rec_push_state). */
 typedef struct rec_item {
@@ -69,6 +69,8 @@ typedef struct recorder {
 	const char *iface;
 	const char *rx_names[HIL_MAX_MSGS]; /* command messages, for stale/fresh events */
 	size_t n_rx;
+	const char *tx_names[HIL_MAX_MSGS]; /* feedback messages, for clamped events */
+	size_t n_tx;
 	const hil_plant_ops *ops;
 	double dt_s;
 	char dir[512];

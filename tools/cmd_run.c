@@ -173,6 +173,10 @@ static void summary(const hil_config *c, const hil_stats *st, const char *out)
 	if (st->rx_overflow)
 		printf("  DROPPED %llu received frames: the loop stalled and its pending list (%d) filled\n",
 		       (unsigned long long)st->rx_overflow, HIL_PEND_MAX);
+	if (st->tx_clamped || st->tx_encode_errors)
+		printf("  feedback: %llu signals sent at their range's limit (events.csv: clamped), "
+		       "%llu frames not sent (a NaN output)\n", (unsigned long long)st->tx_clamped,
+		       (unsigned long long)st->tx_encode_errors);
 	if (st->tx_errors)
 		printf("  NOT SENT: %llu frames the socket refused (%s); can.log holds only what was sent\n",
 		       (unsigned long long)st->tx_errors, strerror(st->tx_error_code));

@@ -16,6 +16,7 @@
 #include "hil.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,6 +38,15 @@ static int failing_step(void *plant, const double *in, double dt_s)
 	if (calls++ >= FAIL_AT)
 		return -EDOM; /* as a model leaving its valid range: the state held */
 	return real->step(plant, in, dt_s);
+}
+
+static int out_mode; /* 1: every output far past any signal's range, 2: NaN */
+
+static void bad_outputs(void *plant, double *out)
+{
+	real->outputs(plant, out);
+	for (size_t k = 0; k < real->n_out; k++)
+		out[k] = out_mode == 1 ? 1e12 : NAN;
 }
 
 static int file_has(const char *dir, const char *name, const char *what)
@@ -85,6 +95,7 @@ static char cfg[400];
 
 static void test_plant_error(void)
 {
+	char p[600];
 	int sv[2];
 	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
 	char dir[] = "/tmp/hil-run-errors-XXXXXX";
@@ -131,7 +142,6 @@ static void test_plant_error(void)
 	      (unsigned long long)st.tx_errors, strerror(st.tx_error_code));
 	snprintf(want, sizeof want, "\"tx_errors\": %llu,", (unsigned long long)st.tx_errors);
 	CHECK(file_has(dir, "manifest.json", want), "manifest.json has no '%s'", want);
-	char p[600];
 	snprintf(p, sizeof p, "%s/can.log", dir);
 	FILE *f = fopen(p, "r");
 	CHECK(f && fgetc(f) == EOF, "can.log holds frames that were never sent");
@@ -140,6 +150,46 @@ static void test_plant_error(void)
 	printf("peer gone: %llu frames refused (%s), none in can.log\n",
 	       (unsigned long long)st.tx_errors, strerror(st.tx_error_code));
 	close(sv[0]);
+
+	/* outputs past their signals' ranges: sent clamped, counted, one event a
+	 * message; NaN outputs: not sent, counted */
+	for (out_mode = 1; out_mode <= 2; out_mode++) {
+		CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
+		CHECK(hil_config_load(cfg, &c, &d) == 0, "load");
+		wrapped = *c.ops;
+		real = c.ops;
+		wrapped.outputs = bad_outputs;
+		c.ops = &wrapped;
+		size_t ntx = c.n_tx;
+		char first[64];
+		snprintf(first, sizeof first, ",clamped,%s\n", c.tx[0].msg->name);
+		hil_run_opts o2 = {.out_dir = dir, .duration_s = 0.1, .mode_set = 1,
+				   .mode = HIL_REALTIME, .bus_fd = sv[0], .quiet = 1};
+		CHECK(hil_run(&c, &o2, &st) == 0, "run with bad outputs");
+		hil_config_free(&c);
+		if (out_mode == 1) {
+			CHECK(st.tx_clamped > 0 && st.tx_encode_errors == 0, "clamped %llu, not sent %llu",
+			      (unsigned long long)st.tx_clamped, (unsigned long long)st.tx_encode_errors);
+			CHECK(file_has(dir, "events.csv", first), "events.csv has no '%s'", first);
+			snprintf(p, sizeof p, "%s/events.csv", dir);
+			FILE *ev = fopen(p, "r");
+			size_t n = 0;
+			char line[256];
+			while (ev && fgets(line, sizeof line, ev))
+				n += strstr(line, ",clamped,") != NULL;
+			if (ev)
+				fclose(ev);
+			CHECK(n >= 1 && n <= ntx, "%zu clamped events for %zu feedback messages", n, ntx);
+			printf("outputs past range: %llu signals sent clamped, %zu events\n",
+			       (unsigned long long)st.tx_clamped, n);
+		} else {
+			CHECK(st.tx_encode_errors > 0, "NaN outputs: none counted as not sent");
+			printf("NaN outputs: %llu feedback frames not sent, %llu sent (no plant output in them)\n",
+			       (unsigned long long)st.tx_encode_errors, (unsigned long long)st.tx_frames);
+		}
+		close(sv[0]);
+		close(sv[1]);
+	}
 
 	/* a file-size limit: the recording cannot be written whole */
 	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
@@ -202,6 +252,15 @@ static void test_replay(void)
 			CHECK(file_has(out, "manifest.json", cases[k].why),
 			      "replay case %zu: manifest has no '%s'", k, cases[k].why);
 	}
+	/* a frame an rx fault dropped in the run is dropped again, not applied */
+	write_file(rec, "applied.csv",
+		   "can_log_line,tick,result\n1,2,rejected\n2,5,fault_dropped\n3,5,rejected\n");
+	CHECK(run(cfg, HIL_REPLAY, 0, -1, out, rec) == 0, "replay with a fault_dropped frame");
+	CHECK(st.rx_frames == 3 && st.rx_fault_dropped == 1 && st.rejects[HIL_REJ_UNKNOWN_ID] == 2,
+	      "fault_dropped replayed: %llu frames, %llu dropped, %llu unknown",
+	      (unsigned long long)st.rx_frames, (unsigned long long)st.rx_fault_dropped,
+	      (unsigned long long)st.rejects[HIL_REJ_UNKNOWN_ID]);
+	CHECK(file_has(out, "applied.csv", "2,5,fault_dropped"), "the replay's applied.csv lost it");
 	/* --out the directory being replayed: refused, the recording untouched */
 	write_file(rec, "applied.csv", cases[0].applied);
 	CHECK(run(cfg, HIL_REPLAY, 0, -1, rec, rec) == -EINVAL, "--out the replayed directory");
