@@ -713,8 +713,10 @@ static void run_loop(bridge *b, atomic_llong *progress)
 		one_tick(b, k);
 		hil_histo_add(&b->st->compute, now_ns(CLOCK_MONOTONIC) - c0);
 		b->st->ticks++;
-		if (b->o->sink.stats && (k + 1) % 100 == 0)
+		if (b->o->sink.stats && (k + 1) % 100 == 0) {
+			b->st->sock = b->sock.st; /* the socket's counters, live */
 			b->o->sink.stats(b->o->sink.ctx, b->st);
+		}
 		if ((k + 1) % 50 == 0)
 			snap_publish(b, k + 1);
 		atomic_store(progress, k + 1);

@@ -378,13 +378,24 @@ static void print_sample(mon *m, hil_dds_topic t, const void *s, double recv_s)
 				       i ? "," : "", c->id, c->extended ? "true" : "false", c->tx ? "tx" : "rx",
 				       (unsigned long long)c->frames, c->rate_hz);
 			}
-			printf("]}\n");
+			printf("],\"lost\":{\"rx_overflow\":%llu,\"rx_kernel_dropped\":%llu,\"rx_bad_size\":%llu,"
+			       "\"tx_errors\":%llu,\"tx_enobufs\":%llu,\"tx_backlog_dropped\":%llu,"
+			       "\"tx_clamped\":%llu,\"link_down\":%llu}}\n",
+			       (unsigned long long)x->rx_overflow, (unsigned long long)x->rx_kernel_dropped,
+			       (unsigned long long)x->rx_bad_size, (unsigned long long)x->tx_errors,
+			       (unsigned long long)x->tx_enobufs, (unsigned long long)x->tx_backlog_dropped,
+			       (unsigned long long)x->tx_clamped, (unsigned long long)x->link_down);
 		} else {
-			csv_head(m, t, "seq,rx,applied,tx,rx_hz,tx_hz,rejects_total");
-			printf("can_stats,%.6f,%.6f,%llu,%llu,%llu,%llu,%.1f,%.1f,%llu\n", recv_s, time_s(x->stamp),
+			csv_head(m, t, "seq,rx,applied,tx,rx_hz,tx_hz,rejects_total,rx_overflow,"
+				 "rx_kernel_dropped,tx_errors,tx_backlog_dropped,tx_clamped,link_down");
+			printf("can_stats,%.6f,%.6f,%llu,%llu,%llu,%llu,%.1f,%.1f,%llu,%llu,%llu,%llu,%llu,%llu,"
+			       "%llu\n", recv_s, time_s(x->stamp),
 			       (unsigned long long)x->seq, (unsigned long long)x->rx_frames,
 			       (unsigned long long)x->rx_applied, (unsigned long long)x->tx_frames, x->rx_rate_hz,
-			       x->tx_rate_hz, (unsigned long long)x->rejects_total);
+			       x->tx_rate_hz, (unsigned long long)x->rejects_total,
+			       (unsigned long long)x->rx_overflow, (unsigned long long)x->rx_kernel_dropped,
+			       (unsigned long long)x->tx_errors, (unsigned long long)x->tx_backlog_dropped,
+			       (unsigned long long)x->tx_clamped, (unsigned long long)x->link_down);
 		}
 		break;
 	}
@@ -604,6 +615,12 @@ static void view(mon *m, int64_t now)
 	       (unsigned long long)m->can.rx_frames, m->can.rx_rate_hz, (unsigned long long)m->can.rx_applied,
 	       (unsigned long long)m->can.tx_frames, m->can.tx_rate_hz, (unsigned long long)m->can.rejects_total,
 	       m->can_rejects);
+	printf("lost   rx: pending full %llu, kernel %llu, not a frame %llu; tx: refused %llu, "
+	       "queue full %llu, dropped %llu; clamped %llu; link down %llu\n",
+	       (unsigned long long)m->can.rx_overflow, (unsigned long long)m->can.rx_kernel_dropped,
+	       (unsigned long long)m->can.rx_bad_size, (unsigned long long)m->can.tx_errors,
+	       (unsigned long long)m->can.tx_enobufs, (unsigned long long)m->can.tx_backlog_dropped,
+	       (unsigned long long)m->can.tx_clamped, (unsigned long long)m->can.link_down);
 	printf("events (last %d)\n", N_EVENTS_SHOWN);
 	unsigned first = m->n_events > N_EVENTS_SHOWN ? m->n_events - N_EVENTS_SHOWN : 0;
 	for (unsigned i = first; i < m->n_events; i++)

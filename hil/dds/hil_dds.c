@@ -524,6 +524,14 @@ static void write_can_stats(hil_dds *d, const stats_slot *s)
 	}
 	m.per_id._length = m.per_id._maximum = st->n_ids < HIL_MAX_IDS ? st->n_ids : HIL_MAX_IDS;
 	m.per_id._buffer = ids;
+	m.rx_overflow = st->rx_overflow;
+	m.rx_kernel_dropped = st->sock.rx_dropped;
+	m.rx_bad_size = st->sock.rx_bad_size;
+	m.tx_errors = st->tx_errors;
+	m.tx_enobufs = st->sock.tx_enobufs;
+	m.tx_backlog_dropped = st->sock.tx_dropped;
+	m.tx_clamped = st->tx_clamped;
+	m.link_down = st->sock.link_down;
 	write_one(d, HIL_DDS_CAN_STATS, &m);
 }
 

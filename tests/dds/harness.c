@@ -70,6 +70,10 @@ static void *producer_main(void *arg)
 				st.n_ids = 2;
 				st.per_id[0] = (hil_id_count){.id = 0x110, .tx = 1, .frames = (uint64_t)k / 5};
 				st.per_id[1] = (hil_id_count){.id = 0x100, .tx = 0, .frames = (uint64_t)k / 10};
+				/* losses, each its own figure, so a swapped field shows */
+				st.rx_overflow = 7, st.sock.rx_dropped = 11, st.sock.rx_bad_size = 13;
+				st.tx_errors = 17, st.sock.tx_enobufs = 19, st.sock.tx_dropped = 23;
+				st.tx_clamped = 29, st.sock.link_down = 31;
 				hil_dds_push_stats(p->d, &st);
 			}
 			if (p->events_every && k % p->events_every == p->events_every / 2) {

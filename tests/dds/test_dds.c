@@ -156,6 +156,10 @@ static int t_roundtrip(run *r)
 	CHECK(count_lines(r->out, "\"frame\":\"world_ned\"") > 0, "pose frame");
 	CHECK(count_lines(r->out, "\"what\":\"test event 0\"") == 1, "event text");
 	CHECK(count_lines(r->out, "\"rejects\":{\"") > 0, "CAN rejects by reason");
+	CHECK(count_lines(r->out, "\"lost\":{\"rx_overflow\":7,\"rx_kernel_dropped\":11,\"rx_bad_size\":13,"
+				  "\"tx_errors\":17,\"tx_enobufs\":19,\"tx_backlog_dropped\":23,"
+				  "\"tx_clamped\":29,\"link_down\":31}") > 0,
+	      "CAN losses, each in its field");
 	CHECK(count_lines(r->out, "{\"id\":272,\"extended\":false,\"dir\":\"tx\"") > 0 &&
 		      count_lines(r->out, "{\"id\":256,\"extended\":false,\"dir\":\"rx\"") > 0,
 	      "CAN frames per id and direction");
