@@ -215,6 +215,9 @@ typedef struct hil_stats {
 	uint64_t tx_errors;          /* frames the socket refused (link down, bad length): not
 					sent, not in can.log */
 	int tx_error_code;           /* the first refusal's errno */
+	uint64_t tx_unsent;          /* frames still in the socket's backlog 200 ms after the
+					last tick (in can.log, never on the bus); those the
+					backlog dropped when full are sock.tx_dropped */
 	can_sock_stats sock;         /* the socket's own counters at the end of the run */
 	uint64_t plant_errors;       /* ticks whose plant step failed (the plant held its state) */
 	int64_t plant_error_tick;    /* the first of them, -1 if none */

@@ -916,6 +916,7 @@ static void write_manifest(bridge *b, const char *dir, const char *rec_err, char
 	fprintf(f, "  \"rx_fault_dropped\": %llu,\n", (unsigned long long)st->rx_fault_dropped);
 	fprintf(f, "  \"tx_clamped\": %llu,\n  \"tx_encode_errors\": %llu,\n",
 		(unsigned long long)st->tx_clamped, (unsigned long long)st->tx_encode_errors);
+	fprintf(f, "  \"tx_unsent\": %llu,\n", (unsigned long long)st->tx_unsent);
 	fprintf(f, "  \"tx_errors\": %llu,\n  \"tx_error\": \"%s\",\n"
 		   "  \"socket\": {\"rx_dropped\": %llu, \"rx_bad_size\": %llu, \"rx_error_frames\": %llu, \"tx_enobufs\": %llu, "
 		   "\"tx_dropped\": %llu, \"tx_queued\": %llu, \"link_down\": %llu, \"link_up\": %llu, "
@@ -987,6 +988,16 @@ int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st)
 		have_progress = pthread_create(&pth, NULL, progress_thread, &pc) == 0;
 	publish(&b, 0);
 	run_loop(&b, &pc.done);
+	/* frames still in the socket's backlog (the bus was full) are in can.log
+	 * already: give them 200 ms to go out, and count those that did not */
+	if (c->mode != HIL_REPLAY && b.sock.fd >= 0) {
+		int64_t end = now_ns(CLOCK_MONOTONIC) + 200000000;
+		while (can_sock_flush(&b.sock) > 0 && now_ns(CLOCK_MONOTONIC) < end) {
+			struct timespec ts = {0, 1000000};
+			nanosleep(&ts, NULL);
+		}
+		st->tx_unsent = b.sock.q_len;
+	}
 	if (have_progress) {
 		atomic_store(&pc.stop, 1);
 		pthread_join(pth, NULL);

@@ -56,12 +56,13 @@ static const char run_help[] =
 	"fidelity) leaves the plant at its last valid state; the loop goes on, the\n"
 	"failed ticks are counted (manifest.json plant_errors), the first is a\n"
 	"plant_error event, and the exit status is 1.  A frame the socket refuses\n"
-	"(link down) is counted (tx_errors) and left out of can.log, which holds\n"
-	"what went on the bus; a recording that could not be written whole (disk\n"
-	"full) is named on stderr and in manifest.json, exit status 1.  A replayed\n"
-	"recording that does not read as one (a malformed line, ticks going\n"
-	"backwards) stops the replay with the file and line, exit status 2; --out\n"
-	"must not be the directory being replayed.\n";
+	"(link down) is counted (tx_errors) and left out of can.log; frames queued\n"
+	"on a full bus that never got out are counted (tx_unsent, socket.tx_dropped).\n"
+	"A recording that could not be written whole (disk full) is named on stderr\n"
+	"and in manifest.json, exit status 1.  A replayed recording that does not\n"
+	"read as one (a malformed line, ticks going backwards) stops the replay\n"
+	"with the file and line, exit status 2; --out must not be the directory\n"
+	"being replayed.\n";
 
 typedef struct dds_args {
 	int on, domain;
@@ -180,6 +181,10 @@ static void summary(const hil_config *c, const hil_stats *st, const char *out)
 	if (st->tx_errors)
 		printf("  NOT SENT: %llu frames the socket refused (%s); can.log holds only what was sent\n",
 		       (unsigned long long)st->tx_errors, strerror(st->tx_error_code));
+	if (st->tx_unsent || st->sock.tx_dropped)
+		printf("  NOT SENT: %llu frames left in the full send queue at the end, %llu dropped from "
+		       "it while full (can.log lists them as sent)\n", (unsigned long long)st->tx_unsent,
+		       (unsigned long long)st->sock.tx_dropped);
 	const can_sock_stats *ss = &st->sock;
 	if (ss->rx_dropped || ss->tx_enobufs || ss->tx_dropped || ss->link_down || ss->rx_errors)
 		printf("  socket: %llu received frames dropped by the kernel, %llu error frames, %llu sends "

@@ -76,7 +76,8 @@ fi
 if diff <(cut -d' ' -f3 "$W/candump.log" | sort) <(cut -d' ' -f3 "$W/run/can.log" | sort) > "$W/d"; then
 	pass "candump beside the bridge captured exactly the $(wc -l < "$W/candump.log") frames the recording holds"
 else
-	fail "candump and the recording differ:"; head -5 "$W/d"
+	fail "candump and the recording differ (<: candump only, >: recording only; the run's send queue: $(grep -E '"tx_unsent"|"socket"' "$W/run/manifest.json" | tr -d '\n')):"
+	head -20 "$W/d"
 fi
 
 # stale: MotorCmd_L1 (id 100) was last applied at tick a; its stale event must
