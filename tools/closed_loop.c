@@ -23,6 +23,7 @@ struct hil_cl {
 	uint8_t tx_alive[HIL_MAX_MSGS], sync_alive;
 	FILE *can;
 	uint64_t frames;
+	uint64_t clamped, not_encoded; /* feedback signals at a range limit; frames with a NaN */
 	double t_now_s;            /* controller time */
 	/* the controller */
 	int fish, owns_sched;
@@ -113,8 +114,12 @@ static void plant_frames(hil_cl *s)
 		hil_tx_values(t, s->y, &s->tx_alive[i], s->vals);
 		can_msg f;
 		memset(&f, 0, sizeof f);
-		if (can_msg_encode(t->msg, s->vals, CAN_RANGE_CLAMP, &f, NULL) < 0)
+		int nc = can_msg_encode(t->msg, s->vals, CAN_RANGE_CLAMP, &f, NULL);
+		if (nc < 0) {
+			s->not_encoded++;
 			continue;
+		}
+		s->clamped += (uint64_t)nc;
 		put_frame(s, &f);
 		to_controller(s, &f);
 	}
@@ -254,6 +259,12 @@ void hil_cl_tick(hil_cl *k, int64_t tick, const double *y, double *u)
 		ctl_cycle(k);
 	}
 	k->y = NULL, k->u = NULL;
+}
+
+void hil_cl_feedback_losses(const hil_cl *k, uint64_t *clamped, uint64_t *not_encoded)
+{
+	*clamped = k->clamped;
+	*not_encoded = k->not_encoded;
 }
 
 uint64_t hil_cl_frames(const hil_cl *k)

@@ -38,6 +38,9 @@ void hil_cl_log(hil_cl *k, FILE *f);
 void hil_cl_tick(hil_cl *k, int64_t tick, const double *y, double *u);
 /* Frames put on the bus so far. */
 uint64_t hil_cl_frames(const hil_cl *k);
+/* Feedback signals sent at their range's limit (the plant's output past it)
+ * and feedback frames not sent (a NaN output), so far. */
+void hil_cl_feedback_losses(const hil_cl *k, uint64_t *clamped, uint64_t *not_encoded);
 /* The default schedule of c's robot: controllers/schedules/ beside the
  * config's folder (manta_forward.sched or fish_swim.sched). */
 void hil_cl_default_schedule(const hil_config *c, char *buf, size_t n);

@@ -229,8 +229,10 @@ static void json_str(FILE *f, const char *s)
 }
 
 static int write_truth(const char *dir, const sim_opts *o, const hil_config *c,
-		       const char *sched, double dur, uint64_t frames)
+		       const char *sched, double dur, const hil_cl *k)
 {
+	uint64_t frames = hil_cl_frames(k), clamped, not_encoded;
+	hil_cl_feedback_losses(k, &clamped, &not_encoded);
 	char path[4096];
 	snprintf(path, sizeof path, "%s/truth.json", dir);
 	FILE *f = fopen(path, "w");
@@ -248,7 +250,9 @@ static int write_truth(const char *dir, const sim_opts *o, const hil_config *c,
 		c->seed, c->rate_hz, dur);
 	fprintf(f, "  \"schedule\": ");
 	json_str(f, sched);
-	fprintf(f, ",\n  \"form\": \"%c\",\n  \"frames\": %" PRIu64 ",\n  \"params\": {", o->form, frames);
+	fprintf(f, ",\n  \"form\": \"%c\",\n  \"frames\": %" PRIu64 ",\n", o->form, frames);
+	fprintf(f, "  \"feedback_clamped\": %" PRIu64 ",\n  \"feedback_not_encoded\": %" PRIu64
+		   ",\n  \"params\": {", clamped, not_encoded);
 	for (size_t i = 0; i < c->n_params; i++) {
 		fprintf(f, "%s\n    ", i ? "," : "");
 		json_str(f, c->param_name[i]);
@@ -410,7 +414,13 @@ static int run(const sim_opts *o, hil_config *c)
 			next_progress += (int64_t)llround(10 * c->rate_hz);
 		}
 	}
-	if (write_truth(o->out, o, c, sched, dur, hil_cl_frames(k))) {
+	uint64_t clamped, not_encoded;
+	hil_cl_feedback_losses(k, &clamped, &not_encoded);
+	if (clamped || not_encoded)
+		fprintf(stderr, "hil simulate: warning: %" PRIu64 " feedback signals went out at their "
+			"range's limit, %" PRIu64 " feedback frames not at all (a NaN output): the "
+			"controller saw less than the plant did (truth.json)\n", clamped, not_encoded);
+	if (write_truth(o->out, o, c, sched, dur, k)) {
 		fprintf(stderr, "hil simulate: %s/truth.json: %s\n", o->out, strerror(errno));
 		goto out;
 	}

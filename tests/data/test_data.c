@@ -337,7 +337,11 @@ static void test_round_trip(void)
 	path(p, sizeof p, "rt", "truth.json");
 	size_t n;
 	char *t = slurp(p, &n);
-	CHECK(t && strstr(t, "\"delay.delay_s\": 0.01") && strstr(t, "\"seed\": 5"), "truth.json: %s", t);
+	CHECK(t && strstr(t, "\"delay.delay_s\": 0.01") && strstr(t, "\"seed\": 5"), "truth.json: %s",
+	      t ? t : "(none)");
+	/* a nominal run: every feedback value within its signal's range */
+	CHECK(t && strstr(t, "\"feedback_clamped\": 0,") && strstr(t, "\"feedback_not_encoded\": 0,"),
+	      "truth.json feedback losses: %s", t ? t : "(none)");
 	free(t);
 	hil_data_free(&d);
 }
