@@ -11,6 +11,7 @@
 #define HIL_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include <stdint.h>
 
 #include "can.h"
@@ -267,6 +268,9 @@ typedef struct hil_run_opts {
 	int quiet;
 	hil_sink sink;           /* e.g. hil_dds (hil/dds) */
 } hil_run_opts;
+
+/* s as a JSON string, quoted and escaped (NULL: ""). */
+void hil_json_str(FILE *f, const char *s);
 
 /* Run the bridge to the end of the duration.  Returns 0, or <0 with a
  * message on stderr. */

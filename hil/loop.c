@@ -862,11 +862,10 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 	return 0;
 }
 
-/* s as a JSON string. */
-static void json_str(FILE *f, const char *s)
+void hil_json_str(FILE *f, const char *s)
 {
 	fputc('"', f);
-	for (; *s; s++) {
+	for (; s && *s; s++) {
 		unsigned char ch = (unsigned char)*s;
 		if (ch == '"' || ch == '\\')
 			fprintf(f, "\\%c", ch);
@@ -927,9 +926,9 @@ static void write_manifest(bridge *b, const char *dir, const char *rec_err, char
 		(unsigned long long)ss->link_down, (unsigned long long)ss->link_up,
 		(unsigned long long)ss->reopen);
 	fprintf(f, "  \"recording_error\": ");
-	json_str(f, rec_err);
+	hil_json_str(f, rec_err);
 	fprintf(f, ",\n  \"replay_error\": ");
-	json_str(f, b->replay_err);
+	hil_json_str(f, b->replay_err);
 	fprintf(f, ",\n");
 	fprintf(f, "  \"stale_events\": %llu,\n  \"lockstep_timeouts\": %llu,\n"
 		   "  \"overruns\": %llu,\n  \"recording_dropped\": %llu,\n  \"pending_overflow\": %llu,\n"

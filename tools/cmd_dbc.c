@@ -4,6 +4,7 @@
  * line, in the manner of cantools, with candump's notation for frames.
  */
 #include "can.h"
+#include "hil.h"
 #include "hil_cmd.h"
 
 #include <errno.h>
@@ -32,20 +33,6 @@ static int load(const char *path, can_dbc **dbc)
 	return 0;
 }
 
-static void json_str(FILE *f, const char *s)
-{
-	fputc('"', f);
-	for (; s && *s; s++) {
-		unsigned char c = (unsigned char)*s;
-		if (c == '"' || c == '\\')
-			fprintf(f, "\\%c", c);
-		else if (c < 0x20)
-			fprintf(f, "\\u%04x", c);
-		else
-			fputc(c, f);
-	}
-	fputc('"', f);
-}
 
 /* Decimals that show one step of the signal's resolution. */
 static int decimals(const can_sigdef *s)
@@ -118,28 +105,28 @@ static void list_text(const can_dbc *dbc)
 static void list_sig_json(const can_sigdef *s)
 {
 	printf("{\"name\":");
-	json_str(stdout, s->name);
+	hil_json_str(stdout, s->name);
 	printf(",\"start\":%u,\"length\":%u,\"byte_order\":\"%s\",\"signed\":%s,\"type\":\"%s\","
 	       "\"factor\":%.17g,\"offset\":%.17g,\"min\":%.17g,\"max\":%.17g,\"unit\":",
 	       s->start, s->len, s->big_endian ? "motorola" : "intel", s->is_signed ? "true" : "false",
 	       s->valtype == CAN_VAL_FLOAT32 ? "float32" : s->valtype == CAN_VAL_FLOAT64 ? "float64" : "int",
 	       s->factor, s->offset, s->min, s->max);
-	json_str(stdout, s->unit);
+	hil_json_str(stdout, s->unit);
 	printf(",\"receivers\":");
-	json_str(stdout, s->receivers);
+	hil_json_str(stdout, s->receivers);
 	if (s->mux == CAN_MUX_SWITCH)
 		printf(",\"multiplexor\":true");
 	else if (s->mux == CAN_MUX_MUXED)
 		printf(",\"multiplexed_by\":%u", s->mux_val);
 	if (s->comment) {
 		printf(",\"comment\":");
-		json_str(stdout, s->comment);
+		hil_json_str(stdout, s->comment);
 	}
 	if (s->n_vals) {
 		printf(",\"values\":{");
 		for (size_t k = 0; k < s->n_vals; k++) {
 			printf("%s\"%lld\":", k ? "," : "", (long long)s->vals[k].value);
-			json_str(stdout, s->vals[k].desc);
+			hil_json_str(stdout, s->vals[k].desc);
 		}
 		printf("}");
 	}
@@ -153,9 +140,9 @@ static void list_json(const can_dbc *dbc)
 		const can_msgdef *m = can_dbc_msg(dbc, i);
 		printf("%s{\"id\":%u,\"extended\":%s,\"name\":", i ? "," : "", m->id,
 		       m->ext ? "true" : "false");
-		json_str(stdout, m->name);
+		hil_json_str(stdout, m->name);
 		printf(",\"length\":%u,\"cycle_ms\":%d,\"transmitter\":", m->dlc, m->cycle_ms);
-		json_str(stdout, m->transmitter);
+		hil_json_str(stdout, m->transmitter);
 		printf(",\"signals\":[");
 		for (size_t j = 0; j < m->n_sigs; j++) {
 			if (j)
@@ -522,20 +509,20 @@ static void decode_json(decode_ctx *c, const can_msgdef *m, const can_msg *f, co
 	printf("{\"t\":");
 	print_stamp(stdout, f->t_ns);
 	printf(",\"iface\":");
-	json_str(stdout, iface);
+	hil_json_str(stdout, iface);
 	printf(",\"id\":%u,\"extended\":%s,\"message\":", f->id, (f->flags & CAN_MSG_EFF) ? "true" : "false");
 	if (!m) {
 		printf("null}\n");
 		return;
 	}
-	json_str(stdout, m->name);
+	hil_json_str(stdout, m->name);
 	const char *sep = "";
 	printf(",\"signals\":{");
 	for (size_t i = 0; i < m->n_sigs; i++) {
 		if (!c->act[i])
 			continue;
 		printf("%s", sep);
-		json_str(stdout, m->sigs[i].name);
+		hil_json_str(stdout, m->sigs[i].name);
 		printf(":%.17g", c->vals[i]);
 		sep = ",";
 	}
@@ -553,9 +540,9 @@ static void decode_json(decode_ctx *c, const can_msgdef *m, const can_msg *f, co
 		if (!(lab = can_sig_value_desc(s, sraw)))
 			continue;
 		printf("%s", sep);
-		json_str(stdout, s->name);
+		hil_json_str(stdout, s->name);
 		printf(":");
-		json_str(stdout, lab);
+		hil_json_str(stdout, lab);
 		sep = ",";
 	}
 	printf("},\"out_of_range\":[");
@@ -563,7 +550,7 @@ static void decode_json(decode_ctx *c, const can_msgdef *m, const can_msg *f, co
 	for (size_t i = 0; i < m->n_sigs; i++) {
 		if (c->act[i] && !can_sig_in_range(&m->sigs[i], c->vals[i])) {
 			printf("%s", sep);
-			json_str(stdout, m->sigs[i].name);
+			hil_json_str(stdout, m->sigs[i].name);
 			sep = ",";
 		}
 	}

@@ -205,20 +205,6 @@ bad:
 
 /* ------------------------------------------------------------- output */
 
-static void json_str(FILE *f, const char *s)
-{
-	fputc('"', f);
-	for (; s && *s; s++) {
-		unsigned char ch = (unsigned char)*s;
-		if (ch == '"' || ch == '\\')
-			fprintf(f, "\\%c", ch);
-		else if (ch < 0x20)
-			fprintf(f, "\\u%04x", ch);
-		else
-			fputc(ch, f);
-	}
-	fputc('"', f);
-}
 
 static void json_arr(FILE *f, const double *v, uint32_t n)
 {
@@ -234,7 +220,7 @@ static void json_strs(FILE *f, char **v, uint32_t n)
 	for (uint32_t i = 0; i < n; i++) {
 		if (i)
 			fputc(',', f);
-		json_str(f, v[i]);
+		hil_json_str(f, v[i]);
 	}
 	fputc(']', f);
 }
@@ -405,7 +391,7 @@ static void print_sample(mon *m, hil_dds_topic t, const void *s, double recv_s)
 			printf("{\"topic\":\"events\",\"recv\":%.6f,\"stamp\":%.6f,\"seq\":%llu,\"tick\":%lld,\"kind\":%d,"
 			       "\"what\":",
 			       recv_s, time_s(x->stamp), (unsigned long long)x->seq, (long long)x->tick, (int)x->kind);
-			json_str(stdout, x->what);
+			hil_json_str(stdout, x->what);
 			printf("}\n");
 		} else {
 			csv_head(m, t, "seq,tick,kind,what");
@@ -418,13 +404,13 @@ static void print_sample(mon *m, hil_dds_topic t, const void *s, double recv_s)
 		const hil_msg_dds__Manifest_ *x = s;
 		if (js) {
 			printf("{\"topic\":\"manifest\",\"recv\":%.6f,\"robot\":", recv_s);
-			json_str(stdout, x->robot);
+			hil_json_str(stdout, x->robot);
 			printf(",\"ports\":");
 			json_strs(stdout, x->port_names._buffer, x->port_names._length);
 			printf(",\"units\":");
 			json_strs(stdout, x->port_units._buffer, x->port_units._length);
 			printf(",\"json\":");
-			json_str(stdout, x->json);
+			hil_json_str(stdout, x->json);
 			printf("}\n");
 		} else {
 			csv_head(m, t, "robot,n_ports,ports");
@@ -566,9 +552,9 @@ static void take_discovery(mon *m)
 		m->writers_seen++;
 		if (m->o.mode == OUT_JSON && !m->o.quiet) {
 			printf("{\"topic\":\"discovery\",\"name\":");
-			json_str(stdout, e->topic_name);
+			hil_json_str(stdout, e->topic_name);
 			printf(",\"type\":");
-			json_str(stdout, e->type_name);
+			hil_json_str(stdout, e->type_name);
 			printf("}\n");
 		}
 	}

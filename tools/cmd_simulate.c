@@ -214,19 +214,6 @@ static track_ports find_track(const hil_plant_ops *ops)
 	return p;
 }
 
-static void json_str(FILE *f, const char *s)
-{
-	fputc('"', f);
-	for (; *s; s++) {
-		if (*s == '"' || *s == '\\')
-			fprintf(f, "\\%c", *s);
-		else if ((unsigned char)*s < 0x20)
-			fprintf(f, "\\u%04x", *s);
-		else
-			fputc(*s, f);
-	}
-	fputc('"', f);
-}
 
 static int write_truth(const char *dir, const sim_opts *o, const hil_config *c,
 		       const char *sched, double dur, const hil_cl *k)
@@ -239,23 +226,23 @@ static int write_truth(const char *dir, const sim_opts *o, const hil_config *c,
 	if (!f)
 		return -errno;
 	fprintf(f, "{\n  \"config\": ");
-	json_str(f, c->path);
+	hil_json_str(f, c->path);
 	fprintf(f, ",\n  \"robot\": ");
-	json_str(f, c->robot);
+	hil_json_str(f, c->robot);
 	fprintf(f, ",\n  \"plant\": ");
-	json_str(f, c->plant);
+	hil_json_str(f, c->plant);
 	fprintf(f, ",\n  \"variant\": ");
-	json_str(f, c->variant);
+	hil_json_str(f, c->variant);
 	fprintf(f, ",\n  \"seed\": %" PRIu64 ",\n  \"rate_hz\": %.17g,\n  \"duration_s\": %.17g,\n",
 		c->seed, c->rate_hz, dur);
 	fprintf(f, "  \"schedule\": ");
-	json_str(f, sched);
+	hil_json_str(f, sched);
 	fprintf(f, ",\n  \"form\": \"%c\",\n  \"frames\": %" PRIu64 ",\n", o->form, frames);
 	fprintf(f, "  \"feedback_clamped\": %" PRIu64 ",\n  \"feedback_not_encoded\": %" PRIu64
 		   ",\n  \"params\": {", clamped, not_encoded);
 	for (size_t i = 0; i < c->n_params; i++) {
 		fprintf(f, "%s\n    ", i ? "," : "");
-		json_str(f, c->param_name[i]);
+		hil_json_str(f, c->param_name[i]);
 		fprintf(f, ": %.17g", c->param_value[i]);
 	}
 	fprintf(f, "%s}\n}\n", c->n_params ? "\n  " : "");
