@@ -808,6 +808,13 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 	if (o->faults)
 		b->faults = *o->faults;
 	const char *iface = o->iface ? o->iface : c->iface;
+	/* a catalog with frames longer than 8 bytes is CAN FD: the socket must
+	 * send and take them (an FD-less socket refuses them) */
+	int fd = c->sync_msg->dlc > 8;
+	for (size_t i = 0; i < c->n_rx; i++)
+		fd |= c->rx[i].msg->dlc > 8;
+	for (size_t i = 0; i < c->n_tx; i++)
+		fd |= c->tx[i].msg->dlc > 8;
 	if (c->mode != HIL_REPLAY && o->bus_fd > 0) {
 		memset(&b->sock, 0, sizeof b->sock);
 		b->sock.fd = o->bus_fd;
@@ -815,18 +822,12 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 		snprintf(b->sock.ifname, sizeof b->sock.ifname, "pair");
 		can_sock_opts_default(&b->sock.opts);
 		b->sock.opts.tx_policy = CAN_TX_QUEUE;
+		b->sock.opts.fd_frames = fd;
 	} else if (c->mode != HIL_REPLAY) {
 		can_sock_opts so;
 		can_sock_opts_default(&so);
 		so.tx_policy = CAN_TX_QUEUE;
 		so.rcvbuf = 1 << 20;
-		/* a catalog with frames longer than 8 bytes is CAN FD: the socket
-		 * must send and take them (an FD-less socket refuses them) */
-		int fd = c->sync_msg->dlc > 8;
-		for (size_t i = 0; i < c->n_rx; i++)
-			fd |= c->rx[i].msg->dlc > 8;
-		for (size_t i = 0; i < c->n_tx; i++)
-			fd |= c->tx[i].msg->dlc > 8;
 		so.fd_frames = fd;
 		rc = can_sock_open(&b->sock, iface, &so);
 		if (rc) {

@@ -3,7 +3,7 @@ bad_cfg = files(run_command('sh', '-c', 'ls bad/*.yaml', check: true).stdout().s
 test('config_malformed', executable('test_config_bad', 'test_config_bad.c', dependencies: hil_dep),
   args: bad_cfg + files('../../configs/manta.yaml', '../../configs/fish.yaml'), suite: 'hil')
 test('run_errors', executable('test_run_errors', 'test_run_errors.c', dependencies: hil_dep),
-  args: files('../../configs/fish.yaml'), suite: 'hil', timeout: 60)
+  args: files('../../configs/fish.yaml', 'fd.yaml'), suite: 'hil', timeout: 60)
 if in_sandbox_ok
   test('bridge_vcan', vcan_sandbox,
     args: ['--timeout', '240', '--', files('test_bridge_vcan.sh'), hil_exe,

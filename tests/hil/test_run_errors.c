@@ -21,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <signal.h>
+#include <linux/can.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -273,13 +274,48 @@ static void test_replay(void)
 	       "--out = --replay refused\n");
 }
 
+/* A catalog with a 64-byte feedback frame: the bridge's socket takes CAN FD
+ * (before, every FD frame was refused as not sendable), and the far end of
+ * the bus gets it as a CAN FD frame of 64 bytes. */
+static void test_fd(const char *fd_cfg)
+{
+	int sv[2];
+	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
+	int big = 1 << 22;
+	setsockopt(sv[0], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
+	char dir[] = "/tmp/hil-fd-XXXXXX", p[600];
+	CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+	CHECK(run(fd_cfg, HIL_REALTIME, 0.1, sv[0], dir, NULL) == 0, "FD run");
+	CHECK(st.tx_errors == 0, "%llu frames refused (%s)", (unsigned long long)st.tx_errors,
+	      strerror(st.tx_error_code));
+	struct canfd_frame k;
+	int fd64 = 0, classic = 0;
+	ssize_t n;
+	while ((n = read(sv[1], &k, sizeof k)) > 0) {
+		if (n == CANFD_MTU && k.can_id == 272 && k.len == 64)
+			fd64++;
+		else if (n == CAN_MTU)
+			classic++;
+	}
+	CHECK(fd64 >= 5 && classic >= 10, "the far end got %d FD frames of 64 bytes, %d classic",
+	      fd64, classic);
+	printf("CAN FD catalog: %d feedback frames of 64 bytes and %d classic ones reached the far "
+	       "end, none refused\n", fd64, classic);
+	close(sv[0]);
+	close(sv[1]);
+	snprintf(p, sizeof p, "rm -rf '%s'", dir);
+	if (system(p) != 0)
+		fprintf(stderr, "could not remove %s\n", dir);
+}
+
 int main(int argc, char **argv)
 {
-	CHECK(argc == 2, "usage: test_run_errors configs/fish.yaml");
-	if (argc != 2)
+	CHECK(argc == 3, "usage: test_run_errors configs/fish.yaml tests/hil/fd.yaml");
+	if (argc != 3)
 		return check_done("test_run_errors");
 	snprintf(cfg, sizeof cfg, "%s", argv[1]);
 	test_plant_error();
 	test_replay();
+	test_fd(argv[2]);
 	return check_done("test_run_errors");
 }
