@@ -36,6 +36,7 @@
 #define EV_OVERRUN 4
 #define EV_PLANT_ERROR 5
 #define EV_TX_CLAMP 6
+_Static_assert(HIL_MAX_MSGS <= 64, "clamp_seen holds a bit a feedback message");
 
 typedef struct rx_track {
 	int64_t last_tick;   /* tick of the last frame applied */
@@ -393,8 +394,8 @@ static void send_feedback(bridge *b, int64_t tick)
 		}
 		if (nc > 0) { /* an output past its signal's range: sent at the limit */
 			b->st->tx_clamped += (uint64_t)nc;
-			if (!(b->clamp_seen & (1ull << (i & 63)))) {
-				b->clamp_seen |= 1ull << (i & 63);
+			if (!(b->clamp_seen & (1ull << i))) { /* i < HIL_MAX_MSGS <= 64 */
+				b->clamp_seen |= 1ull << i;
 				event(b, tick, EV_TX_CLAMP, (int)i);
 			}
 		}
@@ -909,19 +910,20 @@ static void write_manifest(bridge *b, const char *dir, const char *rec_err, char
 		fprintf(f, "%s\"%s\": %llu", r ? ", " : "", hil_reject_name((hil_reject)r),
 			(unsigned long long)st->rejects[r]);
 	fprintf(f, "},\n  \"plant_errors\": %llu,\n  \"plant_error_tick\": %lld,\n"
-		   "  \"plant_error\": \"%s\",\n", (unsigned long long)st->plant_errors,
-		(long long)st->plant_error_tick,
-		st->plant_errors ? strerror(st->plant_error_code) : "");
+		   "  \"plant_error\": ", (unsigned long long)st->plant_errors,
+		(long long)st->plant_error_tick);
+	hil_json_str(f, st->plant_errors ? strerror(st->plant_error_code) : "");
+	fprintf(f, ",\n");
 	const can_sock_stats *ss = &st->sock;
 	fprintf(f, "  \"rx_fault_dropped\": %llu,\n", (unsigned long long)st->rx_fault_dropped);
 	fprintf(f, "  \"tx_clamped\": %llu,\n  \"tx_encode_errors\": %llu,\n",
 		(unsigned long long)st->tx_clamped, (unsigned long long)st->tx_encode_errors);
 	fprintf(f, "  \"tx_unsent\": %llu,\n", (unsigned long long)st->tx_unsent);
-	fprintf(f, "  \"tx_errors\": %llu,\n  \"tx_error\": \"%s\",\n"
-		   "  \"socket\": {\"rx_dropped\": %llu, \"rx_bad_size\": %llu, \"rx_error_frames\": %llu, \"tx_enobufs\": %llu, "
+	fprintf(f, "  \"tx_errors\": %llu,\n  \"tx_error\": ", (unsigned long long)st->tx_errors);
+	hil_json_str(f, st->tx_errors ? strerror(st->tx_error_code) : "");
+	fprintf(f, ",\n  \"socket\": {\"rx_dropped\": %llu, \"rx_bad_size\": %llu, \"rx_error_frames\": %llu, \"tx_enobufs\": %llu, "
 		   "\"tx_dropped\": %llu, \"tx_queued\": %llu, \"link_down\": %llu, \"link_up\": %llu, "
-		   "\"reopen\": %llu},\n", (unsigned long long)st->tx_errors,
-		st->tx_errors ? strerror(st->tx_error_code) : "", (unsigned long long)ss->rx_dropped,
+		   "\"reopen\": %llu},\n", (unsigned long long)ss->rx_dropped,
 		(unsigned long long)ss->rx_bad_size, (unsigned long long)ss->rx_errors, (unsigned long long)ss->tx_enobufs,
 		(unsigned long long)ss->tx_dropped, (unsigned long long)ss->tx_queued,
 		(unsigned long long)ss->link_down, (unsigned long long)ss->link_up,
