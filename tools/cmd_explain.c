@@ -43,7 +43,10 @@ static const char help_text[] =
 	"on; a term is accepted only when its held-out gain is significant against\n"
 	"the block sign-flip null.  Accepted terms join the model and the search\n"
 	"repeats.  A residual that stays above the noise is reported unexplained,\n"
-	"never forced onto the nearest term.\n"
+	"never forced onto the nearest term; the candidate that came closest (the\n"
+	"largest gain not accepted) is named beside it.  Command channels sampled\n"
+	"less often than their message comes (a data.csv slower than the commands)\n"
+	"are warned about: the replay cannot hold commands the data do not have.\n"
 	"\n";
 
 static const char help_opts[] =
@@ -255,6 +258,98 @@ static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_dat
 	return 0;
 }
 
+/* When a record stays unexplained, the candidate whose held-out gain was the
+ * largest but not significant, if it removed more than a tenth of the error
+ * and more than any accepted term: a term that is right in structure on data
+ * the model does not match in detail (the rigid foil on the panel
+ * fidelity's record of a tailed robot: hil/explain/README.md) helps most
+ * blocks a lot and some not at all, which the block null cannot call
+ * significant.  The user should see it beside the verdict. */
+static const hil_explain_cand *big_unaccepted(const hil_explain_result *r)
+{
+	const hil_explain_cand *best = NULL;
+	double acc = 0;
+	for (size_t i = 0; i < r->n_eff; i++)
+		acc = fmax(acc, r->eff[i].gain_pct / 100);
+	if (r->verdict != HIL_EXPLAIN_UNEXPLAINED)
+		return NULL;
+	for (size_t i = 0; i < r->n_cand; i++) {
+		const hil_explain_cand *c = &r->cand[i];
+		if (c->fitted && !c->accepted && c->gain > 0.1 && c->gain > acc && (!best || c->gain > best->gain))
+			best = c;
+	}
+	return best;
+}
+
+static void big_say(FILE *f, const char *lead, const hil_explain_result *r, double alpha)
+{
+	const hil_explain_cand *c = big_unaccepted(r);
+	if (c)
+		fprintf(f, "%sthe largest held-out gain, %s's %.1f %% (round %d), is not significant block by "
+			   "block (p = %.2g, alpha %.2g): the term may be right in structure while the model "
+			   "misses more than it (see hil/explain/README.md, \"Data from another model\")\n",
+			lead, c->term, 100 * c->gain, c->round, c->p_value, alpha);
+}
+
+/* A unit to print after a value: none for a pure number ("1"). */
+static const char *unit_str(const char *u)
+{
+	return !strcmp(u, "1") ? "" : u;
+}
+
+/* --------------------------------------------------- sparse commands */
+
+/* A command channel of the data sampled less often than its message comes
+ * (a data.csv written at a lower rate than the controller sends): the data
+ * hold only some of the commands, and the replay holds each kept one for the
+ * whole interval, so even the right model leaves a residual above the noise.
+ * Said, not refused: it is how the data are. */
+typedef struct sparse_cmd {
+	char chan[96], msg[64];
+	double interval_s, cycle_s;
+} sparse_cmd;
+#define MAX_SPARSE 8
+
+static size_t sparse_commands(const hil_config *c, const hil_data *d, sparse_cmd *out)
+{
+	size_t n = 0;
+	for (size_t i = 0; i < c->n_rx && n < MAX_SPARSE; i++) {
+		const hil_rx_msg *m = &c->rx[i];
+		if (m->msg->cycle_ms <= 0)
+			continue;
+		for (size_t j = 0; j < m->n && n < MAX_SPARSE; j++) {
+			char sig[160];
+			const char *port = c->ops->in[m->b[j].port].name;
+			snprintf(sig, sizeof sig, "%s.%s", m->msg->name, m->msg->sigs[m->b[j].sig].name);
+			for (size_t k = 0; k < d->n_ch; k++) {
+				const hil_data_chan *ch = &d->ch[k];
+				if ((strcmp(ch->name, port) && strcmp(ch->name, sig)) || ch->n < 3)
+					continue;
+				double iv = (ch->t_s[ch->n - 1] - ch->t_s[0]) / (double)(ch->n - 1);
+				double cyc = 1e-3 * m->msg->cycle_ms;
+				if (iv > 1.5 * cyc) {
+					snprintf(out[n].chan, sizeof out[n].chan, "%s", ch->name);
+					snprintf(out[n].msg, sizeof out[n].msg, "%s", m->msg->name);
+					out[n].interval_s = iv, out[n].cycle_s = cyc;
+					n++;
+				}
+				break;
+			}
+		}
+	}
+	return n;
+}
+
+static void sparse_say(FILE *f, const char *lead, const sparse_cmd *s, size_t n)
+{
+	for (size_t i = 0; i < n; i++)
+		fprintf(f, "%s%s holds a command every %.3g ms, but %s comes every %.3g ms: the data keep "
+			   "about 1 in %.0f of them and the replay holds each for %.3g ms, so even the right "
+			   "model leaves a residual above the noise (record it at %.0f Hz or more, or give "
+			   "the can.log)\n", lead, s[i].chan, 1e3 * s[i].interval_s, s[i].msg, 1e3 * s[i].cycle_s,
+			s[i].interval_s / s[i].cycle_s, 1e3 * s[i].interval_s, 1 / s[i].cycle_s);
+}
+
 /* ------------------------------------------------------------- JSON */
 
 static void jstr(FILE *f, const char *s)
@@ -298,7 +393,8 @@ static void jparams(FILE *f, const hil_explain_param *p, size_t n)
 	fputs("}", f);
 }
 
-static void print_json(FILE *f, const hil_explain_result *r, const hil_data_report *rep)
+static void print_json(FILE *f, const hil_explain_result *r, const hil_data_report *rep,
+		       const sparse_cmd *sp, size_t n_sp)
 {
 	fprintf(f, "{\"verdict\": \"%s\", \"reason\": ", hil_explain_verdict_name(r->verdict));
 	jstr(f, r->reason);
@@ -307,6 +403,16 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 	jnum(f, r->rms_base);
 	fputs(", \"rms_final\": ", f);
 	jnum(f, r->rms_final);
+	const hil_explain_cand *big = big_unaccepted(r);
+	fputs(",\n \"largest_gain_not_accepted\": ", f);
+	if (big) {
+		fputs("{\"name\": ", f);
+		jstr(f, big->term);
+		fprintf(f, ", \"round\": %d, \"heldout_gain\": %.6g, \"p_value\": %.6g}", big->round, big->gain,
+			big->p_value);
+	} else {
+		fputs("null", f);
+	}
 	fprintf(f, ",\n \"replay\": {\"closed_loop\": %s, \"controller\": ", r->closed_loop ? "true" : "false");
 	jstr(f, r->ctrl_name);
 	fprintf(f, ", \"ports_filled\": %zu, \"port_ticks_filled\": %zu, \"ticks\": %zu}", r->n_ports_filled,
@@ -394,12 +500,21 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 	fputs("],\n \"data\": {", f);
 	for (int k = 0; k < HIL_DATA_EV_N; k++)
 		fprintf(f, "%s\"%s\": %zu", k ? ", " : "", hil_data_ev_name((hil_data_ev_kind)k), rep->count[k]);
-	fprintf(f, ", \"error_frames\": %zu}}\n", rep->error_frames);
+	fprintf(f, ", \"error_frames\": %zu, \"sparse_commands\": [", rep->error_frames);
+	for (size_t i = 0; i < n_sp; i++) {
+		fputs(i ? ", {\"channel\": " : "{\"channel\": ", f);
+		jstr(f, sp[i].chan);
+		fputs(", \"message\": ", f);
+		jstr(f, sp[i].msg);
+		fprintf(f, ", \"interval_s\": %.6g, \"cycle_s\": %.6g}", sp[i].interval_s, sp[i].cycle_s);
+	}
+	fputs("]}}\n", f);
 }
 
 /* ---------------------------------------------------------- summary */
 
-static void print_summary(FILE *f, const hil_config *c, const hil_explain_result *r)
+static void print_summary(FILE *f, const hil_config *c, const hil_explain_result *r, const sparse_cmd *sp,
+			  size_t n_sp, double alpha)
 {
 	fprintf(f, "\n%s on %.1f s of data (%zu samples, %zu channels weighed by their noise)\n", c->path,
 		r->span_s, r->n_obs, r->n_ch);
@@ -441,11 +556,14 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 		fputc('\n', f);
 	}
 	fprintf(f, "verdict: %s: %s\n", hil_explain_verdict_name(r->verdict), r->reason);
+	sparse_say(f, "  note: ", sp, n_sp);
+	big_say(f, "  note: ", r, alpha);
 	for (size_t i = 0; i < r->n_eff; i++) {
 		const hil_explain_effect *e = &r->eff[i];
 		fprintf(f, "  %s (%s)\n", e->term, e->doc);
 		for (size_t k = 0; k < e->n_params; k++)
-			fprintf(f, "    %s = %.5g +- %.2g %s\n", e->p[k].name, e->p[k].value, e->p[k].sd, e->p[k].unit);
+			fprintf(f, "    %s = %.5g +- %.2g %s\n", e->p[k].name, e->p[k].value, e->p[k].sd,
+				unit_str(e->p[k].unit));
 		fprintf(f, "    held-out RMS %.3f -> %.3f x noise (%.1f %% of the error removed), p = %.2g\n",
 			e->rms_before, e->rms_after, e->gain_pct, e->p_value);
 	}
@@ -528,7 +646,8 @@ static int cmp_ratio(const void *a, const void *b, void *ctx)
 	return x < y ? 1 : x > y ? -1 : 0;
 }
 
-static int write_report(const char *dir, const hil_config *c, const ex_opts *o, const hil_explain_result *r)
+static int write_report(const char *dir, const hil_config *c, const ex_opts *o, const hil_explain_result *r,
+			const sparse_cmd *sp, size_t n_sp)
 {
 	if (mkdir(dir, 0777) && errno != EEXIST)
 		return -errno;
@@ -550,6 +669,14 @@ static int write_report(const char *dir, const hil_config *c, const ex_opts *o, 
 			   "command (%zu port-ticks of %zu ticks).\n\n", r->ctrl_name, r->n_ports_filled,
 			r->n_missing, r->n_ticks);
 	fprintf(f, "**Verdict: %s.** %s.\n\n", hil_explain_verdict_name(r->verdict), r->reason);
+	if (n_sp) {
+		sparse_say(f, "**Sparse commands:** ", sp, n_sp);
+		fputc('\n', f);
+	}
+	if (big_unaccepted(r)) {
+		big_say(f, "**Not accepted:** ", r, o->e.alpha);
+		fputc('\n', f);
+	}
 	if (r->n_eff) {
 		fputs("| effect | parameter | fitted | sd | held-out RMS before | after | error removed | p |\n"
 		      "|---|---|---|---|---|---|---|---|\n", f);
@@ -557,7 +684,7 @@ static int write_report(const char *dir, const hil_config *c, const ex_opts *o, 
 			const hil_explain_effect *e = &r->eff[i];
 			for (size_t k = 0; k < e->n_params; k++)
 				fprintf(f, "| %s | %s | %.5g %s | %.2g | %.3f | %.3f | %.1f %% | %.2g |\n",
-					k ? "" : e->term, e->p[k].name, e->p[k].value, e->p[k].unit, e->p[k].sd,
+					k ? "" : e->term, e->p[k].name, e->p[k].value, unit_str(e->p[k].unit), e->p[k].sd,
 					e->rms_before, e->rms_after, e->gain_pct, e->p_value);
 		}
 		fputs("\nRMS in units of the sensor noise, on the blocks each fit did not see.\n"
@@ -650,6 +777,9 @@ int cmd_explain(int argc, char **argv)
 		if (rep->count[k] && !o.quiet)
 			fprintf(stderr, "hil explain: data: %zu %s (handled: see hil/data/README.md)\n", rep->count[k],
 				hil_data_ev_name((hil_data_ev_kind)k));
+	sparse_cmd sp[MAX_SPARSE];
+	size_t n_sp = sparse_commands(c, &d, sp);
+	sparse_say(stderr, "hil explain: warning: ", sp, n_sp);
 	char err[320];
 	hil_cl *proto = NULL;
 	char sched_err[320] = "";
@@ -687,12 +817,12 @@ int cmd_explain(int argc, char **argv)
 		rc = HIL_EXIT_BADINPUT;
 		goto out_d;
 	}
-	print_summary(o.json ? stderr : stdout, c, &r);
+	print_summary(o.json ? stderr : stdout, c, &r, sp, n_sp, o.e.alpha);
 	if (o.json)
-		print_json(stdout, &r, rep);
+		print_json(stdout, &r, rep, sp, n_sp);
 	rc = 0;
 	if (o.report) {
-		int e = write_report(o.report, c, &o, &r);
+		int e = write_report(o.report, c, &o, &r, sp, n_sp);
 		if (e) {
 			fprintf(stderr, "hil explain: --report %s: %s\n", o.report, strerror(-e));
 			rc = HIL_EXIT_RUNTIME;

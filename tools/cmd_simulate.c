@@ -60,7 +60,11 @@ static const char help_text[] =
 	"                          then its input ports: the command in force, i.e. the\n"
 	"                          last one sent at or before t (applied from the next\n"
 	"                          tick); a header of NAME [UNIT]\n"
-	"  --state-rate HZ      rows of data.csv per second (default: record.state_rate_hz)\n"
+	"  --state-rate HZ      rows of data.csv per second, a whole number of loop ticks\n"
+	"                       apart (default: record.state_rate_hz, raised to the\n"
+	"                       fastest command message's rate so that every command\n"
+	"                       is in the file; a slower rate is warned about:\n"
+	"                       hil explain cannot replay commands that are not there)\n"
 	"  --tracking-rate HZ   rows of tracking.csv per second (default 25)\n"
 	"  --out DIR            where the files go (created); truth.json there holds the\n"
 	"                       config, robot, plant, seed, rate, duration, schedule, form\n"
@@ -216,7 +220,7 @@ static track_ports find_track(const hil_plant_ops *ops)
 
 
 static int write_truth(const char *dir, const sim_opts *o, const hil_config *c,
-		       const char *sched, double dur, const hil_cl *k)
+		       const char *sched, double dur, const hil_cl *k, int64_t every, int cmd_lost)
 {
 	uint64_t frames = hil_cl_frames(k), clamped, not_encoded;
 	hil_cl_feedback_losses(k, &clamped, &not_encoded);
@@ -238,6 +242,9 @@ static int write_truth(const char *dir, const sim_opts *o, const hil_config *c,
 	fprintf(f, "  \"schedule\": ");
 	hil_json_str(f, sched);
 	fprintf(f, ",\n  \"form\": \"%c\",\n  \"frames\": %" PRIu64 ",\n", o->form, frames);
+	if (o->form == 'b')   /* commands_lost: the rows hold only some of the commands */
+		fprintf(f, "  \"data_rate_hz\": %.17g,\n  \"commands_lost\": %s,\n", c->rate_hz / (double)every,
+			cmd_lost ? "true" : "false");
 	fprintf(f, "  \"feedback_clamped\": %" PRIu64 ",\n  \"feedback_not_encoded\": %" PRIu64
 		   ",\n  \"params\": {", clamped, not_encoded);
 	for (size_t i = 0; i < c->n_params; i++) {
@@ -294,6 +301,63 @@ static int apply_sets(hil_config *c, const sim_opts *o)
 		if (k == c->n_params)
 			c->n_params++;
 	}
+	return 0;
+}
+
+/* The command message that comes most often (the shortest GenMsgCycleTime
+ * among the config's commands that drive a plant input), or NULL. */
+static const can_msgdef *fastest_command(const hil_config *c)
+{
+	const can_msgdef *best = NULL;
+	for (size_t i = 0; i < c->n_rx; i++) {
+		const can_msgdef *m = c->rx[i].msg;
+		if (c->rx[i].n && m->cycle_ms > 0 && (!best || m->cycle_ms < best->cycle_ms))
+			best = m;
+	}
+	return best;
+}
+
+/* data.csv's row interval in ticks.  Its command columns hold the command
+ * in force at each row, so a row interval longer than the fastest command
+ * message's cycle loses commands: a replay of the file (hil explain) then
+ * holds each kept command for the whole interval, which no model fits to
+ * the sensor noise.  Without --state-rate the interval is the config's
+ * record.state_rate_hz, shortened to that cycle (and said so); with it, the
+ * rate must give a whole number of ticks, and one that loses commands is
+ * warned about.  *lost: 1 when the rows hold only some of the commands. */
+static int data_every(const sim_opts *o, const hil_config *c, int64_t *every, int *lost)
+{
+	double srate = o->state_rate_hz > 0 ? o->state_rate_hz : c->state_rate_hz;
+	double ticks = c->rate_hz / srate;
+	*lost = 0;
+	if (o->state_rate_hz > 0 && (ticks < 1 || fabs(ticks - llround(ticks)) > 1e-9 * ticks)) {
+		fprintf(stderr, "hil simulate: --state-rate %g: the loop runs at %g Hz (loop.rate_hz), so a row "
+				"every %.4g ticks is not possible: give a rate it divides into whole ticks\n",
+			o->state_rate_hz, c->rate_hz, ticks);
+		return HIL_EXIT_BADINPUT;
+	}
+	*every = llround(ticks) < 1 ? 1 : llround(ticks);
+	const can_msgdef *m = o->form == 'b' ? fastest_command(c) : NULL;
+	if (!m)
+		return 0;
+	int64_t cyc = llround(m->cycle_ms * 1e-3 * c->rate_hz);
+	if (cyc < 1)
+		cyc = 1;
+	if (*every <= cyc)
+		return 0;
+	if (o->state_rate_hz > 0) {
+		*lost = 1;
+		fprintf(stderr, "hil simulate: warning: --state-rate %g: %s comes every %d ms and a row every "
+				"%g ms holds only some of them; a replay of data.csv (hil explain) holds each "
+				"kept command for the whole row, which no model fits to the noise (--state-rate "
+				"%g or more keeps every one, or --form a)\n", o->state_rate_hz, m->name,
+			m->cycle_ms, 1e3 * (double)*every / c->rate_hz, 1e3 / m->cycle_ms);
+		return 0;
+	}
+	fprintf(stderr, "hil simulate: data.csv at %g Hz, not record.state_rate_hz's %g: %s comes every %d ms, "
+			"and every command is kept\n", c->rate_hz / (double)cyc, c->state_rate_hz, m->name,
+		m->cycle_ms);
+	*every = cyc;
 	return 0;
 }
 
@@ -355,6 +419,11 @@ static int run(const sim_opts *o, hil_config *c)
 		rc = HIL_EXIT_BADINPUT;
 		goto out;
 	}
+	int64_t every;
+	int cmd_lost;
+	if ((rc = data_every(o, c, &every, &cmd_lost)))
+		goto out;
+	rc = HIL_EXIT_RUNTIME;
 	if (mkdirs(o->out)) {
 		fprintf(stderr, "hil simulate: %s: %s\n", o->out, strerror(errno));
 		goto out;
@@ -367,9 +436,8 @@ static int run(const sim_opts *o, hil_config *c)
 	hil_cl_log(k, can);
 	double dur = o->duration_s > 0 ? o->duration_s : c->duration_s;
 	int64_t n_ticks = (int64_t)llround(dur * c->rate_hz);
-	double srate = o->state_rate_hz > 0 ? o->state_rate_hz : c->state_rate_hz;
-	int64_t every = llround(c->rate_hz / srate), tevery = llround(c->rate_hz / o->tracking_rate_hz);
-	every = every < 1 ? 1 : every, tevery = tevery < 1 ? 1 : tevery;
+	int64_t tevery = llround(c->rate_hz / o->tracking_rate_hz);
+	tevery = tevery < 1 ? 1 : tevery;
 	track_ports tp = find_track(ops);
 	ops->inputs0(plant, u);
 	memcpy(u_next, u, ops->n_in * sizeof *u);
@@ -407,7 +475,7 @@ static int run(const sim_opts *o, hil_config *c)
 		fprintf(stderr, "hil simulate: warning: %" PRIu64 " feedback signals went out at their "
 			"range's limit, %" PRIu64 " feedback frames not at all (a NaN output): the "
 			"controller saw less than the plant did (truth.json)\n", clamped, not_encoded);
-	if (write_truth(o->out, o, c, sched, dur, k)) {
+	if (write_truth(o->out, o, c, sched, dur, k, every, cmd_lost)) {
 		fprintf(stderr, "hil simulate: %s/truth.json: %s\n", o->out, strerror(errno));
 		goto out;
 	}

@@ -332,7 +332,9 @@ static void test_round_trip(void)
 		row++;
 	}
 	fclose(f);
-	CHECK(row == 201, "%zu rows (100 Hz x 2 s + 1)", row);
+	/* record.state_rate_hz is 100, but the crank commands come every 5 ms:
+	 * the rows are at 200 Hz so that every command is in the file */
+	CHECK(row == 401, "%zu rows (200 Hz x 2 s + 1)", row);
 	CHECK(bad == 0, "%zu values differ", bad);
 	path(p, sizeof p, "rt", "truth.json");
 	size_t n;
@@ -342,8 +344,22 @@ static void test_round_trip(void)
 	/* a nominal run: every feedback value within its signal's range */
 	CHECK(t && strstr(t, "\"feedback_clamped\": 0,") && strstr(t, "\"feedback_not_encoded\": 0,"),
 	      "truth.json feedback losses: %s", t ? t : "(none)");
+	CHECK(t && strstr(t, "\"data_rate_hz\": 200,") && strstr(t, "\"commands_lost\": false,"),
+	      "truth.json data rate: %s", t ? t : "(none)");
 	free(t);
 	hil_data_free(&d);
+	/* rows asked for slower than the commands: written, warned, and said */
+	CHECK(simulate("manta", "--seed 5 --duration 1 --state-rate 100", "rt100") == 0, "simulate 100 Hz");
+	path(p, sizeof p, "rt100", "truth.json");
+	t = slurp(p, &n);
+	CHECK(t && strstr(t, "\"data_rate_hz\": 100,") && strstr(t, "\"commands_lost\": true,"),
+	      "truth.json at 100 Hz: %s", t ? t : "(none)");
+	free(t);
+	/* a rate that is no whole number of ticks: refused before anything is written */
+	CHECK(simulate("manta", "--seed 5 --duration 1 --state-rate 300", "rt300") == 2,
+	      "--state-rate 300 refused with exit status 2");
+	path(p, sizeof p, "rt300", "truth.json");
+	CHECK(access(p, F_OK) != 0, "nothing written for a refused rate");
 }
 
 /* Form (a) decoded = form (b) of the same seed within the DBC resolution. */

@@ -11,6 +11,12 @@
 #   - a log without the controller's commands, or with a gap in them, is
 #     replayed in closed loop through the reference controller and gives
 #     the delay too;
+#   - the fish D's passive tail: a rigid-foil model on a tailed record, and a
+#     jammed hinge against a free-tail model, are both named passive_tail;
+#     data rows slower than the commands are said by simulate and explain;
+#     on the panel fidelity's record against the reduced rigid foil (data
+#     from another model) the verdict is unexplained, with passive_tail
+#     named as the largest gain not accepted;
 #   - bad input is refused with exit status 2 and a message naming the file
 #     and line (a bad number), the option (a missing one), or why (no
 #     channel with a known noise level).
@@ -142,6 +148,47 @@ grep -q '"initial_state": {"enc_counts.Wheel"' "$W/fmid.json" && grep -q '"initi
 	|| fail "fish mid-run start: $rb with, $rb0 without; $(grep -o '"verdict": "[a-z]*"' "$W/fmid.json") $(grep -o '"initial_state": {[^}]*}' "$W/fmid.json" | head -c 200)"
 fi
 
+if want 2; then
+# the passive tail, the classic wrong model here: the rigid-foil model (tail
+# locked) on robot D's record, and the reverse, a jammed hinge in the record
+# of a robot modelled with a free tail.  The records are hil simulate's
+# default data.csv (rows at the wheel command's 200 Hz).
+sed "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01}|; s|^  variant:.*|  variant: D|" \
+	"$W/fish.yaml" > "$W/fishD.yaml"
+sed "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01, passive_tail.free: 0}|" \
+	"$W/fishD.yaml" > "$W/rigid.yaml"
+printf '0 mode=spin omega=825\n3.5 mode=rest\n5 mode=spin omega=825\n' > "$W/spin.sched"
+free_of() { grep -o '"passive_tail.free": [0-9.e+-]*' "$1" | head -1 | sed 's/.*: //'; }
+# tail_case NAME TRUTH_CONFIG MODEL_CONFIG SEED AWK_TEST WHAT: simulate with the
+# first, explain with the second, passive_tail must come first with free
+# passing the test, and the verdict must be effect
+tail_case() {
+	"$HIL" simulate "$W/$2.yaml" --schedule "$W/spin.sched" --seed "$4" --duration 8 --out "$W/$1" 2>/dev/null \
+		|| fail "simulate $1"
+	"$HIL" explain --config "$W/$3.yaml" --data "$W/$1" --json --quiet > "$W/$1.json" 2>/dev/null
+	local v
+	v=$(free_of "$W/$1.json")
+	[ "$(first_effect "$W/$1.json")" = passive_tail ] && grep -q '"verdict": "effect"' "$W/$1.json" \
+		&& awk -v v="$v" "BEGIN { exit !($5) }" \
+		&& pass "$6: passive_tail named, free = $v, verdict effect" \
+		|| fail "$6: '$(first_effect "$W/$1.json")' free '$v' $(grep -o '"verdict": "[a-z]*"' "$W/$1.json")"
+}
+tail_case tailed fishD rigid 12 "v > 0.99" "rigid-foil model on robot D's record"
+tail_case jam rigid fishD 13 "v < 0.01" "jammed hinges in robot D's record"
+# rows slower than the commands: hil simulate warns and says so in truth.json,
+# hil explain warns and lists the channel in its JSON
+"$HIL" simulate "$W/rigid.yaml" --schedule "$W/spin.sched" --seed 13 --duration 3 --state-rate 100 \
+	--out "$W/sparse" 2> "$W/sparse_sim.err" || fail "simulate at 100 Hz"
+"$HIL" explain --config "$W/rigid.yaml" --data "$W/sparse" --json --quiet > "$W/sparse.json" 2> "$W/sparse.err"
+grep -q "warning: --state-rate 100: MotorCmd_Wheel comes every 5 ms" "$W/sparse_sim.err" \
+	&& grep -q '"commands_lost": true' "$W/sparse/truth.json" \
+	&& grep -q "warning: motor_v.Wheel holds a command every 10 ms, but MotorCmd_Wheel comes every 5 ms" "$W/sparse.err" \
+	&& grep -q '"sparse_commands": \[{"channel": "motor_v.Wheel", "message": "MotorCmd_Wheel"' "$W/sparse.json" \
+	&& grep -q '"sparse_commands": \[\]' "$W/jam.json" && grep -q '"largest_gain_not_accepted": null' "$W/jam.json" \
+	&& pass "rows slower than the wheel commands: said by simulate (truth.json) and explain (JSON)" \
+	|| fail "sparse commands: $(cat "$W/sparse_sim.err" "$W/sparse.err" | head -c 600)"
+fi
+
 if want 1; then
 # a record that starts mid-run: the plant starts from the measured state
 awk -F, 'NR == 1 || $1 >= 2.0' "$W/b/data.csv" > "$W/mid.csv"
@@ -174,6 +221,25 @@ awk -v r="$yr" -v d="$d" 'BEGIN { exit !(r > 0 && r < 5 && d > 0.0038 && d < 0.0
 fi
 
 if want 1; then
+# data from another model: robot D's record from the panel fidelity against the
+# reduced rigid-foil model.  The passive tail removes most of the error but
+# not in every block, so it is not significant; the verdict is unexplained and
+# says which term came closest.
+sed "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01}|; s|^  variant:.*|  variant: D|; s|^  fidelity:.*|  fidelity: panel|" \
+	"$ROOT/configs/fish.yaml" | sed "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" > "$W/fishDp.yaml"
+sed "s|^  fidelity:.*|  fidelity: reduced|; s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01, passive_tail.free: 0}|" \
+	"$W/fishDp.yaml" > "$W/rigidr.yaml"
+printf '0 mode=spin omega=825\n3.5 mode=rest\n5 mode=spin omega=825\n' > "$W/spin1.sched"
+"$HIL" simulate "$W/fishDp.yaml" --schedule "$W/spin1.sched" --seed 12 --duration 8 --out "$W/panelD" 2>/dev/null \
+	|| fail "simulate fish D, panel fidelity"
+"$HIL" explain --config "$W/rigidr.yaml" --data "$W/panelD" --json --quiet > "$W/panelD.json" 2> "$W/panelD.err"
+g=$(grep -o '"largest_gain_not_accepted": {"name": "passive_tail", "round": [0-9], "heldout_gain": [0-9.e+-]*' \
+	"$W/panelD.json" | sed 's/.*: //')
+grep -q '"verdict": "unexplained"' "$W/panelD.json" && awk -v g="$g" 'BEGIN { exit !(g > 0.5) }' \
+	&& grep -q "note: the largest held-out gain, passive_tail's" "$W/panelD.err" \
+	&& pass "panel-fidelity record, rigid-foil model: unexplained, passive_tail closest (held-out gain $g)" \
+	|| fail "panel record: $(grep -o '"verdict": "[a-z]*"' "$W/panelD.json") gain '$g'; $(grep -o '"largest_gain_not_accepted": [^}]*' "$W/panelD.json")"
+
 # bad input
 printf 't [s],imu_f.x [m/s^2],motor_v.L1 [V]\n0,0,0\n0.001,abc,0\n' > "$W/bad.csv"
 "$HIL" explain --config "$W/base.yaml" --data "$W/bad.csv" > /dev/null 2> "$W/bad.err"
