@@ -607,6 +607,13 @@ int hil_config_load(const char *path, hil_config *c, hil_cdiag *d)
 		rc = only_keys(&x, r, "record", rk);
 		if (!rc)
 			rc = get_num(&x, r, "state_rate_hz", "record.state_rate_hz", &c->state_rate_hz, 0.1, 20000);
+		/* state.csv gets a row every state_every ticks: a rate that is no
+		 * whole number of ticks would be another rate than the one asked */
+		double ticks = c->rate_hz / c->state_rate_hz;
+		if (!rc && (ticks < 1 - 1e-9 || fabs(ticks - (double)llround(ticks)) > 1e-9 * ticks))
+			rc = bad(&x, ymap_get(r, "state_rate_hz"),
+				 "record.state_rate_hz: %g Hz is not a whole number of ticks of loop.rate_hz "
+				 "(%g Hz): a row every %.4g ticks", c->state_rate_hz, c->rate_hz, ticks);
 	}
 	if (!rc)
 		rc = load_sync(&x, root);
