@@ -65,7 +65,8 @@ static const char help_text[] =
 	"                       fastest command message's rate so that every command\n"
 	"                       is in the file; a slower rate is warned about:\n"
 	"                       hil explain cannot replay commands that are not there)\n"
-	"  --tracking-rate HZ   rows of tracking.csv per second (default 25)\n"
+	"  --tracking-rate HZ   rows of tracking.csv per second, a whole number of loop\n"
+	"                       ticks apart (default 25)\n"
 	"  --out DIR            where the files go (created); truth.json there holds the\n"
 	"                       config, robot, plant, seed, rate, duration, schedule, form\n"
 	"                       and every parameter set\n"
@@ -421,6 +422,15 @@ static int run(const sim_opts *o, hil_config *c)
 	}
 	int64_t every;
 	int cmd_lost;
+	double tt = c->rate_hz / o->tracking_rate_hz;
+	int64_t tevery = llround(tt) < 1 ? 1 : llround(tt);
+	if (o->form == 'a' && (tt < 1 - 1e-9 || fabs(tt - (double)llround(tt)) > 1e-9 * tt)) {
+		fprintf(stderr, "hil simulate: --tracking-rate %g: the loop runs at %g Hz (loop.rate_hz), so a "
+				"row every %.4g ticks is not possible: give a rate it divides into whole ticks\n",
+			o->tracking_rate_hz, c->rate_hz, tt);
+		rc = HIL_EXIT_BADINPUT;
+		goto out;
+	}
 	if ((rc = data_every(o, c, &every, &cmd_lost)))
 		goto out;
 	rc = HIL_EXIT_RUNTIME;
@@ -436,8 +446,6 @@ static int run(const sim_opts *o, hil_config *c)
 	hil_cl_log(k, can);
 	double dur = o->duration_s > 0 ? o->duration_s : c->duration_s;
 	int64_t n_ticks = (int64_t)llround(dur * c->rate_hz);
-	int64_t tevery = llround(c->rate_hz / o->tracking_rate_hz);
-	tevery = tevery < 1 ? 1 : tevery;
 	track_ports tp = find_track(ops);
 	ops->inputs0(plant, u);
 	memcpy(u_next, u, ops->n_in * sizeof *u);

@@ -360,6 +360,8 @@ static void test_round_trip(void)
 	      "--state-rate 300 refused with exit status 2");
 	path(p, sizeof p, "rt300", "truth.json");
 	CHECK(access(p, F_OK) != 0, "nothing written for a refused rate");
+	CHECK(simulate("manta", "--seed 5 --duration 1 --form a --tracking-rate 30", "tr30") == 2,
+	      "--tracking-rate 30 refused with exit status 2");
 }
 
 /* Form (a) decoded = form (b) of the same seed within the DBC resolution. */
