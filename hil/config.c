@@ -607,10 +607,12 @@ int hil_config_load(const char *path, hil_config *c, hil_cdiag *d)
 		rc = only_keys(&x, r, "record", rk);
 		if (!rc)
 			rc = get_num(&x, r, "state_rate_hz", "record.state_rate_hz", &c->state_rate_hz, 0.1, 20000);
-		/* state.csv gets a row every state_every ticks: a rate that is no
-		 * whole number of ticks would be another rate than the one asked */
+		/* state.csv gets a row every state_every ticks: a rate asked for
+		 * that is no whole number of ticks would be another rate (the
+		 * default of 100 Hz is rounded to the loop's ticks, as before) */
 		double ticks = c->rate_hz / c->state_rate_hz;
-		if (!rc && (ticks < 1 - 1e-9 || fabs(ticks - (double)llround(ticks)) > 1e-9 * ticks))
+		if (!rc && ymap_get(r, "state_rate_hz") &&
+		    (ticks < 1 - 1e-9 || fabs(ticks - (double)llround(ticks)) > 1e-9 * ticks))
 			rc = bad(&x, ymap_get(r, "state_rate_hz"),
 				 "record.state_rate_hz: %g Hz is not a whole number of ticks of loop.rate_hz "
 				 "(%g Hz): a row every %.4g ticks", c->state_rate_hz, c->rate_hz, ticks);

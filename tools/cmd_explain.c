@@ -222,7 +222,7 @@ static int ends_with(const char *s, const char *suf)
 	return a >= b && !strcmp(s + a - b, suf);
 }
 
-static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_data_report *rep)
+static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_data_report *rep, int *is_csv)
 {
 	char path[PATH_MAX], trk[PATH_MAX];
 	const char *tracking = o->tracking;
@@ -248,6 +248,7 @@ static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_dat
 	}
 	hil_data_init(d);
 	hil_data_report_init(rep);
+	*is_csv = !form_a;
 	int rc = form_a ? hil_data_read_can(path, c->dbc, tracking, NULL, d, rep, &dg)
 			: hil_data_read_csv(path, NULL, d, rep, &dg);
 	if (rc) {
@@ -275,7 +276,11 @@ static const hil_explain_cand *big_unaccepted(const hil_explain_result *r)
 		return NULL;
 	for (size_t i = 0; i < r->n_cand; i++) {
 		const hil_explain_cand *c = &r->cand[i];
-		if (c->fitted && !c->accepted && c->gain > 0.1 && c->gain > acc && (!best || c->gain > best->gain))
+		int in_model = 0;   /* a term accepted in a later round is no candidate left out */
+		for (size_t e = 0; e < r->n_eff; e++)
+			in_model |= !strcmp(r->eff[e].term, c->term);
+		if (c->fitted && !c->accepted && !in_model && c->gain > 0.1 && c->gain > acc &&
+		    (!best || c->gain > best->gain))
 			best = c;
 	}
 	return best;
@@ -299,16 +304,26 @@ static const char *unit_str(const char *u)
 
 /* --------------------------------------------------- sparse commands */
 
-/* A command channel of the data sampled less often than its message comes
- * (a data.csv written at a lower rate than the controller sends): the data
- * hold only some of the commands, and the replay holds each kept one for the
+/* A command channel of a CSV sampled less often than its message comes (a
+ * data.csv written at a lower rate than the controller sends): the data hold
+ * only some of the commands, and the replay holds each kept one for the
  * whole interval, so even the right model leaves a residual above the noise.
- * Said, not refused: it is how the data are. */
+ * The interval is the median one (a gap is the data's, counted elsewhere),
+ * sparse above 1.1 cycles (hil simulate's commands_lost starts at 1.2: a
+ * row every 6 ticks of 5-tick commands).  A can.log holds the frames as
+ * they came, so it is not checked.  Said, not refused: it is how the data
+ * are. */
 typedef struct sparse_cmd {
 	char chan[96], msg[64];
 	double interval_s, cycle_s;
 } sparse_cmd;
 #define MAX_SPARSE 8
+
+static int cmp_dbl(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return x < y ? -1 : x > y;
+}
 
 static size_t sparse_commands(const hil_config *c, const hil_data *d, sparse_cmd *out)
 {
@@ -325,9 +340,15 @@ static size_t sparse_commands(const hil_config *c, const hil_data *d, sparse_cmd
 				const hil_data_chan *ch = &d->ch[k];
 				if ((strcmp(ch->name, port) && strcmp(ch->name, sig)) || ch->n < 3)
 					continue;
-				double iv = (ch->t_s[ch->n - 1] - ch->t_s[0]) / (double)(ch->n - 1);
-				double cyc = 1e-3 * m->msg->cycle_ms;
-				if (iv > 1.5 * cyc) {
+				double *dt = malloc((ch->n - 1) * sizeof *dt);
+				if (!dt)
+					break;
+				for (size_t q = 1; q < ch->n; q++)
+					dt[q - 1] = ch->t_s[q] - ch->t_s[q - 1];
+				qsort(dt, ch->n - 1, sizeof *dt, cmp_dbl);
+				double iv = dt[(ch->n - 1) / 2], cyc = 1e-3 * m->msg->cycle_ms;
+				free(dt);
+				if (iv > 1.1 * cyc) {
 					snprintf(out[n].chan, sizeof out[n].chan, "%s", ch->name);
 					snprintf(out[n].msg, sizeof out[n].msg, "%s", m->msg->name);
 					out[n].interval_s = iv, out[n].cycle_s = cyc;
@@ -556,14 +577,14 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 		fputc('\n', f);
 	}
 	fprintf(f, "verdict: %s: %s\n", hil_explain_verdict_name(r->verdict), r->reason);
-	sparse_say(f, "  note: ", sp, n_sp);
+	sparse_say(f, "  warning: ", sp, n_sp);
 	big_say(f, "  note: ", r, alpha);
 	for (size_t i = 0; i < r->n_eff; i++) {
 		const hil_explain_effect *e = &r->eff[i];
 		fprintf(f, "  %s (%s)\n", e->term, e->doc);
 		for (size_t k = 0; k < e->n_params; k++)
-			fprintf(f, "    %s = %.5g +- %.2g %s\n", e->p[k].name, e->p[k].value, e->p[k].sd,
-				unit_str(e->p[k].unit));
+			fprintf(f, "    %s = %.5g +- %.2g%s%s\n", e->p[k].name, e->p[k].value, e->p[k].sd,
+				*unit_str(e->p[k].unit) ? " " : "", unit_str(e->p[k].unit));
 		fprintf(f, "    held-out RMS %.3f -> %.3f x noise (%.1f %% of the error removed), p = %.2g\n",
 			e->rms_before, e->rms_after, e->gain_pct, e->p_value);
 	}
@@ -771,15 +792,15 @@ int cmd_explain(int argc, char **argv)
 		rc = HIL_EXIT_BADINPUT;
 		goto out_c;
 	}
-	if ((rc = load_data(&o, c, &d, rep)))
+	int is_csv = 0;
+	if ((rc = load_data(&o, c, &d, rep, &is_csv)))
 		goto out_d;   /* a reader that failed part-way leaves channels to free */
 	for (int k = 0; k < HIL_DATA_EV_N; k++)
 		if (rep->count[k] && !o.quiet)
 			fprintf(stderr, "hil explain: data: %zu %s (handled: see hil/data/README.md)\n", rep->count[k],
 				hil_data_ev_name((hil_data_ev_kind)k));
 	sparse_cmd sp[MAX_SPARSE];
-	size_t n_sp = sparse_commands(c, &d, sp);
-	sparse_say(stderr, "hil explain: warning: ", sp, n_sp);
+	size_t n_sp = is_csv ? sparse_commands(c, &d, sp) : 0;   /* said in the summary */
 	char err[320];
 	hil_cl *proto = NULL;
 	char sched_err[320] = "";

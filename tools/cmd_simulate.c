@@ -331,7 +331,7 @@ static int data_every(const sim_opts *o, const hil_config *c, int64_t *every, in
 	double srate = o->state_rate_hz > 0 ? o->state_rate_hz : c->state_rate_hz;
 	double ticks = c->rate_hz / srate;
 	*lost = 0;
-	if (o->state_rate_hz > 0 && (ticks < 1 || fabs(ticks - llround(ticks)) > 1e-9 * ticks)) {
+	if (o->form == 'b' && o->state_rate_hz > 0 && (ticks < 1 || fabs(ticks - llround(ticks)) > 1e-9 * ticks)) {
 		fprintf(stderr, "hil simulate: --state-rate %g: the loop runs at %g Hz (loop.rate_hz), so a row "
 				"every %.4g ticks is not possible: give a rate it divides into whole ticks\n",
 			o->state_rate_hz, c->rate_hz, ticks);

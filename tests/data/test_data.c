@@ -358,8 +358,8 @@ static void test_round_trip(void)
 	/* a rate that is no whole number of ticks: refused before anything is written */
 	CHECK(simulate("manta", "--seed 5 --duration 1 --state-rate 300", "rt300") == 2,
 	      "--state-rate 300 refused with exit status 2");
-	path(p, sizeof p, "rt300", "truth.json");
-	CHECK(access(p, F_OK) != 0, "nothing written for a refused rate");
+	snprintf(p, sizeof p, "%s/rt300", g_tmp);
+	CHECK(access(p, F_OK) != 0, "nothing written for a refused rate (no %s)", p);
 	CHECK(simulate("manta", "--seed 5 --duration 1 --form a --tracking-rate 30", "tr30") == 2,
 	      "--tracking-rate 30 refused with exit status 2");
 }

@@ -22,9 +22,10 @@
 #     channel with a known noise level).
 #
 # usage: test_explain_cli.sh HIL_EXECUTABLE SOURCE_ROOT [PART]
-# PART 1 (the manta record and its forms, mid-run start, bad input) or 2
-# (the shuffled library, closed-loop replay, the fish, the pivot) runs half of it, so that the two
-# halves run side by side; none runs all.
+# PART 1 (the manta record and its forms, mid-run start, the fish D panel-
+# fidelity record, bad input) or 2 (the shuffled library, closed-loop replay,
+# the fish, the pivot) runs half of it, so that the two halves run side by
+# side; none runs all.
 set -u
 HIL=$1
 ROOT=$2
@@ -71,7 +72,9 @@ grep -q "delay.delay_s: 0.00" "$W/ext.yaml" && pass "extended config carries the
 
 "$HIL" explain --config "$W/base.yaml" --data "$W/a" --json --quiet > "$W/a.json" 2> "$W/a.err"
 afirst=$(first_effect "$W/a.json")
-[ "$afirst" = delay ] && pass "form (a): the delay too" || fail "form (a): '$afirst' ($(tail -2 "$W/a.err"))"
+[ "$afirst" = delay ] && grep -q '"sparse_commands": \[\]' "$W/a.json" && grep -q '"sparse_commands": \[\]' "$W/b.json" \
+	&& pass "form (a): the delay too; neither form's commands called sparse" \
+	|| fail "form (a): '$afirst' ($(tail -2 "$W/a.err")) $(grep -o '"sparse_commands": [^]]*' "$W/a.json" "$W/b.json")"
 fi
 
 if want 2; then
