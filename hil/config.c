@@ -610,9 +610,8 @@ int hil_config_load(const char *path, hil_config *c, hil_cdiag *d)
 		/* state.csv gets a row every state_every ticks: a rate asked for
 		 * that is no whole number of ticks would be another rate (the
 		 * default of 100 Hz is rounded to the loop's ticks, as before) */
-		double ticks = c->rate_hz / c->state_rate_hz;
-		if (!rc && ymap_get(r, "state_rate_hz") &&
-		    (ticks < 1 - 1e-9 || fabs(ticks - (double)llround(ticks)) > 1e-9 * ticks))
+		double ticks;
+		if (!rc && ymap_get(r, "state_rate_hz") && !hil_whole_ticks(c->rate_hz, c->state_rate_hz, &ticks))
 			rc = bad(&x, ymap_get(r, "state_rate_hz"),
 				 "record.state_rate_hz: %g Hz is not a whole number of ticks of loop.rate_hz "
 				 "(%g Hz): a row every %.4g ticks", c->state_rate_hz, c->rate_hz, ticks);
@@ -642,4 +641,11 @@ void hil_config_free(hil_config *c)
 const char *hil_mode_name(hil_mode m)
 {
 	return m == HIL_LOCKSTEP ? "lockstep" : m == HIL_REPLAY ? "replay" : "realtime";
+}
+
+int hil_whole_ticks(double loop_hz, double rate_hz, double *ticks)
+{
+	double t = loop_hz / rate_hz;
+	*ticks = t;
+	return t >= 1 - 1e-9 && fabs(t - (double)llround(t)) <= 1e-9 * t;
 }

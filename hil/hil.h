@@ -272,6 +272,11 @@ typedef struct hil_run_opts {
 /* s as a JSON string, quoted and escaped (NULL: ""). */
 void hil_json_str(FILE *f, const char *s);
 
+/* Ticks of a loop at loop_hz between rows at rate_hz (loop_hz / rate_hz),
+ * and whether that is a whole number >= 1: a rate that is not would be
+ * written at another rate than the one asked for.  1 when whole. */
+int hil_whole_ticks(double loop_hz, double rate_hz, double *ticks);
+
 /* Run the bridge to the end of the duration.  Returns 0, or <0 with a
  * message on stderr. */
 int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st);

@@ -305,6 +305,14 @@ static int apply_sets(hil_config *c, const sim_opts *o)
 	return 0;
 }
 
+/* A row rate that is no whole number of loop ticks: said, exit status 2. */
+static int refuse_rate(const char *opt, double rate, double loop_hz, double ticks)
+{
+	fprintf(stderr, "hil simulate: %s %g: the loop runs at %g Hz (loop.rate_hz), so a row every %.4g "
+			"ticks is not possible: give a rate it divides into whole ticks\n", opt, rate, loop_hz, ticks);
+	return HIL_EXIT_BADINPUT;
+}
+
 /* The command message that comes most often (the shortest GenMsgCycleTime
  * among the config's commands that drive a plant input), or NULL. */
 static const can_msgdef *fastest_command(const hil_config *c)
@@ -328,15 +336,11 @@ static const can_msgdef *fastest_command(const hil_config *c)
  * warned about.  *lost: 1 when the rows hold only some of the commands. */
 static int data_every(const sim_opts *o, const hil_config *c, int64_t *every, int *lost)
 {
-	double srate = o->state_rate_hz > 0 ? o->state_rate_hz : c->state_rate_hz;
-	double ticks = c->rate_hz / srate;
+	double ticks;
+	int whole = hil_whole_ticks(c->rate_hz, o->state_rate_hz > 0 ? o->state_rate_hz : c->state_rate_hz, &ticks);
 	*lost = 0;
-	if (o->form == 'b' && o->state_rate_hz > 0 && (ticks < 1 || fabs(ticks - llround(ticks)) > 1e-9 * ticks)) {
-		fprintf(stderr, "hil simulate: --state-rate %g: the loop runs at %g Hz (loop.rate_hz), so a row "
-				"every %.4g ticks is not possible: give a rate it divides into whole ticks\n",
-			o->state_rate_hz, c->rate_hz, ticks);
-		return HIL_EXIT_BADINPUT;
-	}
+	if (o->form == 'b' && o->state_rate_hz > 0 && !whole)
+		return refuse_rate("--state-rate", o->state_rate_hz, c->rate_hz, ticks);
 	*every = llround(ticks) < 1 ? 1 : llround(ticks);
 	const can_msgdef *m = o->form == 'b' ? fastest_command(c) : NULL;
 	if (!m)
@@ -422,15 +426,12 @@ static int run(const sim_opts *o, hil_config *c)
 	}
 	int64_t every;
 	int cmd_lost;
-	double tt = c->rate_hz / o->tracking_rate_hz;
-	int64_t tevery = llround(tt) < 1 ? 1 : llround(tt);
-	if (o->form == 'a' && (tt < 1 - 1e-9 || fabs(tt - (double)llround(tt)) > 1e-9 * tt)) {
-		fprintf(stderr, "hil simulate: --tracking-rate %g: the loop runs at %g Hz (loop.rate_hz), so a "
-				"row every %.4g ticks is not possible: give a rate it divides into whole ticks\n",
-			o->tracking_rate_hz, c->rate_hz, tt);
-		rc = HIL_EXIT_BADINPUT;
+	double tt;
+	if (!hil_whole_ticks(c->rate_hz, o->tracking_rate_hz, &tt) && o->form == 'a') {
+		rc = refuse_rate("--tracking-rate", o->tracking_rate_hz, c->rate_hz, tt);
 		goto out;
 	}
+	int64_t tevery = llround(tt) < 1 ? 1 : llround(tt);
 	if ((rc = data_every(o, c, &every, &cmd_lost)))
 		goto out;
 	rc = HIL_EXIT_RUNTIME;
