@@ -52,6 +52,13 @@ typedef struct hil_plant_ops {
 	 * behind output port k so that it reads v (before the first step).
 	 * 0, or -ENOTSUP for a port no state can be set from.  NULL: none. */
 	int (*set_output)(void *plant, size_t k, double v);
+	/* How far ahead a replay of this plant can follow a record from a
+	 * measured state, in seconds; 0 or NULL: the whole record.  A plant
+	 * whose contacts a tiny change of a parameter switches (the fish's
+	 * free tail hinges at their stops) gives a short horizon, and the
+	 * discrepancy engine restarts its replay from the record's exact
+	 * readings (set_output) that often: multiple shooting. */
+	double (*horizon_s)(const void *plant);
 	/* States no output port measures but a record that starts mid-run
 	 * carries (the fish's near wake), as a table of "parameters" named
 	 * TERM.PARAM with their neutral (where the plant starts) and range; the

@@ -508,6 +508,16 @@ static int fish_set_output(void *plant, size_t k, double v)
 	return 0;
 }
 
+/* A free tail meets its stops at times a 0.1 % change of the added mass
+ * moves, and the hinge rates after a contact differ wholly: a replay
+ * follows the record for about 10 ms (hil/explain/README.md, "Robots with
+ * tails").  Locked or absent, the plant is smooth. */
+static double fish_horizon(const void *plant)
+{
+	const fish_plant *f = plant;
+	return f->s.p.n_seg > 0 && f->s.p.ext.tail_free >= 0.5 ? 0.01 : 0;
+}
+
 /* The states no port measures: the near wake's lateral velocity at the
  * trailing edge (wake memory) and the yaw rate of the fluid the body has
  * entrained: the fluid's share of the momentum. */
@@ -560,6 +570,7 @@ static const hil_plant_ops fish_ops = {
 	.noise_sd = fish_noise_sd,
 	.get_param = fish_get_param,
 	.set_output = fish_set_output,
+	.horizon_s = fish_horizon,
 	.hidden_state = &fish_hidden,
 	.set_hidden = fish_set_hidden,
 	.noise_off = fish_noise_off,

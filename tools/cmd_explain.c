@@ -24,7 +24,7 @@ static const char usage[] =
 	"                   [--report DIR] [--out-config FILE] [--duration S]\n"
 	"                   [--rate HZ] [--blocks N] [--alpha A] [--limit X]\n"
 	"                   [--threads N] [--shuffle SEED] [--no-initial-state]\n"
-	"                   [--schedule FILE] [--open-loop] [--quiet]\n";
+	"                   [--schedule FILE] [--open-loop] [--restart S] [--quiet]\n";
 
 static const char help_text[] =
 	"\n"
@@ -77,6 +77,11 @@ static const char help_opts[] =
 	"                      answer must not change)\n"
 	"  --no-initial-state  start the plant where it starts by itself, not where\n"
 	"                      the record's first samples say it is\n"
+	"  --restart S         multiple shooting: set the replay again to the record's\n"
+	"                      exact readings (no declared noise: hinge angles, wheel\n"
+	"                      rate, heading) every S seconds; 0 never.  Default: the\n"
+	"                      plant's horizon (0.01 s for a fish with a free tail,\n"
+	"                      whose stops make a long replay chaotic; else never)\n"
 	"  --schedule FILE     the setpoints the robot's controller ran (default\n"
 	"                      controllers/schedules/manta_forward.sched or\n"
 	"                      fish_swim.sched beside the config's folder): where the\n"
@@ -167,6 +172,9 @@ static int parse(int argc, char **argv, ex_opts *o)
 			if (hil_cmd_num(v, 1, 8, &x) || x != floor(x))
 				return bad(a, v, "expected 1 to 8");
 			o->e.threads = (int)x;
+		} else if (!strcmp(a, "--restart")) {
+			if (hil_cmd_num(v, 0, 1e6, &o->e.restart_s))
+				return bad(a, v, "expected seconds >= 0");
 		} else if (!strcmp(a, "--shuffle")) {
 			if (hil_cmd_num(v, 1, 2147483647.0, &x) || x != floor(x))
 				return bad(a, v, "expected a whole number >= 1");
@@ -436,8 +444,18 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 	}
 	fprintf(f, ",\n \"replay\": {\"closed_loop\": %s, \"controller\": ", r->closed_loop ? "true" : "false");
 	jstr(f, r->ctrl_name);
-	fprintf(f, ", \"ports_filled\": %zu, \"port_ticks_filled\": %zu, \"ticks\": %zu}", r->n_ports_filled,
+	fprintf(f, ", \"ports_filled\": %zu, \"port_ticks_filled\": %zu, \"ticks\": %zu", r->n_ports_filled,
 		r->n_missing, r->n_ticks);
+	fputs(", \"horizon_s\": ", f);
+	jnum(f, r->horizon_s);
+	fputs(", \"restart_s\": ", f);
+	jnum(f, r->restart_s);
+	fputs(", \"restart_from\": [", f);
+	for (size_t i = 0; i < r->n_restart; i++) {
+		fputs(i ? ", " : "", f);
+		jstr(f, r->restart_port[i]);
+	}
+	fputs("]}", f);
 	fputs(",\n \"initial_state\": {", f);
 	for (size_t i = 0; i < r->n_init; i++) {
 		fputs(i ? ", " : "", f);
@@ -549,6 +567,17 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 			if (r->ch[i].loop_floor > 1.05)
 				fprintf(f, " %s %.2f", r->ch[i].port, r->ch[i].loop_floor);
 		fputc('\n', f);
+	}
+	if (r->n_restart) {
+		fprintf(f, "replay restarted every %.3g s from the record's exact readings:", r->restart_s);
+		for (size_t i = 0; i < r->n_restart; i++)
+			fprintf(f, " %s", r->restart_port[i]);
+		fputc('\n', f);
+	} else if (r->horizon_s > 0) {
+		fprintf(f, "warning: this plant's replay follows a record for about %.3g s (a free tail's stops), "
+			   "but the record holds no exact reading to restart it from (only noisy or quantized "
+			   "ones): the replay runs open loop over the whole record (hil/explain/README.md, "
+			   "\"Robots with tails\")\n", r->horizon_s);
 	}
 	if (r->n_init) {
 		fprintf(f, "started from the measured state:");
@@ -689,6 +718,17 @@ static int write_report(const char *dir, const hil_config *c, const ex_opts *o, 
 		fprintf(f, "Replay in closed loop: %s commanded %zu input ports where the record holds no "
 			   "command (%zu port-ticks of %zu ticks).\n\n", r->ctrl_name, r->n_ports_filled,
 			r->n_missing, r->n_ticks);
+	if (r->n_restart) {
+		fprintf(f, "Replay restarted every %.3g s from the record's exact readings (multiple shooting):",
+			r->restart_s);
+		for (size_t i = 0; i < r->n_restart; i++)
+			fprintf(f, "%s `%s`", i ? "," : "", r->restart_port[i]);
+		fputs(".\n\n", f);
+	} else if (r->horizon_s > 0) {
+		fprintf(f, "**Open-loop replay of a chaotic plant:** the plant's replay follows a record for "
+			   "about %.3g s, but the record holds no exact reading to restart it from.\n\n",
+			r->horizon_s);
+	}
 	fprintf(f, "**Verdict: %s.** %s.\n\n", hil_explain_verdict_name(r->verdict), r->reason);
 	if (n_sp) {
 		sparse_say(f, "**Sparse commands:** ", sp, n_sp);

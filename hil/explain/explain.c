@@ -22,6 +22,8 @@
 
 #define MAX_SET (HIL_MAX_PARAMS + 4 * HIL_EXPLAIN_MAX_PARAMS)
 #define GRID_N 9
+#define GRID_L 6   /* points about a configured value off the neutral */
+#define GRID_T (GRID_N + GRID_L)
 #define RG_MAX 96   /* evaluated points of a non-smooth parameter kept */
 #define MAX_BLOCKS 20
 
@@ -68,6 +70,10 @@ typedef struct ctx {
 	size_t n_init;           /* the measured initial state, applied to every run */
 	uint32_t init_port[HIL_EXPLAIN_MAX_INIT];
 	double init_v[HIL_EXPLAIN_MAX_INIT];
+	size_t rs_every;         /* restarts every this many ticks (0: none) */
+	size_t n_rs, n_rsp;      /* restarts, and ports set at each */
+	uint32_t rs_port[128];
+	double *rs_v;            /* n_rs x n_rsp exact readings; NAN: no sample there */
 } ctx;
 
 /* A parameter's value in model m: set there, else in the config, else the
@@ -165,6 +171,19 @@ static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 		}
 		if (k == x->n_ticks)
 			break;
+		if (x->rs_every && k && k % x->rs_every == 0 && k / x->rs_every <= x->n_rs) {
+			/* a restart: the exact readings at this tick set again */
+			const double *rv = x->rs_v + (k / x->rs_every - 1) * x->n_rsp;
+			for (size_t i = 0; i < x->n_rsp; i++) {
+				uint32_t p = x->rs_port[i];
+				double per = x->ops->out_wrap ? x->ops->out_wrap[p] : 0, v = rv[i];
+				if (per > 0)   /* to the model's turn */
+					v = yv[p] + remainder(v - yv[p], per);
+				if (isfinite(v))
+					x->ops->set_output(plant, p, v);
+			}
+			x->ops->outputs(plant, yv);
+		}
 		const double *uk = x->u + k * x->n_in;
 		if (ci) {
 			x->ctrl->tick(ci, x->tick0 + (int64_t)k, yv, ucl);
@@ -296,6 +315,21 @@ static size_t grid(const plant_ext_param *p, double *g)
 	}
 	for (size_t i = 0; i < GRID_N; i++)
 		g[n++] = lo * pow(hi / lo, (double)i / (GRID_N - 1));
+	return n;
+}
+
+/* The grid of a non-smooth parameter, and where the model sets it off its
+ * neutral (a configured time constant), points 2, 6 and 20 % either side of
+ * that value: an effect is a departure from the model, often too small for
+ * the range's grid to land near. */
+static size_t grid_about(const plant_ext_param *p, double v0, double *g)
+{
+	size_t n = grid(p, g);
+	static const double f[GRID_L] = {0.8, 0.94, 0.98, 1.02, 1.06, 1.2};
+	if (!(v0 != p->neutral) || !(v0 > p->lo && v0 < p->hi) || v0 == 0)
+		return n;
+	for (size_t i = 0; i < GRID_L; i++)
+		g[n++] = fmin(p->hi, fmax(p->lo, v0 * f[i]));
 	return n;
 }
 
@@ -631,6 +665,7 @@ void hil_explain_opts_default(hil_explain_opts *o)
 		.min_score = 40,
 		.top_k = 3,
 		.initial_state = 1,
+		.restart_s = -1,
 		.max_effects = 3,
 		.threads = 2,
 	};
@@ -692,6 +727,111 @@ static void initial_state(ctx *x, const hil_data *d, hil_explain_result *r)
 	}
 }
 
+/* Whether a channel's values lie on a lattice: a reading quantized (a CAN
+ * signal's factor, encoder counts), whose rounding set into a free hinge
+ * grows as fast as any noise.  The quantum starts as the smallest step
+ * between successive samples and is taken down to the common divisor of it
+ * and each sample (Euclid's, to a tolerance); a lattice that collapses to
+ * the tolerance is no lattice. */
+static double fgcd(double a, double b, double tol)
+{
+	while (b > tol) {
+		double t = fmod(a, b);
+		a = b, b = t;
+	}
+	return a;
+}
+
+static int quantized(const hil_data_chan *dc)
+{
+	double q = INFINITY, big = 0;
+	for (size_t j = 0; j < dc->n; j++) {
+		if (!isfinite(dc->v[j]))
+			continue;
+		big = fmax(big, fabs(dc->v[j]));
+		double dv = j ? fabs(dc->v[j] - dc->v[j - 1]) : 0;
+		if (dv > 0 && dv < q)
+			q = dv;
+	}
+	if (!isfinite(q))
+		return 0;   /* constant: as exact as it gets */
+	double tol = 1e-9 * (big + q);
+	for (size_t j = 0; j < dc->n; j++) {
+		if (!isfinite(dc->v[j]))
+			continue;
+		double r = fmod(fabs(dc->v[j]), q);
+		r = fmin(r, q - r);
+		if (r > tol)
+			q = fgcd(q, r, tol);
+		if (q < 1e3 * tol)
+			return 0;
+	}
+	return 1;
+}
+
+/* Multiple shooting: the exact readings (no declared noise) at each
+ * restart tick, for every port the plant can be set from and the record
+ * holds unquantized; NAN where the record has no sample at that tick.  A
+ * noisy reading is never used: set into a free hinge, a gyro's noise, even
+ * smoothed (a local parabola over 30 ms either side, which also fails at
+ * the stops), left 18 and 39 x the noise on a right model's two tail gyros
+ * (robot D, restarts every 0.5 s); nor is a quantized one (a CAN log's
+ * hinge angles at 0.01 deg: 261 x on the last tail gyro). */
+static int restarts(ctx *x, const hil_data *d, const hil_explain_opts *o, const double *sd,
+		    hil_explain_result *r)
+{
+	const hil_plant_ops *ops = x->ops;
+	double rs = o->restart_s;
+	if (rs < 0)
+		rs = ops->horizon_s ? ops->horizon_s(x->plant0) : 0;
+	if (!(rs > 0) || !ops->set_output)
+		return 0;
+	size_t every = (size_t)llround(rs / x->dt);
+	if (every < 1)
+		every = 1;
+	if (every >= x->n_ticks)
+		return 0;   /* the record is within the horizon */
+	r->horizon_s = rs;
+	int ch[128];
+	double sc[128], of[128], yv[128];
+	ops->outputs(x->plant0, yv);
+	x->n_rsp = 0;
+	for (size_t p = 0; p < ops->n_out; p++) {
+		double s1, o1;
+		int c = hil_replay_source(x->c, d, ops->out[p].name, 0, &s1, &o1);
+		/* noisy, quantized, or a port no state can be set from (asked of
+		 * the config's plant with its own reading): left to the model */
+		if (c < 0 || sd[p] > 0 || quantized(&d->ch[c]) || ops->set_output(x->plant0, p, yv[p]) == -ENOTSUP)
+			continue;
+		ch[x->n_rsp] = c, sc[x->n_rsp] = s1, of[x->n_rsp] = o1;
+		x->rs_port[x->n_rsp++] = (uint32_t)p;
+	}
+	x->n_rs = (x->n_ticks - 1) / every;
+	if (!x->n_rsp || !x->n_rs) {
+		x->n_rsp = 0;
+		return 0;
+	}
+	if (!(x->rs_v = malloc(x->n_rs * x->n_rsp * sizeof *x->rs_v)))
+		return -ENOMEM;
+	for (size_t i = 0; i < x->n_rsp; i++) {
+		const hil_data_chan *dc = &d->ch[ch[i]];
+		size_t j = 0;
+		for (size_t q = 0; q < x->n_rs; q++) {
+			double t = x->t0 + (double)((q + 1) * every) * x->dt;
+			while (j < dc->n && dc->t_s[j] < t - 0.5 * x->dt)
+				j++;
+			double v = j < dc->n && dc->t_s[j] <= t + 0.5 * x->dt ? dc->v[j] * sc[i] + of[i] : NAN;
+			x->rs_v[q * x->n_rsp + i] = v;
+		}
+	}
+	x->rs_every = every;
+	r->restart_s = (double)every * x->dt;
+	for (size_t i = 0; i < x->n_rsp && r->n_restart < 16; i++)
+		snprintf(r->restart_port[r->n_restart++], sizeof r->restart_port[0], "%s",
+			 ops->out[x->rs_port[i]].name);
+	return 0;
+}
+
 /* The observations: every weighed output channel, thinned, sorted by tick. */
 static int observe(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_explain_result *r,
 		   char *err, size_t errn)
@@ -751,8 +891,13 @@ static int observe(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_exp
 	}
 	x->plant0 = plant;
 	x->n_obs = n;
+	double sd[128];   /* the declared noise, before the initial state turns it off */
+	for (size_t p = 0; p < ops->n_out; p++)
+		sd[p] = ops->noise_sd ? ops->noise_sd(plant, p, x->dt) : 0;
 	if (o->initial_state && ops->set_output)
 		initial_state(x, d, r);
+	if (restarts(x, d, o, sd, r))
+		return -ENOMEM;
 	if (!n) {
 		snprintf(err, errn, "no measured output of plant %s with a known noise level in the data "
 			 "(`hil run --ports %s` lists the ports)", ops->name, ops->name);
@@ -897,7 +1042,7 @@ static void refine(ctx *x, const model *cur, const double *r0, double ss0, const
 			model_set(&ms[q], nm, geo ? lo * pow(hi / lo, f) : lo + (hi - lo) * f);
 		}
 		run_batch(x, ms, 6, pred, rc);
-		for (int q = 0; q < 6 && ng < GRID_N + 24; q++) {
+		for (int q = 0; q < 6 && ng < GRID_T + 24; q++) {
 			double v = ms[q].v[ms[q].n - 1];
 			for (size_t m = 0; m < ms[q].n; m++)
 				if (!strcmp(ms[q].name[m], nm))
@@ -920,10 +1065,11 @@ static void refine(ctx *x, const model *cur, const double *r0, double ss0, const
 static void score_all(ctx *x, const model *cur, const double *r0, const plant_ext_desc **tab, size_t nt,
 		      const int *used, term *out, double min_col)
 {
-	model *ms = calloc((size_t)nt * (HIL_EXPLAIN_MAX_PARAMS + GRID_N), sizeof *ms);
-	size_t *owner = calloc((size_t)nt * (HIL_EXPLAIN_MAX_PARAMS + GRID_N), sizeof *owner);
-	size_t *par = calloc((size_t)nt * (HIL_EXPLAIN_MAX_PARAMS + GRID_N), sizeof *par);
-	double *val = calloc((size_t)nt * (HIL_EXPLAIN_MAX_PARAMS + GRID_N), sizeof *val);
+	size_t per = HIL_EXPLAIN_MAX_PARAMS * GRID_T;
+	model *ms = calloc((size_t)nt * per, sizeof *ms);
+	size_t *owner = calloc((size_t)nt * per, sizeof *owner);
+	size_t *par = calloc((size_t)nt * per, sizeof *par);
+	double *val = calloc((size_t)nt * per, sizeof *val);
 	if (!ms || !owner || !par || !val)
 		goto out;
 	size_t nm = 0;
@@ -942,8 +1088,8 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 				owner[nm] = i, par[nm] = k, val[nm] = fd_step(p, v0);
 				nm++;
 			} else {
-				double g[GRID_N];
-				size_t ng = grid(p, g);
+				double g[GRID_T];
+				size_t ng = grid_about(p, current(x, cur, nmb, p->neutral), g);
 				for (size_t q = 0; q < ng; q++) {
 					ms[nm] = *cur;
 					model_set(&ms[nm], nmb, g[q]);
@@ -974,8 +1120,8 @@ static void score_all(ctx *x, const model *cur, const double *r0, const plant_ex
 		double best_grid = 0;
 		int grid_par = -1, ns_par = -1;
 		double grid_val = 0;
-		double gv[GRID_N + 24], gr[GRID_N + 24];
-		int gm[GRID_N + 24];
+		double gv[GRID_T + 24], gr[GRID_T + 24];
+		int gm[GRID_T + 24];
 		size_t ng = 0;
 		for (size_t j = 0; j < nm; j++) {
 			if (owner[j] != i)
@@ -1652,7 +1798,7 @@ out:
 	r->n_sims = x.n_sims;
 	r->seconds = now_s() - t_start;
 	free(pred0), free(predc), free(r0);
-	free(x.u), free(x.ub), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	free(x.u), free(x.ub), free(x.rs_v), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
 	if (x.plant0)
 		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);
@@ -1713,7 +1859,7 @@ int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_exp
 		}
 	}
 	free(pred[0]), free(pred[1]);
-	free(x.u), free(x.ub), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	free(x.u), free(x.ub), free(x.rs_v), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
 	if (x.plant0)
 		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);

@@ -96,6 +96,11 @@ typedef struct hil_explain_opts {
 	int order_seed;        /* != 0: visit the table in an order shuffled by it */
 	int initial_state;     /* 1 (default): start the plant from the measured state
 				  where the record does not start where the plant does */
+	double restart_s;      /* multiple shooting: every this many seconds the replay
+				  is set again to the record's exact readings (those
+				  without noise: a hinge angle, a wheel rate); < 0
+				  (default): the plant's horizon (hil_plant_ops
+				  horizon_s), 0: never */
 	const hil_explain_ctrl *ctrl;  /* closes the loop where commands are missing
 				  (NULL: open loop; a port never recorded keeps
 				  its resting value, a gap holds the last) */
@@ -177,6 +182,11 @@ typedef struct hil_explain_result {
 	size_t n_cand;
 	hil_explain_cand cand[HIL_EXPLAIN_MAX_CANDS];
 	double rms_base, rms_final;     /* all weighed channels, noise units */
+	double horizon_s;               /* the restarts asked for (the plant's or --restart) */
+	double restart_s;               /* the replay restarted every this long (0: never:
+					   no exact reading to restart from) */
+	size_t n_restart;               /* from these exact readings */
+	char restart_port[16][64];
 	size_t n_init;                  /* the measured initial state applied */
 	char init_port[HIL_EXPLAIN_MAX_INIT][64];
 	double init_v[HIL_EXPLAIN_MAX_INIT];

@@ -18,6 +18,8 @@
  *     alarm); the decoy is right when the verdict is "unexplained";
  *   - every --shuffle-every'th case is analysed again with the library in a
  *     shuffled order: the answer must not change.
+ * --restart S passes the engine's restart interval (0: never) to its
+ * replays, the harness's own included; without it the plant's horizon holds.
  * With --no-commands the engine gets the record without its command columns
  * and the schedule the controller ran (--schedule): it must close the loop
  * through the reference controller to replay it.
@@ -29,9 +31,10 @@
  *
  * usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N]
  *                      [--first S] [--duration S] [--jobs J] [--json FILE]
- *                      [--class ROBOT[/NAME]] [--shuffle-every K] [--fish-variant V]
- *                      [--no-commands] [--keep] [-v]
- * N seeds per class (default 10), seed = first + class + n_classes * i.
+ *                      [--class ROBOT[/NAME]] [--shuffle-every K] [--fish-variant V[,V...]]
+ *                      [--no-commands] [--restart S] [--keep] [-v]
+ * N seeds per class (default 10), seed = first + class + n_classes * i; the fish
+ * robot (default A) is the seed's turn through the --fish-variant list.
  */
 #include "explain.h"
 #include "hil.h"
@@ -127,10 +130,21 @@ static int run(const char *cmd, char *out, size_t outn)
 
 /* The base config: the robot config with this case's sensor noise, its
  * colour, and the sensors' random biases off (a bias is an effect here). */
-static const char *fish_variant = "A";
+static const char *fish_variant = "A";   /* --fish-variant: one robot, or a list */
+
+/* The fish robot of a case: --fish-variant's letters (A, B,C,D) in turn by seed. */
+static char variant_of(int seed)
+{
+	char v[8];
+	size_t n = 0;
+	for (const char *c = fish_variant; *c && n < sizeof v; c++)
+		if (*c >= 'A' && *c <= 'D')
+			v[n++] = *c;
+	return n ? v[(unsigned)seed % n] : 'A';
+}
 
 static int write_base(const char *robot, const char *src, const char *dst, double noise_k, double ar1,
-		      double dur)
+		      double dur, char variant)
 {
 	FILE *in = fopen(src, "r"), *out = fopen(dst, "w");
 	if (!in || !out) {
@@ -151,7 +165,7 @@ static int write_base(const char *robot, const char *src, const char *dst, doubl
 		if (sscanf(line, "  dbc: %511s", dbc) == 1)
 			fprintf(out, "  dbc: %s%s%s\n", dbc[0] == '/' ? "" : dir, dbc[0] == '/' ? "" : "/", dbc);
 		else if (!strncmp(line, "  variant:", 10) && !strcmp(robot, "fish"))
-			fprintf(out, "  variant: %s\n", fish_variant);   /* A: see hil/explain/README.md */
+			fprintf(out, "  variant: %c\n", variant);
 		else if (!strncmp(line, "  params:", 9) && !strcmp(robot, "fish"))
 			fprintf(out, "  params: {gyro_noise.sd_radps: %.5g, sensor.i_noise_a: %.5g, sensor.ar1: %.4f}\n",
 				0.005 * noise_k, 0.01 * noise_k, ar1);
@@ -221,6 +235,8 @@ static int simulate(const opts *o, const char *base, const char *sched, int seed
 	return rc;
 }
 
+static double g_restart = -1;   /* --restart: the engine's multiple shooting (< 0: the plant's) */
+
 static int visibility(const char *base, const char *dir, const char *param, double v, double *snr,
 		      char *chan)
 {
@@ -241,6 +257,7 @@ static int visibility(const char *base, const char *dir, const char *param, doub
 	hil_explain_opts eo;
 	hil_explain_opts_default(&eo);
 	eo.threads = 1;
+	eo.restart_s = g_restart;
 	rc = hil_explain_visibility(c, &d, &eo, 1, names, &v, snr, chan, 64, err, sizeof err);
 	if (rc)
 		fprintf(stderr, "hidden_effect: visibility: %s\n", err);
@@ -359,7 +376,8 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 		sign = h->sgn;
 	char src[1100];
 	snprintf(src, sizeof src, "%s/%s.yaml", o->configs, h->robot);
-	if (write_base(h->robot, src, base, noise_k, ar1, o->duration)) {
+	char variant = variant_of(seed);
+	if (write_base(h->robot, src, base, noise_k, ar1, o->duration, variant)) {
 		snprintf(r->note, sizeof r->note, "cannot write the base config");
 		return;
 	}
@@ -429,6 +447,10 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 		snprintf(data, sizeof data, "%s", nd);
 		snprintf(extra, sizeof extra, "--schedule '%s'", sched);
 	}
+	if (g_restart >= 0) {
+		size_t l = strlen(extra);
+		snprintf(extra + l, sizeof extra - l, " --restart %.17g", g_restart);
+	}
 	snprintf(cmd, sizeof cmd, "'%s' explain --config '%s' --data '%s' %s --json --quiet --threads 1 2>/dev/null",
 		 o->hil, base, data, extra);
 	int rc = run(cmd, js, sizeof js);
@@ -472,7 +494,8 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 		unlink(fp);
 	}
 	if (!strcmp(h->robot, "fish"))
-		snprintf(r->note, sizeof r->note, "snr %.2f in %s; noise x%.2f, ar1 %.2f; sine %.0f deg/s at %.1f rad/s",
+		snprintf(r->note, sizeof r->note, "robot %c; snr %.2f in %s; noise x%.2f, ar1 %.2f; sine %.0f deg/s at %.1f rad/s",
+			 variant,
 			 snr, chan[0] ? chan : "-", noise_k, ar1, amp, nu);
 	else
 		snprintf(r->note, sizeof r->note, "snr %.2f in %s; noise x%.2f, ar1 %.2f; f %.2f Hz, beta %.0f deg",
@@ -523,6 +546,8 @@ static int parse_opts(int argc, char **argv, opts *o)
 			o->shuffle_every = atoi(v);
 		else if (!strcmp(a, "--duration"))
 			o->duration = atof(v);
+		else if (!strcmp(a, "--restart"))
+			g_restart = atof(v);
 		else {
 			fprintf(stderr, "hidden_effect: unknown option %s\n", a);
 			return -1;
@@ -531,7 +556,7 @@ static int parse_opts(int argc, char **argv, opts *o)
 	if (!o->hil || !o->configs || !o->work || o->seeds < 1 || o->jobs < 1 || !(o->duration > 1)) {
 		fprintf(stderr, "usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N] "
 				"[--first S] [--duration S] [--jobs J] [--json FILE] [--class ROBOT/NAME] "
-				"[--shuffle-every K] [--fish-variant A|B|C|D] [--no-commands] [--keep] [-v]\n");
+				"[--shuffle-every K] [--fish-variant A|B|C|D] [--no-commands] [--restart S] [--keep] [-v]\n");
 		return -1;
 	}
 	return 0;

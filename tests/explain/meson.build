@@ -13,6 +13,14 @@ if get_option('b_sanitize') == 'none'
            '--work', meson.current_build_dir() / 'hidden', '--seeds', '10', '--jobs', '2', '--duration', '4',
            '--shuffle-every', '10'],
     suite: 'explain', timeout: 900, is_parallel: false)
+  # the tailed robots B, C and D in turn (two of each per class), whose
+  # replay restarts from the record's exact readings every 10 ms (multiple
+  # shooting: hil/explain/README.md, "Robots with tails")
+  test('hidden_effect_tails', hidden_effect,
+    args: ['--hil', hil_exe, '--configs', meson.project_source_root() / 'configs',
+           '--work', meson.current_build_dir() / 'hidden_tails', '--seeds', '6', '--jobs', '2',
+           '--duration', '4', '--class', 'fish', '--fish-variant', 'B,C,D', '--shuffle-every', '10'],
+    suite: 'explain', timeout: 600, is_parallel: false)
 endif
 # in two halves that run side by side (under ASan the whole took 190 s)
 foreach part : ['1', '2']
