@@ -133,6 +133,11 @@ grep -q '"closed_loop": true' "$W/fnocmd.json" && [ "$(first_effect "$W/fnocmd.j
 	&& awk -v b="$b" 'BEGIN { exit !(b > 0.0032 && b < 0.0048) }' \
 	&& pass "fish, closed loop: gyro bias fitted $b rad/s (0.004)" \
 	|| fail "fish closed loop: '$(first_effect "$W/fnocmd.json")' $b ($(tail -2 "$W/fnocmd.err"))"
+# robot D's horizon is 10 ms, but a CAN log's hinge angles are quantized
+# (0.01 deg): nothing exact to restart from, so open loop, and said
+grep -q '"horizon_s": 0.01, "restart_s": 0, "restart_from": \[\]' "$W/fnocmd.json" \
+	&& pass "CAN log of a tailed robot: no quantized reading restarts the replay (horizon 0.01 s, restart 0)" \
+	|| fail "CAN log restarts: $(grep -o '"replay": {[^}]*}' "$W/fnocmd.json")"
 
 # fish A mid-run: the wheel, the current, the body's pose and rates are set
 # from the record, and the near wake, which no port measures, is fitted
@@ -178,6 +183,13 @@ tail_case() {
 }
 tail_case tailed fishD rigid 12 "v > 0.99" "rigid-foil model on robot D's record"
 tail_case jam rigid fishD 13 "v < 0.01" "jammed hinges in robot D's record"
+# the CSV record's restarts: every 10 ms from its exact readings, the hinge
+# angles among them, never a gyro (noisy) nor the encoder counts (quantized)
+rf=$(grep -o '"restart_s": [0-9.e-]*, "restart_from": \[[^]]*\]' "$W/jam.json")
+echo "$rf" | grep -q '"restart_s": 0.01,' && echo "$rf" | grep -q '"hinge.tail1"' \
+	&& echo "$rf" | grep -q '"hinge.tail2"' && ! echo "$rf" | grep -q 'gyro\|enc_counts' \
+	&& pass "tailed robot's CSV record: replay restarted every 10 ms from the exact readings" \
+	|| fail "CSV restarts: '$rf'"
 # rows slower than the commands: hil simulate warns and says so in truth.json,
 # hil explain warns and lists the channel in its JSON
 "$HIL" simulate "$W/rigid.yaml" --schedule "$W/spin.sched" --seed 13 --duration 3 --state-rate 100 \
