@@ -574,10 +574,10 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 			fprintf(f, " %s", r->restart_port[i]);
 		fputc('\n', f);
 	} else if (r->horizon_s > 0) {
-		fprintf(f, "warning: this plant's replay follows a record for about %.3g s (a free tail's stops), "
-			   "but the record holds no exact reading to restart it from (only noisy or quantized "
-			   "ones): the replay runs open loop over the whole record (hil/explain/README.md, "
-			   "\"Robots with tails\")\n", r->horizon_s);
+		fprintf(f, "warning: this plant's replay follows a record for about %.3g s only, but the record "
+			   "holds no exact reading to restart it from (only noisy or quantized ones): the replay "
+			   "runs open loop over the whole record (hil/explain/README.md, \"Robots with tails: "
+			   "restarts\")\n", r->horizon_s);
 	}
 	if (r->n_init) {
 		fprintf(f, "started from the measured state:");

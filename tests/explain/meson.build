@@ -22,8 +22,8 @@ if get_option('b_sanitize') == 'none'
            '--duration', '4', '--class', 'fish', '--fish-variant', 'B,C,D', '--shuffle-every', '10'],
     suite: 'explain', timeout: 600, is_parallel: false)
 endif
-# in two halves that run side by side (under ASan the whole took 190 s)
-foreach part : ['1', '2']
+# in three parts that run side by side (under ASan the whole took 260 s)
+foreach part : ['1', '2', '3']
   test('explain_cli_' + part, find_program('test_explain_cli.sh'),
     args: [hil_exe, meson.project_source_root(), part],
     suite: 'explain', timeout: 300, priority: 10)

@@ -22,9 +22,9 @@
 #     channel with a known noise level).
 #
 # usage: test_explain_cli.sh HIL_EXECUTABLE SOURCE_ROOT [PART]
-# PART 1 (the manta record and its forms, mid-run start, the fish D panel-
-# fidelity record, bad input) or 2 (the shuffled library, closed-loop replay,
-# the fish, the pivot) runs half of it, so that the two halves run side by
+# PART 1 (the manta record and its forms, mid-run start, bad input), 2 (the
+# shuffled library, closed-loop replay, the fish, the pivot) or 3 (the fish D
+# panel-fidelity record) runs a third of it, so that the parts run side by
 # side; none runs all.
 set -u
 HIL=$1
@@ -42,10 +42,12 @@ first_effect() { sed -n '/"effects"/,/"candidates"/p' "$1" | grep -o '"name": "[
 sed -e "s|^  params:.*|  params: {sensor.acc_bias_sd_mps2: 0, sensor.gyro_bias_sd_radps: 0}|" \
     -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/manta.yaml" > "$W/base.yaml"
 SCHED=$ROOT/controllers/schedules/manta_forward.sched
+if [ "$part" != 3 ]; then   # part 3 needs no manta record
 "$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
 	--state-rate 1000 --out "$W/b" 2>/dev/null || fail "simulate form b"
 "$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
 	--form a --out "$W/a" 2>/dev/null || fail "simulate form a"
+fi
 
 if want 1; then
 "$HIL" explain --config "$W/base.yaml" --data "$W/b" --json --report "$W/rep" \
@@ -136,6 +138,7 @@ grep -q '"closed_loop": true' "$W/fnocmd.json" && [ "$(first_effect "$W/fnocmd.j
 # robot D's horizon is 10 ms, but a CAN log's hinge angles are quantized
 # (0.01 deg): nothing exact to restart from, so open loop, and said
 grep -q '"horizon_s": 0.01, "restart_s": 0, "restart_from": \[\]' "$W/fnocmd.json" \
+	&& grep -q "warning: this plant's replay follows a record for about 0.01 s only" "$W/fnocmd.err" \
 	&& pass "CAN log of a tailed robot: no quantized reading restarts the replay (horizon 0.01 s, restart 0)" \
 	|| fail "CAN log restarts: $(grep -o '"replay": {[^}]*}' "$W/fnocmd.json")"
 
@@ -235,7 +238,7 @@ awk -v r="$yr" -v d="$d" 'BEGIN { exit !(r > 0 && r < 5 && d > 0.0038 && d < 0.0
 	|| fail "pivot through +-180 deg: att.yaw base residual '$yr' x noise, delay '$d' s"
 fi
 
-if want 1; then
+if want 3; then
 # data from another model: robot D's record from the panel fidelity against the
 # reduced rigid-foil model.  The passive tail removes most of the error but
 # not in every block, so it is not significant; the verdict is unexplained and
@@ -254,7 +257,9 @@ grep -q '"verdict": "unexplained"' "$W/panelD.json" && awk -v g="$g" 'BEGIN { ex
 	&& grep -q "note: the largest held-out gain, passive_tail's" "$W/panelD.err" \
 	&& pass "panel-fidelity record, rigid-foil model: unexplained, passive_tail closest (held-out gain $g)" \
 	|| fail "panel record: $(grep -o '"verdict": "[a-z]*"' "$W/panelD.json") gain '$g'; $(grep -o '"largest_gain_not_accepted": [^}]*' "$W/panelD.json")"
+fi
 
+if want 1; then
 # bad input
 printf 't [s],imu_f.x [m/s^2],motor_v.L1 [V]\n0,0,0\n0.001,abc,0\n' > "$W/bad.csv"
 "$HIL" explain --config "$W/base.yaml" --data "$W/bad.csv" > /dev/null 2> "$W/bad.err"
