@@ -21,7 +21,7 @@ if in_sandbox_ok
     args: ['--timeout', '240', '--', files('can/test_vcan_interop.sh'), hil_exe,
            meson.project_source_root()],
     workdir: meson.project_source_root(),
-    suite: ['vcan', 'vcan_sanitized'], timeout: 300, is_parallel: false)
+    suite: 'vcan', timeout: 300, is_parallel: false)
 endif
 subdir('dds')
 subdir('explain')

@@ -22,5 +22,5 @@ if in_sandbox_ok
     args: ['--timeout', '240', '--', files('test_ctrl_vcan.sh'), manta_ctrl_exe, fish_ctrl_exe,
            hil_exe, meson.project_source_root()],
     workdir: meson.project_source_root(),
-    suite: ['vcan', 'vcan_sanitized'], timeout: 300, is_parallel: false)
+    suite: 'vcan', timeout: 300, is_parallel: false)
 endif

@@ -23,9 +23,9 @@
 #
 # usage: test_explain_cli.sh HIL_EXECUTABLE SOURCE_ROOT [PART]
 # PART 1 (the manta record and its forms, mid-run start, bad input), 2 (the
-# shuffled library, closed-loop replay, the fish, the pivot) or 3 (the fish D
-# panel-fidelity record) runs a third of it, so that the parts run side by
-# side; none runs all.
+# shuffled library, closed-loop replay, the fish, the pivot) or 3 (robot D:
+# the passive tail both ways, sparse rows, the panel-fidelity record) runs a
+# third of it, so that the parts run side by side; none runs all.
 set -u
 HIL=$1
 ROOT=$2
@@ -159,13 +159,13 @@ grep -q '"initial_state": {"enc_counts.Wheel"' "$W/fmid.json" && grep -q '"initi
 	|| fail "fish mid-run start: $rb with, $rb0 without; $(grep -o '"verdict": "[a-z]*"' "$W/fmid.json") $(grep -o '"initial_state": {[^}]*}' "$W/fmid.json" | head -c 200)"
 fi
 
-if want 2; then
+if want 3; then
 # the passive tail, the classic wrong model here: the rigid-foil model (tail
 # locked) on robot D's record, and the reverse, a jammed hinge in the record
 # of a robot modelled with a free tail.  The records are hil simulate's
 # default data.csv (rows at the wheel command's 200 Hz).
-sed "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01}|; s|^  variant:.*|  variant: D|" \
-	"$W/fish.yaml" > "$W/fishD.yaml"
+sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01}|; s|^  variant:.*|  variant: D|" \
+	-e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/fish.yaml" > "$W/fishD.yaml"
 sed "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01, passive_tail.free: 0}|" \
 	"$W/fishD.yaml" > "$W/rigid.yaml"
 printf '0 mode=spin omega=825\n3.5 mode=rest\n5 mode=spin omega=825\n' > "$W/spin.sched"

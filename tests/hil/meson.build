@@ -9,7 +9,7 @@ if in_sandbox_ok
     args: ['--timeout', '240', '--', files('test_bridge_vcan.sh'), hil_exe,
            meson.project_source_root()],
     workdir: meson.project_source_root(),
-    suite: ['vcan', 'vcan_sanitized'], timeout: 300, is_parallel: false)
+    suite: 'vcan', timeout: 300, is_parallel: false)
 endif
 if in_sandbox_ok
   test('closed_loop_vcan', vcan_sandbox,
