@@ -587,6 +587,16 @@ int main(int argc, char **argv)
 				continue;
 			seeds[n] = o.first + (int)c + (int)N_CLASSES * i, cls[n++] = (int)c;
 		}
+	/* the decoys first: their analysis runs every round (no term settles
+	 * them), 3-5 x a named effect's, and one of them left for last kept a
+	 * worker busy for half a minute after the other had finished */
+	for (size_t a = 0, d = 0; a < n; a++)
+		if (!strcmp(classes[cls[a]].name, "decoy")) {
+			int sv = seeds[a], cv = cls[a];
+			memmove(&seeds[d + 1], &seeds[d], (a - d) * sizeof *seeds);
+			memmove(&cls[d + 1], &cls[d], (a - d) * sizeof *cls);
+			seeds[d] = sv, cls[d++] = cv;
+		}
 	outcome *res = calloc(n, sizeof *res);
 	if (!res)
 		return 1;
