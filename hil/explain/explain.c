@@ -685,12 +685,10 @@ static void progress(const hil_explain_opts *o, const char *fmt, const char *a, 
  * without noise).  One sample, not a mean: a motor current or a crank rate
  * moves within milliseconds.  A record that starts where the plant starts
  * leaves the plant as it is. */
-static void initial_state(ctx *x, const hil_data *d, hil_explain_result *r)
+static void initial_state(ctx *x, const hil_data *d, const double *sd, hil_explain_result *r)
 {
 	const hil_plant_ops *ops = x->ops;
-	double y0[128], sd[128];
-	for (size_t p = 0; p < ops->n_out; p++)   /* the declared noise, before it is off */
-		sd[p] = ops->noise_sd(x->plant0, p, x->dt);
+	double y0[128];
 	double ys[128];
 	ops->noise_off(x->plant0);
 	ops->outputs(x->plant0, y0);
@@ -858,13 +856,16 @@ static int observe(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_exp
 	x->plant0 = plant;   /* destroyed with the context */
 	if (!r->ch || !x->tick || !x->port || !x->chan || !x->block || !x->y || !x->w)
 		return -ENOMEM;
+	double sd[128];   /* the declared noise, before the initial state turns it off */
+	for (size_t p = 0; p < ops->n_out; p++)
+		sd[p] = ops->noise_sd ? ops->noise_sd(plant, p, x->dt) : 0;
 	double min_dt = o->analysis_hz > 0 ? 1.0 / o->analysis_hz : 0;
 	double span = (double)x->n_ticks * x->dt;
 	size_t n = 0;
 	for (size_t p = 0; p < ops->n_out; p++) {
 		double sc, of;
 		int ch = hil_replay_source(x->c, d, ops->out[p].name, 0, &sc, &of);
-		double sigma = ops->noise_sd ? ops->noise_sd(plant, p, x->dt) : 0;
+		double sigma = sd[p];
 		if (ch < 0 || !(sigma > 0))
 			continue;
 		hil_explain_chan *ec = &r->ch[r->n_ch];
@@ -891,11 +892,8 @@ static int observe(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_exp
 	}
 	x->plant0 = plant;
 	x->n_obs = n;
-	double sd[128];   /* the declared noise, before the initial state turns it off */
-	for (size_t p = 0; p < ops->n_out; p++)
-		sd[p] = ops->noise_sd ? ops->noise_sd(plant, p, x->dt) : 0;
 	if (o->initial_state && ops->set_output)
-		initial_state(x, d, r);
+		initial_state(x, d, sd, r);
 	if (restarts(x, d, o, sd, r))
 		return -ENOMEM;
 	if (!n) {
