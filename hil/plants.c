@@ -468,7 +468,18 @@ static int fish_set_output(void *plant, size_t k, double v)
 	case FO_Y: s->q[1] = v; break;
 	case FO_THETA: s->q[2] = v; break;
 	case FO_ENC: s->q[5] = (v + 0.5) * 2 * PI / FISH_CPR; break;   /* mid-count */
-	case FO_VEL: qd[5] = v; break;
+	case FO_VEL: {   /* as the drive sets it: through the wheel's own momentum, so the
+			  * angular momentum is kept and the body takes the reaction (a
+			  * restart from a CAN log's wheel rate alone, keeping the body's
+			  * rate instead, made angular momentum from nothing) */
+		double m5 = s->mom[5], qd1[FISH_NQ];
+		s->mom[5] = m5 + 1e-3;
+		fish_qdot(s, qd1);
+		double slope = (qd1[5] - qd[5]) / 1e-3;
+		s->mom[5] = slope > 0 ? m5 + (v - qd[5]) / slope : m5;
+		fish_outputs_get(s, &f->y);
+		return 0;
+	}
 	case FO_CUR:   /* the current follows the duty in force: that duty, until the first step */
 		if (!(s->p.motor_vbat_v > 0))
 			return -ENOTSUP;

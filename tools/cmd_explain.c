@@ -78,8 +78,10 @@ static const char help_opts[] =
 	"  --no-initial-state  start the plant where it starts by itself, not where\n"
 	"                      the record's first samples say it is\n"
 	"  --restart S         multiple shooting: set the replay again to the record's\n"
-	"                      exact readings (no declared noise: hinge angles, wheel\n"
-	"                      rate, heading) every S seconds; 0 never.  Default: the\n"
+	"                      noiseless readings (hinge angles, wheel rate, heading)\n"
+	"                      every S seconds; 0 never.  A quantized one (a CAN\n"
+	"                      signal's 0.01 deg) is a bound: the model is moved only\n"
+	"                      when it has left the reading's step.  Default: the\n"
 	"                      plant's horizon (0.01 s for a fish with a free tail,\n"
 	"                      whose stops make a long replay chaotic; else never)\n"
 	"  --schedule FILE     the setpoints the robot's controller ran (default\n"
@@ -455,6 +457,11 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 		fputs(i ? ", " : "", f);
 		jstr(f, r->restart_port[i]);
 	}
+	fputs("], \"restart_step\": [", f);
+	for (size_t i = 0; i < r->n_restart; i++) {
+		fputs(i ? ", " : "", f);
+		jnum(f, r->restart_step[i]);
+	}
 	fputs("]}", f);
 	fputs(",\n \"initial_state\": {", f);
 	for (size_t i = 0; i < r->n_init; i++) {
@@ -569,13 +576,20 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 		fputc('\n', f);
 	}
 	if (r->n_restart) {
-		fprintf(f, "replay restarted every %.3g s from the record's exact readings:", r->restart_s);
-		for (size_t i = 0; i < r->n_restart; i++)
+		int nq = 0;
+		fprintf(f, "replay restarted every %.3g s from the record's noiseless readings:", r->restart_s);
+		for (size_t i = 0; i < r->n_restart; i++) {
 			fprintf(f, " %s", r->restart_port[i]);
+			if (r->restart_step[i] > 0)
+				fprintf(f, " (step %.3g)", r->restart_step[i]), nq++;
+		}
 		fputc('\n', f);
+		if (nq)
+			fprintf(f, "  a quantized reading bounds the model: it is moved only when it has left the "
+				   "reading's step, and then just inside it\n");
 	} else if (r->horizon_s > 0) {
 		fprintf(f, "warning: this plant's replay follows a record for about %.3g s only, but the record "
-			   "holds no exact reading to restart it from (only noisy or quantized ones): the replay "
+			   "holds no noiseless reading to restart it from (only noisy ones): the replay "
 			   "runs open loop over the whole record (hil/explain/README.md, \"Robots with tails: "
 			   "restarts\")\n", r->horizon_s);
 	}
@@ -719,14 +733,17 @@ static int write_report(const char *dir, const hil_config *c, const ex_opts *o, 
 			   "command (%zu port-ticks of %zu ticks).\n\n", r->ctrl_name, r->n_ports_filled,
 			r->n_missing, r->n_ticks);
 	if (r->n_restart) {
-		fprintf(f, "Replay restarted every %.3g s from the record's exact readings (multiple shooting):",
-			r->restart_s);
-		for (size_t i = 0; i < r->n_restart; i++)
+		fprintf(f, "Replay restarted every %.3g s from the record's noiseless readings (multiple "
+			   "shooting):", r->restart_s);
+		for (size_t i = 0; i < r->n_restart; i++) {
 			fprintf(f, "%s `%s`", i ? "," : "", r->restart_port[i]);
+			if (r->restart_step[i] > 0)
+				fprintf(f, " (quantized, step %.3g: a bound, not a value)", r->restart_step[i]);
+		}
 		fputs(".\n\n", f);
 	} else if (r->horizon_s > 0) {
 		fprintf(f, "**Open-loop replay of a chaotic plant:** the plant's replay follows a record for "
-			   "about %.3g s, but the record holds no exact reading to restart it from.\n\n",
+			   "about %.3g s, but the record holds no noiseless reading to restart it from.\n\n",
 			r->horizon_s);
 	}
 	fprintf(f, "**Verdict: %s.** %s.\n\n", hil_explain_verdict_name(r->verdict), r->reason);

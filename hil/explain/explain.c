@@ -71,9 +71,12 @@ typedef struct ctx {
 	uint32_t init_port[HIL_EXPLAIN_MAX_INIT];
 	double init_v[HIL_EXPLAIN_MAX_INIT];
 	size_t rs_every;         /* restarts every this many ticks (0: none) */
-	size_t n_rs, n_rsp;      /* restarts, and ports set at each */
+	size_t n_rsp;            /* ports a restart sets */
 	uint32_t rs_port[128];
-	double *rs_v;            /* n_rs x n_rsp exact readings; NAN: no sample there */
+	double rs_half[128];     /* half the reading's quantum, port units (0: exact) */
+	size_t n_rev;            /* restart events, sorted by tick: each port at its own */
+	uint32_t *rev_tick, *rev_i; /* sample nearest each restart time */
+	double *rev_v;
 } ctx;
 
 /* A parameter's value in model m: set there, else in the config, else the
@@ -147,7 +150,7 @@ static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 		if (hset[q])
 			x->ops->set_hidden(plant, q, hv[q]);
 	double yv[128], ucl[128], umix[128];
-	size_t j = 0;
+	size_t j = 0, ev = 0;
 	int rc = 0;
 	void *ci = NULL;
 	if (x->closed) {
@@ -171,16 +174,22 @@ static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 		}
 		if (k == x->n_ticks)
 			break;
-		if (x->rs_every && k && k % x->rs_every == 0 && k / x->rs_every <= x->n_rs) {
-			/* a restart: the exact readings at this tick set again */
-			const double *rv = x->rs_v + (k / x->rs_every - 1) * x->n_rsp;
-			for (size_t i = 0; i < x->n_rsp; i++) {
-				uint32_t p = x->rs_port[i];
-				double per = x->ops->out_wrap ? x->ops->out_wrap[p] : 0, v = rv[i];
+		if (ev < x->n_rev && x->rev_tick[ev] == k) {
+			/* a restart: the readings sampled at this tick set again; a
+			 * quantized one only when the model has left the reading's
+			 * cell, and then just inside it, on the model's side */
+			for (; ev < x->n_rev && x->rev_tick[ev] == k; ev++) {
+				uint32_t i = x->rev_i[ev], p = x->rs_port[i];
+				double per = x->ops->out_wrap ? x->ops->out_wrap[p] : 0, v = x->rev_v[ev];
 				if (per > 0)   /* to the model's turn */
 					v = yv[p] + remainder(v - yv[p], per);
-				if (isfinite(v))
-					x->ops->set_output(plant, p, v);
+				double h = x->rs_half[i], dv = yv[p] - v;
+				if (h > 0) {
+					if (!(fabs(dv) > h))
+						continue;
+					v += copysign(0.9 * h, dv);
+				}
+				x->ops->set_output(plant, p, v);
 			}
 			x->ops->outputs(plant, yv);
 		}
@@ -725,12 +734,12 @@ static void initial_state(ctx *x, const hil_data *d, const double *sd, hil_expla
 	}
 }
 
-/* Whether a channel's values lie on a lattice: a reading quantized (a CAN
- * signal's factor, encoder counts), whose rounding set into a free hinge
- * grows as fast as any noise.  The quantum starts as the smallest step
- * between successive samples and is taken down to the common divisor of it
- * and each sample (Euclid's, to a tolerance); a lattice that collapses to
- * the tolerance is no lattice. */
+/* The quantum of a channel whose values lie on a lattice (a CAN signal's
+ * factor, encoder counts), in the channel's units; 0 for a reading that is
+ * not quantized.  The quantum starts as the smallest step between
+ * successive samples and is taken down to the common divisor of it and each
+ * sample (Euclid's, to a tolerance); a lattice that collapses to the
+ * tolerance is no lattice. */
 static double fgcd(double a, double b, double tol)
 {
 	while (b > tol) {
@@ -740,7 +749,7 @@ static double fgcd(double a, double b, double tol)
 	return a;
 }
 
-static int quantized(const hil_data_chan *dc)
+static double quantum(const hil_data_chan *dc)
 {
 	double q = INFINITY, big = 0;
 	for (size_t j = 0; j < dc->n; j++) {
@@ -764,17 +773,27 @@ static int quantized(const hil_data_chan *dc)
 		if (q < 1e3 * tol)
 			return 0;
 	}
-	return 1;
+	return q;
 }
 
-/* Multiple shooting: the exact readings (no declared noise) at each
- * restart tick, for every port the plant can be set from and the record
- * holds unquantized; NAN where the record has no sample at that tick.  A
- * noisy reading is never used: set into a free hinge, a gyro's noise, even
- * smoothed (a local parabola over 30 ms either side, which also fails at
- * the stops), left 18 and 39 x the noise on a right model's two tail gyros
- * (robot D, restarts every 0.5 s); nor is a quantized one (a CAN log's
- * hinge angles at 0.01 deg: 261 x on the last tail gyro). */
+static int rev_cmp(const void *a, const void *b, void *arg)
+{
+	const uint32_t *t = arg, i = *(const uint32_t *)a, j = *(const uint32_t *)b;
+	return t[i] < t[j] ? -1 : t[i] > t[j] ? 1 : (i > j) - (i < j);
+}
+
+/* Multiple shooting: every restart interval, each port the plant can be set
+ * from and whose reading has no declared noise is set again from its sample
+ * nearest that time, at the sample's own tick (a CAN log sends its frames on
+ * ticks of their own).  A noisy reading is never used: set into a free
+ * hinge, a gyro's noise, even smoothed (a local parabola over 30 ms either
+ * side, which also fails at the stops), left 18 and 39 x the noise on a
+ * right model's two tail gyros (robot D, restarts every 0.5 s).  A quantized
+ * reading (a CAN log's hinge angles at 0.01 deg) says only which cell of its
+ * lattice the state is in: set to the reading itself, a rounding at a stop
+ * starts a contact the record never had, and a tail gyro was left 261 x its
+ * noise; so it is applied as a bound: the model is moved only when it has
+ * left the cell, and then just inside it (simulate_u). */
 static int restarts(ctx *x, const hil_data *d, const hil_explain_opts *o, const double *sd,
 		    hil_explain_result *r)
 {
@@ -794,39 +813,68 @@ static int restarts(ctx *x, const hil_data *d, const hil_explain_opts *o, const 
 	double sc[128], of[128], yv[128];
 	ops->outputs(x->plant0, yv);
 	x->n_rsp = 0;
-	for (size_t p = 0; p < ops->n_out; p++) {
+	for (size_t p = 0; p < ops->n_out && x->n_rsp < 128; p++) {
 		double s1, o1;
 		int c = hil_replay_source(x->c, d, ops->out[p].name, 0, &s1, &o1);
-		/* noisy, quantized, or a port no state can be set from (asked of
-		 * the config's plant with its own reading): left to the model */
-		if (c < 0 || sd[p] > 0 || quantized(&d->ch[c]) || ops->set_output(x->plant0, p, yv[p]) == -ENOTSUP)
+		/* noisy, or a port no state can be set from (asked of the
+		 * config's plant with its own reading): left to the model */
+		if (c < 0 || sd[p] > 0 || ops->set_output(x->plant0, p, yv[p]) == -ENOTSUP)
 			continue;
 		ch[x->n_rsp] = c, sc[x->n_rsp] = s1, of[x->n_rsp] = o1;
+		x->rs_half[x->n_rsp] = 0.5 * quantum(&d->ch[c]) * fabs(s1);
 		x->rs_port[x->n_rsp++] = (uint32_t)p;
 	}
-	x->n_rs = (x->n_ticks - 1) / every;
-	if (!x->n_rsp || !x->n_rs) {
+	size_t n_rs = (x->n_ticks - 1) / every, cap = n_rs * x->n_rsp;
+	if (!x->n_rsp || !n_rs) {
 		x->n_rsp = 0;
 		return 0;
 	}
-	if (!(x->rs_v = malloc(x->n_rs * x->n_rsp * sizeof *x->rs_v)))
+	uint32_t *perm = malloc(cap * sizeof *perm), *tk = malloc(cap * sizeof *tk);
+	uint32_t *ri = malloc(cap * sizeof *ri);
+	double *rv = malloc(cap * sizeof *rv);
+	x->rev_tick = malloc(cap * sizeof *x->rev_tick), x->rev_i = malloc(cap * sizeof *x->rev_i);
+	x->rev_v = malloc(cap * sizeof *x->rev_v);
+	if (!perm || !tk || !ri || !rv || !x->rev_tick || !x->rev_i || !x->rev_v) {
+		free(perm), free(tk), free(ri), free(rv);
 		return -ENOMEM;
+	}
+	size_t n = 0;
 	for (size_t i = 0; i < x->n_rsp; i++) {
 		const hil_data_chan *dc = &d->ch[ch[i]];
 		size_t j = 0;
-		for (size_t q = 0; q < x->n_rs; q++) {
-			double t = x->t0 + (double)((q + 1) * every) * x->dt;
-			while (j < dc->n && dc->t_s[j] < t - 0.5 * x->dt)
+		long last = -1;
+		for (size_t q = 1; q <= n_rs; q++) {
+			double t = x->t0 + (double)(q * every) * x->dt;
+			while (j + 1 < dc->n && fabs(dc->t_s[j + 1] - t) <= fabs(dc->t_s[j] - t))
 				j++;
-			double v = j < dc->n && dc->t_s[j] <= t + 0.5 * x->dt ? dc->v[j] * sc[i] + of[i] : NAN;
-			x->rs_v[q * x->n_rsp + i] = v;
+			if (j >= dc->n || !isfinite(dc->v[j]) ||
+			    fabs(dc->t_s[j] - t) > 0.5 * (double)every * x->dt)
+				continue;
+			long k = lround((dc->t_s[j] - x->t0) / x->dt);
+			if (k < 1 || k >= (long)x->n_ticks || k == last)
+				continue;   /* a sample used once, none at the start or the end */
+			last = k;
+			tk[n] = (uint32_t)k, ri[n] = (uint32_t)i, rv[n] = dc->v[j] * sc[i] + of[i];
+			perm[n] = (uint32_t)n;
+			n++;
 		}
+	}
+	qsort_r(perm, n, sizeof *perm, rev_cmp, tk);
+	for (size_t e = 0; e < n; e++)
+		x->rev_tick[e] = tk[perm[e]], x->rev_i[e] = ri[perm[e]], x->rev_v[e] = rv[perm[e]];
+	free(perm), free(tk), free(ri), free(rv);
+	x->n_rev = n;
+	if (!n) {
+		x->n_rsp = 0;
+		return 0;
 	}
 	x->rs_every = every;
 	r->restart_s = (double)every * x->dt;
-	for (size_t i = 0; i < x->n_rsp && r->n_restart < 16; i++)
+	for (size_t i = 0; i < x->n_rsp && r->n_restart < 16; i++) {
+		r->restart_step[r->n_restart] = 2 * x->rs_half[i];
 		snprintf(r->restart_port[r->n_restart++], sizeof r->restart_port[0], "%s",
 			 ops->out[x->rs_port[i]].name);
+	}
 	return 0;
 }
 
@@ -1394,6 +1442,34 @@ static void cross_validate(ctx *x, const model *cur, const term *t, double *z, d
 	for (size_t k = 0; k < t->np; k++)
 		z[k] = to_unit(&t->d->params[t->pi[k]], t->start[k]);
 	fit(x, cur, t, NULL, z, 20, sdz, infl);
+	/* A non-smooth parameter's start comes from a grid with the others held
+	 * where the current model has them, so a change of a smooth one can be
+	 * taken up by it (robot B's wake entrainment at 0.73 against the
+	 * configured 0.95, from a CAN log: a wake time constant of 4.3 s instead
+	 * of 3.2 s, held-out gain 68 % against 85 %).  A second fit starts at
+	 * the current model; the better of the two on all the data is kept. */
+	int ns = 0;
+	for (size_t k = 0; k < t->np; k++)
+		ns |= t->d->params[t->pi[k]].smooth != PLANT_EXT_SMOOTH;
+	if (ns && t->np > 1) {
+		double z2[HIL_EXPLAIN_MAX_PARAMS], sd2[HIL_EXPLAIN_MAX_PARAMS];
+		for (size_t k = 0; k < t->np; k++)
+			z2[k] = to_unit(&t->d->params[t->pi[k]], t->value0[k]);
+		fit(x, cur, t, NULL, z2, 20, sd2, infl);
+		model m2[2];
+		fitp f2 = {.x = x, .base = cur, .t = t};
+		term_model(&f2, z, &m2[0]);
+		term_model(&f2, z2, &m2[1]);
+		double *p2[2] = {malloc(x->n_obs * sizeof(double)), malloc(x->n_obs * sizeof(double))};
+		int rc2[2] = {1, 1};
+		if (p2[0] && p2[1])
+			run_batch(x, m2, 2, p2, rc2);
+		if (!rc2[0] && !rc2[1] && resid(x, p2[1], NULL, NULL) < resid(x, p2[0], NULL, NULL)) {
+			memcpy(z, z2, t->np * sizeof *z);
+			memcpy(sdz, sd2, t->np * sizeof *sdz);
+		}
+		free(p2[0]), free(p2[1]);
+	}
 	double za[HIL_EXPLAIN_MAX_PARAMS], zb[HIL_EXPLAIN_MAX_PARAMS];
 	memcpy(za, z, t->np * sizeof *z);
 	memcpy(zb, z, t->np * sizeof *z);
@@ -1796,7 +1872,7 @@ out:
 	r->n_sims = x.n_sims;
 	r->seconds = now_s() - t_start;
 	free(pred0), free(predc), free(r0);
-	free(x.u), free(x.ub), free(x.rs_v), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	free(x.u), free(x.ub), free(x.rev_tick), free(x.rev_i), free(x.rev_v), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
 	if (x.plant0)
 		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);
@@ -1857,7 +1933,7 @@ int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_exp
 		}
 	}
 	free(pred[0]), free(pred[1]);
-	free(x.u), free(x.ub), free(x.rs_v), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
+	free(x.u), free(x.ub), free(x.rev_tick), free(x.rev_i), free(x.rev_v), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
 	if (x.plant0)
 		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);

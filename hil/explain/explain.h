@@ -184,9 +184,11 @@ typedef struct hil_explain_result {
 	double rms_base, rms_final;     /* all weighed channels, noise units */
 	double horizon_s;               /* the restarts asked for (the plant's or --restart) */
 	double restart_s;               /* the replay restarted every this long (0: never:
-					   no exact reading to restart from) */
-	size_t n_restart;               /* from these exact readings */
+					   no noiseless reading to restart from) */
+	size_t n_restart;               /* from these noiseless readings */
 	char restart_port[16][64];
+	double restart_step[16];        /* each one's quantum in port units (0: exact); a
+					   quantized reading bounds the model to its cell */
 	size_t n_init;                  /* the measured initial state applied */
 	char init_port[HIL_EXPLAIN_MAX_INIT][64];
 	double init_v[HIL_EXPLAIN_MAX_INIT];

@@ -87,7 +87,7 @@ static const hclass classes[] = {
 
 typedef struct opts {
 	const char *hil, *configs, *work, *json, *only;
-	int seeds, first, jobs, shuffle_every, verbose, keep, no_commands;
+	int seeds, first, jobs, shuffle_every, verbose, keep, no_commands, can_log;
 	double duration;
 } opts;
 
@@ -226,8 +226,9 @@ static int simulate(const opts *o, const char *base, const char *sched, int seed
 	if (param)
 		snprintf(set, sizeof set, "--set %s=%.9g", param, v);
 	snprintf(cmd, sizeof cmd,
-		 "'%s' simulate '%s' --schedule '%s' --seed %d --duration %g --state-rate 1000 %s --out '%s' 2>&1",
-		 o->hil, base, sched, seed, o->duration, set, dir);
+		 "'%s' simulate '%s' --schedule '%s' --seed %d --duration %g %s %s --out '%s' 2>&1",
+		 o->hil, base, sched, seed, o->duration, o->can_log ? "--form a" : "--state-rate 1000", set,
+		 dir);
 	char out[2048];
 	int rc = run(cmd, out, sizeof out);
 	if (rc)
@@ -251,8 +252,17 @@ static int visibility(const char *base, const char *dir, const char *param, doub
 	if (!c || !rep || hil_config_load(base, c, &cd))
 		goto out;
 	snprintf(path, sizeof path, "%s/data.csv", dir);
-	if (hil_data_read_csv(path, NULL, &d, rep, &dg))
-		goto out_c;
+	struct stat st;
+	if (stat(path, &st) == 0) {
+		if (hil_data_read_csv(path, NULL, &d, rep, &dg))
+			goto out_c;
+	} else {   /* a CAN log (--can-log), with the tracking camera's file beside it */
+		char trk[1024];
+		snprintf(path, sizeof path, "%s/can.log", dir);
+		snprintf(trk, sizeof trk, "%s/tracking.csv", dir);
+		if (hil_data_read_can(path, c->dbc, stat(trk, &st) ? NULL : trk, NULL, &d, rep, &dg))
+			goto out_c;
+	}
 	const char *names[1] = {param};
 	hil_explain_opts eo;
 	hil_explain_opts_default(&eo);
@@ -515,6 +525,10 @@ static int parse_opts(int argc, char **argv, opts *o)
 			o->no_commands = 1;
 			continue;
 		}
+		if (!strcmp(a, "--can-log")) {   /* records as the bus carries them */
+			o->can_log = 1;
+			continue;
+		}
 		if (!strcmp(a, "--keep")) {   /* keep every case's data, not only the misses' */
 			o->keep = 1;
 			continue;
@@ -556,7 +570,7 @@ static int parse_opts(int argc, char **argv, opts *o)
 	if (!o->hil || !o->configs || !o->work || o->seeds < 1 || o->jobs < 1 || !(o->duration > 1)) {
 		fprintf(stderr, "usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N] "
 				"[--first S] [--duration S] [--jobs J] [--json FILE] [--class ROBOT/NAME] "
-				"[--shuffle-every K] [--fish-variant A|B|C|D] [--no-commands] [--restart S] [--keep] [-v]\n");
+				"[--shuffle-every K] [--fish-variant A|B|C|D] [--no-commands] [--can-log] [--restart S] [--keep] [-v]\n");
 		return -1;
 	}
 	return 0;

@@ -16,7 +16,9 @@
 #     data rows slower than the commands are said by simulate and explain;
 #     on the panel fidelity's record against the reduced rigid foil (data
 #     from another model) the verdict is unexplained, with passive_tail
-#     named as the largest gain not accepted;
+#     named as the largest gain not accepted; a CAN log of robot D, whose
+#     hinge angles are quantized, restarts the replay from them as bounds
+#     and its 5 % lighter added mass is fitted;
 #   - bad input is refused with exit status 2 and a message naming the file
 #     and line (a bad number), the option (a missing one), or why (no
 #     channel with a known noise level).
@@ -24,8 +26,9 @@
 # usage: test_explain_cli.sh HIL_EXECUTABLE SOURCE_ROOT [PART]
 # PART 1 (the manta record and its forms, mid-run start, bad input), 2 (the
 # shuffled library, closed-loop replay, the fish, the pivot) or 3 (robot D:
-# the passive tail both ways, sparse rows, the panel-fidelity record) runs a
-# third of it, so that the parts run side by side; none runs all.
+# the passive tail both ways, its CAN log, sparse rows, the panel-fidelity
+# record) runs a third of it, so that the parts run side by side; none runs
+# all.
 set -u
 HIL=$1
 ROOT=$2
@@ -135,12 +138,15 @@ grep -q '"closed_loop": true' "$W/fnocmd.json" && [ "$(first_effect "$W/fnocmd.j
 	&& awk -v b="$b" 'BEGIN { exit !(b > 0.0032 && b < 0.0048) }' \
 	&& pass "fish, closed loop: gyro bias fitted $b rad/s (0.004)" \
 	|| fail "fish closed loop: '$(first_effect "$W/fnocmd.json")' $b ($(tail -2 "$W/fnocmd.err"))"
-# robot D's horizon is 10 ms, but a CAN log's hinge angles are quantized
-# (0.01 deg): nothing exact to restart from, so open loop, and said
-grep -q '"horizon_s": 0.01, "restart_s": 0, "restart_from": \[\]' "$W/fnocmd.json" \
-	&& grep -q "warning: this plant's replay follows a record for about 0.01 s only" "$W/fnocmd.err" \
-	&& pass "CAN log of a tailed robot: no quantized reading restarts the replay (horizon 0.01 s, restart 0)" \
-	|| fail "CAN log restarts: $(grep -o '"replay": {[^}]*}' "$W/fnocmd.json")"
+# robot D's horizon is 10 ms; a CAN log's hinge angles are quantized (0.01
+# deg = 1.745e-4 rad) and restart the replay as bounds, its gyros never
+rp=$(grep -o '"replay": {[^}]*}' "$W/fnocmd.json")
+echo "$rp" | grep -q '"horizon_s": 0.01, "restart_s": 0.01,' && echo "$rp" | grep -q '"hinge.tail1"' \
+	&& echo "$rp" | grep -q '"hinge.tail2"' && ! echo "$rp" | grep -q 'gyro' \
+	&& echo "$rp" | grep -q '"restart_step": \[[^]]*0.0001745' \
+	&& ! grep -q "warning: this plant's replay" "$W/fnocmd.err" \
+	&& pass "CAN log of a tailed robot: restarted every 10 ms from its quantized hinge angles (step 0.01 deg)" \
+	|| fail "CAN log restarts: $rp"
 
 # fish A mid-run: the wheel, the current, the body's pose and rates are set
 # from the record, and the near wake, which no port measures, is fitted
@@ -186,13 +192,26 @@ tail_case() {
 }
 tail_case tailed fishD rigid 12 "v > 0.99" "rigid-foil model on robot D's record"
 tail_case jam rigid fishD 13 "v < 0.01" "jammed hinges in robot D's record"
-# the CSV record's restarts: every 10 ms from its exact readings, the hinge
-# angles among them, never a gyro (noisy) nor the encoder counts (quantized)
-rf=$(grep -o '"restart_s": [0-9.e-]*, "restart_from": \[[^]]*\]' "$W/jam.json")
+# the CSV record's restarts: every 10 ms from its noiseless readings, the
+# hinge angles among them (exact: step 0), never a gyro (noisy)
+rf=$(grep -o '"restart_s": [0-9.e-]*, "restart_from": \[[^]]*\], "restart_step": \[[^]]*\]' "$W/jam.json")
 echo "$rf" | grep -q '"restart_s": 0.01,' && echo "$rf" | grep -q '"hinge.tail1"' \
-	&& echo "$rf" | grep -q '"hinge.tail2"' && ! echo "$rf" | grep -q 'gyro\|enc_counts' \
+	&& echo "$rf" | grep -q '"hinge.tail2"' && ! echo "$rf" | grep -q 'gyro' \
+	&& python3 -c 'import json, sys; r = json.load(open(sys.argv[1]))["replay"]; s = dict(zip(r["restart_from"], r["restart_step"])); sys.exit(not (s["hinge.tail1"] == 0 and s["hinge.tail2"] == 0))' "$W/jam.json" \
 	&& pass "tailed robot's CSV record: replay restarted every 10 ms from the exact readings" \
 	|| fail "CSV restarts: '$rf'"
+# a CAN log of robot D whose added mass is 5 % lower (added_mass.scale 0.95):
+# replayed open loop it is 14 x the noise and unexplained; restarted from its
+# quantized hinge angles the term is named and fitted
+"$HIL" simulate "$W/fishD.yaml" --schedule "$ROOT/controllers/schedules/fish_swim.sched" \
+	--set added_mass.scale=0.95 --seed 21 --duration 4 --form a --out "$W/amD" 2>/dev/null \
+	|| fail "simulate robot D form a"
+"$HIL" explain --config "$W/fishD.yaml" --data "$W/amD" --json --quiet > "$W/amD.json" 2>/dev/null
+am=$(sed -n '/"effects"/,/"candidates"/p' "$W/amD.json" | grep -o '"added_mass.scale": [0-9.e-]*' | head -1 | sed 's/.*: //')
+[ "$(first_effect "$W/amD.json")" = added_mass ] && grep -q '"verdict": "effect"' "$W/amD.json" \
+	&& awk -v a="$am" 'BEGIN { exit !(a > 0.94 && a < 0.96) }' \
+	&& pass "robot D's CAN log: added mass fitted $am (0.95) through restarts from quantized hinge angles" \
+	|| fail "robot D's CAN log: '$(first_effect "$W/amD.json")' $am $(grep -o '"verdict": "[a-z]*"' "$W/amD.json")"
 # rows slower than the commands: hil simulate warns and says so in truth.json,
 # hil explain warns and lists the channel in its JSON
 "$HIL" simulate "$W/rigid.yaml" --schedule "$W/spin.sched" --seed 13 --duration 3 --state-rate 100 \
