@@ -59,6 +59,12 @@ typedef struct hil_plant_ops {
 	 * discrepancy engine restarts its replay from the record's exact
 	 * readings (set_output) that often: multiple shooting. */
 	double (*horizon_s)(const void *plant);
+	/* Whether a restart may set output port k, given which ports the record
+	 * holds noiseless readings of (avail, one flag per output port): not a
+	 * reading that alone cannot say which state should take the correction
+	 * (the fish's wheel rate without the body's).  NULL: every port
+	 * set_output can set. */
+	int (*restart_port)(const void *plant, size_t k, const unsigned char *avail);
 	/* States no output port measures but a record that starts mid-run
 	 * carries (the fish's near wake), as a table of "parameters" named
 	 * TERM.PARAM with their neutral (where the plant starts) and range; the

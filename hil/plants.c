@@ -468,18 +468,7 @@ static int fish_set_output(void *plant, size_t k, double v)
 	case FO_Y: s->q[1] = v; break;
 	case FO_THETA: s->q[2] = v; break;
 	case FO_ENC: s->q[5] = (v + 0.5) * 2 * PI / FISH_CPR; break;   /* mid-count */
-	case FO_VEL: {   /* as the drive sets it: through the wheel's own momentum, so the
-			  * angular momentum is kept and the body takes the reaction (a
-			  * restart from a CAN log's wheel rate alone, keeping the body's
-			  * rate instead, made angular momentum from nothing) */
-		double m5 = s->mom[5], qd1[FISH_NQ];
-		s->mom[5] = m5 + 1e-3;
-		fish_qdot(s, qd1);
-		double slope = (qd1[5] - qd[5]) / 1e-3;
-		s->mom[5] = slope > 0 ? m5 + (v - qd[5]) / slope : m5;
-		fish_outputs_get(s, &f->y);
-		return 0;
-	}
+	case FO_VEL: qd[5] = v; break;
 	case FO_CUR:   /* the current follows the duty in force: that duty, until the first step */
 		if (!(s->p.motor_vbat_v > 0))
 			return -ENOTSUP;
@@ -527,6 +516,24 @@ static double fish_horizon(const void *plant)
 {
 	const fish_plant *f = plant;
 	return f->s.p.n_seg > 0 && f->s.p.ext.tail_free >= 0.5 ? 0.01 : 0;
+}
+
+/* The wheel's encoder reading differs from the model's when the wheel's
+ * drive differs (the controller answered other readings) or when the body's
+ * rate does (the motor turns the wheel against the body): the reading alone
+ * cannot say whether the wheel or the body should take the correction.
+ * Restarted from a CAN log's wheel rate with the body's rate kept, a
+ * closed-loop replay made angular momentum from nothing and left 11 x the
+ * noise; so the wheel is restarted only where the body's rate is read
+ * exactly too (a data.csv's state columns), and otherwise left to the model:
+ * on CAN logs of robots B-D (hidden_effect --can-log) 28 of 30 and 49 of 50
+ * right, against 27 and 48 with the wheel's correction shared with the body
+ * through the angular momentum; on data.csv, without the wheel, 29 of 30
+ * instead of 30. */
+static int fish_restart_port(const void *plant, size_t k, const unsigned char *avail)
+{
+	(void)plant;
+	return (k != FO_ENC && k != FO_VEL) || avail[FO_R];
 }
 
 /* The states no port measures: the near wake's lateral velocity at the
@@ -581,6 +588,7 @@ static const hil_plant_ops fish_ops = {
 	.noise_sd = fish_noise_sd,
 	.get_param = fish_get_param,
 	.set_output = fish_set_output,
+	.restart_port = fish_restart_port,
 	.horizon_s = fish_horizon,
 	.hidden_state = &fish_hidden,
 	.set_hidden = fish_set_hidden,

@@ -813,12 +813,19 @@ static int restarts(ctx *x, const hil_data *d, const hil_explain_opts *o, const 
 	double sc[128], of[128], yv[128];
 	ops->outputs(x->plant0, yv);
 	x->n_rsp = 0;
-	for (size_t p = 0; p < ops->n_out && x->n_rsp < 128; p++) {
+	unsigned char avail[128] = {0};
+	for (size_t p = 0; p < ops->n_out && p < 128; p++) {
+		double s1, o1;
+		avail[p] = sd[p] == 0 && hil_replay_source(x->c, d, ops->out[p].name, 0, &s1, &o1) >= 0;
+	}
+	for (size_t p = 0; p < ops->n_out && p < 128; p++) {
 		double s1, o1;
 		int c = hil_replay_source(x->c, d, ops->out[p].name, 0, &s1, &o1);
-		/* noisy, or a port no state can be set from (asked of the
-		 * config's plant with its own reading): left to the model */
-		if (c < 0 || sd[p] > 0 || ops->set_output(x->plant0, p, yv[p]) == -ENOTSUP)
+		/* noisy, one the plant would not be restarted from, or a port no
+		 * state can be set from (asked of the config's plant with its
+		 * own reading): left to the model */
+		if (c < 0 || sd[p] > 0 || (ops->restart_port && !ops->restart_port(x->plant0, p, avail)) ||
+		    ops->set_output(x->plant0, p, yv[p]) == -ENOTSUP)
 			continue;
 		ch[x->n_rsp] = c, sc[x->n_rsp] = s1, of[x->n_rsp] = o1;
 		x->rs_half[x->n_rsp] = 0.5 * quantum(&d->ch[c]) * fabs(s1);
