@@ -18,6 +18,8 @@
  *     alarm); the decoy is right when the verdict is "unexplained";
  *   - every --shuffle-every'th case is analysed again with the library in a
  *     shuffled order: the answer must not change.
+ * --can-log records each case as the bus carries it (hil simulate --form a:
+ * can.log, its signals quantized by the DBC) instead of data.csv.
  * --restart S passes the engine's restart interval (0: never) to its
  * replays, the harness's own included; without it the plant's horizon holds.
  * With --no-commands the engine gets the record without its command columns
@@ -32,7 +34,7 @@
  * usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N]
  *                      [--first S] [--duration S] [--jobs J] [--json FILE]
  *                      [--class ROBOT[/NAME]] [--shuffle-every K] [--fish-variant V[,V...]]
- *                      [--no-commands] [--restart S] [--keep] [-v]
+ *                      [--no-commands] [--can-log] [--restart S] [--keep] [-v]
  * N seeds per class (default 10), seed = first + class + n_classes * i; the fish
  * robot (default A) is the seed's turn through the --fish-variant list.
  */
