@@ -1452,9 +1452,11 @@ static void cross_validate(ctx *x, const model *cur, const term *t, double *z, d
 	/* A non-smooth parameter's start comes from a grid with the others held
 	 * where the current model has them, so a change of a smooth one can be
 	 * taken up by it (robot B's wake entrainment at 0.73 against the
-	 * configured 0.95, from a CAN log: a wake time constant of 4.3 s instead
-	 * of 3.2 s, held-out gain 68 % against 85 %).  A second fit starts at
-	 * the current model; the better of the two on all the data is kept. */
+	 * configured 0.95, from a CAN log: the fit ended at a time constant of
+	 * 4.25 s with the entrainment unchanged, 1.10 x the noise on all the
+	 * data, where the truth leaves 0.99 x).  A second fit starts at the
+	 * current model (there: 0.767 and 3.40 s, 0.99 x); the better of the
+	 * two on all the data is kept. */
 	int ns = 0;
 	for (size_t k = 0; k < t->np; k++)
 		ns |= t->d->params[t->pi[k]].smooth != PLANT_EXT_SMOOTH;
