@@ -9,6 +9,7 @@
 #include "explain.h"
 #include "hil.h"
 #include "hil_cmd.h"
+#include "hil_replay.h"
 #include "svg.h"
 
 #include <errno.h>
@@ -265,6 +266,21 @@ static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_dat
 		fprintf(stderr, "hil explain: ");
 		hil_data_diag_print(&dg, stderr);
 		return HIL_EXIT_BADINPUT;
+	}
+	if (form_a) {   /* a bench log's host stamps onto the ticks */
+		hil_snap_info si;
+		if (hil_replay_snap_stamps(c, d, &si))
+			return HIL_EXIT_RUNTIME;
+		if (si.snapped)
+			fprintf(stderr, "hil explain: the frames' stamps are off the %g Hz ticks (a host clock: "
+					"latencies over %.2f ms of a tick); each frame the bridge sent is taken at "
+					"the tick before its stamp, each command at the tick after (%zu merged)\n",
+				c->rate_hz, 1e3 * si.spread_s, si.n_merged);
+		else if (si.ambiguous)
+			fprintf(stderr, "hil explain: warning: the frames' stamps are off the %g Hz ticks and "
+					"their latencies spread over %.2f ms of a %.2f ms tick: no tick grid to "
+					"put them on, so each is taken at the tick it rounds to\n",
+				c->rate_hz, 1e3 * si.spread_s, 1e3 / c->rate_hz);
 	}
 	return 0;
 }

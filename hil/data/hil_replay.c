@@ -343,3 +343,98 @@ int hil_replay_inputs_mask(const hil_config *c, const hil_data *d, const hil_rep
 	m.mask = 1;
 	return inputs(c, d, &m, t0_s, n_ticks, u, n_found, n_missing, err, errn);
 }
+
+/* ------------------------------------------------------------ stamps */
+
+static int cmp_dbl(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return (x > y) - (x < y);
+}
+
+/* Which way channel ch's message goes: 1 a command the bridge receives
+ * (c->rx), 2 a frame it sends (c->tx, PlantSync included), 0 neither (the
+ * tracking camera, a data.csv column). */
+static int chan_dir(const hil_config *c, const hil_data_chan *ch)
+{
+	size_t l = strcspn(ch->name, ".");
+	for (size_t i = 0; i < c->n_rx; i++)
+		if (c->rx[i].msg && strlen(c->rx[i].msg->name) == l && !strncmp(c->rx[i].msg->name, ch->name, l))
+			return 1;
+	for (size_t i = 0; i < c->n_tx; i++)
+		if (c->tx[i].msg && strlen(c->tx[i].msg->name) == l && !strncmp(c->tx[i].msg->name, ch->name, l))
+			return 2;
+	if (c->sync_msg && strlen(c->sync_msg->name) == l && !strncmp(c->sync_msg->name, ch->name, l))
+		return 2;
+	return 0;
+}
+
+int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si)
+{
+	memset(si, 0, sizeof *si);
+	double dt = 1.0 / c->rate_hz;
+	size_t n = 0;
+	for (size_t i = 0; i < d->n_ch; i++)
+		if (chan_dir(c, &d->ch[i]) == 2)
+			n += d->ch[i].n;
+	if (!n)
+		return 0;
+	double *ph = malloc(n * sizeof *ph);
+	if (!ph)
+		return -ENOMEM;
+	size_t m = 0, off = 0;
+	for (size_t i = 0; i < d->n_ch; i++) {
+		if (chan_dir(c, &d->ch[i]) != 2)
+			continue;
+		for (size_t j = 0; j < d->ch[i].n; j++) {
+			double k = d->ch[i].t_s[j] / dt, f = k - floor(k);
+			off += fabs(k - nearbyint(k)) > 1e-6;
+			ph[m++] = f * dt;
+		}
+	}
+	si->n_frames = m;
+	if (!off) {   /* on the ticks already (hil simulate --form a) */
+		free(ph);
+		return 0;
+	}
+	/* the bridge sends a tick's frames after the tick: their phases in
+	 * the tick cluster after the tick's own; the tick lies at the end of
+	 * the largest gap between them, round the circle */
+	qsort(ph, m, sizeof *ph, cmp_dbl);
+	double gap = ph[0] + dt - ph[m - 1], phase = ph[0];
+	for (size_t j = 1; j < m; j++)
+		if (ph[j] - ph[j - 1] > gap)
+			gap = ph[j] - ph[j - 1], phase = ph[j];
+	free(ph);
+	si->spread_s = dt - gap;
+	if (gap < 0.2 * dt) {   /* latencies spread over most of a tick: no grid to find */
+		si->ambiguous = 1;
+		return 0;
+	}
+	phase -= 0.5 * fmin(gap, 1e-4);   /* the tick itself: a little before the earliest frame */
+	si->phase_s = phase, si->snapped = 1;
+	for (size_t i = 0; i < d->n_ch; i++) {
+		hil_data_chan *ch = &d->ch[i];
+		int dir = chan_dir(c, ch);
+		if (!dir)
+			continue;
+		size_t w = 0;
+		for (size_t j = 0; j < ch->n; j++) {
+			double k = (ch->t_s[j] - phase) / dt;
+			/* a frame sent at the tick before its stamp; a command applied
+			 * at the tick after its arrival */
+			k = dir == 2 ? floor(k + 1e-9) : ceil(k - 1e-9);
+			double t = phase + k * dt;
+			if (w && t <= ch->t_s[w - 1]) {   /* two on one tick: the later one holds */
+				ch->v[w - 1] = ch->v[j], ch->line[w - 1] = ch->line[j];
+				si->n_merged++;
+				continue;
+			}
+			ch->t_s[w] = t, ch->v[w] = ch->v[j], ch->line[w] = ch->line[j];
+			w++;
+		}
+		ch->n = w;
+		si->n_moved += ch->n;
+	}
+	return 0;
+}

@@ -62,6 +62,25 @@ int hil_replay_source(const hil_config *c, const hil_data *d, const char *port, 
 int hil_replay_inputs(const hil_config *c, const hil_data *d, double duration_s, double *t0_s,
 		      size_t *n_ticks, double **u, size_t *n_found, char *err, size_t errn);
 
+/* A bench log's stamps on the replay's tick grid.  A bridge on a real bus
+ * stamps its frames with the host's clock after the tick that sent them, and
+ * applies a command at the tick after it arrived; hil simulate --form a
+ * stamps both on the ticks.  When the frames the config's bridge sends are
+ * off the grid, its phase is taken from them (the end of the largest gap
+ * between their phases within a tick), each sent frame is put at the tick
+ * before its stamp and each command at the tick after; two samples of a
+ * channel on one tick leave the later.  Other channels (the tracking
+ * camera) are left.  A log whose latencies spread over most of a tick has
+ * no grid to find: left as it is, si->ambiguous set.  0 or -ENOMEM. */
+typedef struct hil_snap_info {
+	int snapped, ambiguous;
+	size_t n_frames;      /* sent-frame samples looked at */
+	double phase_s;       /* the grid's phase within a tick */
+	double spread_s;      /* the latencies' spread within a tick */
+	size_t n_moved, n_merged;
+} hil_snap_info;
+int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si);
+
 typedef struct hil_replay_in_opts {
 	double duration_s;    /* > 0: limit the span */
 	double gap_s;         /* a command older than this is missing (0: 5 x its

@@ -212,6 +212,21 @@ am=$(sed -n '/"effects"/,/"candidates"/p' "$W/amD.json" | grep -o '"added_mass.s
 	&& awk -v a="$am" 'BEGIN { exit !(a > 0.94 && a < 0.96) }' \
 	&& pass "robot D's CAN log: added mass fitted $am (0.95) through restarts from quantized hinge angles" \
 	|| fail "robot D's CAN log: '$(first_effect "$W/amD.json")' $am $(grep -o '"verdict": "[a-z]*"' "$W/amD.json")"
+# the same log as a bench records it: the bridge's frames stamped by the
+# host 50-700 us after their tick, the controller's commands 50-700 us
+# before the tick that applies them; the stamps go back onto the ticks and
+# the answer is the same
+mkdir -p "$W/amDb"
+awk 'BEGIN { srand(5) } { t = substr($1, 2) + 0; split($3, a, "#"); k = int(t * 1000 + 0.5)
+	if (a[1] == "100" || a[1] == "010") d = -(0.00005 + 0.00065 * rand())
+	else { if (!(k in L)) L[k] = 0.00005 + 0.00065 * rand(); d = L[k]; L[k] += 0.00004 }
+	sub(/^\([^)]*\)/, sprintf("(%.6f)", t + 1 + d)); print }' "$W/amD/can.log" | sort -t'(' -k2 -n > "$W/amDb/can.log"
+"$HIL" explain --config "$W/fishD.yaml" --data "$W/amDb" --json > "$W/amDb.json" 2> "$W/amDb.err"
+amb=$(sed -n '/"effects"/,/"candidates"/p' "$W/amDb.json" | grep -o '"added_mass.scale": [0-9.e-]*' | head -1 | sed 's/.*: //')
+grep -q "stamps are off the 1000 Hz ticks" "$W/amDb.err" && [ "$(first_effect "$W/amDb.json")" = added_mass ] \
+	&& awk -v a="$amb" -v b="$am" 'BEGIN { exit !(a > 0.94 && a < 0.96 && (a - b) ^ 2 < 1e-8) }' \
+	&& pass "robot D's log with a host's stamps: put back on the ticks, added mass $amb as on the ticks" \
+	|| fail "host stamps: '$(first_effect "$W/amDb.json")' $amb (on the ticks $am); $(grep stamps "$W/amDb.err")"
 # rows slower than the commands: hil simulate warns and says so in truth.json,
 # hil explain warns and lists the channel in its JSON
 "$HIL" simulate "$W/rigid.yaml" --schedule "$W/spin.sched" --seed 13 --duration 3 --state-rate 100 \
