@@ -352,6 +352,13 @@ static int cmp_dbl(const void *a, const void *b)
 	return (x > y) - (x < y);
 }
 
+/* Whether message m is the one a channel named "MSG.SIG" belongs to
+ * (its message name, l characters). */
+static int is_msg(const can_msgdef *m, const char *name, size_t l)
+{
+	return m && strlen(m->name) == l && !strncmp(m->name, name, l);
+}
+
 /* Which way channel ch's message goes: 1 a command the bridge receives
  * (c->rx), 2 a frame it sends (c->tx, PlantSync included), 0 neither (the
  * tracking camera, a data.csv column). */
@@ -359,14 +366,12 @@ static int chan_dir(const hil_config *c, const hil_data_chan *ch)
 {
 	size_t l = strcspn(ch->name, ".");
 	for (size_t i = 0; i < c->n_rx; i++)
-		if (c->rx[i].msg && strlen(c->rx[i].msg->name) == l && !strncmp(c->rx[i].msg->name, ch->name, l))
+		if (is_msg(c->rx[i].msg, ch->name, l))
 			return 1;
 	for (size_t i = 0; i < c->n_tx; i++)
-		if (c->tx[i].msg && strlen(c->tx[i].msg->name) == l && !strncmp(c->tx[i].msg->name, ch->name, l))
+		if (is_msg(c->tx[i].msg, ch->name, l))
 			return 2;
-	if (c->sync_msg && strlen(c->sync_msg->name) == l && !strncmp(c->sync_msg->name, ch->name, l))
-		return 2;
-	return 0;
+	return is_msg(c->sync_msg, ch->name, l) ? 2 : 0;
 }
 
 int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si)
@@ -434,7 +439,6 @@ int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si)
 			w++;
 		}
 		ch->n = w;
-		si->n_moved += ch->n;
 	}
 	return 0;
 }

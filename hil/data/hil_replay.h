@@ -77,7 +77,7 @@ typedef struct hil_snap_info {
 	size_t n_frames;      /* sent-frame samples looked at */
 	double phase_s;       /* the grid's phase within a tick */
 	double spread_s;      /* the latencies' spread within a tick */
-	size_t n_moved, n_merged;
+	size_t n_merged;      /* samples that met another of their channel on a tick */
 } hil_snap_info;
 int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si);
 
