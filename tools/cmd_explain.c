@@ -269,13 +269,28 @@ static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_dat
 		return HIL_EXIT_BADINPUT;
 	}
 	if (form_a) {   /* a bench log's host stamps onto the ticks */
+		hil_sync_info sy;
+		if (hil_replay_sync_ticks(c, d, &sy))
+			return HIL_EXIT_RUNTIME;
+		if (sy.applied) {
+			fprintf(stderr, "hil explain: the frames' stamps are off the %g Hz ticks (a host clock); "
+					"each frame is put on the tick its %zu %s frames give (moved by up to "
+					"%.2f ms), each command at the tick of the last frame sent before it "
+					"(%zu merged",
+				c->rate_hz, sy.n_sync, c->sync_msg->name, 1e3 * sy.max_shift_s, sy.n_merged);
+			if (sy.n_dropped)
+				fprintf(stderr, "; %zu sent frames had no tick of their schedule left before the "
+						"next sync and are left out", sy.n_dropped);
+			fprintf(stderr, ")\n");
+			return 0;
+		}
 		hil_snap_info si;
 		if (hil_replay_snap_stamps(c, d, &si))
 			return HIL_EXIT_RUNTIME;
 		if (si.snapped)
 			fprintf(stderr, "hil explain: the frames' stamps are off the %g Hz ticks (a host clock: "
-					"latencies over %.2f ms of a tick); each frame the bridge sent is taken at "
-					"the tick before its stamp, each command at the tick after (%zu merged)\n",
+					"latencies over %.2f ms of a tick); each frame the bridge sent and each "
+					"command is taken at the tick after its stamp (%zu merged)\n",
 				c->rate_hz, 1e3 * si.spread_s, si.n_merged);
 		else if (si.ambiguous)
 			fprintf(stderr, "hil explain: warning: the frames' stamps are off the %g Hz ticks and "

@@ -402,9 +402,9 @@ int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si)
 		free(ph);
 		return 0;
 	}
-	/* the bridge sends a tick's frames after the tick: their phases in
-	 * the tick cluster after the tick's own; the tick lies at the end of
-	 * the largest gap between them, round the circle */
+	/* the bridge sends a tick's frames after the grid's tick: their
+	 * phases cluster after it; the tick lies at the end of the largest gap
+	 * between them, round the circle */
 	qsort(ph, m, sizeof *ph, cmp_dbl);
 	double gap = ph[0] + dt - ph[m - 1], phase = ph[0];
 	for (size_t j = 1; j < m; j++)
@@ -425,10 +425,11 @@ int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si)
 			continue;
 		size_t w = 0;
 		for (size_t j = 0; j < ch->n; j++) {
-			double k = (ch->t_s[j] - phase) / dt;
-			/* a frame sent at the tick before its stamp; a command applied
-			 * at the tick after its arrival */
-			k = dir == 2 ? floor(k + 1e-9) : ceil(k - 1e-9);
+			/* the bridge sends a tick's frames at the end of the step that
+			 * leads to it, after the grid's tick before; a command that
+			 * arrives in that interval is applied at the next step: both
+			 * belong to the grid's tick after their stamp */
+			double k = ceil((ch->t_s[j] - phase) / dt - 1e-9);
 			double t = phase + k * dt;
 			if (w && t <= ch->t_s[w - 1]) {   /* two on one tick: the later one holds */
 				ch->v[w - 1] = ch->v[j], ch->line[w - 1] = ch->line[j];
@@ -440,5 +441,283 @@ int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si)
 		}
 		ch->n = w;
 	}
+	return 0;
+}
+
+/* ------------------------------------------------------- sync ticks */
+
+typedef struct sframe {
+	unsigned line;
+	int kind;      /* 0 a command, 1 a sent frame, 2 a sync */
+	int msg;       /* c->tx index of a sent frame */
+	double stamp;
+	double sync_v; /* the sync's tick as read (NaN when not read here) */
+	int64_t tick;  /* placed; INT64_MIN: dropped */
+} sframe;
+
+static int cmp_line(const void *a, const void *b)
+{
+	unsigned x = ((const sframe *)a)->line, y = ((const sframe *)b)->line;
+	return (x > y) - (x < y);
+}
+
+static const sframe *frame_at(const sframe *f, size_t n, unsigned line)
+{
+	size_t lo = 0, hi = n;
+	while (lo < hi) {
+		size_t mid = lo + (hi - lo) / 2;
+		if (f[mid].line < line)
+			lo = mid + 1;
+		else
+			hi = mid;
+	}
+	return lo < n && f[lo].line == line ? &f[lo] : NULL;
+}
+
+/* The first tick after b on the lattice tick % p == ph, the last at or before b. */
+static int64_t lattice_after(int64_t b, int p, int ph)
+{
+	int64_t k = b + 1;
+	return k + (((ph - k) % p) + p) % p;
+}
+
+static int64_t lattice_at_or_before(int64_t b, int p, int ph)
+{
+	return b - (((b - ph) % p) + p) % p;
+}
+
+/* The kind and tx index of channel ch's message; -1 when the bridge neither
+ * sends nor receives it. */
+static int chan_kind(const hil_config *c, const hil_data_chan *ch, int *msg)
+{
+	size_t l = strcspn(ch->name, ".");
+	*msg = -1;
+	if (is_msg(c->sync_msg, ch->name, l))
+		return 2;
+	for (size_t i = 0; i < c->n_tx; i++)
+		if (is_msg(c->tx[i].msg, ch->name, l))
+			return *msg = (int)i, 1;
+	for (size_t i = 0; i < c->n_rx; i++)
+		if (is_msg(c->rx[i].msg, ch->name, l))
+			return 0;
+	return -1;
+}
+
+static void place_frames(const hil_config *c, sframe *f, size_t n, hil_sync_info *si)
+{
+	double rate_hz = c->rate_hz;
+	int64_t last[HIL_MAX_MSGS];
+	size_t first_sync = n;
+	for (size_t j = 0; j < n; j++)
+		if (f[j].kind == 2 && isfinite(f[j].sync_v)) {
+			first_sync = j;
+			break;
+		}
+	/* the syncs' ticks, unwrapped from 32 bits */
+	int64_t prev = 0;
+	int have = 0;
+	for (size_t j = first_sync; j < n; j++) {
+		if (f[j].kind != 2)
+			continue;
+		if (!isfinite(f[j].sync_v)) {
+			f[j].tick = INT64_MIN;
+			continue;
+		}
+		uint32_t raw = (uint32_t)(int64_t)f[j].sync_v;
+		int64_t t = have ? prev + (int32_t)(raw - (uint32_t)prev) : (int64_t)raw;
+		if (have && t <= prev) {   /* a sync that does not advance: not the bridge's */
+			f[j].tick = INT64_MIN;
+			continue;
+		}
+		f[j].tick = prev = t, have = 1;
+	}
+	/* before the first sync: backwards from it, each message on its lattice */
+	for (size_t i = 0; i < HIL_MAX_MSGS; i++)
+		last[i] = first_sync < n ? f[first_sync].tick + 1 : 0;
+	for (size_t j = first_sync; j-- > 0;) {
+		if (f[j].kind != 1)
+			continue;
+		const hil_tx_msg *t = &c->tx[f[j].msg];
+		int64_t k = lattice_at_or_before(last[f[j].msg] - 1, t->period_ticks, t->phase_ticks);
+		f[j].tick = k >= 0 ? k : INT64_MIN;
+		if (k >= 0)
+			last[f[j].msg] = k;
+	}
+	/* after it: the first tick of the schedule past the last sync and the
+	 * message's previous frame, no later than the next sync */
+	for (size_t i = 0; i < HIL_MAX_MSGS; i++)
+		last[i] = INT64_MIN;
+	int64_t lower = INT64_MIN, upper = INT64_MAX;
+	size_t next = first_sync;
+	for (size_t j = first_sync; j < n; j++) {
+		if (j == next || (f[j].kind == 2 && f[j].tick != INT64_MIN)) {
+			lower = f[j].tick;
+			next = n, upper = INT64_MAX;
+			for (size_t q = j + 1; q < n; q++)
+				if (f[q].kind == 2 && f[q].tick != INT64_MIN) {
+					next = q, upper = f[q].tick;
+					break;
+				}
+			continue;
+		}
+		if (f[j].kind != 1)
+			continue;
+		const hil_tx_msg *t = &c->tx[f[j].msg];
+		int64_t b = last[f[j].msg] > lower ? last[f[j].msg] : lower;
+		int64_t k = lattice_after(b, t->period_ticks, t->phase_ticks);
+		if (k > upper) {
+			f[j].tick = INT64_MIN;
+			continue;
+		}
+		f[j].tick = last[f[j].msg] = k;
+	}
+	/* commands: applied at the first step after they arrived, which lies
+	 * between the tick of the last frame sent before them (sent at the end
+	 * of the step before) and the step before the next one sent; where
+	 * ticks without frames leave a choice, the stamps make it, the bridge's
+	 * grid taken from that last frame's stamp */
+	int64_t nxt = INT64_MIN;
+	for (size_t j = n; j-- > 0;) {
+		if (f[j].kind && f[j].tick != INT64_MIN)
+			nxt = f[j].tick;
+		else if (!f[j].kind)
+			f[j].tick = nxt;   /* for now: the next sent frame's tick */
+	}
+	int64_t sent = INT64_MIN;
+	double s_stamp = 0;
+	for (size_t j = 0; j < n; j++) {
+		if (f[j].kind) {
+			if (f[j].tick == INT64_MIN) {
+				si->n_dropped++;
+				continue;
+			}
+			si->n_sent++;
+			if (f[j].tick > sent)
+				sent = f[j].tick, s_stamp = f[j].stamp;
+			continue;
+		}
+		int64_t hi = f[j].tick == INT64_MIN ? INT64_MAX : f[j].tick - 1;
+		int64_t lo = sent != INT64_MIN ? sent : hi != INT64_MAX ? (hi > 0 ? hi : 0) : 0;
+		int64_t k = lo;
+		if (sent != INT64_MIN && hi > lo) {
+			double w = ceil((f[j].stamp - s_stamp) * rate_hz - 1e-9);
+			if (w > 1)
+				k = lo - 1 + (w > (double)(hi - lo + 1) ? hi - lo + 1 : (int64_t)w);
+		}
+		f[j].tick = k < lo ? lo : k > hi ? hi : k;
+		si->n_cmd++;
+	}
+}
+
+int hil_replay_sync_ticks(const hil_config *c, hil_data *d, hil_sync_info *si)
+{
+	memset(si, 0, sizeof *si);
+	if (!c->sync_msg || c->sync_tick_sig < 0 || (size_t)c->sync_tick_sig >= c->sync_msg->n_sigs)
+		return 0;
+	double dt = 1.0 / c->rate_hz;
+	char tick_name[200];
+	snprintf(tick_name, sizeof tick_name, "%s.%s", c->sync_msg->name,
+		 c->sync_msg->sigs[c->sync_tick_sig].name);
+	size_t n = 0, off = 0;
+	for (size_t i = 0; i < d->n_ch; i++) {
+		int msg;
+		if (chan_kind(c, &d->ch[i], &msg) < 0)
+			continue;
+		n += d->ch[i].n;
+		for (size_t j = 0; j < d->ch[i].n; j++) {
+			double k = d->ch[i].t_s[j] / dt;
+			off += fabs(k - nearbyint(k)) > 1e-6;
+		}
+	}
+	if (!n || !off)   /* nothing to place, or on the ticks already */
+		return 0;
+	sframe *f = malloc(n * sizeof *f);
+	if (!f)
+		return -ENOMEM;
+	size_t m = 0;
+	for (size_t i = 0; i < d->n_ch; i++) {
+		const hil_data_chan *ch = &d->ch[i];
+		int msg, kind = chan_kind(c, ch, &msg), is_tick = !strcmp(ch->name, tick_name);
+		if (kind < 0)
+			continue;
+		for (size_t j = 0; j < ch->n; j++)
+			f[m++] = (sframe){ch->line[j], kind, msg, ch->t_s[j], is_tick ? ch->v[j] : NAN, 0};
+	}
+	/* one entry per frame: the channels of a message share its line */
+	qsort(f, m, sizeof *f, cmp_line);
+	size_t u = 0;
+	for (size_t j = 0; j < m; j++) {
+		if (u && f[u - 1].line == f[j].line) {
+			if (isfinite(f[j].sync_v))
+				f[u - 1].sync_v = f[j].sync_v;
+			continue;
+		}
+		f[u++] = f[j];
+	}
+	m = u;
+	for (size_t j = 0; j < m; j++)
+		si->n_sync += f[j].kind == 2 && isfinite(f[j].sync_v);
+	if (si->n_sync < 2) {
+		free(f);
+		si->n_sync = 0;
+		return 0;
+	}
+	place_frames(c, f, m, si);
+	double t0 = INFINITY;
+	for (size_t j = 0; j < m; j++)
+		if (f[j].kind == 2 && f[j].tick != INT64_MIN && f[j].stamp - (double)f[j].tick * dt < t0)
+			t0 = f[j].stamp - (double)f[j].tick * dt;
+	for (size_t i = 0; i < d->n_ch; i++) {
+		hil_data_chan *ch = &d->ch[i];
+		int msg;
+		if (chan_kind(c, ch, &msg) < 0)
+			continue;
+		size_t w = 0;
+		int sorted = 1;
+		for (size_t j = 0; j < ch->n; j++) {
+			const sframe *fr = frame_at(f, m, ch->line[j]);
+			if (!fr || fr->tick == INT64_MIN)
+				continue;
+			double t = t0 + (double)fr->tick * dt;
+			if (fabs(t - ch->t_s[j]) > si->max_shift_s)
+				si->max_shift_s = fabs(t - ch->t_s[j]);
+			if (w && t == ch->t_s[w - 1]) {   /* two on one tick: the later one holds */
+				ch->v[w - 1] = ch->v[j], ch->line[w - 1] = ch->line[j];
+				si->n_merged++;
+				continue;
+			}
+			sorted &= !w || t > ch->t_s[w - 1];
+			ch->t_s[w] = t, ch->v[w] = ch->v[j], ch->line[w] = ch->line[j];
+			w++;
+		}
+		ch->n = w;
+		/* samples out of line order (a reader that sorted by stamp): by tick,
+		 * the later line holding a tick they share */
+		for (size_t a = 1; !sorted && a < ch->n; a++)
+			for (size_t b = a; b > 0 && (ch->t_s[b - 1] > ch->t_s[b] ||
+						     (ch->t_s[b - 1] == ch->t_s[b] &&
+						      ch->line[b - 1] > ch->line[b]));
+			     b--) {
+				double tt = ch->t_s[b], vv = ch->v[b];
+				unsigned ll = ch->line[b];
+				ch->t_s[b] = ch->t_s[b - 1], ch->v[b] = ch->v[b - 1], ch->line[b] = ch->line[b - 1];
+				ch->t_s[b - 1] = tt, ch->v[b - 1] = vv, ch->line[b - 1] = ll;
+			}
+		if (!sorted) {
+			size_t q = 0;
+			for (size_t j = 0; j < ch->n; j++) {
+				if (q && ch->t_s[q - 1] == ch->t_s[j]) {
+					ch->v[q - 1] = ch->v[j], ch->line[q - 1] = ch->line[j];
+					si->n_merged++;
+					continue;
+				}
+				ch->t_s[q] = ch->t_s[j], ch->v[q] = ch->v[j], ch->line[q] = ch->line[j];
+				q++;
+			}
+			ch->n = q;
+		}
+	}
+	free(f);
+	si->applied = 1;
 	return 0;
 }

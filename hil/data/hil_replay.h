@@ -62,16 +62,18 @@ int hil_replay_source(const hil_config *c, const hil_data *d, const char *port, 
 int hil_replay_inputs(const hil_config *c, const hil_data *d, double duration_s, double *t0_s,
 		      size_t *n_ticks, double **u, size_t *n_found, char *err, size_t errn);
 
-/* A bench log's stamps on the replay's tick grid.  A bridge on a real bus
- * stamps its frames with the host's clock after the tick that sent them, and
- * applies a command at the tick after it arrived; hil simulate --form a
- * stamps both on the ticks.  When the frames the config's bridge sends are
- * off the grid, its phase is taken from them (the end of the largest gap
- * between their phases within a tick), each sent frame is put at the tick
- * before its stamp and each command at the tick after; two samples of a
- * channel on one tick leave the later.  Other channels (the tracking
- * camera) are left.  A log whose latencies spread over most of a tick has
- * no grid to find: left as it is, si->ambiguous set.  0 or -ENOMEM. */
+/* A bench log's stamps on the replay's tick grid, for a log without the
+ * bridge's syncs (hil_replay_sync_ticks, below, needs no grid).  A bridge on
+ * a real bus wakes on its grid, applies the commands that arrived, steps the
+ * plant and sends the new tick's frames, each stamped by the host's clock;
+ * hil simulate --form a stamps both on the ticks.  When the frames the
+ * config's bridge sends are off the grid, its phase is taken from them (the
+ * end of the largest gap between their phases within a tick) and each sent
+ * frame and each command is put at the grid's tick after its stamp; two
+ * samples of a channel on one tick leave the later.  Other channels (the
+ * tracking camera) are left.  A log whose latencies spread over most of a
+ * tick has no grid to find: left as it is, si->ambiguous set.  0 or
+ * -ENOMEM. */
 typedef struct hil_snap_info {
 	int snapped, ambiguous;
 	size_t n_frames;      /* sent-frame samples looked at */
@@ -80,6 +82,31 @@ typedef struct hil_snap_info {
 	size_t n_merged;      /* samples that met another of their channel on a tick */
 } hil_snap_info;
 int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si);
+
+/* A log's frames on the ticks the bridge's PlantSync frames give.  The
+ * bridge sends, at the end of each step, the frames of the new tick that its
+ * schedule holds (message i when tick % period == phase) and then, on every
+ * sync period, the sync carrying that tick; a command is applied at the next
+ * step, so it belongs to the tick of the last frame sent before it.  In log
+ * order, then, each sent frame is put at the first tick of its schedule after
+ * both the last sync and its message's previous frame, each command at the
+ * tick of the last frame sent before it, all at t0 + tick / rate_hz with t0
+ * the earliest (stamp - tick / rate_hz) of a sync.  Lost frames do not carry
+ * over a sync; frames the schedule has no room for before the next sync are
+ * dropped and counted.  It needs the stamps only for t0: a late wake-up,
+ * skipped ticks or a host that stamps frames long after they were sent leave
+ * it exact.  Returns 0 (si->applied 0 when the log has fewer than two
+ * syncs), -ENOMEM. */
+typedef struct hil_sync_info {
+	int applied;
+	size_t n_sync;        /* sync frames */
+	size_t n_sent;        /* sent frames placed (syncs included) */
+	size_t n_cmd;         /* command frames placed */
+	size_t n_dropped;     /* sent frames the schedule had no tick for */
+	size_t n_merged;      /* samples that met another of their channel on a tick */
+	double max_shift_s;   /* the largest |stamp - its tick's time| */
+} hil_sync_info;
+int hil_replay_sync_ticks(const hil_config *c, hil_data *d, hil_sync_info *si);
 
 typedef struct hil_replay_in_opts {
 	double duration_s;    /* > 0: limit the span */
