@@ -575,13 +575,18 @@ static void place_frames(const hil_config *c, sframe *f, size_t n, hil_sync_info
 	 * between the tick of the last frame sent before them (sent at the end
 	 * of the step before) and the step before the next one sent; where
 	 * ticks without frames leave a choice, the stamps make it, the bridge's
-	 * grid taken from that last frame's stamp */
+	 * grid taken from the earlier of what those two frames' stamps say */
 	int64_t nxt = INT64_MIN;
+	double nxt_grid = INFINITY;   /* the next sent frame's stamp less its tick */
+	double *grid_after = malloc(n * sizeof *grid_after);
 	for (size_t j = n; j-- > 0;) {
 		if (f[j].kind && f[j].tick != INT64_MIN)
-			nxt = f[j].tick;
-		else if (!f[j].kind)
+			nxt = f[j].tick, nxt_grid = f[j].stamp - (double)f[j].tick / rate_hz;
+		else if (!f[j].kind) {
 			f[j].tick = nxt;   /* for now: the next sent frame's tick */
+			if (grid_after)
+				grid_after[j] = nxt_grid;
+		}
 	}
 	int64_t sent = INT64_MIN;
 	double s_stamp = 0;
@@ -600,13 +605,19 @@ static void place_frames(const hil_config *c, sframe *f, size_t n, hil_sync_info
 		int64_t lo = sent != INT64_MIN ? sent : hi != INT64_MAX ? (hi > 0 ? hi : 0) : 0;
 		int64_t k = lo;
 		if (sent != INT64_MIN && hi > lo) {
-			double w = ceil((f[j].stamp - s_stamp) * rate_hz - 1e-9);
+			/* the step before tick `sent` woke at its frame's stamp at the
+			 * latest, or at the next frame's less the ticks between */
+			double g = s_stamp - (double)sent / rate_hz;
+			if (grid_after && grid_after[j] < g)
+				g = grid_after[j];
+			double w = ceil((f[j].stamp - g) * rate_hz - (double)sent - 1e-9);
 			if (w > 1)
 				k = lo - 1 + (w > (double)(hi - lo + 1) ? hi - lo + 1 : (int64_t)w);
 		}
 		f[j].tick = k < lo ? lo : k > hi ? hi : k;
 		si->n_cmd++;
 	}
+	free(grid_after);
 }
 
 int hil_replay_sync_ticks(const hil_config *c, hil_data *d, hil_sync_info *si)

@@ -13,6 +13,7 @@
 #include "../check.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -538,6 +539,134 @@ static void test_replay(void)
 	CHECK(rms0 < 1 && rmsd > 5 * (rms0 + 1), "delay shows in the residual: %g counts vs %g", rmsd, rms0);
 }
 
+/* ------------------------------------------------------- bench stamps */
+
+/* hil simulate's fish log (on the ticks) restamped as a bridge on a host
+ * sends it: a tick's frames at the end of the step before it, 50-650 us
+ * after the grid's tick, with late wake-ups (some past a whole tick, which
+ * skip ticks and push the grid on for good), a command arriving before the
+ * wake-up of the step that applies it.  ref[] keeps each line's tick.  With
+ * syncs the frames must come back on their ticks exactly; without them (the
+ * grid method) on a grid with a constant offset, jitter kept under a tick. */
+static int restamp(const char *in, const char *out, int syncs, int jitter, int *ref, int nref,
+		   int *n_lost)
+{
+	FILE *f = fopen(in, "r"), *g = fopen(out, "w");
+	if (!f || !g)
+		return -1;
+	char l[256], last_cmd[256] = "";
+	int n = 0, last_k = -1, lost_done = 0;
+	double skew = 0, wake = 0, within = 0, sync_at = 0;
+	unsigned seed = 12345;
+	*n_lost = 0;
+	while (fgets(l, sizeof l, f)) {
+		double t;
+		char id[8];
+		if (sscanf(l, "(%lf) %*s %7[0-9A-F]#", &t, id) != 2)
+			continue;
+		int k = (int)lround(t * 1000), cmd = !strcmp(id, "100") || !strcmp(id, "010");
+		if (!strcmp(id, "141") && k == 13 && !lost_done) {   /* a frame lost */
+			lost_done = 1, (*n_lost)++;
+			continue;
+		}
+		if (k != last_k && k % 100 == 40 && last_cmd[0]) {
+			/* a command applied at tick 39, which sends no frame: it came
+			 * after those of tick 38, 0.2 ms before the wake-up (past the
+			 * wake-ups' jitter: within it, it may land a tick early) */
+			fprintf(g, "(%.6f%s", 0.999 + (k - 2) * 1e-3 + skew + 0.0008, strchr(last_cmd, ')'));
+			if (n < nref)
+				ref[n++] = k - 1;
+		}
+		if (cmd && !strcmp(id, "100"))
+			snprintf(last_cmd, sizeof last_cmd, "%s", l);
+		if (k != last_k) {   /* a new tick: its step's wake-up */
+			seed = seed * 1103515245u + 12345u;
+			double u = (double)(seed >> 8) / 16777216.0;
+			wake = jitter && u < 0.03 ? 0.0012 + 0.004 * u / 0.03 : 0.0006 * u;
+			within = 0, last_k = k;
+		}
+		double st;
+		if (cmd) {   /* after the sync it answers, before the next wake-up */
+			st = sync_at + 0.00008;
+		} else {
+			st = 0.999 + (k - 1) * 1e-3 + skew + 0.00005 + wake + within;
+			within += 0.00002;
+			if (!strcmp(id, "020"))
+				sync_at = st;
+		}
+		if (!cmd && jitter && wake > 0.001 && within == 0.00002)
+			skew += 0.001 * ceil(wake / 0.001);   /* an overrun: the grid moves on */
+		if (!strcmp(id, "020") && !syncs)
+			continue;   /* a log without them: the sync still sets when commands come */
+		const char *rest = strchr(l, ')');
+		fprintf(g, "(%.6f%s", st, rest);
+		if (n < nref)
+			ref[n++] = k;
+	}
+	fclose(f);
+	fclose(g);
+	return n;
+}
+
+static void test_sync_ticks(void)
+{
+	char cfgp[512], a[512], b[512];
+	CHECK(simulate("fish", "--seed 5 --duration 2 --form a", "st_a") == 0, "simulate fish form a");
+	snprintf(cfgp, sizeof cfgp, "%s/configs/fish.yaml", g_root);
+	path(a, sizeof a, "st_a", "can.log");
+	hil_config *c = calloc(1, sizeof *c);
+	hil_cdiag cd;
+	CHECK(hil_config_load(cfgp, c, &cd) == 0, "config: %s", cd.msg);
+	static int ref[20000];
+	for (int v = 0; v < 3; v++) {   /* syncs + jitter, syncs + skips, no syncs (grid) */
+		int syncs = v < 2, jitter = v == 1, lost;
+		snprintf(b, sizeof b, "%s/st_%d.log", g_tmp, v);
+		int nref = restamp(a, b, syncs, jitter, ref, 20000, &lost);
+		CHECK(nref > 1000, "restamped %d lines", nref);
+		hil_data d;
+		hil_data_report r;
+		hil_data_diag dg;
+		hil_data_init(&d);
+		hil_data_report_init(&r);
+		CHECK(hil_data_read_can(b, c->dbc, NULL, NULL, &d, &r, &dg) == 0, "read: %s", dg.msg);
+		hil_sync_info si;
+		hil_snap_info sn;
+		CHECK(hil_replay_sync_ticks(c, &d, &si) == 0, "sync ticks");
+		CHECK(si.applied == syncs, "variant %d: sync method applied %d", v, si.applied);
+		if (!syncs) {
+			CHECK(hil_replay_snap_stamps(c, &d, &sn) == 0 && sn.snapped, "grid method snapped");
+		} else {
+			CHECK(si.n_dropped == 0 && si.n_sync == 401, "variant %d: %zu syncs, %zu dropped", v,
+			      si.n_sync, si.n_dropped);
+			if (jitter)
+				CHECK(si.max_shift_s > 0.005, "skipped ticks moved the stamps by %g s", si.max_shift_s);
+		}
+		/* every sample of a frame the bridge sends or receives on its own
+		 * tick, all at one offset */
+		double off = NAN;
+		size_t n = 0, bad = 0;
+		for (size_t i = 0; i < d.n_ch; i++) {
+			const hil_data_chan *ch = &d.ch[i];
+			if (strncmp(ch->name, "tracking", 8) == 0)
+				continue;
+			for (size_t j = 0; j < ch->n; j++) {
+				unsigned ln = ch->line[j];
+				if (ln < 1 || (int)ln > nref)
+					continue;
+				double o = ch->t_s[j] - ref[ln - 1] * 1e-3;
+				if (isnan(off))
+					off = o;
+				bad += fabs(o - off) > 1e-7;
+				n++;
+			}
+		}
+		CHECK(n > 2000 && bad == 0, "variant %d: %zu of %zu samples off their tick", v, bad, n);
+		hil_data_free(&d);
+	}
+	hil_config_free(c);
+	free(c);
+}
+
 static void test_bad_options(void)
 {
 	CHECK(simulate("manta", "--set nosuch.param=1", "x") == 2, "unknown --set");
@@ -570,6 +699,7 @@ int main(int argc, char **argv)
 	compare_forms("fish");
 	test_determinism();
 	test_replay();
+	test_sync_ticks();
 	test_bad_options();
 	int rc = check_done("test_data");
 	if (rc == 0)
