@@ -212,21 +212,49 @@ am=$(sed -n '/"effects"/,/"candidates"/p' "$W/amD.json" | grep -o '"added_mass.s
 	&& awk -v a="$am" 'BEGIN { exit !(a > 0.94 && a < 0.96) }' \
 	&& pass "robot D's CAN log: added mass fitted $am (0.95) through restarts from quantized hinge angles" \
 	|| fail "robot D's CAN log: '$(first_effect "$W/amD.json")' $am $(grep -o '"verdict": "[a-z]*"' "$W/amD.json")"
-# the same log as a bench records it: the bridge's frames stamped by the
-# host 50-700 us after their tick, the controller's commands 50-700 us
-# before the tick that applies them; the stamps go back onto the ticks and
-# the answer is the same
-mkdir -p "$W/amDb"
-awk 'BEGIN { srand(5) } { t = substr($1, 2) + 0; split($3, a, "#"); k = int(t * 1000 + 0.5)
-	if (a[1] == "100" || a[1] == "010") d = -(0.00005 + 0.00065 * rand())
-	else { if (!(k in L)) L[k] = 0.00005 + 0.00065 * rand(); d = L[k]; L[k] += 0.00004 }
-	sub(/^\([^)]*\)/, sprintf("(%.6f)", t + 1 + d)); print }' "$W/amD/can.log" | sort -t'(' -k2 -n > "$W/amDb/can.log"
-"$HIL" explain --config "$W/fishD.yaml" --data "$W/amDb" --json > "$W/amDb.json" 2> "$W/amDb.err"
-amb=$(sed -n '/"effects"/,/"candidates"/p' "$W/amDb.json" | grep -o '"added_mass.scale": [0-9.e-]*' | head -1 | sed 's/.*: //')
-grep -q "stamps are off the 1000 Hz ticks" "$W/amDb.err" && [ "$(first_effect "$W/amDb.json")" = added_mass ] \
-	&& awk -v a="$amb" -v b="$am" 'BEGIN { exit !(a > 0.94 && a < 0.96 && (a - b) ^ 2 < 1e-8) }' \
-	&& pass "robot D's log with a host's stamps: put back on the ticks, added mass $amb as on the ticks" \
-	|| fail "host stamps: '$(first_effect "$W/amDb.json")' $amb (on the ticks $am); $(grep stamps "$W/amDb.err")"
+# the same log as a bench records it.  The bridge wakes on its grid, applies
+# the commands that came, steps and sends the new tick's frames, stamped by
+# the host 50-550 us after the wake-up; the controller's answer to a sync
+# comes 100-200 us after it.  (b) with the log's PlantSync frames; (c) the
+# same without them, put on the grid its frames' phases give; (d) a host
+# whose wake-ups are late by up to 0.9 ms, and 3 % of them by 1.5-6 ms,
+# which skip ticks: no grid to find, the syncs alone place the frames.  Each
+# must give the fit on the ticks.
+bench_log() {   # bench_log SEED JITTER < can.log
+	awk -v seed="$1" -v jit="$2" 'BEGIN { srand(seed); D = 0 }
+	{ t = substr($1, 2) + 0; split($3, a, "#"); k = int(t * 1000 + 0.5)
+	  if (!(k in L)) { J = jit && rand() < 0.03 ? 0.0015 + 0.0045 * rand() : (jit ? 0.0009 : 0.0005) * rand()
+	                   L[k] = D + 0.00005 + J; if (J > 0.001) D += 0.001 * int(J / 0.001 + 1) }
+	  if (a[1] == "100" || a[1] == "010") d = S[k] + 0.0001 + 0.0001 * rand()
+	  else { d = L[k]; L[k] += 0.00002; if (a[1] == "020") S[k] = d }
+	  sub(/^\([^)]*\)/, sprintf("(%.6f)", t + 0.999 + d)); print }' | sort -t'(' -k2 -n
+}
+mkdir -p "$W/amDb" "$W/amDc" "$W/amDd"
+bench_log 5 0 < "$W/amD/can.log" > "$W/amDb/can.log"
+grep -v ' 020#' "$W/amDb/can.log" > "$W/amDc/can.log"
+bench_log 7 1 < "$W/amD/can.log" > "$W/amDd/can.log"
+for v in b c d; do
+	"$HIL" explain --config "$W/fishD.yaml" --data "$W/amD$v" --json > "$W/amD$v.json" 2> "$W/amD$v.err"
+	eval "am_$v=\$(sed -n '/\"effects\"/,/\"candidates\"/p' \"\$W/amD\$v.json\" | grep -o '\"added_mass.scale\": [0-9.e-]*' | head -1 | sed 's/.*: //')"
+done
+same_fit() { [ "$(first_effect "$W/amD$1.json")" = added_mass ] && awk -v a="$2" -v b="$am" 'BEGIN { exit !(a > 0.94 && a < 0.96 && (a - b) ^ 2 < 1e-8) }'; }
+grep -q "stamps are off the 1000 Hz ticks (a host clock); each frame is put on the tick its 801 PlantSync frames give" "$W/amDb.err" \
+	&& same_fit b "$am_b" \
+	&& pass "robot D's log with a host's stamps: each frame on the tick of its syncs, added mass $am_b as on the ticks" \
+	|| fail "host stamps with syncs: '$(first_effect "$W/amDb.json")' $am_b (on the ticks $am); $(grep stamps "$W/amDb.err")"
+grep -q "latencies over [0-9.]* ms of a tick); each frame the bridge sent and each command is taken at the tick after its stamp" "$W/amDc.err" \
+	&& same_fit c "$am_c" \
+	&& pass "the same without its syncs: put on the grid of its frames' phases, added mass $am_c as on the ticks" \
+	|| fail "host stamps without syncs: '$(first_effect "$W/amDc.json")' $am_c (on the ticks $am); $(grep stamps "$W/amDc.err")"
+shift_d=$(grep -o 'moved by up to [0-9.]* ms' "$W/amDd.err" | grep -o '[0-9.]*')
+awk -v s="$shift_d" 'BEGIN { exit !(s > 10) }' && same_fit d "$am_d" \
+	&& pass "late wake-ups and skipped ticks (frames moved by up to $shift_d ms): the syncs place them, added mass $am_d as on the ticks" \
+	|| fail "jittery host: '$(first_effect "$W/amDd.json")' $am_d (on the ticks $am); $(grep stamps "$W/amDd.err")"
+grep -v ' 020#' "$W/amDd/can.log" > "$W/amDc/can.log"
+"$HIL" explain --config "$W/fishD.yaml" --data "$W/amDc" --json > /dev/null 2> "$W/amDe.err"
+grep -q "warning: the frames' stamps are off the 1000 Hz ticks and their latencies spread over" "$W/amDe.err" \
+	&& pass "the jittery log without its syncs: no grid, said as a warning" \
+	|| fail "jittery log without syncs: $(grep stamps "$W/amDe.err")"
 # rows slower than the commands: hil simulate warns and says so in truth.json,
 # hil explain warns and lists the channel in its JSON
 "$HIL" simulate "$W/rigid.yaml" --schedule "$W/spin.sched" --seed 13 --duration 3 --state-rate 100 \

@@ -8,6 +8,9 @@
 #   - lockstep twice gives identical recordings; lockstep with the
 #     controller slowed down (stopped and resumed again and again) too;
 #   - a fish turn from rest reproduces the plant-level result;
+#   - a realtime bench recording of fish D with 5 % less added mass is
+#     explained by hil explain with the base model (added_mass named and
+#     fitted), its frames put on the ticks its PlantSync frames give;
 #   - killing the controller in realtime mode triggers the stale response
 #     within its window.
 #
@@ -113,6 +116,27 @@ if [ -n "$want" ] && awk -v a="$turn" -v b="$want" 'BEGIN { d = a - b; if (d < 0
 	pass "fish D turn from rest through CAN: $turn deg, the plant alone gives $want deg"
 else
 	fail "fish D turn through CAN: ${turn:-none} deg, plant alone ${want:-?} deg"
+fi
+
+# a bench recording: robot D whose added mass is 5 % lower, in realtime with
+# its controller; the bridge's own can.log stamps frames by the host's clock
+# after late wake-ups and skipped ticks.  hil explain with the base model puts
+# every frame on the tick its PlantSync frames give and finds the change.
+sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01}|; s|^  variant:.*|  variant: D|" \
+	-e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/fish.yaml" > "$W/fishD.yaml"
+sed "s|^  params: {|  params: {added_mass.scale: 0.95, |" "$W/fishD.yaml" > "$W/fishDam.yaml"
+"$FCTRL" --iface vcan0 --dbc "$FDBC" --schedule "$SCHED/fish_swim.sched" --mode realtime 2> /dev/null &
+ctrl=$!
+"$HIL" run "$W/fishDam.yaml" --duration 5 --out "$W/am" > "$W/am.txt" 2>&1 || fail "fish D bench run exited $?"
+kill $ctrl 2>/dev/null; wait $ctrl 2>/dev/null
+"$HIL" explain --config "$W/fishD.yaml" --data "$W/am" --json > "$W/am.json" 2> "$W/am.err"
+am=$(sed -n '/"effects"/,/"candidates"/p' "$W/am.json" | grep -o '"added_mass.scale": [0-9.e-]*' | head -1 | sed 's/.*: //')
+overruns=$(grep -o 'overruns [0-9]*' "$W/am.txt" | grep -o '[0-9]*$')
+if grep -q "each frame is put on the tick its [0-9]* PlantSync frames give" "$W/am.err" &&
+	grep -q '"verdict": "effect"' "$W/am.json" && awk -v a="$am" 'BEGIN { exit !(a > 0.94 && a < 0.96) }'; then
+	pass "fish D bench recording ($overruns overruns): frames on their syncs' ticks, added mass fitted $am (0.95)"
+else
+	fail "fish D bench recording: added mass '${am:-none}', $(grep -o '"verdict": "[a-z]*"' "$W/am.json"); $(grep stamps "$W/am.err")"
 fi
 
 # realtime: kill the controller, the stale response follows within its window
