@@ -63,7 +63,10 @@ static const char help_opts[] =
 	"  --json              print the result as one JSON object on stdout: verdict\n"
 	"                      (effect | none | unexplained), reason, effects (name,\n"
 	"                      params by name with sd, rms_before, rms_after, gain_pct,\n"
-	"                      p_value), candidates, channels; the summary goes to stderr\n"
+	"                      p_value), candidates, channels, stamps (how a log's\n"
+	"                      frames were put on the ticks: placed csv | on_ticks |\n"
+	"                      syncs | grid | rounded, syncs, dropped, merged,\n"
+	"                      max_shift_s); the summary goes to stderr\n"
 	"  --report DIR        write DIR/report.md with SVG plots (measured, base and\n"
 	"                      extended model of the channels that moved most, and\n"
 	"                      their residuals) and DIR/extended.yaml\n"
@@ -237,8 +240,17 @@ static int ends_with(const char *s, const char *suf)
 	return a >= b && !strcmp(s + a - b, suf);
 }
 
-static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_data_report *rep, int *is_csv)
+/* How a form (a) log's stamps were put on the ticks (JSON "stamps"). */
+typedef struct stamp_note {
+	const char *how;   /* csv, on_ticks, syncs, grid, rounded */
+	size_t n_sync, n_dropped, n_merged;
+	double max_shift_s;
+} stamp_note;
+
+static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_data_report *rep, int *is_csv,
+		     stamp_note *sn)
 {
+	*sn = (stamp_note){.how = "csv"};
 	char path[PATH_MAX], trk[PATH_MAX];
 	const char *tracking = o->tracking;
 	hil_data_diag dg;
@@ -275,7 +287,9 @@ static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_dat
 		hil_sync_info sy;
 		if (hil_replay_sync_ticks(c, d, &sy))
 			return HIL_EXIT_RUNTIME;
+		sn->how = "on_ticks";
 		if (sy.applied) {
+			*sn = (stamp_note){"syncs", sy.n_sync, sy.n_dropped, sy.n_merged, sy.max_shift_s};
 			fprintf(stderr, "hil explain: the frames' stamps are off the %g Hz ticks (a host clock); "
 					"each frame is put on the tick its %zu %s frames give (moved by up to "
 					"%.2f ms), each command at the tick of the last frame sent before it "
@@ -290,6 +304,10 @@ static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_dat
 		hil_snap_info si;
 		if (hil_replay_snap_stamps(c, d, &si))
 			return HIL_EXIT_RUNTIME;
+		if (si.snapped)
+			sn->how = "grid", sn->n_merged = si.n_merged;
+		else if (si.ambiguous)
+			sn->how = "rounded";
 		if (si.snapped)
 			fprintf(stderr, "hil explain: the frames' stamps are off the %g Hz ticks (a host clock: "
 					"latencies over %.2f ms of a tick); each frame the bridge sent and each "
@@ -460,7 +478,7 @@ static void jparams(FILE *f, const hil_explain_param *p, size_t n)
 }
 
 static void print_json(FILE *f, const hil_explain_result *r, const hil_data_report *rep,
-		       const sparse_cmd *sp, size_t n_sp)
+		       const sparse_cmd *sp, size_t n_sp, const stamp_note *sn)
 {
 	fprintf(f, "{\"verdict\": \"%s\", \"reason\": ", hil_explain_verdict_name(r->verdict));
 	jstr(f, r->reason);
@@ -498,6 +516,8 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 		jnum(f, r->restart_step[i]);
 	}
 	fputs("]}", f);
+	fprintf(f, ",\n \"stamps\": {\"placed\": \"%s\", \"syncs\": %zu, \"dropped\": %zu, \"merged\": %zu, "
+		   "\"max_shift_s\": %.6g}", sn->how, sn->n_sync, sn->n_dropped, sn->n_merged, sn->max_shift_s);
 	fputs(",\n \"initial_state\": {", f);
 	for (size_t i = 0; i < r->n_init; i++) {
 		fputs(i ? ", " : "", f);
@@ -885,7 +905,8 @@ int cmd_explain(int argc, char **argv)
 		goto out_c;
 	}
 	int is_csv = 0;
-	if ((rc = load_data(&o, c, &d, rep, &is_csv)))
+	stamp_note sn = {.how = "csv"};
+	if ((rc = load_data(&o, c, &d, rep, &is_csv, &sn)))
 		goto out_d;   /* a reader that failed part-way leaves channels to free */
 	for (int k = 0; k < HIL_DATA_EV_N; k++)
 		if (rep->count[k] && !o.quiet)
@@ -932,7 +953,7 @@ int cmd_explain(int argc, char **argv)
 	}
 	print_summary(o.json ? stderr : stdout, c, &r, sp, n_sp, o.e.alpha);
 	if (o.json)
-		print_json(stdout, &r, rep, sp, n_sp);
+		print_json(stdout, &r, rep, sp, n_sp, &sn);
 	rc = 0;
 	if (o.report) {
 		int e = write_report(o.report, c, &o, &r, sp, n_sp);

@@ -239,10 +239,12 @@ for v in b c d; do
 done
 same_fit() { [ "$(first_effect "$W/amD$1.json")" = added_mass ] && awk -v a="$2" -v b="$am" 'BEGIN { exit !(a > 0.94 && a < 0.96 && (a - b) ^ 2 < 1e-8) }'; }
 grep -q "stamps are off the 1000 Hz ticks (a host clock); each frame is put on the tick its 801 PlantSync frames give" "$W/amDb.err" \
+	&& grep -q '"stamps": {"placed": "syncs", "syncs": 801, "dropped": 0,' "$W/amDb.json" \
 	&& same_fit b "$am_b" \
 	&& pass "robot D's log with a host's stamps: each frame on the tick of its syncs, added mass $am_b as on the ticks" \
 	|| fail "host stamps with syncs: '$(first_effect "$W/amDb.json")' $am_b (on the ticks $am); $(grep stamps "$W/amDb.err")"
 grep -q "latencies over [0-9.]* ms of a tick); each frame the bridge sent and each command is taken at the tick after its stamp" "$W/amDc.err" \
+	&& grep -q '"stamps": {"placed": "grid",' "$W/amDc.json" \
 	&& same_fit c "$am_c" \
 	&& pass "the same without its syncs: put on the grid of its frames' phases, added mass $am_c as on the ticks" \
 	|| fail "host stamps without syncs: '$(first_effect "$W/amDc.json")' $am_c (on the ticks $am); $(grep stamps "$W/amDc.err")"
@@ -251,8 +253,9 @@ awk -v s="$shift_d" 'BEGIN { exit !(s > 10) }' && same_fit d "$am_d" \
 	&& pass "late wake-ups and skipped ticks (frames moved by up to $shift_d ms): the syncs place them, added mass $am_d as on the ticks" \
 	|| fail "jittery host: '$(first_effect "$W/amDd.json")' $am_d (on the ticks $am); $(grep stamps "$W/amDd.err")"
 grep -v ' 020#' "$W/amDd/can.log" > "$W/amDc/can.log"
-"$HIL" explain --config "$W/fishD.yaml" --data "$W/amDc" --json > /dev/null 2> "$W/amDe.err"
+"$HIL" explain --config "$W/fishD.yaml" --data "$W/amDc" --json > "$W/amDe.json" 2> "$W/amDe.err"
 grep -q "warning: the frames' stamps are off the 1000 Hz ticks and their latencies spread over" "$W/amDe.err" \
+	&& grep -q '"stamps": {"placed": "rounded",' "$W/amDe.json" \
 	&& pass "the jittery log without its syncs: no grid, said as a warning" \
 	|| fail "jittery log without syncs: $(grep stamps "$W/amDe.err")"
 # rows slower than the commands: hil simulate warns and says so in truth.json,

@@ -92,7 +92,7 @@ typedef struct calib_param {
 
 enum { CB_BODY_H, CB_CD_BODY, CB_CD_TAIL, CB_CD_AXIAL, CB_SHED, CB_SHED_U, CB_THRUST,
        CB_WAKE_TAU, CB_WAKE_ENT, CB_SPIN_TAU, CB_SPIN_ENT, CB_H_B, CB_H_C1, CB_TAIL_M,
-       CB_REST, CB_HINGE_DAMP, CB_PANEL_SPAN, CB_PANEL_DT, CB_N };
+       CB_REST, CB_HINGE_DAMP, CB_BODY_J, CB_PANEL_SPAN, CB_PANEL_DT, CB_N };
 
 static const calib_param calib[CB_N] = {
 	{"body_h_m", "effective draft of the body", 0.015, 0.06, 1},
@@ -111,6 +111,7 @@ static const calib_param calib[CB_N] = {
 	{"tail_mass_scale", "tail segment masses against the defaults", 0.5, 2, 1},
 	{"burst_rest_s", "rest between bursts (the paper: the wheel slowed to a stop)", 0.3, 1.5, 1},
 	{"hinge_damp_nms", "viscous friction of each tail hinge [N m s/rad]", 1e-6, 3e-3, 1},
+	{"body_j_scale", "body yaw inertia against the defaults' (a solid planform)", 0.3, 1.5, 1},
 	{"panel_span_m", "panel fidelity: depth the 2-D loads act over (--panel)", 0.005, 0.2, 0},
 	{"panel_dt_s", "panel fidelity: time between panel steps (--panel)", 0.001, 0.01, 0},
 };
@@ -131,6 +132,7 @@ static void calib_get(double *v)
 	v[CB_H_B] = b.seg[0].h_root_m, v[CB_H_C1] = c.seg[0].h_root_m;
 	v[CB_TAIL_M] = 1, v[CB_REST] = e.burst_off_s, v[CB_PANEL_SPAN] = b.panel_span_m;
 	v[CB_HINGE_DAMP] = b.hinge_damp_nms;
+	v[CB_BODY_J] = 1;
 	v[CB_PANEL_DT] = b.panel_dt_s;
 }
 
@@ -157,6 +159,7 @@ static void calib_apply(const double *v, fish_params *p, fish_exp_cfg *e)
 	}
 	e->burst_off_s = v[CB_REST];
 	p->hinge_damp_nms = v[CB_HINGE_DAMP];
+	p->body_j_kgm2 *= v[CB_BODY_J];
 	p->panel_span_m = v[CB_PANEL_SPAN];
 	p->panel_dt_s = v[CB_PANEL_DT];
 }
