@@ -82,7 +82,7 @@ void fish_params_default(fish_params *p, fish_robot r)
 	p->motor_r_ohm = 30;
 	p->rotor_fric_nms = 2e-5;
 	p->speed_kp = 0.5;
-	p->hinge_damp_nms = 1e-5;
+	p->hinge_damp_nms = 9.559e-6;
 	p->restitution = 0.2;
 	p->fluid_on = 1;
 	p->rho_kgm3 = 1000;
@@ -91,25 +91,25 @@ void fish_params_default(fish_params *p, fish_robot r)
 	 * robots: body draft and drag, shedding, thrust, wake memory, the fluid
 	 * the body's yaw entrains; the tail plate depths the paper does not give
 	 * (B, C's first segment) and the tail masses (`hil reproduce fish --fit`). */
-	p->body_h_m = 0.021056;
-	p->cd_normal_body = 3.8302;
-	p->cd_normal_tail = 0.56554;
-	p->cd_axial = 0.45098;
+	p->body_h_m = 0.022361;
+	p->cd_normal_body = 3.7387;
+	p->cd_normal_tail = 0.54289;
+	p->cd_axial = 0.45617;
 	p->cf_skin = 0.01;
 	p->am_axial_frac = 0.08;
-	p->shed_gain = 1.0479;
-	p->shed_speed_gain = 0.69637;
-	p->thrust_gain = 0.46238;
-	p->spin_tau_s = 4.3509;
-	p->spin_entrain = 0.3371;
+	p->shed_gain = 1.0577;
+	p->shed_speed_gain = 0.742;
+	p->thrust_gain = 0.42459;
+	p->spin_tau_s = 4.223;
+	p->spin_entrain = 0.41813;
 	p->panel_span_m = 0.0319;
 	p->panel_n = 64;
 	p->panel_wake_max = 128;
 	p->panel_dt_s = 0.005; /* 2.5 ms changes the turns by < 0.5 % (MODEL.md) */
 	p->tail_rot_max_rad = rot[r] * DEG;
 	/* tail masses: plates of printed plastic (B 30 g, C 12 + 8 g, D 18 + 8 g)
-	 * with a gyro each; the fit made them 3 times that (MODEL.md, "Calibration") */
-	const double ms = 2.9681;
+	 * with a gyro each; the fit made them 2.5 times that (MODEL.md, "Calibration") */
+	const double ms = 2.5472;
 	switch (r) {
 	case FISH_A:
 		p->n_seg = 0;
@@ -118,12 +118,12 @@ void fish_params_default(fish_params *p, fish_robot r)
 	case FISH_B:
 		p->n_seg = 1;
 		p->body_len_m = 0.265;
-		seg_plate(&p->seg[0], 0.10, 0.0085225, 0.0085225, 0.030 * ms); /* depth calibrated */
+		seg_plate(&p->seg[0], 0.10, 0.0092547, 0.0092547, 0.030 * ms); /* depth calibrated */
 		break;
 	case FISH_C:
 		p->n_seg = 2;
 		p->body_len_m = 0.27;
-		seg_plate(&p->seg[0], 0.045, 0.022025, 0.022025, 0.012 * ms); /* depth calibrated */
+		seg_plate(&p->seg[0], 0.045, 0.018201, 0.018201, 0.012 * ms); /* depth calibrated */
 		seg_plate(&p->seg[1], 0.06, 0.02, 0.0, 0.008 * ms);
 		break;
 	default:
@@ -141,14 +141,17 @@ void fish_params_default(fish_params *p, fish_robot r)
 	double a = 0.5 * 0.365, b = 0.5 * p->body_width_m;
 	p->body_xc_m = p->x_nose_m - a;
 	p->body_j_kgm2 = p->body_mass_kg * ((a * a + b * b) / 4 + p->body_xc_m * p->body_xc_m);
+	/* the robot's mass lies more in its middle (motor, wheel, batteries)
+	 * than a solid planform's: the fit's figure (MODEL.md, "Calibration") */
+	p->body_j_kgm2 *= 0.7481;
 	split_tail_stop(p);
 	/* wheel constants: full duty gives rotor_max against the bearing friction */
 	double w = p->rotor_max_radps, V = p->motor_vbat_v, R = p->motor_r_ohm;
 	double disc = V * V - 4 * w * w * p->rotor_fric_nms * R;
 	p->motor_ke_vs = (V + sqrt(disc > 0 ? disc : 0)) / (2 * w);
 	p->ext.tail_free = 1;
-	p->ext.wake_tau_s = 3.1988;
-	p->ext.wake_entrain = 0.94539;
+	p->ext.wake_tau_s = 2.8407;
+	p->ext.wake_entrain = 0.95128;
 	p->ext.added_mass_scale = 1;
 	p->ext.rotor_err_frac = 0;
 }

@@ -21,7 +21,7 @@ void fish_exp_cfg_default(fish_exp_cfg *c, fish_exp_kind kind)
 	c->swim_target_mps = 0.10;
 	c->swim_max_s = 60;
 	c->burst_on_s = 3.5;
-	c->burst_off_s = 0.53756; /* not in the paper: calibrated ("slowed to a stop") */
+	c->burst_off_s = 0.67272; /* not in the paper: calibrated ("slowed to a stop") */
 	c->bursts = 3;
 	c->trace_dt_s = 0.02;
 	if (kind == FISH_EXP_SWIM)

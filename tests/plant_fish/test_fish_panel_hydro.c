@@ -222,19 +222,33 @@ static void copy_panel(fish_panel *d, const fish_panel *s)
 
 static void test_hinge_response(void)
 {
-	double c[2] = {0, 0}, ratio = 0, J = 0;
-	const double dtp[2] = {0.005, 0.002};
+	double c[3] = {0, 0, 0}, ratio = 0, J = 0;
+	const double dtp[3] = {0.005, 0.002, 0.001};
+	/* one trajectory for both panel steps: the plant runs on the 5 ms
+	 * panel's loads, the 2 ms panel follows the same kinematics (its loads
+	 * unused), so the two differ only in the step */
+	static fish_panel shadow[2];
+	fish_params p, p2;
+	fish_params_default(&p, FISH_B);
+	p.panel_dt_s = dtp[0];
+	CHECK(fish_panel_init(&pc[0], &p, 1e-3) == 0, "init B at %g s", dtp[0]);
 	for (int r = 0; r < 2; r++) {
-		fish_params p;
-		fish_params_default(&p, FISH_B);
-		p.panel_dt_s = dtp[r];
-		CHECK(fish_panel_init(&pc[0], &p, 1e-3) == 0, "init B at %g s", dtp[r]);
-		fish_init(&st, &p, 1);
-		fish_inputs in = {FISH_DRIVE_SPEED, 0, 0};
-		for (int k = 0; k < 1000; k++) {
-			in.wheel_cmd_radps = 825 * DEG * sin(2 * M_PI * k * 1e-3);
-			fish_step_panel(&st, &pc[0], &in, 1e-3);
-		}
+		p2 = p;
+		p2.panel_dt_s = dtp[r + 1];
+		CHECK(fish_panel_init(&shadow[r], &p2, 1e-3) == 0, "init B at %g s", dtp[r + 1]);
+	}
+	fish_init(&st, &p, 1);
+	fish_inputs in = {FISH_DRIVE_SPEED, 0, 0};
+	for (int k = 0; k < 1000; k++) {
+		double Qs[FISH_NQ];
+		if (k % 2 == 0)
+			fish_panel_loads(&shadow[0], &st, Qs);
+		fish_panel_loads(&shadow[1], &st, Qs);
+		in.wheel_cmd_radps = 825 * DEG * sin(2 * M_PI * k * 1e-3);
+		fish_step_panel(&st, &pc[0], &in, 1e-3);
+	}
+	for (int r = 0; r < 3; r++) {
+		const fish_panel *src = r ? &shadow[r - 1] : &pc[0];
 		double qd[FISH_NQ], e[FISH_NQ] = {0}, Q0[FISH_NQ], Q1[FISH_NQ], d = 0.05;
 		fish_qdot(&st, qd);
 		sq = st;
@@ -244,20 +258,26 @@ static void test_hinge_response(void)
 		sq = st;
 		qd[3] += d;
 		fish_set_qdot(&sq, qd);
-		copy_panel(&pc[1], &pc[0]);
-		copy_panel(&pc[2], &pc[0]);
+		copy_panel(&pc[1], src);
+		copy_panel(&pc[2], src);
 		CHECK(fish_panel_loads(&pc[1], &st, Q0) == 0 && fish_panel_loads(&pc[2], &sq, Q1) == 0,
 		      "panel steps");
 		c[r] = -(Q1[3] - Q0[3]) / d;
 		if (r == 0)
 			ratio = c[0] * dtp[0] / J;
 	}
-	printf("hinge moment against hinge rate in one panel step, B at 3.19 cm: damping %.3e N m s "
-	       "(5 ms) and %.3e (2 ms); c dt / J = %.2f at 5 ms (J %.3e kg m^2)\n",
-	       c[0], c[1], ratio, J);
+	printf("hinge moment against hinge rate in one panel step, B at %.2f cm: damping %.3e N m s "
+	       "(5 ms), %.3e (2 ms), %.3e (1 ms), on one trajectory; c dt / J = %.2f at 5 ms "
+	       "(J %.3e kg m^2)\n", 100 * p.panel_span_m, c[0], c[1], c[2], ratio, J);
 	CHECK(c[0] > 0 && c[1] > 0, "the hinge moment does not resist the hinge rate");
-	CHECK(fabs(c[1] / c[0] - 1) < 0.02, "the response scales with the panel step: %.3e vs %.3e",
-	      c[0], c[1]);
+	/* an acceleration reaction held over the step would grow as 1/dt (5 x
+	 * from 5 ms to 1 ms); a rate-proportional response converges with the
+	 * panel method's first-order time step: the change from 2 to 1 ms about
+	 * a third of that from 5 to 2 ms */
+	CHECK(fabs(c[2] / c[0] - 1) < 0.1, "the response scales with the panel step: %.3e (5 ms) vs "
+	      "%.3e (1 ms)", c[0], c[2]);
+	CHECK(fabs(c[2] - c[1]) < 0.6 * fabs(c[1] - c[0]), "the response does not converge with the "
+	      "step: %.3e, %.3e, %.3e", c[0], c[1], c[2]);
 	CHECK(ratio < 0.5, "c dt / J = %.2f near the explicit limit of 2", ratio);
 }
 

@@ -20,7 +20,7 @@
 static fish_exp_result res[3][FISH_N_ROBOTS];
 
 static const char *known_gaps[] = {
-	"burst D dtheta", /* model ~290 deg vs 350: D's bursts beat its continuous turn too little */
+	NULL, /* none: D's bursts (306.7 deg against 350 +-15 %) pass since the body's yaw inertia was fitted */
 };
 
 /* A target: fails the test unless met or listed as a known gap. */
@@ -28,7 +28,7 @@ static void target(const char *name, int ok, const char *what)
 {
 	int known = 0;
 	for (size_t i = 0; i < sizeof known_gaps / sizeof known_gaps[0]; i++)
-		known |= !strcmp(known_gaps[i], name);
+		known |= known_gaps[i] && !strcmp(known_gaps[i], name);
 	if (ok && known)
 		printf("NOTE known gap '%s' is now met (%s): update known_gaps and MODEL.md\n", name, what);
 	else if (!ok && known)
