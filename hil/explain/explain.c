@@ -1605,8 +1605,11 @@ static int loop_floor(ctx *x, hil_explain_result *r)
 
 /* A record that starts mid-run carries states no port measures (the fish's
  * near wake).  They are fitted on the base model (GSL LM, all data) as part
- * of the initial state, before anything is scored, and listed with it. */
-static void fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_explain_opts *o)
+ * of the initial state, before anything is scored, and listed with it; and
+ * fitted again from there each time a term joins the model (`again`): a
+ * gyro's bias first taken for a fluid already turning must not leave that
+ * fluid turning once the bias is in. */
+static void fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_explain_opts *o, int again)
 {
 	const plant_ext_desc *hd = x->ops->hidden_state;
 	term t;
@@ -1614,10 +1617,20 @@ static void fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_expl
 	t.d = hd;
 	t.np = hd->n_params < HIL_EXPLAIN_MAX_PARAMS ? hd->n_params : HIL_EXPLAIN_MAX_PARAMS;
 	double z[HIL_EXPLAIN_MAX_PARAMS], sd[HIL_EXPLAIN_MAX_PARAMS];
+	size_t first = r->n_init;   /* where this state's entries are listed */
 	for (size_t k = 0; k < t.np; k++) {
+		char nm[96];
+		double v0 = hd->params[k].neutral;
+		pname(hd, k, nm, sizeof nm);
+		for (size_t i = 0; again && i < r->n_init; i++)
+			if (!strcmp(r->init_port[i], nm)) {
+				v0 = r->init_v[i];
+				if (i < first)
+					first = i;
+			}
 		t.pi[k] = (int)k;
-		t.start[k] = t.value0[k] = hd->params[k].neutral;
-		z[k] = to_unit(&hd->params[k], hd->params[k].neutral);
+		t.start[k] = t.value0[k] = v0;
+		z[k] = to_unit(&hd->params[k], v0);
 	}
 	fit(x, cur, &t, NULL, z, 20, sd, 1);
 	for (size_t k = 0; k < t.np; k++) {
@@ -1625,6 +1638,15 @@ static void fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_expl
 		double v = from_unit(&hd->params[k], z[k]);
 		pname(hd, k, nm, sizeof nm);
 		model_set(cur, nm, v);
+		if (again) {
+			for (size_t i = first; i < r->n_init; i++)
+				if (!strcmp(r->init_port[i], nm))
+					r->init_v[i] = v;
+			if (o->progress)
+				fprintf(o->progress, "explain: the unmeasured initial state %s = %.4g %s (fitted "
+						    "again with the accepted terms)\n", nm, v, hd->params[k].unit);
+			continue;
+		}
 		if (r->n_init < HIL_EXPLAIN_MAX_INIT) {
 			snprintf(r->init_port[r->n_init], sizeof r->init_port[0], "%.63s", nm);
 			r->init_v[r->n_init++] = v;
@@ -1716,7 +1738,7 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		goto out;
 	}
 	if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
-		fit_hidden(&x, &cur, r, &o);
+		fit_hidden(&x, &cur, r, &o, 0);
 	if (simulate_u(&x, &cur, pred0, x.ub)) {
 		snprintf(err, errn, "the base model failed on the recorded commands");
 		rc = -EINVAL;
@@ -1818,6 +1840,8 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		e->p_value = cd->p_value;
 		for (size_t k = 0; k < e->n_params; k++)
 			model_set(&cur, e->p[k].name, e->p[k].value);
+		if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
+			fit_hidden(&x, &cur, r, &o, 1);
 		if (simulate(&x, &cur, predc))
 			break;
 		if (o.progress)
