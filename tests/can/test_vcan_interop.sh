@@ -21,7 +21,18 @@ pass() { echo "ok   $*"; }
 fail() { echo "FAIL $*"; fails=$((fails + 1)); }
 # Wait until a background capture has bound its socket (it shows in /proc/net/can/raw
 # only on some kernels, so give it a moment and a first frame to prove it).
-settle() { sleep 1; } # a listener started in the background is up (0.4 s was too short under UBSan in the sandbox)
+# settle N: the listeners started in the background are up: N raw sockets
+# bound on the bus (one each, told apart by the socket the kernel's receive
+# lists name).  A fixed sleep (1 s) was too short on a loaded machine.
+rcv_socks() { cat /proc/net/can/rcvlist_* 2>/dev/null | awk '$NF == "raw" && !($5 in u) { u[$5]; n++ } END { print n + 0 }'; }
+settle() {
+	local i
+	for i in $(seq 200); do
+		[ "$(rcv_socks)" -ge "$1" ] && return 0
+		sleep 0.05
+	done
+	echo "note: $(rcv_socks) of $1 listeners up after 10 s"
+}
 
 for t in candump cansend cangen canplayer; do
 	command -v $t >/dev/null || { echo "FAIL can-utils missing: $t"; exit 1; }
@@ -33,7 +44,7 @@ ip link set vcan0 down && ip link set vcan0 mtu 72 && ip link set vcan0 up
 # 1. cangen -> hil can dump and candump side by side: the same lines, time stamps included
 "$HIL" can dump vcan0 --count 300 > "$W/hil.log" &
 candump -r 8388608 -L -n 300 vcan0 > "$W/cd.log" &
-settle
+settle 2
 cangen vcan0 -n 300 -g 1 -m
 wait
 if [ "$(wc -l < "$W/hil.log")" = 300 ] && cmp -s "$W/hil.log" "$W/cd.log"; then
@@ -50,7 +61,7 @@ fi
 # 2. cansend a frame built by hil dbc encode -> received -> decoded to the value sent
 frame=$("$HIL" dbc encode "$MANTA" MotorCmd_R2 R2_VoltageCmd=-7.25 R2_Mode=VOLTAGE R2_Alive=9 R2_Tick=123456)
 "$HIL" can dump vcan0 --count 1 > "$W/one.log" &
-settle
+settle 1
 cansend vcan0 "$frame"
 wait
 dec=$("$HIL" dbc decode "$MANTA" "$W/one.log" --json)
@@ -63,7 +74,7 @@ fi
 
 # 3. frames the project sends, captured by candump, decode to the values sent
 candump -r 8388608 -L -n 4 vcan0 > "$W/cap.log" &
-settle
+settle 1
 "$HIL" dbc encode "$MANTA" Imu_Gyro Imu_P=-500.5 Imu_Q=0.02 Imu_R=655.34 Imu_GyroAlive=1 --iface vcan0 >/dev/null
 "$HIL" dbc encode "$MANTA" Depth Depth_Pressure=112345 Depth_Depth=1.2345 Depth_WaterTemp=21.5 Depth_Alive=2 --iface vcan0 >/dev/null
 "$HIL" can send vcan0 18FF0102#0102 123##1AABBCC
@@ -91,7 +102,7 @@ fi
 "$HIL" dbc decode "$MANTA" "$W/proj.log" > /dev/null || fail "hil could not read its own log"
 n=$(wc -l < "$W/proj.log")
 candump -r 8388608 -L -n "$n" vcan0 > "$W/replayed.log" &
-settle
+settle 1
 canplayer -I "$W/proj.log"
 wait
 # kernels since 6.x add the FD-format flag (4) to the flags nibble of FD frames
@@ -104,7 +115,7 @@ fi
 
 # 5. a candump -L log read by the project: decoded, and replayed by hil can play identically
 candump -r 8388608 -L -n "$n" vcan0 > "$W/again.log" &
-settle
+settle 1
 "$HIL" can play vcan0 "$W/replayed.log" --timing
 wait
 if diff <(cut -d' ' -f2- "$W/replayed.log") <(cut -d' ' -f2- "$W/again.log") > "$W/d"; then
@@ -126,7 +137,7 @@ fi
 
 # 6. error frames: error-passive and bus-off visible to the caller
 "$HIL" can dump vcan0 --count 3 --stats > "$W/err.log" 2> "$W/err.txt" &
-settle
+settle 1
 cansend vcan0 20000004#0010000000000000
 cansend vcan0 20000040#0000000000000000
 cansend vcan0 123#11
@@ -141,7 +152,7 @@ fi
 # 8. id filters, and live decoding from the interface
 "$HIL" can dump vcan0 --filter 120:7F0 --filter 18FF0000:1FFF0000 --count 3 --timeout 3 > "$W/flt.log" &
 "$HIL" dbc decode "$MANTA" --iface vcan0 --count 2 --json > "$W/live.jsonl" &
-settle
+settle 2
 cansend vcan0 "$frame"
 cansend vcan0 123#0011223344556677
 cansend vcan0 18FF0102#01
@@ -158,7 +169,7 @@ fi
 
 # 7. link down and up, and the interface removed and re-created: seen and recovered
 "$HIL" can dump vcan0 --count 2 > "$W/link.log" 2> "$W/link.txt" &
-settle
+settle 1
 cansend vcan0 111#01
 sleep 0.2
 ip link set vcan0 down; sleep 0.5; ip link set vcan0 up; sleep 0.5
