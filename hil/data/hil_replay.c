@@ -535,6 +535,8 @@ static void place_frames(const hil_config *c, sframe *f, size_t n, hil_sync_info
 	for (size_t i = 0; i < HIL_MAX_MSGS; i++)
 		last[i] = first_sync < n ? f[first_sync].tick + 1 : 0;
 	for (size_t j = first_sync; j-- > 0;) {
+		if (f[j].kind == 2)   /* a sync whose tick was not read */
+			f[j].tick = INT64_MIN;
 		if (f[j].kind != 1)
 			continue;
 		const hil_tx_msg *t = &c->tx[f[j].msg];
@@ -611,8 +613,9 @@ static void place_frames(const hil_config *c, sframe *f, size_t n, hil_sync_info
 			if (grid_after && grid_after[j] < g)
 				g = grid_after[j];
 			double w = ceil((f[j].stamp - g) * rate_hz - (double)sent - 1e-9);
+			double room = (double)hi - (double)lo + 1;   /* hi may be INT64_MAX */
 			if (w > 1)
-				k = lo - 1 + (w > (double)(hi - lo + 1) ? hi - lo + 1 : (int64_t)w);
+				k = w >= room ? hi : lo - 1 + (int64_t)w;
 		}
 		f[j].tick = k < lo ? lo : k > hi ? hi : k;
 		si->n_cmd++;
