@@ -359,19 +359,30 @@ static int is_msg(const can_msgdef *m, const char *name, size_t l)
 	return m && strlen(m->name) == l && !strncmp(m->name, name, l);
 }
 
+/* The kind and tx index of channel ch's message; -1 when the bridge neither
+ * sends nor receives it. */
+static int chan_kind(const hil_config *c, const hil_data_chan *ch, int *msg)
+{
+	size_t l = strcspn(ch->name, ".");
+	*msg = -1;
+	if (is_msg(c->sync_msg, ch->name, l))
+		return 2;
+	for (size_t i = 0; i < c->n_tx; i++)
+		if (is_msg(c->tx[i].msg, ch->name, l))
+			return *msg = (int)i, 1;
+	for (size_t i = 0; i < c->n_rx; i++)
+		if (is_msg(c->rx[i].msg, ch->name, l))
+			return 0;
+	return -1;
+}
+
 /* Which way channel ch's message goes: 1 a command the bridge receives
  * (c->rx), 2 a frame it sends (c->tx, PlantSync included), 0 neither (the
  * tracking camera, a data.csv column). */
 static int chan_dir(const hil_config *c, const hil_data_chan *ch)
 {
-	size_t l = strcspn(ch->name, ".");
-	for (size_t i = 0; i < c->n_rx; i++)
-		if (is_msg(c->rx[i].msg, ch->name, l))
-			return 1;
-	for (size_t i = 0; i < c->n_tx; i++)
-		if (is_msg(c->tx[i].msg, ch->name, l))
-			return 2;
-	return is_msg(c->sync_msg, ch->name, l) ? 2 : 0;
+	int msg, k = chan_kind(c, ch, &msg);
+	return k < 0 ? 0 : k == 0 ? 1 : 2;
 }
 
 int hil_replay_snap_stamps(const hil_config *c, hil_data *d, hil_snap_info *si)
@@ -484,23 +495,6 @@ static int64_t lattice_after(int64_t b, int p, int ph)
 static int64_t lattice_at_or_before(int64_t b, int p, int ph)
 {
 	return b - (((b - ph) % p) + p) % p;
-}
-
-/* The kind and tx index of channel ch's message; -1 when the bridge neither
- * sends nor receives it. */
-static int chan_kind(const hil_config *c, const hil_data_chan *ch, int *msg)
-{
-	size_t l = strcspn(ch->name, ".");
-	*msg = -1;
-	if (is_msg(c->sync_msg, ch->name, l))
-		return 2;
-	for (size_t i = 0; i < c->n_tx; i++)
-		if (is_msg(c->tx[i].msg, ch->name, l))
-			return *msg = (int)i, 1;
-	for (size_t i = 0; i < c->n_rx; i++)
-		if (is_msg(c->rx[i].msg, ch->name, l))
-			return 0;
-	return -1;
 }
 
 static void place_frames(const hil_config *c, sframe *f, size_t n, hil_sync_info *si)
@@ -695,18 +689,13 @@ int hil_replay_sync_ticks(const hil_config *c, hil_data *d, hil_sync_info *si)
 			double t = t0 + (double)fr->tick * dt;
 			if (fabs(t - ch->t_s[j]) > si->max_shift_s)
 				si->max_shift_s = fabs(t - ch->t_s[j]);
-			if (w && t == ch->t_s[w - 1]) {   /* two on one tick: the later one holds */
-				ch->v[w - 1] = ch->v[j], ch->line[w - 1] = ch->line[j];
-				si->n_merged++;
-				continue;
-			}
-			sorted &= !w || t > ch->t_s[w - 1];
+			sorted &= !w || t > ch->t_s[w - 1] || (t == ch->t_s[w - 1] && ch->line[j] > ch->line[w - 1]);
 			ch->t_s[w] = t, ch->v[w] = ch->v[j], ch->line[w] = ch->line[j];
 			w++;
 		}
 		ch->n = w;
-		/* samples out of line order (a reader that sorted by stamp): by tick,
-		 * the later line holding a tick they share */
+		/* samples out of line order (a reader that sorted by stamp): by
+		 * tick, then line */
 		for (size_t a = 1; !sorted && a < ch->n; a++)
 			for (size_t b = a; b > 0 && (ch->t_s[b - 1] > ch->t_s[b] ||
 						     (ch->t_s[b - 1] == ch->t_s[b] &&
@@ -717,19 +706,18 @@ int hil_replay_sync_ticks(const hil_config *c, hil_data *d, hil_sync_info *si)
 				ch->t_s[b] = ch->t_s[b - 1], ch->v[b] = ch->v[b - 1], ch->line[b] = ch->line[b - 1];
 				ch->t_s[b - 1] = tt, ch->v[b - 1] = vv, ch->line[b - 1] = ll;
 			}
-		if (!sorted) {
-			size_t q = 0;
-			for (size_t j = 0; j < ch->n; j++) {
-				if (q && ch->t_s[q - 1] == ch->t_s[j]) {
-					ch->v[q - 1] = ch->v[j], ch->line[q - 1] = ch->line[j];
-					si->n_merged++;
-					continue;
-				}
-				ch->t_s[q] = ch->t_s[j], ch->v[q] = ch->v[j], ch->line[q] = ch->line[j];
-				q++;
+		/* two on one tick: the later one holds */
+		size_t q = 0;
+		for (size_t j = 0; j < ch->n; j++) {
+			if (q && ch->t_s[q - 1] == ch->t_s[j]) {
+				ch->v[q - 1] = ch->v[j], ch->line[q - 1] = ch->line[j];
+				si->n_merged++;
+				continue;
 			}
-			ch->n = q;
+			ch->t_s[q] = ch->t_s[j], ch->v[q] = ch->v[j], ch->line[q] = ch->line[j];
+			q++;
 		}
+		ch->n = q;
 	}
 	free(f);
 	si->applied = 1;
