@@ -748,17 +748,19 @@ double panel_rel_lag(panel_lag_reading r, double a0, double tail_amp, double lag
 int panel_bodytail_apm(panel_sim *s, double tail_amp_rad, double lag_rad, int n_panels,
 		       int steps_per_period, panel_apm_result *r)
 {
-	return panel_bodytail_apm_ex(s, tail_amp_rad, lag_rad, n_panels, steps_per_period, NAN, NAN, r);
+	return panel_bodytail_apm_ex(s, tail_amp_rad, lag_rad, n_panels, steps_per_period, NAN, NAN,
+				     NAN, r);
 }
 
 int panel_bodytail_apm_ex(panel_sim *s, double tail_amp_rad, double lag_rad, int n_panels,
 			  int steps_per_period, double core_frac, double shed_frac,
-			  panel_apm_result *r)
+			  double pivot, panel_apm_result *r)
 {
 	panel_geom g;
 	panel_cfg c;
 	int rigid = tail_amp_rad == 0, rc;
-	if ((rc = panel_geom_naca(&g, 0.30, 1, n_panels, 0.3, rigid ? 0 : 0.75)))
+	if ((rc = panel_geom_naca(&g, 0.30, 1, n_panels, isnan(pivot) ? 0.3 : pivot,
+				  rigid ? 0 : 0.75)))
 		return rc;
 	panel_cfg_default(&c);
 	c.u_inf = 0.5;

@@ -173,9 +173,11 @@ typedef struct panel_apm_result {
 int panel_bodytail_apm(panel_sim *scratch, double tail_amp_rad, double lag_rad, int n_panels,
 		       int steps_per_period, panel_apm_result *r);
 /* The same with the wake's vortex core and the placement of the new vortex
- * (panel_cfg.core_frac, .shed_frac) given; NAN keeps the defaults (0.05, 0.3). */
+ * (panel_cfg.core_frac, .shed_frac) given, and the point the body turns
+ * about, which is also the moment's reference (fraction of the chord from
+ * the leading edge); NAN keeps the defaults (0.05, 0.3, 0.3). */
 int panel_bodytail_apm_ex(panel_sim *scratch, double tail_amp_rad, double lag_rad, int n_panels,
-			  int steps_per_period, double core_frac, double shed_frac,
+			  int steps_per_period, double core_frac, double shed_frac, double pivot,
 			  panel_apm_result *r);
 
 /* How the paper's "phase lag between the angular velocity of the tail and

@@ -6,9 +6,11 @@
  * body's yaw oscillation turns.  A diagnostic, not a test.
  *
  * usage: swim_phase ROBOT [--stop-scale K] [--restitution E] [--depth-scale K]
- *                         [--mass-scale K] [--hinge-damp NMS] [--com-x M] [--trace]
+ *                         [--mass-scale K] [--hinge-damp NMS] [--com-x M] [--amp-scale K]
+ *                         [--trace]
  *
- * The wheel runs omega(t) = 825 deg/s sin(2 pi t) for 30 s; the last 15 s
+ * The wheel runs omega(t) = 825 deg/s sin(2 pi t) for 30 s (--amp-scale scales
+ * the 825 deg/s, which the paper does not give); the last 15 s
  * are analysed on the first harmonic of the forcing.  It prints the phase,
  * the body's and the last hinge's amplitudes, the share of time the hinge
  * lies at its stop, and the point about which the body turns (where the
@@ -26,7 +28,8 @@
 static void usage(FILE *f)
 {
 	fprintf(f, "usage: swim_phase A|B|C|D [--stop-scale K] [--restitution E] [--depth-scale K]\n"
-		   "                  [--mass-scale K] [--hinge-damp NMS] [--com-x M] [--trace]\n"
+		   "                  [--mass-scale K] [--hinge-damp NMS] [--com-x M] [--amp-scale K]\n"
+		   "                  [--trace]\n"
 		   "  --stop-scale K    hinge stops times K (the tail's degree of rotation)\n"
 		   "  --restitution E   hinge stop restitution in [0, 1]\n"
 		   "  --depth-scale K   tail plate depths times K\n"
@@ -35,6 +38,8 @@ static void usage(FILE *f)
 		   "  --com-x M         body centre of mass ahead of the rotor centre [m]\n"
 		   "                    (default: the planform ellipse's, -0.0725; the paper\n"
 		   "                    puts the robot's at the gyro, just ahead of the motor)\n"
+		   "  --amp-scale K     the wheel's speed amplitude times K (default 825 deg/s;\n"
+		   "                    the motor saturates, so the body's swing grows less)\n"
 		   "  --trace           body and last-tail gyro, hinge angle, 28-29 s\n");
 }
 
@@ -49,7 +54,7 @@ int main(int argc, char **argv)
 		fprintf(stderr, "swim_phase: unknown robot '%s' (A, B, C or D)\n", argv[1]);
 		return 2;
 	}
-	double stop = 1, res = -1, depth = 1, mass = 1, damp = -1, comx = NAN;
+	double stop = 1, res = -1, depth = 1, mass = 1, damp = -1, comx = NAN, ampk = 1;
 	int trace = 0;
 	for (int i = 2; i < argc; i++) {
 		double *v = NULL;
@@ -69,6 +74,8 @@ int main(int argc, char **argv)
 			v = &damp;
 		else if (!strcmp(argv[i], "--com-x"))
 			v = &comx;
+		else if (!strcmp(argv[i], "--amp-scale"))
+			v = &ampk;
 		char *end = NULL;
 		if (!v || i + 1 >= argc || (*v = strtod(argv[i + 1], &end), end == argv[i + 1] || *end) ||
 		    !isfinite(*v) || (v != &res && v != &damp && v != &comx && !(*v > 0)) ||
@@ -105,7 +112,7 @@ int main(int argc, char **argv)
 		fprintf(stderr, "swim_phase: the changed robot is not valid\n");
 		return 1;
 	}
-	const double dt = 1e-3, nu = 2 * M_PI, amp = 825 * DEG;
+	const double dt = 1e-3, nu = 2 * M_PI, amp = 825 * DEG * ampk;
 	fish_inputs in = {FISH_DRIVE_SPEED, 0, 0};
 	double br = 0, bi = 0, tr = 0, ti = 0, ar = 0, ai = 0, vr = 0, vi = 0;
 	long n = 0, at_stop = 0;
@@ -138,9 +145,9 @@ int main(int argc, char **argv)
 	double den = br * br + bi * bi;
 	double xr = -(vr * br + vi * bi) / den, xi = -(vi * br - vr * bi) / den;
 	printf("robot %s: stop %.1f deg, restitution %.2f, depth x %.2f, mass x %.2f, hinge friction %.3g N m s, "
-	       "body centre of mass %+.4f m\n",
+	       "body centre of mass %+.4f m, wheel amplitude %.0f deg/s\n",
 	       p.name, p.seg[j].beta_max_rad / DEG, p.restitution, depth, mass, p.hinge_damp_nms,
-	       p.body_xc_m);
+	       p.body_xc_m, amp / DEG);
 	printf("phase of the last tail gyro against the body gyro  %6.1f deg (paper 170-180)\n", fabs(d));
 	printf("body yaw amplitude %.1f deg, last hinge amplitude %.1f deg, at its stop %.1f %% of the time\n",
 	       2 * sqrt(den) / n / nu / DEG, 2 * hypot(ar, ai) / n / DEG, 100.0 * at_stop / n);

@@ -84,6 +84,16 @@ a=$("$HIL" panel --motion bodytail --tail-lag 60 --periods 3 --every 1000 --json
 b=$("$HIL" panel --motion bodytail --tail-lag 60 --periods 3 --every 1000 --json --shed-frac 1.2 | python3 -c "import json,sys; print(json.load(sys.stdin)['apm'])")
 [ -n "$a" ] && [ -n "$b" ] && [ "$a" != "$b" ] && ok "panel --shed-frac moves the shed vortex: AP_m $a -> $b" ||
 	fail "panel --shed-frac had no effect: '$a' '$b'"
+# --pivot: the point the body-and-tail foil turns about and takes its moment
+# about; unset it is the rotor's 0.3 c, and a pitch run keeps its 0.25 c
+apm() { "$HIL" panel --motion bodytail --periods 3 --every 1000 --json "$@" |
+	python3 -c "import json,sys; print(json.load(sys.stdin)['apm'])"; }
+p0=$(apm --tail-amp 0); p3=$(apm --tail-amp 0 --pivot 0.3); p42=$(apm --tail-amp 0 --pivot 0.42)
+[ -n "$p0" ] && [ "$p0" = "$p3" ] && [ -n "$p42" ] && [ "$p42" != "$p0" ] &&
+	ok "panel bodytail --pivot: 0.3 c by default ($p0), 0.42 c moves it ($p42)" ||
+	fail "panel bodytail --pivot: default '$p0', 0.3 '$p3', 0.42 '$p42'"
+cmp -s <("$HIL" panel --motion pitch --periods 1) <("$HIL" panel --motion pitch --periods 1 --pivot 0.25) &&
+	ok "panel pitch keeps --pivot 0.25 c by default" || fail "panel pitch's default pivot moved"
 "$HIL" panel --motion heave --lag-reading lead >/dev/null 2>"$T/e"
 [ $? -eq 2 ] && ok "panel --lag-reading without bodytail refused" || fail "panel heave --lag-reading accepted"
 "$HIL" panel --motion bodytail --apm-sweep --lag-reading abs-lead --panels 32 --steps-per-period 60 --json >"$T/sw.json" 2>"$T/e" ||

@@ -42,12 +42,15 @@ static void usage(FILE *f, const char *name)
 		"  impulsive  started from rest at --alpha (default 2 deg)\n"
 		"  bodytail   Fig. 10: NACA 0030, body 15 deg about 0.3 c at w = 2 pi in a\n"
 		"             stream of 0.5 c/s, last quarter a tail of --tail-amp lagging\n"
-		"             the body by --tail-lag (this motion fixes k, pivot, thickness)\n"
+		"             the body by --tail-lag (this motion fixes k and thickness)\n"
 		"\n"
 		"options:\n"
 		"  --amp X          amplitude (see motions)\n"
 		"  --k X            reduced frequency w b / U, b the semichord (default 0.5)\n"
-		"  --pivot X        pitch axis, fraction of chord from the LE (default 0.25)\n"
+		"  --pivot X        pitch axis, fraction of chord from the LE (default 0.25);\n"
+		"                   bodytail: the point the body turns about, also the moment's\n"
+		"                   reference (default 0.3, the rotor's, near the robot's centre\n"
+		"                   of mass; 0.42 is the section's area centroid)\n"
 		"  --alpha DEG      mean / starting angle of attack (default 0, impulsive 2)\n"
 		"  --tail-amp DEG   bodytail tail amplitude relative to the body (default 45)\n"
 		"  --tail-lag DEG   bodytail phase lag of the tail (default 180)\n"
@@ -106,7 +109,7 @@ static int parse(int argc, char **argv, panel_opts *o)
 	const char *name = argv[0];
 	memset(o, 0, sizeof *o);
 	o->kind = PANEL_PITCH;
-	o->amp = NAN, o->k = 0.5, o->pivot = 0.25, o->alpha_deg = NAN;
+	o->amp = NAN, o->k = 0.5, o->pivot = NAN, o->alpha_deg = NAN;
 	o->tail_amp_deg = 45, o->tail_lag_deg = 180, o->body_amp_deg = 15;
 	o->thickness = 0.06, o->hinge = 0.75, o->periods = 4, o->time = NAN, o->dt = NAN;
 	o->spp = 120, o->panels = 64, o->wake_max = 256, o->every = 1;
@@ -199,7 +202,8 @@ static panel_sim sim; /* ~0.5 MB: static, the solver never allocates */
 static int run_sweep(const panel_opts *o)
 {
 	panel_apm_result r;
-	int rc = panel_bodytail_apm_ex(&sim, 0, 0, o->panels, (int)o->spp, o->core, o->shed, &r);
+	int rc = panel_bodytail_apm_ex(&sim, 0, 0, o->panels, (int)o->spp, o->core, o->shed,
+				       o->pivot, &r);
 	if (rc)
 		return rc;
 	const char *rd = panel_lag_reading_name[o->reading];
@@ -215,7 +219,7 @@ static int run_sweep(const panel_opts *o)
 			double at = (j ? 45 : 30) * DEG;
 			hl[j] = panel_rel_lag(o->reading, o->body_amp_deg * DEG, at, lag * DEG);
 			rc = panel_bodytail_apm_ex(&sim, at, hl[j], o->panels, (int)o->spp, o->core,
-						   o->shed, &r);
+						   o->shed, o->pivot, &r);
 			if (rc)
 				return rc;
 			a[j] = r.apm;
@@ -267,10 +271,12 @@ int cmd_panel(int argc, char **argv)
 	c.wake_max = o.wake_max;
 	double alpha = isnan(o.alpha_deg) ? (o.kind == PANEL_IMPULSIVE ? 2 : 0) : o.alpha_deg;
 	m.alpha_m = alpha * DEG;
-	double pivot = o.kind == PANEL_HEAVE || o.kind == PANEL_IMPULSIVE ? 0.25 : o.pivot;
+	double pivot = o.kind == PANEL_HEAVE || o.kind == PANEL_IMPULSIVE || isnan(o.pivot) ? 0.25
+										: o.pivot;
 	double thick = o.thickness, hinge = 0;
 	if (o.kind == PANEL_BODYTAIL) {
-		thick = 0.30, pivot = 0.3, hinge = o.tail_amp_deg > 0 ? o.hinge : 0;
+		thick = 0.30, pivot = isnan(o.pivot) ? 0.3 : o.pivot;
+		hinge = o.tail_amp_deg > 0 ? o.hinge : 0;
 		c.u_inf = 0.5, c.core_frac = 0.05;
 		m.omega = 2 * M_PI, m.a0 = o.body_amp_deg * DEG;
 		m.tail_amp = o.tail_amp_deg * DEG;
