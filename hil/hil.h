@@ -75,6 +75,12 @@ typedef struct hil_plant_ops {
 	/* The value of parameter TERM.PARAM in this plant (its default, or what
 	 * create set).  0, or -ENOENT. */
 	int (*get_param)(const void *plant, const char *name, double *v);
+	/* How many times so far the plant's state has jumped (the fish's hinges
+	 * arriving at their stops: the rates jump within a step).  A reading
+	 * sampled next to such a jump is known only to within the tick the jump
+	 * fell in, and the discrepancy engine leaves those samples out.  NULL:
+	 * a plant whose state never jumps. */
+	unsigned long (*events)(const void *plant);
 	/* Turn the sensor noise and the sensors' random biases off before the
 	 * first step, so that the outputs are the expected readings. */
 	void (*noise_off)(void *plant);

@@ -572,6 +572,11 @@ static int fish_get_param(const void *plant, const char *name, double *v)
 	return fish_ext_get(&f->s.p, ext, dot + 1, v);
 }
 
+static unsigned long fish_events(const void *plant)
+{
+	return ((const fish_plant *)plant)->s.impacts;
+}
+
 static const hil_plant_ops fish_ops = {
 	.name = "fish",
 	.n_in = 1,
@@ -592,6 +597,7 @@ static const hil_plant_ops fish_ops = {
 	.horizon_s = fish_horizon,
 	.hidden_state = &fish_hidden,
 	.set_hidden = fish_set_hidden,
+	.events = fish_events,
 	.noise_off = fish_noise_off,
 	.coast_prefix = "motor_v.",
 };

@@ -515,7 +515,9 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 		fputs(i ? ", " : "", f);
 		jnum(f, r->restart_step[i]);
 	}
-	fputs("]}", f);
+	fprintf(f, "], \"impacts\": %zu, \"impact_window_s\": ", r->n_impacts);
+	jnum(f, r->impact_window_s);
+	fprintf(f, ", \"samples_left_out\": %zu}", r->n_left_out);
 	fprintf(f, ",\n \"stamps\": {\"placed\": \"%s\", \"syncs\": %zu, \"dropped\": %zu, \"merged\": %zu, "
 		   "\"max_shift_s\": %.6g}", sn->how, sn->n_sync, sn->n_dropped, sn->n_merged, sn->max_shift_s);
 	fputs(",\n \"initial_state\": {", f);
@@ -648,6 +650,10 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 			   "runs open loop over the whole record (hil/explain/README.md, \"Robots with tails: "
 			   "restarts\")\n", r->horizon_s);
 	}
+	if (r->n_left_out)
+		fprintf(f, "left out %zu samples within %.3g s of the base model's %zu stop impacts (a "
+			   "reading there says on which side of its tick the jump fell)\n",
+			r->n_left_out, r->impact_window_s, r->n_impacts);
 	if (r->n_init) {
 		fprintf(f, "started from the measured state:");
 		for (size_t i = 0; i < r->n_init; i++)
@@ -801,6 +807,10 @@ static int write_report(const char *dir, const hil_config *c, const ex_opts *o, 
 			   "about %.3g s, but the record holds no noiseless reading to restart it from.\n\n",
 			r->horizon_s);
 	}
+	if (r->n_left_out)
+		fprintf(f, "Left out: %zu samples within %.3g s of the base model's %zu stop impacts, where a "
+			   "reading says on which side of its tick the jump fell.\n\n",
+			r->n_left_out, r->impact_window_s, r->n_impacts);
 	fprintf(f, "**Verdict: %s.** %s.\n\n", hil_explain_verdict_name(r->verdict), r->reason);
 	if (n_sp) {
 		sparse_say(f, "**Sparse commands:** ", sp, n_sp);

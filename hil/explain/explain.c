@@ -77,6 +77,8 @@ typedef struct ctx {
 	size_t n_rev;            /* restart events, sorted by tick: each port at its own */
 	uint32_t *rev_tick, *rev_i; /* sample nearest each restart time */
 	double *rev_v;
+	uint32_t *ev_tick;       /* non-NULL: simulate_u appends the steps the state jumped in */
+	size_t n_ev;
 } ctx;
 
 /* A parameter's value in model m: set there, else in the config, else the
@@ -151,6 +153,7 @@ static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 			x->ops->set_hidden(plant, q, hv[q]);
 	double yv[128], ucl[128], umix[128];
 	size_t j = 0, ev = 0;
+	unsigned long ev_seen = x->ev_tick && x->ops->events ? x->ops->events(plant) : 0;
 	int rc = 0;
 	void *ci = NULL;
 	if (x->closed) {
@@ -177,7 +180,9 @@ static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 		if (ev < x->n_rev && x->rev_tick[ev] == k) {
 			/* a restart: the readings sampled at this tick set again; a
 			 * quantized one only when the model has left the reading's
-			 * cell, and then just inside it, on the model's side */
+			 * cell, and then just inside it, on the model's side (the
+			 * model's readings taken here: a tick need not be observed) */
+			x->ops->outputs(plant, yv);
 			for (; ev < x->n_rev && x->rev_tick[ev] == k; ev++) {
 				uint32_t i = x->rev_i[ev], p = x->rs_port[i];
 				double per = x->ops->out_wrap ? x->ops->out_wrap[p] : 0, v = x->rev_v[ev];
@@ -205,6 +210,12 @@ static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
 		if (x->ops->step(plant, uk, x->dt)) {
 			rc = -1;
 			break;
+		}
+		if (x->ev_tick && x->ops->events) {
+			unsigned long e = x->ops->events(plant);
+			if (e != ev_seen && x->n_ev < x->n_ticks)
+				x->ev_tick[x->n_ev++] = (uint32_t)k;
+			ev_seen = e;
 		}
 	}
 	if (ci)
@@ -1659,6 +1670,69 @@ static void fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_expl
 
 /* The commands at each tick (x->u), and where they are missing and a
  * controller is given, the closed loop set up. */
+/* A plant whose state jumps (the fish's hinges arriving at their stops: the
+ * rates change within a step) makes a reading sampled next to the jump say
+ * mostly on which side of the sample's tick the jump fell.  A replay whose
+ * impact comes a tick before or after the record's leaves the whole jump in
+ * that one sample: on a 4 s record of robot C, one sample of 0.3 rad/s
+ * against a tail gyro's noise of 0.004 rad/s doubled the channel's RMS and
+ * left a right fit unexplained.  The samples within IMPACT_S of a jump are
+ * left out of every comparison, the jumps those of the models in m: for an
+ * analysis the base model's, and each model's that accepts a term (the
+ * samples left so far compared again under the new set; along, a per-sample
+ * array such as the base model's prediction, is compacted with them); for a
+ * visibility the base and the extended model's.  Counted in r.  0, or -1
+ * when a model failed (nothing left out then). */
+#define IMPACT_S 0.002
+static int leave_out_impacts(ctx *x, const model *m, size_t nm, hil_explain_result *r, double *along)
+{
+	if (!x->ops->events || !x->n_obs)
+		return 0;
+	unsigned char *mark = calloc(x->n_ticks + 2, 1);
+	double *pred = malloc(x->n_obs * sizeof *pred);
+	x->ev_tick = malloc((x->n_ticks + 1) * sizeof *x->ev_tick);
+	int rc = mark && pred && x->ev_tick ? 0 : -1;
+	long w = lround(IMPACT_S / x->dt);
+	if (w < 1)
+		w = 1;
+	for (size_t q = 0; !rc && q < nm; q++) {
+		x->n_ev = 0;
+		if (simulate(x, &m[q], pred)) {
+			rc = -1;
+			break;
+		}
+		/* a jump in step k shows from tick k + 1 on: a replay up to w
+		 * steps off it differs at ticks k + 1 - w .. k + w */
+		for (size_t e = 0; e < x->n_ev; e++) {
+			long k = (long)x->ev_tick[e];
+			for (long t = k + 1 - w; t <= k + w; t++)
+				if (t >= 0 && (size_t)t <= x->n_ticks)
+					mark[t] = 1;
+		}
+		if (q == 0 && !r->n_impacts)
+			r->n_impacts = x->n_ev;
+	}
+	size_t n = 0;
+	for (size_t i = 0; !rc && i < x->n_obs; i++) {
+		if (mark[x->tick[i]]) {
+			r->ch[x->chan[i]].n--, r->n_left_out++;
+			continue;
+		}
+		x->tick[n] = x->tick[i], x->port[n] = x->port[i], x->chan[n] = x->chan[i];
+		x->block[n] = x->block[i], x->y[n] = x->y[i], x->w[n] = x->w[i];
+		if (along)
+			along[n] = along[i];
+		n++;
+	}
+	if (!rc) {
+		x->n_obs = n;
+		r->impact_window_s = (double)w * x->dt;
+	}
+	free(mark), free(pred), free(x->ev_tick);
+	x->ev_tick = NULL, x->n_ev = 0;
+	return rc;
+}
+
 static int replay_setup(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_explain_result *r,
 			char *err, size_t errn)
 {
@@ -1718,6 +1792,10 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 	r->t0_s = x.t0, r->dt_s = x.dt, r->n_ticks = x.n_ticks, r->span_s = (double)x.n_ticks * x.dt;
 	if ((rc = observe(&x, d, &o, r, err, errn)))
 		goto out;
+	{
+		model base = {0};
+		leave_out_impacts(&x, &base, 1, r, NULL);   /* a failing base model is reported below */
+	}
 	r->n_obs = x.n_obs;
 	progress(&o, "explain: %s", "", 0);
 	if (o.progress)
@@ -1842,6 +1920,9 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 			model_set(&cur, e->p[k].name, e->p[k].value);
 		if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
 			fit_hidden(&x, &cur, r, &o, 1);
+		/* the new model's own impacts: compared from here on without them */
+		leave_out_impacts(&x, &cur, 1, r, pred0);
+		r->n_obs = x.n_obs;
 		if (simulate(&x, &cur, predc))
 			break;
 		if (o.progress)
@@ -1945,6 +2026,7 @@ int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_exp
 		model m[2] = {{0}, {0}};
 		for (size_t i = 0; i < n; i++)
 			model_set(&m[1], names[i], values[i]);
+		leave_out_impacts(&x, m, 2, &r, NULL);
 		int rcs[2];
 		run_batch(&x, m, 2, pred, rcs);
 		rc = rcs[0] || rcs[1] ? -EINVAL : 0;

@@ -189,6 +189,11 @@ typedef struct hil_explain_result {
 	char restart_port[16][64];
 	double restart_step[16];        /* each one's quantum in port units (0: exact); a
 					   quantized reading bounds the model to its cell */
+	size_t n_impacts;               /* the base model's state jumped this often (the fish's
+					   hinges arriving at their stops) */
+	size_t n_left_out;              /* samples within impact_window_s of such a jump,
+					   left out of every comparison (not in n_obs) */
+	double impact_window_s;
 	size_t n_init;                  /* the measured initial state applied */
 	char init_port[HIL_EXPLAIN_MAX_INIT][64];
 	double init_v[HIL_EXPLAIN_MAX_INIT];

@@ -677,10 +677,12 @@ static void hinge_stops(fish_state *s)
 {
 	const fish_params *p = &s->p;
 	for (int k = 0; k < p->n_seg; k++) {
-		int j = QB1 + k;
+		int j = QB1 + k, was = s->at_stop[k];
 		double bm = p->seg[k].beta_max_rad;
+		s->at_stop[k] = 0;
 		if (!dof_free(p, j) || fabs(s->q[j]) <= bm)
 			continue;
+		s->at_stop[k] = 1;
 		link L[NL];
 		double qd[FISH_NQ], M[FISH_NQ][FISH_NQ], ej[FISH_NQ] = {0}, mi[FISH_NQ];
 		if (velocities(p, s->q, s->mom, L, qd))
@@ -704,6 +706,7 @@ static void hinge_stops(fish_state *s)
 				break;
 		}
 		s->contacts++;
+		s->impacts += !was; /* an arrival, not the stop holding a hinge that rests on it */
 	}
 }
 

@@ -149,7 +149,11 @@ typedef struct fish_state {
 	double shed_n;           /* last shedding force [N] */
 	double duty;             /* last applied duty */
 	double tau_m_nm;         /* last motor torque */
-	unsigned long contacts;  /* hinge stop events so far */
+	unsigned long contacts;  /* hinge stop events so far (a hinge resting on its
+				    stop makes one every step) */
+	unsigned long impacts;   /* of them, arrivals: the hinge was off its stop the
+				    step before; the rates jump there */
+	unsigned char at_stop[FISH_MAX_SEG]; /* the stop acted on the hinge last step */
 	plant_rng rng;           /* sensor noise */
 	double nz[4];            /* AR(1) state of each noisy reading: gyros, current */
 } fish_state;

@@ -84,6 +84,42 @@ static void test_stops(void)
 	}
 }
 
+/* Impacts are arrivals at a stop, not the stop holding a hinge on it.  The
+ * wheel spun up at full speed in water presses robot B's plate on its stop
+ * for as long as it turns the body: the stop acts every step (contacts)
+ * while the plate arrived once, or a few times after bounces.  In straight
+ * swimming the plate arrives about twice a period. */
+static void test_impacts(void)
+{
+	fish_params p;
+	static fish_state s;
+	fish_params_default(&p, FISH_B);
+	fish_init(&s, &p, 1);
+	fish_inputs in = {FISH_DRIVE_SPEED, 0, 825 * DEG};
+	for (int k = 0; k < 2000; k++)
+		fish_step(&s, &in, 1e-3);
+	unsigned long c0 = s.contacts, i0 = s.impacts;
+	for (int k = 0; k < 1000; k++)
+		fish_step(&s, &in, 1e-3);
+	unsigned long dc = s.contacts - c0, di = s.impacts - i0;
+	printf("robot B spinning, 2-3 s: %lu stop contacts, %lu impacts\n", dc, di);
+	CHECK(dc > 900, "the plate was not held on its stop: %lu contacts in 1000 steps", dc);
+	CHECK(di <= 3, "a hinge resting on its stop counted as impacts: %lu", di);
+	fish_init(&s, &p, 1);
+	in.wheel_cmd_radps = 0;
+	i0 = 0;
+	for (int k = 0; k < 10000; k++) {
+		in.wheel_cmd_radps = 825 * DEG * sin(2 * M_PI * k * 1e-3);
+		fish_step(&s, &in, 1e-3);
+		if (k == 4999)
+			i0 = s.impacts, c0 = s.contacts;
+	}
+	di = s.impacts - i0, dc = s.contacts - c0;
+	printf("robot B swimming, 5-10 s: %lu stop contacts, %lu impacts\n", dc, di);
+	CHECK(di >= 10 && di <= 40, "%lu impacts in 5 periods", di);
+	CHECK(dc > 5 * di, "the plate never rests on its stop: %lu contacts, %lu impacts", dc, di);
+}
+
 /* Degree of rotation of the tail assemblies: the chain at its stops points
  * its trailing edge at 27, 50, 80 deg. */
 static void test_geometry(void)
@@ -225,6 +261,7 @@ int main(void)
 	test_geometry();
 	test_momentum();
 	test_stops();
+	test_impacts();
 	test_motor();
 	test_extensions();
 	test_stall();
