@@ -1668,8 +1668,6 @@ static void fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_expl
 	}
 }
 
-/* The commands at each tick (x->u), and where they are missing and a
- * controller is given, the closed loop set up. */
 /* A plant whose state jumps (the fish's hinges arriving at their stops: the
  * rates change within a step) makes a reading sampled next to the jump say
  * mostly on which side of the sample's tick the jump fell.  A replay whose
@@ -1682,7 +1680,8 @@ static void fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_expl
  * samples left so far compared again under the new set; along, a per-sample
  * array such as the base model's prediction, is compacted with them); for a
  * visibility the base and the extended model's.  Counted in r.  0, or -1
- * when a model failed (nothing left out then). */
+ * when a model failed or the jumps would leave less than half the samples
+ * (nothing left out then: such a record is compared whole). */
 #define IMPACT_S 0.002
 static int leave_out_impacts(ctx *x, const model *m, size_t nm, hil_explain_result *r, double *along)
 {
@@ -1713,6 +1712,11 @@ static int leave_out_impacts(ctx *x, const model *m, size_t nm, hil_explain_resu
 			r->n_impacts = x->n_ev;
 	}
 	size_t n = 0;
+	for (size_t i = 0; !rc && i < x->n_obs; i++)
+		n += !mark[x->tick[i]];
+	if (!rc && 2 * n < x->n_obs)
+		rc = -1;
+	n = 0;
 	for (size_t i = 0; !rc && i < x->n_obs; i++) {
 		if (mark[x->tick[i]]) {
 			r->ch[x->chan[i]].n--, r->n_left_out++;
@@ -1733,6 +1737,8 @@ static int leave_out_impacts(ctx *x, const model *m, size_t nm, hil_explain_resu
 	return rc;
 }
 
+/* The commands at each tick (x->u), and where they are missing and a
+ * controller is given, the closed loop set up. */
 static int replay_setup(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_explain_result *r,
 			char *err, size_t errn)
 {
