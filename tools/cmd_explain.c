@@ -91,7 +91,14 @@ static const char help_opts[] =
 	"                      0.01 deg) is a bound: the model is moved only when it\n"
 	"                      has left the reading's step.  Default: the\n"
 	"                      plant's horizon (0.01 s for a fish with a free tail,\n"
-	"                      whose stops make a long replay chaotic; else never)\n"
+	"                      whose stops make a long replay chaotic; else never).\n"
+	"                      Samples within 2 ms of a model's stop impact (a\n"
+	"                      hinge arriving at its stop: the rates jump within a\n"
+	"                      tick) are left out of every comparison, and counted\n";
+
+/* the rest of the help (one literal would pass the 4095 characters C17
+ * compilers must take) */
+static const char help_opts2[] =
 	"  --schedule FILE     the setpoints the robot's controller ran (default\n"
 	"                      controllers/schedules/manta_forward.sched or\n"
 	"                      fish_swim.sched beside the config's folder): where the\n"
@@ -132,7 +139,7 @@ static int parse(int argc, char **argv, ex_opts *o)
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 		double x;
 		if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-			printf("%s%s%s", usage, help_text, help_opts);
+			printf("%s%s%s%s", usage, help_text, help_opts, help_opts2);
 			return -1;
 		} else if (!strcmp(a, "--json")) {
 			o->json = 1;
