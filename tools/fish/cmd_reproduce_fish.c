@@ -24,6 +24,9 @@
 
 #define DEG (M_PI / 180)
 #define NEXP 4
+/* a swim-up "reaches" 10 cm/s within 5 %: it stops at the first period at or
+ * above 10 cm/s, so a robot that gets there reads 0.100 or a little more */
+#define SWIM_UP_MPS 0.095
 
 typedef enum { TOL_REL = 0, TOL_ABS, TOL_BOOL } tol_kind;
 
@@ -388,8 +391,12 @@ static void plant_checks(void)
 		snprintf(nm, sizeof nm, "swim.%c.tail_phase", 'A' + r);
 		add_check(nm, 175, x->phase_tail_deg[x == &res[3][1] ? 0 : 1], "deg", 15, TOL_ABS);
 	}
-	add_check("swim.A.mean_speed_reaches_10cm/s", 1, res[1][0].v_start_mps >= 0.095, "bool", 0,
-		  TOL_BOOL);
+	/* every robot swam up to 10 cm/s before its turn (Sec. V, Fig. 4; Sec. VI):
+	 * the swim-up stops at the first period that reaches it, or at 60 s */
+	for (int r = 0; r < FISH_N_ROBOTS; r++) {
+		snprintf(nm, sizeof nm, "swim.%c.mean_speed_reaches_10cm/s", 'A' + r);
+		add_check(nm, 1, res[1][r].v_start_mps >= SWIM_UP_MPS, "bool", 0, TOL_BOOL);
+	}
 	/* the paper's mechanism (Sec. IV-V, Fig. 8): the passive tail is what
 	 * turns a tailed robot further; locked, the same robot is a rigid foil */
 	for (int r = 1; r < FISH_N_ROBOTS; r++) {
@@ -633,6 +640,13 @@ static void print_table(void)
 		pass += c->pass;
 	}
 	printf("%d passed, %d failed\n", pass, nchecks - pass);
+	fish_exp_cfg sc;
+	fish_exp_cfg_default(&sc, FISH_EXP_SPEED);
+	printf("\nswim-up to 10 cm/s before the turn (the speed experiment; at most %.0f s):\n",
+	       sc.swim_max_s);
+	for (int r = 0; r < FISH_N_ROBOTS; r++)
+		printf("  %c  %.3f m/s after %5.1f s%s\n", 'A' + r, res[1][r].v_start_mps,
+		       res[1][r].t_swim_s, res[1][r].v_start_mps >= SWIM_UP_MPS ? "" : "  (never reached)");
 	printf("\nablations, turning from rest (one extension term at its neutral value):\n");
 	printf("%-6s %-26s %12s %12s %10s\n", "robot", "term off", "dtheta_deg", "full_model", "t180_s");
 	for (int i = 0; i < nabl; i++) {
@@ -661,6 +675,10 @@ static void print_json(void)
 		       i + 1 < nchecks ? "," : "");
 		pass += c->pass;
 	}
+	printf(" ],\n \"swim_up\": [\n");
+	for (int r = 0; r < FISH_N_ROBOTS; r++)
+		printf("  {\"robot\": \"%c\", \"v_mps\": %.4g, \"t_s\": %.4g}%s\n", 'A' + r,
+		       res[1][r].v_start_mps, res[1][r].t_swim_s, r + 1 < FISH_N_ROBOTS ? "," : "");
 	printf(" ],\n \"ablations\": [\n");
 	for (int i = 0; i < nabl; i++)
 		printf("  {\"robot\": \"%c\", \"experiment\": \"rest\", \"neutral\": \"%s.%s\", "
@@ -741,6 +759,12 @@ static double checks_cost(int *npass)
 		double lk = res_locked[r].dtheta_deg, m = lk > 0 ? res[0][r].dtheta_deg / lk - 1 : 0;
 		if (m < 0.03)
 			cost += (0.03 - m) / 0.03 * ((0.03 - m) / 0.03);
+	}
+	/* the swim-ups, smooth: 5 mm/s short of 10 cm/s costs one tolerance */
+	for (int r = 0; r < FISH_N_ROBOTS; r++) {
+		double m = (0.10 - res[1][r].v_start_mps) / 0.005;
+		if (m > 0)
+			cost += m * m < 25 ? m * m : 25;
 	}
 	return cost;
 }
