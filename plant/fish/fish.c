@@ -123,7 +123,7 @@ void fish_params_default(fish_params *p, fish_robot r)
 	case FISH_C:
 		p->n_seg = 2;
 		p->body_len_m = 0.27;
-		seg_plate(&p->seg[0], 0.045, 0.018201, 0.018201, 0.012 * ms); /* depth calibrated */
+		seg_plate(&p->seg[0], 0.045, 0.024, 0.024, 0.012 * ms); /* depth calibrated (the swim-up) */
 		seg_plate(&p->seg[1], 0.06, 0.02, 0.0, 0.008 * ms);
 		break;
 	default:

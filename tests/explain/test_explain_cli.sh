@@ -168,23 +168,23 @@ grep -q '"initial_state": {"enc_counts.Wheel"' "$W/fmid.json" && grep -q '"initi
 
 # robot C's hinges arriving at their stops: the rates jump within a step, and
 # a replay whose impact falls a tick from the record's leaves the whole jump
-# in one sample (here 0.3 rad/s on the tail gyros, whose noise is 0.004).
-# This CAN log of a 2.26 % lighter added mass, with every sample compared,
-# was left unexplained (the tail gyro at 3.8 x its noise); the samples within
-# 2 ms of the base model's impacts are left out, and counted.
+# in one sample.  This CAN log of a 1 % heavier added mass, with every sample
+# compared, was left unexplained (the last tail gyro at 1.27 x its noise, no
+# term of the library fitting it); the samples within 2 ms of the base
+# model's impacts are left out, and counted.
 sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.0040882, sensor.i_noise_a: 0.0081764, sensor.ar1: 0.2298}|" \
     -e "s|^  variant:.*|  variant: C|; s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/fish.yaml" > "$W/fishC.yaml"
 printf '0 mode=sine amp=716 nu=4.721\n2.00 mode=burst omega=885 t_on=0.83 t_off=0.92\n' > "$W/fishC.sched"
 "$HIL" simulate "$W/fishC.yaml" --schedule "$W/fishC.sched" --seed 3025 --duration 4 --form a \
-	--set added_mass.scale=0.9774 --out "$W/fc" 2>/dev/null || fail "simulate fish C form a"
+	--set added_mass.scale=1.010 --out "$W/fc" 2>/dev/null || fail "simulate fish C form a"
 "$HIL" explain --config "$W/fishC.yaml" --data "$W/fc" --json > "$W/fc.json" 2> "$W/fc.err"
 am=$(grep -o '"added_mass.scale": [0-9.e-]*' "$W/fc.json" | head -1 | sed 's/.*: //')
 lo=$(grep -o '"samples_left_out": [0-9]*' "$W/fc.json" | sed 's/.*: //')
 ni=$(grep -o '"impacts": [0-9]*' "$W/fc.json" | sed 's/.*: //')
 grep -q '"verdict": "effect"' "$W/fc.json" && [ "$(first_effect "$W/fc.json")" = added_mass ] \
-	&& awk -v a="$am" -v l="$lo" -v i="$ni" 'BEGIN { exit !(a > 0.9725 && a < 0.9823 && l > 0 && l < 200 && i > 50) }' \
+	&& awk -v a="$am" -v l="$lo" -v i="$ni" 'BEGIN { exit !(a > 1.00495 && a < 1.01505 && l > 0 && l < 200 && i > 30) }' \
 	&& grep -q "left out $lo samples within 0.002 s of the base model's $ni stop impacts" "$W/fc.err" \
-	&& pass "robot C's stop impacts: $lo samples next to $ni impacts left out; added mass $am (0.9774)" \
+	&& pass "robot C's stop impacts: $lo samples next to $ni impacts left out; added mass $am (1.010)" \
 	|| fail "robot C's stop impacts: $(grep -o '"verdict": "[a-z]*"' "$W/fc.json") '$(first_effect "$W/fc.json")' $am, left out '$lo' of '$ni' impacts"
 fi
 

@@ -14,7 +14,8 @@
  * are analysed on the first harmonic of the forcing.  It prints the phase,
  * the body's and the last hinge's amplitudes, the share of time the hinge
  * lies at its stop, and the point about which the body turns (where the
- * first harmonic of its lateral velocity, v + r x, vanishes).
+ * first harmonic of its lateral velocity, v + r x, vanishes), and the mean
+ * speed over the last 15 s.
  */
 #include "fish/fish.h"
 
@@ -117,10 +118,15 @@ int main(int argc, char **argv)
 	double br = 0, bi = 0, tr = 0, ti = 0, ar = 0, ai = 0, vr = 0, vi = 0;
 	long n = 0, at_stop = 0;
 	int j = p.n_seg - 1;
+	double x15 = 0, y15 = 0, vmean = 0; /* mean speed over 15-30 s */
 	for (long k = 0; k <= 30000; k++) {
 		double t = k * dt;
 		fish_outputs o;
 		fish_outputs_get(&s, &o);
+		if (k == 15000)
+			x15 = o.x_m, y15 = o.y_m;
+		if (k == 30000)
+			vmean = hypot(o.x_m - x15, o.y_m - y15) / 15;
 		if (t >= 15) {
 			double c = cos(nu * t), sn = sin(nu * t), b = o.beta_rad[j];
 			br += o.gyro_body_radps * c, bi += o.gyro_body_radps * sn;
@@ -151,6 +157,7 @@ int main(int argc, char **argv)
 	printf("phase of the last tail gyro against the body gyro  %6.1f deg (paper 170-180)\n", fabs(d));
 	printf("body yaw amplitude %.1f deg, last hinge amplitude %.1f deg, at its stop %.1f %% of the time\n",
 	       2 * sqrt(den) / n / nu / DEG, 2 * hypot(ar, ai) / n / DEG, 100.0 * at_stop / n);
+	printf("mean speed over 15-30 s %.3f m/s (the paper's robots swam up to 0.10)\n", vmean);
 	printf("the body turns about x = %.3f m (%+.3f m in quadrature) from the rotor centre, "
 	       "forward positive; the body's trailing edge is at %.3f m\n",
 	       xr, xi, p.x_nose_m - p.body_len_m);

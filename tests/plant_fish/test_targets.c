@@ -71,6 +71,12 @@ int main(void)
 				target(nm, x->t180_s > 0 && fabs(x->t180_s / turn[e][r][1] - 1) <= 0.25, what);
 			else
 				target(nm, x->t180_s < 0, "must never reach 180 deg");
+			if (e > 0) { /* the turn starts from 10 cm/s (Sec. V, Fig. 4; Sec. VI) */
+				snprintf(nm, sizeof nm, "%s %s swim-up", ename[e], p.name);
+				snprintf(what, sizeof what, "%.3f m/s after %.1f s, must reach 0.095",
+					 x->v_start_mps, x->t_swim_s);
+				target(nm, x->v_start_mps >= 0.095, what);
+			}
 		}
 		CHECK(res[e][3].t180_s < res[e][2].t180_s && res[e][2].t180_s < res[e][1].t180_s,
 		      "%s: t180 not D < C < B", ename[e]);
