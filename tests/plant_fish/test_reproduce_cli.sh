@@ -52,6 +52,26 @@ for x in p:
 rest = {x["robot"]: x["panel_deg"] for x in turns if x["experiment"] == "rest"}
 assert rest["D"] > rest["C"] > rest["B"] > rest["A"], rest
 PY
+# the swim-ups: each robot's speed and time in the JSON, and each robot's
+# check agrees with them (a swim-up that gives up at 60 s fails it)
+python3 - "$T/base.json" <<'PY' && ok "swim-ups: 4 robots in the JSON, each check agrees with its speed" || fail "swim-up JSON"
+import json, sys
+d = json.load(open(sys.argv[1]))
+su = {x["robot"]: x for x in d["swim_up"]}
+assert sorted(su) == ["A", "B", "C", "D"], su
+chk = {c["name"]: c for c in d["checks"]}
+for r, x in su.items():
+    c = chk["swim.%s.mean_speed_reaches_10cm/s" % r]
+    assert c["pass"] == (x["v_mps"] >= 0.095) and 0 < x["t_s"] <= 60, (r, x, c)
+PY
+"$HIL" reproduce fish --quick --json --set tail_depth_C1_m=0.012 >"$T/c1.json" || fail "--set tail_depth_C1_m run"
+python3 - "$T/c1.json" <<'PY' && ok "a shallower C segment: C never swims up to 10 cm/s, and its check fails" || fail "C's swim-up check at 1.2 cm"
+import json, sys
+d = json.load(open(sys.argv[1]))
+c = [x for x in d["swim_up"] if x["robot"] == "C"][0]
+chk = [x for x in d["checks"] if x["name"] == "swim.C.mean_speed_reaches_10cm/s"][0]
+assert c["v_mps"] < 0.095 and c["t_s"] >= 59.9 and not chk["pass"], (c, chk)
+PY
 # hil run --fidelity: the plant line names the fidelity; --variant keeps it;
 # the manta has none; an unknown one is refused
 CFG=$(cd "$(dirname "$0")/../../configs" && pwd)/fish.yaml
