@@ -36,6 +36,14 @@ static int step(fish_state *s, fish_panel *fp, const fish_inputs *in, double dt)
 int fish_exp_swim_up(fish_state *s, fish_panel *fp, const fish_exp_cfg *c, double *v,
 		     double *t_used)
 {
+	return fish_exp_swim_up_trace(s, fp, c, v, t_used, NULL, 0, NULL);
+}
+
+int fish_exp_swim_up_trace(fish_state *s, fish_panel *fp, const fish_exp_cfg *c, double *v,
+			   double *t_used, double *v_per, int cap, int *n_per)
+{
+	if (n_per)
+		*n_per = 0;
 	double per = 2 * M_PI / c->swim_nu_radps;
 	long nper = lround(per / c->dt_s), k = 0;
 	double x0 = s->q[0], y0 = s->q[1];
@@ -49,6 +57,8 @@ int fish_exp_swim_up(fish_state *s, fish_panel *fp, const fish_exp_cfg *c, doubl
 		if (k % nper == 0) {
 			*v = hypot(s->q[0] - x0, s->q[1] - y0) / (nper * c->dt_s);
 			x0 = s->q[0], y0 = s->q[1];
+			if (v_per && n_per && *n_per < cap)
+				v_per[(*n_per)++] = *v;
 			if (*v >= c->swim_target_mps)
 				break;
 		}
@@ -101,7 +111,8 @@ static int run(fish_state *s, fish_panel *fp, const fish_params *p, const fish_e
 	if (rc)
 		return rc;
 	if (c->kind == FISH_EXP_SPEED || c->kind == FISH_EXP_BURST) {
-		rc = fish_exp_swim_up(s, fp, c, &r->v_start_mps, &r->t_swim_s);
+		rc = fish_exp_swim_up_trace(s, fp, c, &r->v_start_mps, &r->t_swim_s, r->v_up,
+					    FISH_SWIM_UP_MAX, &r->n_up);
 		if (rc)
 			return rc;
 	}

@@ -10,6 +10,7 @@
 #include "fish/fish.h"
 
 #define FISH_TRACE_MAX 4096
+#define FISH_SWIM_UP_MAX 256 /* swim-up periods kept in the trace */
 
 typedef enum fish_exp_kind {
 	FISH_EXP_REST = 0,  /* wheel at 825 deg/s for 15 s from rest */
@@ -37,6 +38,8 @@ typedef struct fish_exp_cfg {
 typedef struct fish_exp_result {
 	double v_start_mps;     /* mean speed when the turn starts */
 	double t_swim_s;        /* time spent swimming up to speed */
+	int n_up;               /* swim-up periods traced (the first FISH_SWIM_UP_MAX) */
+	double v_up[FISH_SWIM_UP_MAX]; /* mean speed over each period of the swim-up [m/s] */
 	double dtheta_deg;      /* heading change at the end of the turn phase */
 	double dtheta_max_deg;  /* largest heading change reached */
 	double t180_s;          /* time to 180 deg from the start of the turn, <0 if never */
@@ -62,5 +65,9 @@ int fish_exp_run(const fish_params *p, const fish_exp_cfg *c, fish_exp_result *r
  * from 10 cm/s.  *v is the last period's mean speed, *t_used the time. */
 int fish_exp_swim_up(fish_state *s, fish_panel *fp, const fish_exp_cfg *c, double *v,
 		     double *t_used);
+/* The same, with each period's mean speed in v_per (up to cap of them, their
+ * number in *n_per; v_per may be NULL). */
+int fish_exp_swim_up_trace(fish_state *s, fish_panel *fp, const fish_exp_cfg *c, double *v,
+			   double *t_used, double *v_per, int cap, int *n_per);
 
 #endif

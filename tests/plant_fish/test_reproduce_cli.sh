@@ -29,7 +29,7 @@ rc=$?
 
 # --set changes the model: a heavier tail plate drag slows C's turn from rest
 # (the base is the --panel run below, whose checks are the defaults')
-"$HIL" reproduce fish --quick --panel --json >"$T/panel.json" || fail "reproduce fish --panel"
+"$HIL" reproduce fish --quick --panel --json --out "$T/plots" >"$T/panel.json" || fail "reproduce fish --panel"
 cp "$T/panel.json" "$T/base.json"
 "$HIL" reproduce fish --quick --json --set cd_normal_tail=3 >"$T/set.json" || fail "--set run"
 pick() { python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print([c['model'] for c in d['checks'] if c['name']==sys.argv[2]][0])" "$@"; }
@@ -63,6 +63,23 @@ chk = {c["name"]: c for c in d["checks"]}
 for r, x in su.items():
     c = chk["swim.%s.mean_speed_reaches_10cm/s" % r]
     assert c["pass"] == (x["v_mps"] >= 0.095) and 0 < x["t_s"] <= 60, (r, x, c)
+PY
+# --out: the seven plots, each well-formed SVG with its curves; the swim-up
+# plot has the four robots and the 10 cm/s line
+python3 - "$T/plots" <<'PY' && ok "--out: 7 SVG plots, the swim-ups' with 4 robots and the 10 cm/s line" || fail "--out plots"
+import os, sys, xml.etree.ElementTree as ET
+d = sys.argv[1]
+want = ["heading_rest", "heading_speed", "heading_burst", "path_speed", "path_burst", "swim_up", "apm_lag"]
+assert sorted(os.listdir(d)) == sorted(w + ".svg" for w in want), os.listdir(d)
+for w in want:
+    root = ET.parse(os.path.join(d, w + ".svg")).getroot()
+    lines = [e for e in root.iter() if e.tag.endswith("polyline")]
+    assert lines, w
+    if w == "swim_up":
+        assert len(lines) == 5, len(lines)
+        for e in lines:
+            pts = [tuple(map(float, p.split(","))) for p in e.get("points").split()]
+            assert len(pts) >= 2, pts
 PY
 "$HIL" reproduce fish --quick --json --set tail_depth_C1_m=0.012 >"$T/c1.json" || fail "--set tail_depth_C1_m run"
 python3 - "$T/c1.json" <<'PY' && ok "a shallower C segment: C never swims up to 10 cm/s, and its check fails" || fail "C's swim-up check at 1.2 cm"

@@ -190,7 +190,8 @@ static void usage(FILE *f, const char *name)
 		"\n"
 		"options:\n"
 		"  --out DIR   write SVG plots there (heading_rest.svg, heading_speed.svg,\n"
-		"              heading_burst.svg, path_burst.svg, path_speed.svg, apm_lag.svg)\n"
+		"              heading_burst.svg, path_burst.svg, path_speed.svg, swim_up.svg,\n"
+		"              apm_lag.svg)\n"
 		"  --json      one JSON document: {\"checks\": [{name, paper, model, unit,\n"
 		"              tolerance, kind, pass}], \"passed\", \"failed\"}\n"
 		"  --quick     AP_m sweep every 30 deg instead of 10 deg\n"
@@ -529,6 +530,29 @@ static int plots(const char *dir)
 		if ((rc = fsvg_plot(path, e == 1 ? "Path while turning from 10 cm/s"
 						 : "Path with spin bursts (Fig. 16)",
 				    "x north [m]", "y east [m]", s, FISH_N_ROBOTS, 1)))
+			return rc;
+	}
+	{ /* the swim-ups before the turns from 10 cm/s: each period's mean speed */
+		static double tu[FISH_N_ROBOTS][FISH_SWIM_UP_MAX], vu[FISH_N_ROBOTS][FISH_SWIM_UP_MAX];
+		static double tt[2], vt[2] = {10, 10};
+		fish_exp_cfg sc;
+		fish_exp_cfg_default(&sc, FISH_EXP_SPEED);
+		double per = 2 * M_PI / sc.swim_nu_radps;
+		fsvg_series s[FISH_N_ROBOTS + 1];
+		tt[0] = 0, tt[1] = per;
+		for (int r = 0; r < FISH_N_ROBOTS; r++) {
+			const fish_exp_result *x = &res[1][r];
+			for (int i = 0; i < x->n_up; i++)
+				tu[r][i] = (i + 1) * per, vu[r][i] = 100 * x->v_up[i];
+			if (x->n_up && tu[r][x->n_up - 1] > tt[1])
+				tt[1] = tu[r][x->n_up - 1];
+			snprintf(labels[r], sizeof labels[0], "robot %c", 'A' + r);
+			s[r] = (fsvg_series){labels[r], colors[r], x->n_up, tu[r], vu[r], 0, 0};
+		}
+		s[FISH_N_ROBOTS] = (fsvg_series){"10 cm/s (the paper's)", "#000000", 2, tt, vt, 0, 1};
+		snprintf(path, sizeof path, "%s/swim_up.svg", dir);
+		if ((rc = fsvg_plot(path, "Swim-up before the turn from 10 cm/s (Fig. 4)", "time [s]",
+				    "mean speed over each period [cm/s]", s, FISH_N_ROBOTS + 1, 0)))
 			return rc;
 	}
 	static double pl[1] = {180}, pa[1] = {0.46}, pr0[1] = {0}, pr1[1] = {0.03};
