@@ -7,7 +7,7 @@
  *
  * usage: swim_phase ROBOT [--stop-scale K] [--restitution E] [--depth-scale K]
  *                         [--mass-scale K] [--hinge-damp NMS] [--com-x M] [--amp-scale K]
- *                         [--trace]
+ *                         [--tail-xc F] [--trace]
  *
  * The wheel runs omega(t) = 825 deg/s sin(2 pi t) for 30 s (--amp-scale scales
  * the 825 deg/s, which the paper does not give); the last 15 s
@@ -30,7 +30,7 @@ static void usage(FILE *f)
 {
 	fprintf(f, "usage: swim_phase A|B|C|D [--stop-scale K] [--restitution E] [--depth-scale K]\n"
 		   "                  [--mass-scale K] [--hinge-damp NMS] [--com-x M] [--amp-scale K]\n"
-		   "                  [--trace]\n"
+		   "                  [--tail-xc F] [--trace]\n"
 		   "  --stop-scale K    hinge stops times K (the tail's degree of rotation)\n"
 		   "  --restitution E   hinge stop restitution in [0, 1]\n"
 		   "  --depth-scale K   tail plate depths times K\n"
@@ -41,6 +41,8 @@ static void usage(FILE *f)
 		   "                    puts the robot's at the gyro, just ahead of the motor)\n"
 		   "  --amp-scale K     the wheel's speed amplitude times K (default 825 deg/s;\n"
 		   "                    the motor saturates, so the body's swing grows less)\n"
+		   "  --tail-xc F       the last segment's mass as one point at F of its length\n"
+		   "                    from the hinge (default: spread as a plate's), 0 < F <= 1\n"
 		   "  --trace           body and last-tail gyro, hinge angle, 28-29 s\n");
 }
 
@@ -55,7 +57,7 @@ int main(int argc, char **argv)
 		fprintf(stderr, "swim_phase: unknown robot '%s' (A, B, C or D)\n", argv[1]);
 		return 2;
 	}
-	double stop = 1, res = -1, depth = 1, mass = 1, damp = -1, comx = NAN, ampk = 1;
+	double stop = 1, res = -1, depth = 1, mass = 1, damp = -1, comx = NAN, ampk = 1, tailxc = NAN;
 	int trace = 0;
 	for (int i = 2; i < argc; i++) {
 		double *v = NULL;
@@ -75,12 +77,14 @@ int main(int argc, char **argv)
 			v = &damp;
 		else if (!strcmp(argv[i], "--com-x"))
 			v = &comx;
+		else if (!strcmp(argv[i], "--tail-xc"))
+			v = &tailxc;
 		else if (!strcmp(argv[i], "--amp-scale"))
 			v = &ampk;
 		char *end = NULL;
 		if (!v || i + 1 >= argc || (*v = strtod(argv[i + 1], &end), end == argv[i + 1] || *end) ||
 		    !isfinite(*v) || (v != &res && v != &damp && v != &comx && !(*v > 0)) ||
-		    (v == &comx && fabs(*v) > 0.15)) {
+		    (v == &comx && fabs(*v) > 0.15) || (v == &tailxc && *v > 1)) {
 			fprintf(stderr, "swim_phase: bad option or value at '%s'\n", argv[i]);
 			usage(stderr);
 			return 2;
@@ -103,6 +107,10 @@ int main(int argc, char **argv)
 		p.restitution = res > 1 ? 1 : res;
 	if (damp >= 0)
 		p.hinge_damp_nms = damp;
+	if (!isnan(tailxc)) { /* the last segment's mass as a point at tailxc of its length */
+		fish_seg *g = &p.seg[p.n_seg - 1];
+		g->xc_m = tailxc * g->len_m, g->j_root_kgm2 = g->mass_kg * g->xc_m * g->xc_m;
+	}
 	if (!isnan(comx)) { /* the same solid ellipse, moved: its yaw inertia about the rotor centre */
 		double a = 0.5 * 0.365, b = 0.5 * p.body_width_m;
 		p.body_xc_m = comx;
