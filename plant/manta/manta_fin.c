@@ -18,6 +18,7 @@
 #include "manta/manta_vec.h"
 
 #include <math.h>
+#include <string.h>
 
 #define TWO_PI 6.283185307179586
 
@@ -146,11 +147,26 @@ void manta_fin_side(const manta_params *p, const manta_linkage_rot *rot, int sid
 	int same = dq[0] == 0 && dq[1] == 0 && dq[2] == 0 && dq[3] == 0 && dmount == 0 && dbm == 0;
 	manta_linkage_rot rk = *rot, rstep = {1, 0, 1, 0};
 	if (!same) {
-		double h = 0.5 * ds, a = dmount * h, b = dbm * h;   /* to the first strip's middle */
-		double ca = cos(a), sa = sin(a), cb = cos(b), sb = sin(b);
-		rk.cm = rot->cm * ca - rot->sm * sa, rk.sm = rot->sm * ca + rot->cm * sa;
-		rk.cbm = rot->cbm * cb - rot->sbm * sb, rk.sbm = rot->sbm * cb + rot->cbm * sb;
-		rstep = (manta_linkage_rot){cos(dmount * ds), sin(dmount * ds), cos(dbm * ds), sin(dbm * ds)};
+		/* the rotations depend on the parameters alone: both sides and
+		 * every derivative of a step ask for the same ones, so the last
+		 * are kept (per thread) and the values are the same bits */
+		static _Thread_local struct {
+			int valid;
+			double key[7];
+			manta_linkage_rot rk, rstep;
+		} memo;
+		double key[7] = {rot->cm, rot->sm, rot->cbm, rot->sbm, dmount, dbm, ds};
+		if (!memo.valid || memcmp(key, memo.key, sizeof key)) {
+			double h = 0.5 * ds, a = dmount * h, b = dbm * h; /* to the first strip's middle */
+			double ca = cos(a), sa = sin(a), cb = cos(b), sb = sin(b);
+			rk.cm = rot->cm * ca - rot->sm * sa, rk.sm = rot->sm * ca + rot->cm * sa;
+			rk.cbm = rot->cbm * cb - rot->sbm * sb, rk.sbm = rot->sbm * cb + rot->cbm * sb;
+			rstep = (manta_linkage_rot){cos(dmount * ds), sin(dmount * ds), cos(dbm * ds),
+						    sin(dbm * ds)};
+			memcpy(memo.key, key, sizeof key);
+			memo.rk = rk, memo.rstep = rstep, memo.valid = 1;
+		}
+		rk = memo.rk, rstep = memo.rstep;
 	}
 	for (int k = 0; k < n; k++) {
 		double w = (k + 0.5) / n, s = w * fp->w_m;
@@ -187,8 +203,17 @@ void manta_fin_wrench(const manta_params *p, const manta_x *x, const double psi_
 		      const double psi_radps[2], double f_b_n[3], double m_b_nm[3],
 		      double q_crank_nm[MANTA_N_MOTORS])
 {
-	manta_linkage_rot rot;
-	manta_linkage_prepare(&p->link, &rot);
+	/* G1's rotations, from its parameters alone (kept per thread, as above) */
+	static _Thread_local struct {
+		int valid;
+		double mount, bias;
+		manta_linkage_rot rot;
+	} memo;
+	if (!memo.valid || memo.mount != p->link.mount_rad || memo.bias != p->link.bias_rad) {
+		manta_linkage_prepare(&p->link, &memo.rot);
+		memo.mount = p->link.mount_rad, memo.bias = p->link.bias_rad, memo.valid = 1;
+	}
+	manta_linkage_rot rot = memo.rot;
 	v3_set(f_b_n, 0, 0, 0);
 	v3_set(m_b_nm, 0, 0, 0);
 	for (int side = 0; side < 2; side++) {
