@@ -202,6 +202,12 @@ typedef struct can_sock_stats {
 
 #define CAN_TX_BACKLOG 256
 #define CAN_MAX_FILTERS 64
+/* Frames taken from the kernel in one recvmmsg (can_sock_recv hands them
+ * out one at a time) and sent in one sendmmsg (can_sock_send_many): under
+ * user-mode-linux every system call is a trap that costs tens of
+ * microseconds, so a tick's frames share one. */
+#define CAN_RX_BATCH 16
+#define CAN_TX_BATCH 32
 
 typedef struct can_idfilter {
 	uint32_t id, mask; /* match when (rx_id & mask) == (id & mask) */
@@ -229,6 +235,13 @@ typedef struct can_sock {
 	can_sock_stats st;
 	size_t q_head, q_len;
 	can_msg q[CAN_TX_BACKLOG];
+	/* received, not yet handed out (kernel form; converted by can_sock_recv) */
+	size_t rx_i, rx_n;
+	struct can_rx_slot {
+		_Alignas(8) unsigned char frame[72];  /* struct canfd_frame */
+		_Alignas(8) unsigned char ctrl[64];   /* its control messages */
+		size_t len, ctrl_len;
+	} rx[CAN_RX_BATCH];
 } can_sock;
 
 /* Default options: classic frames, errors subscribed, DROP policy. */
@@ -247,12 +260,18 @@ int can_sock_recv(can_sock *s, can_msg *f);
 /* Send f.  Returns 1 sent, 0 queued (QUEUE policy), or negative: -ENOBUFS
  * dropped (DROP policy), -ENETDOWN, -EINVAL (bad length for the mode). */
 int can_sock_send(can_sock *s, const can_msg *f);
+/* Send f[0..n-1] in order, in one system call where the path takes them
+ * all; rc[i] is what can_sock_send would have returned for f[i] (a frame
+ * the path refuses and those after it go one by one, so the policy and the
+ * counts are the same).  Returns the number sent or queued. */
+size_t can_sock_send_many(can_sock *s, const can_msg *f, size_t n, int *rc);
 /* Try to send the backlog; returns the number left in it. */
 int can_sock_flush(can_sock *s);
 /* Check the link: notes down/up transitions, re-creates the socket when the
  * interface was removed and reappeared.  Returns 1 up, 0 down, <0 error. */
 int can_sock_check_link(can_sock *s);
-/* Poll for readability up to timeout_ms (-1: forever).  1 ready, 0 timeout. */
+/* Poll for readability up to timeout_ms (-1: forever).  1 ready (a frame
+ * already taken from the kernel counts), 0 timeout. */
 int can_sock_wait(const can_sock *s, int timeout_ms);
 
 const char *can_bus_state_name(can_bus_state st);

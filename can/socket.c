@@ -212,34 +212,65 @@ static void read_cmsgs(can_sock *s, struct msghdr *mh, can_msg *f)
 	}
 }
 
+_Static_assert(sizeof(((can_sock *)0)->rx[0].frame) >= sizeof(struct canfd_frame), "rx slot");
+_Static_assert(sizeof(((can_sock *)0)->rx[0].ctrl) >=
+	       CMSG_SPACE(sizeof(struct timespec)) + CMSG_SPACE(sizeof(uint32_t)), "rx control");
+
+/* Take what the kernel has, up to CAN_RX_BATCH frames, in one call. */
+static int fill(can_sock *s)
+{
+	struct mmsghdr mm[CAN_RX_BATCH];
+	struct iovec iov[CAN_RX_BATCH];
+	memset(mm, 0, sizeof mm);
+	for (size_t i = 0; i < CAN_RX_BATCH; i++) {
+		iov[i] = (struct iovec){.iov_base = s->rx[i].frame, .iov_len = sizeof(struct canfd_frame)};
+		mm[i].msg_hdr = (struct msghdr){.msg_iov = &iov[i], .msg_iovlen = 1,
+						.msg_control = s->rx[i].ctrl,
+						.msg_controllen = sizeof s->rx[i].ctrl};
+	}
+	int n = recvmmsg(s->fd, mm, CAN_RX_BATCH, MSG_DONTWAIT, NULL);
+	if (n < 0)
+		return -errno;
+	for (int i = 0; i < n; i++) {
+		s->rx[i].len = mm[i].msg_len;
+		s->rx[i].ctrl_len = mm[i].msg_hdr.msg_controllen;
+	}
+	s->rx_i = 0;
+	s->rx_n = (size_t)n;
+	return n;
+}
+
 int can_sock_recv(can_sock *s, can_msg *f)
 {
-	struct canfd_frame k;
-	char ctrl[CMSG_SPACE(sizeof(struct timespec)) + CMSG_SPACE(sizeof(uint32_t))];
-	struct iovec iov = {.iov_base = &k, .iov_len = sizeof k};
-	struct msghdr mh = {.msg_iov = &iov, .msg_iovlen = 1, .msg_control = ctrl,
-			    .msg_controllen = sizeof ctrl};
-	if (s->fd < 0)
-		return -ENETDOWN;
-	ssize_t n = recvmsg(s->fd, &mh, MSG_DONTWAIT);
-	if (n < 0) {
-		if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
-			return 0;
-		if (errno == ENETDOWN || errno == ENODEV) {
-			if (s->link_up)
-				s->st.link_down++;
-			s->link_up = 0;
+	if (s->rx_i >= s->rx_n) {
+		if (s->fd < 0)
+			return -ENETDOWN;
+		int n = fill(s);
+		if (n < 0) {
+			if (n == -EAGAIN || n == -EWOULDBLOCK || n == -EINTR)
+				return 0;
+			if (n == -ENETDOWN || n == -ENODEV) {
+				if (s->link_up)
+					s->st.link_down++;
+				s->link_up = 0;
+			}
+			return n;
 		}
-		return -errno;
+		if (n == 0)
+			return 0;
 	}
-	if (n == 0)
+	struct can_rx_slot *r = &s->rx[s->rx_i++];
+	if (r->len == 0)
 		return -ENOTCONN; /* a socket-pair bus whose far end is gone */
-	if (n != CAN_MTU && n != CANFD_MTU) {
+	if (r->len != CAN_MTU && r->len != CANFD_MTU) {
 		s->st.rx_bad_size++; /* not a CAN frame: counted, and the caller reads on */
 		return -EPROTO;
 	}
-	from_kernel(&k, n == CANFD_MTU, f);
+	struct canfd_frame k;
+	memcpy(&k, r->frame, sizeof k);
+	from_kernel(&k, r->len == CANFD_MTU, f);
 	f->t_ns = -1;
+	struct msghdr mh = {.msg_control = r->ctrl, .msg_controllen = r->ctrl_len};
 	read_cmsgs(s, &mh, f);
 	if (f->flags & CAN_MSG_ERR)
 		note_error(s, f);
@@ -331,6 +362,11 @@ int can_sock_flush(can_sock *s)
 
 int can_sock_send(can_sock *s, const can_msg *f)
 {
+	struct canfd_frame k;
+	size_t mtu;
+	int bad = to_kernel(s, f, &k, &mtu);
+	if (bad)
+		return bad; /* refused as it stands, backlog or not */
 	if (s->opts.tx_policy == CAN_TX_QUEUE && s->q_len && can_sock_flush(s) > 0) {
 		backlog_push(s, f); /* keep the order: behind what waits already */
 		return 0;
@@ -344,6 +380,59 @@ int can_sock_send(can_sock *s, const can_msg *f)
 	}
 	s->st.tx_dropped++;
 	return -ENOBUFS;
+}
+
+size_t can_sock_send_many(can_sock *s, const can_msg *f, size_t n, int *rc)
+{
+	size_t done = 0, i = 0;
+	/* behind a backlog, or on a bus that is down: one by one, as ever */
+	if (s->fd < 0 || (s->opts.tx_policy == CAN_TX_QUEUE && s->q_len && can_sock_flush(s) > 0))
+		goto one_by_one;
+	while (i < n) {
+		struct canfd_frame k[CAN_TX_BATCH];
+		struct iovec iov[CAN_TX_BATCH];
+		struct mmsghdr mm[CAN_TX_BATCH];
+		size_t m = 0, first = i;
+		/* a run of frames the socket can take (an invalid one ends it) */
+		while (i < n && m < CAN_TX_BATCH) {
+			size_t mtu;
+			if (to_kernel(s, &f[i], &k[m], &mtu))
+				break;
+			iov[m] = (struct iovec){.iov_base = &k[m], .iov_len = mtu};
+			memset(&mm[m], 0, sizeof mm[m]);
+			mm[m].msg_hdr.msg_iov = &iov[m];
+			mm[m].msg_hdr.msg_iovlen = 1;
+			m++, i++;
+		}
+		if (m == 0) { /* f[i] is refused as it stands: the single path says why */
+			rc[i] = can_sock_send(s, &f[i]);
+			done += rc[i] >= 0;
+			i++;
+			continue;
+		}
+		int sent = sendmmsg(s->fd, mm, (unsigned)m, MSG_DONTWAIT);
+		size_t ok = sent > 0 ? (size_t)sent : 0;
+		for (size_t j = 0; j < ok; j++) {
+			if (mm[j].msg_len != iov[j].iov_len) { /* short: as write_one */
+				rc[first + j] = -EIO;
+				continue;
+			}
+			rc[first + j] = 1;
+			s->st.tx_frames++;
+			done++;
+		}
+		if (ok < m) { /* the path refused one: it and the rest one by one */
+			i = first + ok;
+			goto one_by_one;
+		}
+	}
+	return done;
+one_by_one:
+	for (; i < n; i++) {
+		rc[i] = can_sock_send(s, &f[i]);
+		done += rc[i] >= 0;
+	}
+	return done;
 }
 
 int can_sock_check_link(can_sock *s)
@@ -380,6 +469,8 @@ int can_sock_check_link(can_sock *s)
 
 int can_sock_wait(const can_sock *s, int timeout_ms)
 {
+	if (s->rx_i < s->rx_n)
+		return 1; /* taken from the kernel already */
 	struct pollfd p = {.fd = s->fd, .events = POLLIN};
 	int rc = poll(&p, 1, timeout_ms);
 	if (rc < 0)

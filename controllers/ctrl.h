@@ -211,6 +211,12 @@ struct ctrl_node {
 	uint64_t tx_err;
 	double last_plant_s;    /* controller time of the last plant frame, or -inf */
 	double t_now_s;
+	/* a cycle's frames, sent together at its end (one system call) */
+	int corked;
+	size_t n_out;
+	can_msg out[CTRL_MAX_MSGS + 1];
+	ctrl_msg *out_msg[CTRL_MAX_MSGS + 1];
+	unsigned out_mod[CTRL_MAX_MSGS + 1];
 };
 
 /* Register an RX message (decoded into b->phys as frames arrive) or a TX

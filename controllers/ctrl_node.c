@@ -33,12 +33,6 @@ static double ts_s(const struct timespec *ts)
 	return (double)ts->tv_sec + 1e-9 * (double)ts->tv_nsec;
 }
 
-static double mono_s(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return ts_s(&ts);
-}
 
 /* -------------------------------------------------------------- frames */
 
@@ -78,16 +72,58 @@ void ctrl_msg_sent(ctrl_msg *b, unsigned mod, double t_s)
 	b->last_tx_s = t_s;
 }
 
+static void tx_failed(ctrl_node *n)
+{
+	n->tx_err++;
+	n->faults |= CTRL_FAULT_TX;
+}
+
+/* The frames a cycle staged, in one system call where the bus takes them. */
+static void uncork(ctrl_node *n)
+{
+	int rc[CTRL_MAX_MSGS + 1];
+	n->corked = 0;
+	if (!n->n_out)
+		return;
+	can_sock_send_many(&n->sock, n->out, n->n_out, rc);
+	for (size_t i = 0; i < n->n_out; i++) {
+		if (rc[i] < 0)
+			tx_failed(n);
+		else
+			ctrl_msg_sent(n->out_msg[i], n->out_mod[i], n->t_now_s);
+	}
+	n->n_out = 0;
+}
+
+static int staged(const ctrl_node *n, const ctrl_msg *b)
+{
+	for (size_t i = 0; i < n->n_out; i++)
+		if (n->out_msg[i] == b)
+			return 1;
+	return 0;
+}
+
 int ctrl_node_send(ctrl_node *n, ctrl_msg *b, uint32_t tick)
 {
 	can_msg f;
 	unsigned mod;
+	if (n->corked && (staged(n, b) || n->n_out == sizeof n->out / sizeof n->out[0])) {
+		/* a message twice in a cycle: the first goes out now, so that the
+		 * alive counter of the second has advanced */
+		uncork(n);
+		n->corked = 1;
+	}
 	int rc = ctrl_msg_frame(b, tick, &f, &mod);
+	if (rc >= 0 && n->corked) { /* staged: sent at the cycle's end */
+		n->out[n->n_out] = f;
+		n->out_msg[n->n_out] = b;
+		n->out_mod[n->n_out++] = mod;
+		return 0;
+	}
 	if (rc >= 0)
 		rc = can_sock_send(&n->sock, &f);
 	if (rc < 0) {
-		n->tx_err++;
-		n->faults |= CTRL_FAULT_TX;
+		tx_failed(n);
 		return rc;
 	}
 	ctrl_msg_sent(b, mod, n->t_now_s);
@@ -391,8 +427,10 @@ static void run_cycle(loop *L, double t, double dt_s, uint32_t tick, ctrl_state 
 		fprintf(stderr, "%s: t=%.3f s: %s -> %s\n", L->r->prog, t, state_name(L->last_state),
 			state_name(st));
 	L->last_state = st;
+	n->corked = 1;
 	heartbeat(L, &c);
 	L->r->step(L->r->ctx, n, &c);
+	uncork(n);
 	if (L->log && L->r->log_row) {
 		fprintf(L->log, "%.6f,%u,%s", t, tick, state_name(st));
 		L->r->log_row(L->r->ctx, L->log, &c);
@@ -435,7 +473,15 @@ static int realtime(loop *L)
 			;
 		if (g_stop)
 			break;
-		double now = mono_s() - t0;
+		struct timespec woke;
+		clock_gettime(CLOCK_MONOTONIC, &woke);
+		double now = ts_s(&woke) - t0;
+		/* woken more than a period late (an overrun, or the CPU was
+		 * elsewhere): skip the missed cycles, don't burst */
+		if (now > ts_s(&next) - t0 + n->o.period_s) {
+			next = woke;
+			overruns++;
+		}
 		int got_sync = 0;
 		rc = drain(n, now, &got_sync);
 		if (rc < 0 && rc != -ENETDOWN) {
@@ -448,11 +494,6 @@ static int realtime(loop *L)
 				: now - n->last_plant_s > n->o.stale_s ? CTRL_ST_SAFE : CTRL_ST_RUN;
 		double t = ts_s(&next) - t0;   /* the cycle's own time, not the wake-up's */
 		run_cycle(L, t, -1, (uint32_t)ctrl_msg_get(&n->sync, 0), st);
-		/* an overrun of more than a period: skip the missed cycles, don't burst */
-		if (mono_s() - t0 > t + n->o.period_s) {
-			clock_gettime(CLOCK_MONOTONIC, &next);
-			overruns++;
-		}
 		if (n->o.duration_s > 0 && t >= n->o.duration_s)
 			break;
 	}

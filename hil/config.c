@@ -649,3 +649,21 @@ int hil_whole_ticks(double loop_hz, double rate_hz, double *ticks)
 	*ticks = t;
 	return t >= 1 - 1e-9 && fabs(t - (double)llround(t)) <= 1e-9 * t;
 }
+
+int64_t hil_stale_window(const hil_config *c, const hil_rx_msg *r)
+{
+	double w = c->stale_window_s, cyc = 3e-3 * r->msg->cycle_ms;
+	return (int64_t)llround((cyc > w ? cyc : w) * c->rate_hz);
+}
+
+void hil_stale_inputs(const hil_config *c, const hil_rx_msg *r, double *u)
+{
+	if (c->stale_resp == HIL_STALE_HOLD)
+		return;
+	const char *pre = c->ops->coast_prefix;
+	for (size_t k = 0; k < r->n; k++) {
+		const char *name = c->ops->in[r->b[k].port].name;
+		if (c->stale_resp == HIL_STALE_ZERO || !strncmp(name, pre, strlen(pre)))
+			u[r->b[k].port] = 0;
+	}
+}

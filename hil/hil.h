@@ -182,6 +182,18 @@ typedef struct hil_cdiag {
  * file, line, column and field. */
 int hil_config_load(const char *path, hil_config *c, hil_cdiag *d);
 void hil_config_free(hil_config *c);
+
+/* The bridge's stale rules, one place for the loop and for a replay of its
+ * records.  A command message is stale when no frame of it was applied for
+ * more than hil_stale_window ticks (the config's window, or three of its
+ * own DBC cycles when that is longer: a 100 ms heartbeat is not late after
+ * 50 ms), or when its alive counter has repeated stale_alive_frames times
+ * running (the sixth equal counter of alive_frames 5).  While it is stale,
+ * hil_stale_inputs sets the ports it drives as the configured response
+ * says: hold leaves them, zero zeroes them all, coast zeroes the motors'
+ * voltages (ports named by the plant's coast prefix). */
+int64_t hil_stale_window(const hil_config *c, const hil_rx_msg *r);
+void hil_stale_inputs(const hil_config *c, const hil_rx_msg *r, double *u);
 const char *hil_mode_name(hil_mode m);
 
 /* ------------------------------------------------------------ the bridge */
@@ -243,7 +255,7 @@ typedef struct hil_stats {
 	int64_t plant_error_tick;    /* the first of them, -1 if none */
 	int plant_error_code;        /* its errno value (EDOM: the model left its valid range) */
 	hil_histo wake;              /* wake-up latency */
-	hil_histo compute;           /* compute time per tick */
+	hil_histo compute;           /* a tick's work: (realtime) receive, step, send */
 	hil_histo response;          /* controller RX->TX: our sync sent -> its command in */
 	uint32_t n_ids;              /* per_id[0..n_ids) in use; ids past HIL_MAX_IDS in ids_over */
 	uint64_t ids_over;

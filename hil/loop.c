@@ -64,6 +64,11 @@ typedef struct bridge {
 	uint8_t tx_alive[HIL_MAX_MSGS], sync_alive;
 	int64_t period_ns, n_ticks;
 	int64_t sync_sent_rt_ns;  /* CLOCK_REALTIME of the last sync sent */
+	int64_t rt_off_ns;        /* CLOCK_REALTIME less CLOCK_MONOTONIC, read once a second */
+	int64_t tick_rt_ns;       /* the tick's start on CLOCK_REALTIME: its frames' stamp */
+	can_msg txq[HIL_MAX_MSGS + 1]; /* a tick's frames, sent together */
+	int txq_rc[HIL_MAX_MSGS + 1];
+	size_t n_txq;
 	int64_t sync_tick;        /* its tick */
 	int response_seen;
 	hil_stats *st;
@@ -306,32 +311,12 @@ static void receive(bridge *b)
 
 /* --------------------------------------------------------------- stale */
 
-static void safe_response(bridge *b, const hil_rx_msg *r)
-{
-	if (b->c->stale_resp == HIL_STALE_HOLD)
-		return;
-	for (size_t k = 0; k < r->n; k++) {
-		const char *name = b->ops->in[r->b[k].port].name;
-		if (b->c->stale_resp == HIL_STALE_ZERO ||
-		    !strncmp(name, b->ops->coast_prefix, strlen(b->ops->coast_prefix)))
-			b->u[r->b[k].port] = 0;
-	}
-}
-
-/* A frame is missing after the configured window, or three of its own
- * cycles when that is longer (a 100 ms heartbeat is not late after 50 ms). */
-static int64_t stale_window(const bridge *b, const hil_rx_msg *r)
-{
-	double w = b->c->stale_window_s, cyc = 3e-3 * r->msg->cycle_ms;
-	return (int64_t)llround((cyc > w ? cyc : w) * b->c->rate_hz);
-}
-
 static void check_stale(bridge *b, int64_t tick)
 {
 	for (size_t i = 0; i < b->c->n_rx; i++) {
 		rx_track *t = &b->trk[i];
 		const hil_rx_msg *r = &b->c->rx[i];
-		int64_t window = stale_window(b, r);
+		int64_t window = hil_stale_window(b->c, r);
 		int missing = t->seen ? tick - t->last_tick > window : tick > window;
 		int frozen = r->alive_sig >= 0 && t->same_alive >= b->c->stale_alive_frames;
 		int stale = missing || frozen;
@@ -343,30 +328,48 @@ static void check_stale(bridge *b, int64_t tick)
 		}
 		t->stale = stale;
 		if (stale)
-			safe_response(b, r);
+			hil_stale_inputs(b->c, r, b->u);
 	}
 }
 
 /* ---------------------------------------------------------------- send */
 
+/* A frame for the bus: it goes out with the tick's others (flush_tx),
+ * stamped with the tick's start. */
+static void flush_tx(bridge *b, int64_t tick);
+
 static void send_frame(bridge *b, int64_t tick, can_msg *f)
 {
 	if (b->faults.tx_frame && !b->faults.tx_frame(b->faults.ctx, tick, f))
 		return;
-	f->t_ns = now_ns(CLOCK_REALTIME);
-	int rc = can_sock_send(&b->sock, f);
-	if (rc < 0 && rc != -ENOBUFS) {
-		/* refused, not sent and not queued: counted, and not in can.log,
-		 * which holds what went on the bus (ENOBUFS under the DROP policy
-		 * is the socket's own tx_dropped) */
-		if (b->st->tx_errors++ == 0)
-			b->st->tx_error_code = -rc;
+	if (b->n_txq == sizeof b->txq / sizeof b->txq[0])
+		flush_tx(b, tick);
+	f->t_ns = b->tick_rt_ns;
+	b->txq[b->n_txq++] = *f;
+}
+
+/* The tick's frames in one system call where the bus takes them all. */
+static void flush_tx(bridge *b, int64_t tick)
+{
+	if (!b->n_txq)
 		return;
+	can_sock_send_many(&b->sock, b->txq, b->n_txq, b->txq_rc);
+	for (size_t i = 0; i < b->n_txq; i++) {
+		int rc = b->txq_rc[i];
+		if (rc < 0 && rc != -ENOBUFS) {
+			/* refused, not sent and not queued: counted, and not in can.log,
+			 * which holds what went on the bus (ENOBUFS under the DROP policy
+			 * is the socket's own tx_dropped) */
+			if (b->st->tx_errors++ == 0)
+				b->st->tx_error_code = -rc;
+			continue;
+		}
+		b->st->tx_frames++;
+		count_id(b->st, &b->txq[i], 1);
+		rec_item it = {.kind = REC_TX, .tick = tick, .f = b->txq[i]};
+		rec_push(&b->rec, &it);
 	}
-	b->st->tx_frames++;
-	count_id(b->st, f, 1);
-	rec_item it = {.kind = REC_TX, .tick = tick, .f = *f};
-	rec_push(&b->rec, &it);
+	b->n_txq = 0;
 }
 
 void hil_tx_values(const hil_tx_msg *t, const double *y, uint8_t *alive, double *vals)
@@ -619,6 +622,7 @@ static void publish(bridge *b, int64_t tick)
 		send_feedback(b, tick);
 		if (tick % b->c->sync_period_ticks == 0)
 			send_sync(b, tick);
+		flush_tx(b, tick);
 	}
 	record_state(b, tick);
 	if (b->o->sink.state)
@@ -697,22 +701,40 @@ static int one_tick(bridge *b, int64_t k)
 	return rc;
 }
 
+/* The wall clock's offset from the monotonic one, for the frames' stamps:
+ * read once a second rather than once a frame (a system call each, and
+ * under user-mode-linux a costly one). */
+static void clock_offset(bridge *b)
+{
+	int64_t m0 = now_ns(CLOCK_MONOTONIC), r = now_ns(CLOCK_REALTIME), m1 = now_ns(CLOCK_MONOTONIC);
+	b->rt_off_ns = r - (m0 + (m1 - m0) / 2);
+}
+
+/* Two clock reads a tick: at the wake-up (lockstep: the tick's start) and
+ * at the end of its work, which gives the compute time and the overrun. */
 static void run_loop(bridge *b, atomic_llong *progress)
 {
 	int64_t t0 = now_ns(CLOCK_MONOTONIC) + 2 * b->period_ns, next = t0;
+	int64_t ticks_per_s = b->period_ns > 0 ? 1000000000 / b->period_ns : 1000;
 	hil_config *c = b->c;
 	if (c->mode == HIL_LOCKSTEP)
 		wait_lockstep(b, 0);
 	for (int64_t k = 0; k < b->n_ticks && !g_stop; k++) {
+		int64_t c0;
 		if (c->mode == HIL_REALTIME) {
 			sleep_abs(next);
-			int64_t woke = now_ns(CLOCK_MONOTONIC);
-			hil_histo_add(&b->st->wake, woke - next);
+			c0 = now_ns(CLOCK_MONOTONIC);
+			hil_histo_add(&b->st->wake, c0 - next);
 			receive(b);
+		} else {
+			c0 = now_ns(CLOCK_MONOTONIC);
 		}
-		int64_t c0 = now_ns(CLOCK_MONOTONIC);
+		if (k % (ticks_per_s > 0 ? ticks_per_s : 1) == 0)
+			clock_offset(b);
+		b->tick_rt_ns = c0 + b->rt_off_ns;
 		one_tick(b, k);
-		hil_histo_add(&b->st->compute, now_ns(CLOCK_MONOTONIC) - c0);
+		int64_t end = now_ns(CLOCK_MONOTONIC);
+		hil_histo_add(&b->st->compute, end - c0);
 		b->st->ticks++;
 		if (b->o->sink.stats && (k + 1) % 100 == 0) {
 			b->st->sock = b->sock.st; /* the socket's counters, live */
@@ -725,12 +747,11 @@ static void run_loop(bridge *b, atomic_llong *progress)
 			wait_lockstep(b, k + 1);
 		if (c->mode == HIL_REALTIME) {
 			next += b->period_ns;
-			int64_t now = now_ns(CLOCK_MONOTONIC);
-			if (now > next) {
+			if (end > next) {
 				b->st->overruns++;
 				event(b, k + 1, EV_OVERRUN, 0);
 				if (c->overrun == HIL_OVERRUN_SKIP) {
-					int64_t behind = (now - next) / b->period_ns + 1;
+					int64_t behind = (end - next) / b->period_ns + 1;
 					b->st->skipped_ticks += (uint64_t)behind;
 					next += behind * b->period_ns; /* resume on the grid */
 				}
@@ -759,12 +780,23 @@ static void *progress_thread(void *arg)
 		snapshot s;
 		snap_read(p->b, &s);
 		double w = (double)(now_ns(CLOCK_MONOTONIC) - t0) * 1e-9, dw = w - w0 > 0 ? w - w0 : 1;
-		fprintf(stderr,
-			"\rhil run: t %6.2f s | speed %6.3f m/s | depth %6.3f m | roll %6.1f pitch %6.1f "
-			"yaw %6.1f deg | rx %5.0f/s tx %5.0f/s | rejects %llu stale %llu | wake max %.2f ms ",
-			s.t_s, s.speed_mps, s.depth_m, s.att_rad[0] * 57.29578, s.att_rad[1] * 57.29578,
-			s.att_rad[2] * 57.29578, (double)(s.rx - rx0) / dw, (double)(s.tx - tx0) / dw,
-			(unsigned long long)s.rejects, (unsigned long long)s.stale, s.wake_max_ns / 1e6);
+		/* only what the robot has: a fish has no depth, roll or pitch */
+		const bridge *b = p->b;
+		char line[320];
+		int k = snprintf(line, sizeof line, "\rhil run: t %6.2f s", s.t_s);
+		if (b->port_speed >= 0)
+			k += snprintf(line + k, sizeof line - (size_t)k, " | speed %6.3f m/s", s.speed_mps);
+		if (b->port_depth >= 0)
+			k += snprintf(line + k, sizeof line - (size_t)k, " | depth %6.3f m", s.depth_m);
+		if (b->port_att[0] >= 0 && b->port_att[1] >= 0)
+			k += snprintf(line + k, sizeof line - (size_t)k, " | roll %6.1f pitch %6.1f yaw %6.1f deg",
+				      s.att_rad[0] * 57.29578, s.att_rad[1] * 57.29578, s.att_rad[2] * 57.29578);
+		else if (b->port_att[2] >= 0)
+			k += snprintf(line + k, sizeof line - (size_t)k, " | heading %6.1f deg",
+				      s.att_rad[2] * 57.29578);
+		fprintf(stderr, "%s | rx %5.0f/s tx %5.0f/s | rejects %llu stale %llu | wake max %.2f ms ",
+			line, (double)(s.rx - rx0) / dw, (double)(s.tx - tx0) / dw, (unsigned long long)s.rejects,
+			(unsigned long long)s.stale, s.wake_max_ns / 1e6);
 		rx0 = s.rx;
 		tx0 = s.tx;
 		w0 = w;
@@ -988,6 +1020,8 @@ int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st)
 	atomic_store(&pc.stop, 0);
 	if (o->progress)
 		have_progress = pthread_create(&pth, NULL, progress_thread, &pc) == 0;
+	clock_offset(&b);
+	b.tick_rt_ns = now_ns(CLOCK_REALTIME);
 	publish(&b, 0);
 	run_loop(&b, &pc.done);
 	/* frames still in the socket's backlog (the bus was full) are in can.log

@@ -120,7 +120,9 @@ static void *writer(void *arg)
 			ring_drain(r, &r->rows, 1);
 			break;
 		}
-		struct timespec ts = {0, 2000000};
+		/* 10 ms: the rings hold seconds; fewer wake-ups cost the loop's
+		 * CPU less (under user-mode-linux a wake-up is a costly trap) */
+		struct timespec ts = {0, 10000000};
 		nanosleep(&ts, NULL);
 	}
 	return NULL;

@@ -959,6 +959,9 @@ int cmd_explain(int argc, char **argv)
 			o.e.ctrl = &ctl;
 		}
 	}
+	/* a record with the bridge's syncs is the bridge's own: where it found a
+	 * command stale, its stale response drove the plant */
+	o.e.bridge_stale = !strcmp(sn.how, "syncs");
 	rc = hil_explain_run(c, &d, &o.e, &r, err, sizeof err);
 	hil_cl_close(proto);
 	if (rc) {

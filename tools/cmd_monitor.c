@@ -30,6 +30,7 @@ typedef struct mon_opts {
 	long count;         /* stop after this many samples (0: no limit) */
 	double duration_s;  /* stop after this long (0: no limit) */
 	int quiet;          /* no per-sample lines, only the summary */
+	double poll_ms;     /* take at most this often (0: as samples arrive) */
 } mon_opts;
 
 typedef struct lat_histo {
@@ -120,7 +121,7 @@ static void usage(FILE *f, const char *prog)
 {
 	fprintf(f,
 		"usage: %s [--robot NAME] [--domain N] [--partition P] [--csv|--json]\n"
-		"          [--count N] [--duration S] [--quiet]\n"
+		"          [--count N] [--duration S] [--quiet] [--poll-ms MS]\n"
 		"\n"
 		"Subscribe to a bridge's topics rt/NAME/{imu,pose,twist,joint_states,state,\n"
 		"loop_stats,can_stats,events,manifest} and show them.\n"
@@ -138,6 +139,12 @@ static void usage(FILE *f, const char *prog)
 		"  --count N        stop after N samples of any topic\n"
 		"  --duration S     stop after S seconds (default: until Ctrl-C)\n"
 		"  --quiet          with --json/--csv: only the summary\n"
+		"  --poll-ms MS     take the samples at most every MS ms (default 0: as\n"
+		"                   they arrive); beside the bridge on a busy or single\n"
+		"                   CPU (the vcan sandbox) the monitor then wakes less\n"
+		"                   often and leaves the CPU to the loop and the board; the\n"
+		"                   readers keep 1024 samples a topic, and the latency\n"
+		"                   then includes up to MS ms of waiting\n"
 		"\n"
 		"Missing samples are sequence gaps of the project topics (state, stats,\n"
 		"events); late samples are deadlines missed (%d ms without a sample).\n"
@@ -156,6 +163,7 @@ static int parse(int argc, char **argv, mon_opts *o)
 		{"partition", required_argument, NULL, 'p'}, {"csv", no_argument, NULL, 'c'},
 		{"json", no_argument, NULL, 'j'}, {"count", required_argument, NULL, 'n'},
 		{"duration", required_argument, NULL, 't'}, {"quiet", no_argument, NULL, 'q'},
+		{"poll-ms", required_argument, NULL, 'P'},
 		{"help", no_argument, NULL, 'h'}, {NULL, 0, NULL, 0},
 	};
 	char *end;
@@ -185,6 +193,11 @@ static int parse(int argc, char **argv, mon_opts *o)
 			if (*end || !(o->duration_s >= 0))
 				goto bad;
 			break;
+		case 'P':
+			o->poll_ms = strtod(optarg, &end);
+			if (*end || !(o->poll_ms >= 0 && o->poll_ms <= 1000))
+				goto bad;
+			break;
 		default: usage(stderr, argv[0]); return -EINVAL;
 		}
 	}
@@ -199,7 +212,7 @@ static int parse(int argc, char **argv, mon_opts *o)
 	return 0;
 bad:
 	fprintf(stderr, "%s: bad value '%s' for --%s\n", argv[0], optarg,
-		c == 'd' ? "domain (0..232)" : c == 'n' ? "count" : "duration");
+		c == 'd' ? "domain (0..232)" : c == 'n' ? "count" : c == 'P' ? "poll-ms (0..1000)" : "duration");
 	return -EINVAL;
 }
 
@@ -713,6 +726,14 @@ static void run(mon *m)
 		}
 		if (m->o.mode != OUT_VIEW && n > 0)
 			fflush(stdout);
+		if (m->o.poll_ms > 0 && n > 0) {
+			/* the rest of the poll interval: samples wait in the readers */
+			int64_t left = (int64_t)(m->o.poll_ms * 1e6) - (now_ns(CLOCK_MONOTONIC) - now);
+			if (left > 0) {
+				struct timespec ts = {.tv_sec = left / 1000000000, .tv_nsec = left % 1000000000};
+				nanosleep(&ts, NULL);
+			}
+		}
 	}
 	/* what is already in the readers counts too */
 	for (int t = 0; t < HIL_DDS_N_TOPICS; t++)

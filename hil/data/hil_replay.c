@@ -238,6 +238,51 @@ static int commanded(const hil_config *c, size_t p)
 	return 0;
 }
 
+/* The channel of signal sig of message m, or -1. */
+static int msg_chan(const hil_data *d, const can_msgdef *m, int sig)
+{
+	char name[200];
+	if (sig < 0 || (size_t)sig >= m->n_sigs)
+		return -1;
+	snprintf(name, sizeof name, "%s.%s", m->name, m->sigs[sig].name);
+	return hil_data_find(d, name);
+}
+
+/* Where the bridge found a command message stale, its ports as the stale
+ * response set them: no frame applied for more than the window (ticks on
+ * the record's grid), or the alive counter repeated alive_frames times.
+ * Before a message's first frame the resting inputs hold already. */
+static void stale_pass(const hil_config *c, const hil_data *d, double t0_s, double dt, size_t n_ticks,
+		       size_t n_in, double *u)
+{
+	for (size_t i = 0; i < c->n_rx; i++) {
+		const hil_rx_msg *r = &c->rx[i];
+		int ch = r->n ? msg_chan(d, r->msg, r->b[0].sig) : -1;
+		if (ch < 0 || !d->ch[ch].n)
+			continue;
+		const hil_data_chan *C = &d->ch[ch];
+		int ach = msg_chan(d, r->msg, r->alive_sig);
+		const hil_data_chan *A = ach >= 0 && d->ch[ach].n == C->n ? &d->ch[ach] : NULL;
+		int64_t window = hil_stale_window(c, r);
+		size_t pos = 0;
+		int same = 0;
+		for (size_t k = 0; k < n_ticks; k++) {
+			double t = t0_s + (double)k * dt;
+			while (pos < C->n && C->t_s[pos] <= t + 1e-9) {
+				if (A)
+					same = pos && A->v[pos] == A->v[pos - 1] ? same + 1 : 0;
+				pos++;
+			}
+			if (!pos)
+				continue;
+			int missing = llround((t - C->t_s[pos - 1]) / dt) > window;
+			int frozen = A && r->alive_sig >= 0 && same >= c->stale_alive_frames;
+			if (missing || frozen)
+				hil_stale_inputs(c, r, u + k * n_in);
+		}
+	}
+}
+
 static int inputs(const hil_config *c, const hil_data *d, const hil_replay_in_opts *o, double *t0_s,
 		  size_t *n_ticks, double **u, size_t *n_found, size_t *n_missing, char *err,
 		  size_t errn)
@@ -305,7 +350,9 @@ static int inputs(const hil_config *c, const hil_data *d, const hil_replay_in_op
 			int have = x.in[i].ch >= 0 && held(&d->ch[x.in[i].ch], t, &x.in_pos[i], &v);
 			if (have)
 				uk[i] = v * x.in[i].scale + x.in[i].offset;
-			if (!mask || lim[i] < 0)
+			/* (the bridge's own record: after a command's first frame
+			 * the bridge held it, then its stale response, stale_pass) */
+			if (!mask || lim[i] < 0 || (o->bridge_stale && x.in[i].ch >= 0))
 				continue;
 			/* missing: never recorded, not yet, or the last sample too old */
 			if (!have || (lim[i] > 0 && t - d->ch[x.in[i].ch].t_s[x.in_pos[i] - 1] > lim[i])) {
@@ -315,6 +362,8 @@ static int inputs(const hil_config *c, const hil_data *d, const hil_replay_in_op
 			}
 		}
 	}
+	if (o && o->bridge_stale)
+		stale_pass(c, d, *t0_s, dt, *n_ticks, x.n_in, *u);
 	rc = 0;
 out:
 	if (plant)
@@ -333,6 +382,15 @@ int hil_replay_inputs(const hil_config *c, const hil_data *d, double duration_s,
 {
 	hil_replay_in_opts o = {.duration_s = duration_s};
 	return inputs(c, d, &o, t0_s, n_ticks, u, n_found, NULL, err, errn);
+}
+
+int hil_replay_inputs_with(const hil_config *c, const hil_data *d, const hil_replay_in_opts *o,
+			   double *t0_s, size_t *n_ticks, double **u, size_t *n_found, char *err,
+			   size_t errn)
+{
+	hil_replay_in_opts m = *o;
+	m.mask = 0;
+	return inputs(c, d, &m, t0_s, n_ticks, u, n_found, NULL, err, errn);
 }
 
 int hil_replay_inputs_mask(const hil_config *c, const hil_data *d, const hil_replay_in_opts *o,

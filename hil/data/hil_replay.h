@@ -113,7 +113,16 @@ typedef struct hil_replay_in_opts {
 	double gap_s;         /* a command older than this is missing (0: 5 x its
 				 channel's median interval) */
 	int mask;             /* set by hil_replay_inputs_mask */
+	int bridge_stale;     /* the record is the bridge's own (its syncs are in it): a
+				 command message the bridge found stale drives its
+				 ports as the config's stale response did
+				 (hil_stale_window, hil_stale_inputs) */
 } hil_replay_in_opts;
+
+/* hil_replay_inputs with options (the span, the bridge's stale response). */
+int hil_replay_inputs_with(const hil_config *c, const hil_data *d, const hil_replay_in_opts *o,
+			   double *t0_s, size_t *n_ticks, double **u, size_t *n_found, char *err,
+			   size_t errn);
 
 /* As hil_replay_inputs, but where the record holds no command in force the
  * value is NAN, for a controller to fill: an input port the config binds to

@@ -152,6 +152,7 @@ struct hil_dds {
 	int thread_started;
 	atomic_int stop;
 	_Atomic int64_t stall_ns;
+	int64_t drain_ns;          /* the publisher thread's sleep between drains */
 
 	stats_slot last_stats;     /* for rates */
 	int have_last_stats;
@@ -598,7 +599,7 @@ static void *publisher_main(void *arg)
 		if (stall > 0)
 			sleep_ns(stall);
 		drain(d, ss, st, ev);
-		sleep_ns(500000);
+		sleep_ns(d->drain_ns);
 	}
 	drain(d, ss, st, ev);
 out:
@@ -697,6 +698,14 @@ int hil_dds_start(hil_dds **out, const hil_dds_opts *o)
 	d->period_s[HIL_DDS_IMU] = 1 / rate_or(o->imu_hz, 200);
 	d->period_s[HIL_DDS_JOINTS] = 1 / rate_or(o->joints_hz, 100);
 	d->period_s[HIL_DDS_LOOP_STATS] = d->period_s[HIL_DDS_CAN_STATS] = 1 / rate_or(o->stats_hz, 10);
+	/* drained once per period of the fastest topic (each sample keeps the
+	 * stamp it was taken at): a wake-up is a system call and a timer, which
+	 * under user-mode-linux cost tens of microseconds each; 0.5-10 ms */
+	double fastest = 1;
+	for (int t = 0; t < HIL_DDS_N_TOPICS; t++)
+		if (d->period_s[t] > 0 && d->period_s[t] < fastest)
+			fastest = d->period_s[t];
+	d->drain_ns = (int64_t)(fmin(fmax(fastest, 5e-4), 1e-2) * 1e9);
 	size_t cap = o->ring_capacity ? o->ring_capacity : 1024;
 	if ((rc = ring_init(&d->state, cap, sizeof(state_slot))) < 0 ||
 	    (rc = ring_init(&d->stats, STATS_RING, sizeof(stats_slot))) < 0 ||

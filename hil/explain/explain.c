@@ -1743,10 +1743,10 @@ static int replay_setup(ctx *x, const hil_data *d, const hil_explain_opts *o, hi
 			char *err, size_t errn)
 {
 	const hil_config *c = x->c;
+	hil_replay_in_opts io = {.duration_s = o->duration_s, .bridge_stale = o->bridge_stale};
 	if (!o->ctrl)
-		return hil_replay_inputs(c, d, o->duration_s, &x->t0, &x->n_ticks, &x->u, &r->n_inputs_found,
-					 err, errn);
-	hil_replay_in_opts io = {.duration_s = o->duration_s};
+		return hil_replay_inputs_with(c, d, &io, &x->t0, &x->n_ticks, &x->u, &r->n_inputs_found,
+					      err, errn);
 	size_t miss = 0;
 	int rc = hil_replay_inputs_mask(c, d, &io, &x->t0, &x->n_ticks, &x->u, &r->n_inputs_found, &miss,
 					err, errn);

@@ -104,6 +104,9 @@ typedef struct hil_explain_opts {
 	const hil_explain_ctrl *ctrl;  /* closes the loop where commands are missing
 				  (NULL: open loop; a port never recorded keeps
 				  its resting value, a gap holds the last) */
+	int bridge_stale;      /* the record is the bridge's own (its syncs are in it): a
+				  command the bridge found stale drives its ports as the
+				  config's stale response did (hil_replay_in_opts) */
 	FILE *progress;        /* one line per stage, or NULL */
 } hil_explain_opts;
 

@@ -5,7 +5,8 @@
  * end of a non-blocking datagram socket pair with a small buffer, which
  * fills just as a CAN interface's queue does (EAGAIN/ENOBUFS); the other
  * end plays the bus and must see every frame that was not counted dropped,
- * in order.
+ * in order.  The batched calls (can_sock_send_many, can_sock_recv's
+ * recvmmsg) keep the same accounting and order.
  */
 #include "can.h"
 
@@ -130,9 +131,108 @@ static void test_queue(void)
 	close(fd[1]);
 }
 
+/* can_sock_send_many: the same policy and counts as one by one, in order */
+static void test_many(can_tx_policy pol)
+{
+	can_sock s;
+	int fd[2];
+	fake_sock(&s, fd, pol);
+	uint32_t last = UINT32_MAX;
+	int in_order = 1, got = 0, sent = 0, queued = 0, refused = 0, other = 0;
+	can_msg f[20];
+	int rc[20];
+	for (uint32_t b = 0; b < 150; b++) {
+		for (uint32_t i = 0; i < 20; i++)
+			f[i] = numbered(b * 20 + i);
+		f[7].len = 9; /* a classic frame of 9 bytes: refused, the rest go on */
+		size_t n = can_sock_send_many(&s, f, 20, rc);
+		int ok = 0;
+		for (int i = 0; i < 20; i++) {
+			sent += rc[i] == 1, queued += rc[i] == 0, refused += rc[i] == -ENOBUFS;
+			other += rc[i] < 0 && rc[i] != -ENOBUFS && !(i == 7 && rc[i] == -EINVAL);
+			ok += rc[i] >= 0;
+		}
+		CHECK(rc[7] == -EINVAL, "batch %u: the 9-byte frame rc %d", b, rc[7]);
+		CHECK((int)n == ok, "batch %u: returned %zu, %d sent or queued", b, n, ok);
+		if (b % 10 == 9)
+			got += pol == CAN_TX_QUEUE ? pump(&s, fd[1], &last, &in_order) : drain(fd[1], &last, &in_order);
+	}
+	got += pol == CAN_TX_QUEUE ? pump(&s, fd[1], &last, &in_order) : drain(fd[1], &last, &in_order);
+	int total = 150 * 19;
+	CHECK(other == 0, "unexpected codes: %d", other);
+	if (pol == CAN_TX_DROP) {
+		CHECK(refused > 0, "DROP many: the path never filled (test is void)");
+		CHECK(sent + refused == total && (int)s.st.tx_dropped == refused && got == sent && in_order,
+		      "DROP many: sent %d + refused %d of %d, dropped %llu, bus %d", sent, refused, total,
+		      (unsigned long long)s.st.tx_dropped, got);
+		printf("ok   DROP, in batches: %d sent, %d refused and counted, bus saw %d in order\n", sent,
+		       refused, got);
+	} else {
+		CHECK(queued > 0, "QUEUE many: the path never filled (test is void)");
+		CHECK(got == total && in_order && s.st.tx_dropped == 0, "QUEUE many: bus %d of %d, order %d", got,
+		      total, in_order);
+		printf("ok   QUEUE, in batches: %d waited in the backlog, bus saw all %d in order\n", queued, total);
+	}
+	close(fd[0]);
+	close(fd[1]);
+}
+
+/* Frames taken from the kernel in batches are handed out one by one, in
+ * order, with their stamps; a datagram that is not a frame is reported in
+ * its place; can_sock_wait sees frames already taken. */
+static void test_recv_batch(void)
+{
+	can_sock s;
+	int fd[2];
+	fake_sock(&s, fd, CAN_TX_DROP);
+	int big = 1 << 20;
+	setsockopt(fd[0], SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
+	int n = 3 * CAN_RX_BATCH + 5;
+	for (int i = 0; i < n; i++) {
+		struct can_frame k = {.can_id = 0x200, .len = 8};
+		uint32_t v = (uint32_t)i;
+		memcpy(k.data, &v, sizeof v);
+		if (i == 20) { /* not a CAN frame */
+			char junk[5] = "junk";
+			CHECK(write(fd[1], junk, sizeof junk) == (ssize_t)sizeof junk, "write junk");
+		}
+		CHECK(write(fd[1], &k, sizeof k) == (ssize_t)sizeof k, "write %d", i);
+	}
+	can_msg f;
+	int got = 0, bad = 0, in_order = 1, rc, waited = -1;
+	uint32_t prev = UINT32_MAX;
+	while ((rc = can_sock_recv(&s, &f)) == 1 || rc == -EPROTO) {
+		if (rc == -EPROTO) {
+			bad++;
+			continue;
+		}
+		uint32_t v;
+		memcpy(&v, f.data, sizeof v);
+		in_order &= prev == UINT32_MAX ? v == 0 : v == prev + 1;
+		prev = v;
+		got++;
+		if (got == 3) /* two more of this batch are taken already: wait says so */
+			waited = can_sock_wait(&s, 0);
+	}
+	CHECK(rc == 0, "the end of the queue: rc %d", rc);
+	CHECK(got == n && in_order && bad == 1, "batched receive: %d of %d, order %d, %d not frames", got, n,
+	      in_order, bad);
+	CHECK(s.st.rx_frames == (uint64_t)n && s.st.rx_bad_size == 1, "counted %llu frames, %llu bad",
+	      (unsigned long long)s.st.rx_frames, (unsigned long long)s.st.rx_bad_size);
+	CHECK(waited == 1, "can_sock_wait with frames taken already: %d", waited);
+	CHECK(can_sock_wait(&s, 0) == 0, "can_sock_wait on an empty queue");
+	printf("ok   batched receive: %d frames in order and 1 non-frame in its place, %d a call\n", got,
+	       CAN_RX_BATCH);
+	close(fd[0]);
+	close(fd[1]);
+}
+
 int main(void)
 {
 	test_drop();
 	test_queue();
+	test_many(CAN_TX_DROP);
+	test_many(CAN_TX_QUEUE);
+	test_recv_batch();
 	return check_done("test_txpolicy");
 }
