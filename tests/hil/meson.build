@@ -18,3 +18,10 @@ if in_sandbox_ok
     workdir: meson.project_source_root(),
     suite: 'vcan', timeout: 450, is_parallel: false)
 endif
+if in_sandbox_ok
+  test('fish_demo_vcan', vcan_sandbox,
+    args: ['--timeout', '240', '--', files('test_fish_demo_vcan.sh'), meson.project_source_root(),
+           meson.project_build_root()],
+    workdir: meson.project_source_root(),
+    suite: 'vcan', timeout: 300, is_parallel: false)
+endif

@@ -21,6 +21,10 @@ MCTRL=$2
 FCTRL=$3
 ROOT=$4
 W=$(mktemp -d)
+# a realtime board below the bridge's SCHED_FIFO 80, as on a bench (and as
+# tools/demo runs it): on the sandbox's one CPU it is otherwise starved
+RT=()
+chrt -f 70 true 2>/dev/null && RT=(chrt -f 70)
 trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$W"' EXIT
 fails=0
 pass() { echo "ok   $*"; }
@@ -125,7 +129,7 @@ fi
 sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01}|; s|^  variant:.*|  variant: D|" \
 	-e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/fish.yaml" > "$W/fishD.yaml"
 sed "s|^  params: {|  params: {added_mass.scale: 0.95, |" "$W/fishD.yaml" > "$W/fishDam.yaml"
-"$FCTRL" --iface vcan0 --dbc "$FDBC" --schedule "$SCHED/fish_swim.sched" --mode realtime 2> /dev/null &
+"${RT[@]}" "$FCTRL" --iface vcan0 --dbc "$FDBC" --schedule "$SCHED/fish_swim.sched" --mode realtime 2> /dev/null &
 ctrl=$!
 "$HIL" run "$W/fishDam.yaml" --duration 5 --out "$W/am" > "$W/am.txt" 2>&1 || fail "fish D bench run exited $?"
 kill $ctrl 2>/dev/null; wait $ctrl 2>/dev/null
@@ -140,7 +144,7 @@ else
 fi
 
 # realtime: kill the controller, the stale response follows within its window
-"$MCTRL" --iface vcan0 --dbc "$MDBC" --schedule "$SCHED/manta_forward.sched" --mode realtime 2> /dev/null &
+"${RT[@]}" "$MCTRL" --iface vcan0 --dbc "$MDBC" --schedule "$SCHED/manta_forward.sched" --mode realtime 2> /dev/null &
 ctrl=$!
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!

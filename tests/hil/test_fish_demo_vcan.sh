@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+#
+# The fish's main job, as tools/demo runs it inside the sandbox (one CPU):
+# the bridge in realtime with DDS, the reference board, candump and hil
+# monitor beside it.  A valid run of it, twice, and once in lockstep:
+#   - 0 stale events and 0 snapshots dropped in the DDS ring;
+#   - the board in RUN within the first second;
+#   - the two realtime runs end within 3 deg of each other and of the
+#     lockstep run of the same schedule (the realtime runs apply the same
+#     commands on the same ticks as far as the board's clock allows).
+#
+# usage: test_fish_demo_vcan.sh SOURCE_ROOT BUILD_ROOT
+set -u
+ROOT=$1
+BUILD=$2
+W=$(mktemp -d)
+trap 'rm -rf "$W"' EXIT
+fails=0
+pass() { echo "ok   $*"; }
+fail() { echo "FAIL $*"; fails=$((fails + 1)); }
+
+demo() { # NAME [demo options]
+	local n=$1
+	shift
+	"$ROOT/tools/demo" --inside --iface vcan0 --build "$BUILD" --robot fishD --seconds 12 \
+		--schedule "$ROOT/controllers/schedules/fish_turn.sched" --out "$W/$n" "$@" > "$W/$n.txt" 2>&1 ||
+		fail "demo $n exited $?: $(tail -3 "$W/$n.txt")"
+}
+heading() { grep -o 'heading [-0-9.]* deg' "$W/$1.txt" | tail -1 | cut -d' ' -f2; }
+
+demo rt1
+demo rt2
+demo ls --lockstep
+for n in rt1 rt2; do
+	stale=$(grep -o 'stale events [0-9]*' "$W/$n.txt" | grep -o '[0-9]*$')
+	drops=$(grep -o '[0-9]* dropped in the ring' "$W/$n.txt" | grep -o '^[0-9]*')
+	over=$(grep -o 'overruns [0-9]*' "$W/$n.txt" | grep -o '[0-9]*$')
+	run_t=$(grep -o 't=[0-9.]* s: INIT -> RUN' "$W/$n/controller.txt" | head -1 | sed 's/t=\([0-9.]*\).*/\1/')
+	if [ "${stale:-x}" = 0 ] && [ "${drops:-x}" = 0 ]; then
+		pass "$n: 0 stale events, 0 DDS snapshots dropped ($over overruns)"
+	else
+		fail "$n: stale events '${stale:-?}', ring drops '${drops:-?}' ($over overruns)"
+		grep -v overrun "$W/$n/run/events.csv" | head -5
+	fi
+	if [ -n "$run_t" ] && awk -v t="$run_t" 'BEGIN { exit !(t < 1.0) }'; then
+		pass "$n: the board in RUN at t = $run_t s"
+	else
+		fail "$n: the board in RUN at '${run_t:-never}' s (want < 1 s)"; cat "$W/$n/controller.txt"
+	fi
+done
+h1=$(heading rt1) h2=$(heading rt2) hl=$(heading ls)
+if [ -n "$h1" ] && [ -n "$h2" ] && [ -n "$hl" ] &&
+	awk -v a="$h1" -v b="$h2" -v c="$hl" 'function d(x, y) { return x > y ? x - y : y - x }
+		BEGIN { exit !(d(a, b) <= 3 && d(a, c) <= 3 && d(b, c) <= 3) }'; then
+	pass "final heading: realtime $h1 and $h2 deg, lockstep $hl deg (within 3 deg)"
+else
+	fail "final heading: realtime '${h1:-?}' and '${h2:-?}' deg, lockstep '${hl:-?}' deg (want within 3 deg)"
+fi
+echo "fish demo on vcan: $fails failure(s)"
+[ "$fails" = 0 ]
