@@ -106,6 +106,11 @@ typedef struct can_msgdef {
 
 typedef struct can_dbc can_dbc;
 
+/* The most signals a message may have (a catalog with more is refused): a
+ * CAN FD frame of 64 bytes holds 512 one-bit signals.  Decoders size their
+ * value buffers by it, so no frame can write past them. */
+#define CAN_MAX_SIGS 512
+
 /* Parse a DBC file.  On failure *d says where and what was expected. */
 int can_dbc_load(const char *path, can_dbc **out, can_diag *d);
 /* Parse DBC text of length n; name is used in diagnostics. */

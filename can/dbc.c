@@ -741,6 +741,16 @@ static int take_attr_value(parser *ps, const attr_def *a, double *v)
 	return 0;
 }
 
+/* A message's cycle [ms] as an int: 0 (not cyclic) up to an hour. */
+#define CYCLE_MAX_MS 3600000.0
+static int cycle_ok(parser *ps, int line, int col, double v)
+{
+	if (!(v >= 0 && v <= CYCLE_MAX_MS))
+		return fail_at(ps, line, col, "GenMsgCycleTime %g ms is outside 0..%.0f ms (an hour)", v,
+			       CYCLE_MAX_MS);
+	return 0;
+}
+
 /* BA_DEF_DEF_ "name" value ; */
 static int parse_ba_def_def(parser *ps)
 {
@@ -753,7 +763,10 @@ static int parse_ba_def_def(parser *ps)
 	free(name);
 	if (!a)
 		return fail_at(ps, nl, nc, "attribute default for an attribute not defined by BA_DEF_");
+	int vl = tok(ps)->line, vc = tok(ps)->col;
 	rc = take_attr_value(ps, a, &a->def);
+	if (!rc && !strcmp(a->name, "GenMsgCycleTime"))
+		rc = cycle_ok(ps, vl, vc, a->def);
 	if (rc)
 		return rc;
 	a->has_def = 1;
@@ -792,11 +805,15 @@ static int parse_ba(parser *ps)
 		return fail_at(ps, ol, oc, "attribute \"%s\" is not defined for this kind of object",
 			       a->name);
 	double v = 0;
+	int vl = tok(ps)->line, vc = tok(ps)->col;
 	rc = take_attr_value(ps, a, &v);
 	if (rc)
 		return rc;
-	if (m && !s && !strcmp(a->name, "GenMsgCycleTime"))
+	if (m && !s && !strcmp(a->name, "GenMsgCycleTime")) {
+		if ((rc = cycle_ok(ps, vl, vc, v)))
+			return rc;
 		m->cycle_ms = (int)v;
+	}
 	return expect_punct(ps, ";", "at the end of BA_");
 }
 
@@ -972,6 +989,9 @@ static int overlaps(const can_sigdef *a, const can_sigdef *b)
 
 static int check_msg(parser *ps, can_msgdef *m)
 {
+	if (m->n_sigs > CAN_MAX_SIGS) /* what a decoder's buffers hold (can.h) */
+		return fail_at(ps, (int)m->line, 1, "message %s has %zu signals, more than %d", m->name,
+			       m->n_sigs, CAN_MAX_SIGS);
 	for (size_t i = 0; i < m->n_sigs; i++) {
 		can_sigdef *s = &m->sigs[i];
 		if (!sig_fits(s, m->dlc))

@@ -121,7 +121,11 @@ int can_frame_parse(const char *s, can_msg *f, can_diag *d)
 	return can_log_parse(s, f, NULL, 0, d);
 }
 
-/* "(sec.frac)" -> ns; returns characters consumed or -1. */
+/* The largest whole second whose stamp in ns fits an int64_t (year 2262). */
+#define STAMP_MAX_S 9223372035LL
+
+/* "(sec.frac)" -> ns; returns characters consumed, -1 for no stamp, -2 for
+ * one past STAMP_MAX_S. */
 static int parse_stamp(const char *s, int64_t *t_ns)
 {
 	int64_t sec = 0, frac = 0;
@@ -144,6 +148,8 @@ static int parse_stamp(const char *s, int64_t *t_ns)
 		return -1;
 	for (int k = nf; k < 9; k++)
 		frac *= 10;
+	if (sec > STAMP_MAX_S)
+		return -2;
 	*t_ns = sec * 1000000000 + frac;
 	return i + 1;
 }
@@ -217,6 +223,9 @@ int can_log_parse(const char *line, can_msg *f, char *iface, size_t iface_n, can
 		i++;
 	if (line[i] == '(') {
 		int used = parse_stamp(line + i, &f->t_ns);
+		if (used == -2)
+			return bad(d, (int)i + 2, "time stamp past %lld s (the year 2262): not a clock's",
+				   STAMP_MAX_S);
 		if (used < 0)
 			return bad(d, (int)i + 1, "expected a time stamp (seconds.fraction)");
 		i += (size_t)used;

@@ -366,7 +366,9 @@ static int load_consts(cctx *x, const ynode *spec, hil_tx_msg *t, const char *fi
 		return 0;
 	if (cs->kind != Y_MAP)
 		return bad(x, cs, "%s.const: expected a map SIGNAL: VALUE", field);
-	for (size_t k = 0; k < cs->n && t->n_const < HIL_MAX_BIND; k++) {
+	for (size_t k = 0; k < cs->n; k++) {
+		if (t->n_const == HIL_MAX_BIND)
+			return bad(x, cs->keys[k], "%s.const: more than %d signals", field, HIL_MAX_BIND);
 		int s = find_sig(x, t->msg, cs->keys[k], field);
 		if (s < 0)
 			return s;

@@ -106,6 +106,7 @@ typedef enum hil_stale_resp { HIL_STALE_HOLD = 0, HIL_STALE_ZERO, HIL_STALE_COAS
 typedef enum hil_overrun { HIL_OVERRUN_SKIP = 0, HIL_OVERRUN_CATCHUP } hil_overrun;
 
 #define HIL_MAX_BIND 16
+#define HIL_MAX_PORTS 64   /* a plant's inputs, and its outputs */
 #define HIL_MAX_MSGS 32
 #define HIL_MAX_PARAMS 64
 

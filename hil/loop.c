@@ -58,7 +58,7 @@ typedef struct bridge {
 	const hil_run_opts *o;
 	const hil_plant_ops *ops;
 	void *plant;
-	double u[64], y[64];
+	double u[HIL_MAX_PORTS], y[HIL_MAX_PORTS];
 	can_sock sock;
 	rx_track trk[HIL_MAX_MSGS];
 	uint8_t tx_alive[HIL_MAX_MSGS], sync_alive;
@@ -76,8 +76,8 @@ typedef struct bridge {
 	can_msg pend[PEND_MAX];
 	size_t n_pend;
 	uint64_t pend_overflow;
-	double vals[64];
-	uint8_t act[64];
+	double vals[CAN_MAX_SIGS]; /* a message's signals: the catalog holds no more */
+	uint8_t act[CAN_MAX_SIGS];
 	int state_every;
 	hil_faults faults;
 	snapshot snap;
@@ -812,6 +812,11 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 	memset(b, 0, sizeof *b);
 	memset(st, 0, sizeof *st);
 	st->plant_error_tick = -1;
+	if (c->ops->n_in > HIL_MAX_PORTS || c->ops->n_out > HIL_MAX_PORTS) {
+		fprintf(stderr, "hil run: plant %s has %zu inputs and %zu outputs; the bridge holds %d of each\n",
+			c->ops->name, c->ops->n_in, c->ops->n_out, HIL_MAX_PORTS);
+		return -E2BIG;
+	}
 	b->c = c;
 	b->o = o;
 	b->st = st;

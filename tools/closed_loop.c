@@ -19,7 +19,7 @@ struct hil_cl {
 	int64_t tick;
 	const double *y;           /* this tick's plant outputs */
 	double *u;                 /* where commands land */
-	double vals[256];
+	double vals[CAN_MAX_SIGS];
 	uint8_t tx_alive[HIL_MAX_MSGS], sync_alive;
 	FILE *can;
 	uint64_t frames;
@@ -77,10 +77,10 @@ static void to_controller(hil_cl *s, const can_msg *f)
 /* A command frame reaches the bridge side: decode and bind to the inputs. */
 static void to_plant(hil_cl *s, const can_msg *f)
 {
-	uint8_t act[256];
+	uint8_t act[CAN_MAX_SIGS];
 	for (size_t i = 0; i < s->c->n_rx; i++) {
 		const hil_rx_msg *r = &s->c->rx[i];
-		if (r->msg->id != f->id || r->msg->n_sigs > 256)
+		if (r->msg->id != f->id || r->msg->n_sigs > CAN_MAX_SIGS)
 			continue;
 		if (can_msg_decode(r->msg, f, s->vals, act) < 0)
 			return;

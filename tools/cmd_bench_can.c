@@ -66,15 +66,15 @@ int cmd_bench_codec(int argc, char **argv)
 		return HIL_EXIT_BADINPUT;
 	}
 	size_t nm = can_dbc_n_msgs(dbc);
-	double vals[64], out[64];
-	uint8_t act[64];
+	double vals[CAN_MAX_SIGS], out[CAN_MAX_SIGS];
+	uint8_t act[CAN_MAX_SIGS];
 	uint64_t frames = 0, sigs = 0, check = 0;
 	int64_t t0 = mono_ns(), t1 = t0;
 	while ((double)(t1 - t0) * 1e-9 < seconds) {
 		for (int rep = 0; rep < 1000; rep++) {
 			for (size_t i = 0; i < nm; i++) {
 				const can_msgdef *m = can_dbc_msg(dbc, i);
-				for (size_t j = 0; j < m->n_sigs && j < 64; j++) {
+				for (size_t j = 0; j < m->n_sigs; j++) {
 					const can_sigdef *s = &m->sigs[j];
 					double lo = s->min, hi = s->max;
 					vals[j] = lo + (hi - lo) * (double)((frames + j) % 7) / 6.0;

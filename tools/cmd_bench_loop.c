@@ -59,10 +59,10 @@ typedef struct responder {
 static void answer(responder *r, can_sock *s, int64_t tick, uint8_t alive)
 {
 	const hil_config *c = r->c;
-	double vals[64];
+	double vals[CAN_MAX_SIGS];
 	for (size_t i = 0; i < c->n_rx; i++) {
 		const hil_rx_msg *m = &c->rx[i];
-		for (size_t k = 0; k < m->msg->n_sigs && k < 64; k++) {
+		for (size_t k = 0; k < m->msg->n_sigs; k++) {
 			const can_sigdef *sg = &m->msg->sigs[k];
 			vals[k] = can_sig_in_range(sg, 1.0) ? 1.0 : sg->min;
 		}

@@ -421,6 +421,10 @@ static int parse_rows(csv_ctx *x, hil_data *d, const int *col_ch, size_t nc, hil
 			const char *nm = k ? d->ch[col_ch[k]].name : "t";
 			if (rc < 0 || (rc == 1 && k == 0))
 				return fail(dg, x->path, (int)x->lineno, col, nm, "expected a finite number");
+			if (k == 0 && fabs(v) > HIL_DATA_MAX_T_S)
+				return fail(dg, x->path, (int)x->lineno, col, nm,
+					    "%g s is past +-%g s (the year 2286): not a clock's time", v,
+					    HIL_DATA_MAX_T_S);
 			if (k == 0) {
 				t = v;
 				if (rt->n && t < rt->t[rt->n - 1])
@@ -534,10 +538,8 @@ static int can_line(const char *path, unsigned ln, const char *line, const can_d
 	}
 	if (f.flags & CAN_MSG_RTR)
 		return 0;
-	double phys[256];
-	uint8_t act[256];
-	if (m->n_sigs > 256)
-		return fail(dg, path, (int)ln, 0, m->name, "more than 256 signals");
+	double phys[CAN_MAX_SIGS];   /* the catalog holds no message with more */
+	uint8_t act[CAN_MAX_SIGS];
 	if (f.len < m->dlc)
 		return fail(dg, path, (int)ln, 0, m->name, "frame of %u bytes, the catalog says %u",
 			    f.len, m->dlc);

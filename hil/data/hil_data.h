@@ -35,6 +35,10 @@
 
 #include "can.h"
 
+/* The largest time stamp a record may hold [s] (the year 2286; a log's
+ * stamps stop at 2262): a replay's tick arithmetic stays exact below it. */
+#define HIL_DATA_MAX_T_S 1e10
+
 /* One channel: samples at its own (sorted) time stamps. */
 typedef struct hil_data_chan {
 	char name[96];      /* "Encoder_L1.L1_Position", "depth", "tracking.x" */

@@ -145,6 +145,28 @@ static double end_time(const hil_data *d, const run *x)
 	return t1;
 }
 
+/* The ticks from t0 to t1 at dt, or -1 with err saying why: a span a
+ * replay cannot hold (past HIL_REPLAY_MAX_TICKS, or with n_per values a
+ * tick more than HIL_REPLAY_MAX_BYTES) is refused before anything is
+ * allocated, and so is one that is not a finite number. */
+static int64_t span_ticks(double t0, double t1, double dt, size_t n_per, char *err, size_t errn)
+{
+	double k = (t1 - t0) / dt;
+	if (!isfinite(t0) || !isfinite(t1) || !isfinite(k)) {
+		snprintf(err, errn, "the record's time stamps (%g to %g s) are not finite numbers", t0, t1);
+		return -1;
+	}
+	double bytes = (k + 1) * (double)(n_per ? n_per : 1) * sizeof(double);
+	if (k > (double)HIL_REPLAY_MAX_TICKS || bytes > (double)HIL_REPLAY_MAX_BYTES) {
+		snprintf(err, errn, "the record spans %.6g s (%.6f to %.6f s): %.4g ticks at %g Hz, more "
+			 "than a replay takes (%lld ticks, %lld MB); give --duration, or split the record",
+			 t1 - t0, t0, t1, k, 1 / dt, (long long)HIL_REPLAY_MAX_TICKS,
+			 (long long)(HIL_REPLAY_MAX_BYTES >> 20));
+		return -1;
+	}
+	return (int64_t)floor(k + 1e-6);
+}
+
 int hil_replay_open_loop(const hil_config *c, const hil_data *d, const hil_replay_opts *o,
 			 hil_replay_result *r, char *err, size_t errn)
 {
@@ -174,7 +196,8 @@ int hil_replay_open_loop(const hil_config *c, const hil_data *d, const hil_repla
 	r->dt_s = 1.0 / c->rate_hz;
 	r->t0_s = start_time(d, &x);
 	double t1 = o && o->duration_s > 0 ? r->t0_s + o->duration_s : end_time(d, &x);
-	r->ticks = (int64_t)floor((t1 - r->t0_s) / r->dt_s + 1e-6);
+	if ((r->ticks = span_ticks(r->t0_s, t1, r->dt_s, x.n_out, err, errn)) < 0)
+		goto out;
 	if (r->ticks < 1) {
 		snprintf(err, errn, "the record is shorter than one tick");
 		goto out;
@@ -323,7 +346,9 @@ static int inputs(const hil_config *c, const hil_data *d, const hil_replay_in_op
 	}
 	double dur = o ? o->duration_s : 0;
 	double t1 = dur > 0 ? *t0_s + dur : end_time(d, &x);
-	int64_t ticks = (int64_t)floor((t1 - *t0_s) / dt + 1e-6);
+	int64_t ticks = span_ticks(*t0_s, t1, dt, x.n_in, err, errn);
+	if (ticks < 0)
+		goto out;
 	if (ticks < 1) {
 		snprintf(err, errn, "the record is shorter than one tick");
 		goto out;

@@ -21,6 +21,11 @@
 #include "hil.h"
 #include "hil_data.h"
 
+/* The longest replay: 10^8 ticks (27.8 h at 1 kHz), and at most 4 GiB of
+ * one table of values a tick; a longer record is refused with its span. */
+#define HIL_REPLAY_MAX_TICKS 100000000LL
+#define HIL_REPLAY_MAX_BYTES (4LL << 30)
+
 typedef struct hil_replay_opts {
 	int seed_set;
 	uint64_t seed;        /* the plant's seed (default: the config's) */

@@ -364,6 +364,19 @@ rc=$?
 	|| fail "no channel: exit $rc, '$(cat "$W/nochan.err")'"
 "$HIL" explain --config "$W/base.yaml" --data "$W/b" --blocks 7 > /dev/null 2> "$W/blk.err"
 [ $? -eq 2 ] && grep -q -- "--blocks" "$W/blk.err" && pass "--blocks 7 refused" || fail "--blocks 7 accepted"
+# a record whose stamps no clock gives (a 3-line CSV over 2.3e15 s wrapped
+# the replay's table size), and one too long to replay, refused before any
+# allocation with where and why
+printf 't [s],imu_f.x [m/s^2],motor_v.L1 [V]\n0,0,0\n1e15,0,0\n2.3e15,0,0\n' > "$W/huge.csv"
+"$HIL" explain --config "$W/base.yaml" --data "$W/huge.csv" > /dev/null 2> "$W/huge.err"
+rc=$?
+[ $rc -eq 2 ] && grep -q "huge.csv:3:1: error: t: 1e+15 s is past" "$W/huge.err" &&
+	pass "a stamp of 1e15 s: exit 2 naming huge.csv:3:1" || fail "a stamp of 1e15 s: exit $rc, '$(cat "$W/huge.err")'"
+printf 't [s],imu_f.x [m/s^2],motor_v.L1 [V]\n0,0,0\n1e9,0,0\n2e9,0,0\n' > "$W/long.csv"
+"$HIL" explain --config "$W/base.yaml" --data "$W/long.csv" > /dev/null 2> "$W/long.err"
+rc=$?
+[ $rc -eq 2 ] && grep -q "the record spans 2e+09 s .* more than a replay takes" "$W/long.err" &&
+	pass "a record of 2e9 s: exit 2, its span named" || fail "a record of 2e9 s: exit $rc, '$(cat "$W/long.err")'"
 fi
 
 [ $fails -eq 0 ] && { echo "all passed"; exit 0; }

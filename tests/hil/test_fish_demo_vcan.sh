@@ -5,7 +5,9 @@
 # the bridge in realtime with DDS, the reference board, candump and hil
 # monitor beside it.  A valid run of it, twice, and once in lockstep:
 #   - 0 stale events and 0 snapshots dropped in the DDS ring;
-#   - the board in RUN within the first second;
+#   - the board in RUN within the bridge's first second, and in RUN in every
+#     heartbeat after it (the states its CtrlHeartbeat frames carry, on the
+#     ticks the bridge applied them);
 #   - the two realtime runs end within 3 deg of each other and of the
 #     lockstep run of the same schedule (the realtime runs apply the same
 #     commands on the same ticks as far as the board's clock allows).
@@ -36,17 +38,25 @@ for n in rt1 rt2; do
 	stale=$(grep -o 'stale events [0-9]*' "$W/$n.txt" | grep -o '[0-9]*$')
 	drops=$(grep -o '[0-9]* dropped in the ring' "$W/$n.txt" | grep -o '^[0-9]*')
 	over=$(grep -o 'overruns [0-9]*' "$W/$n.txt" | grep -o '[0-9]*$')
-	run_t=$(grep -o 't=[0-9.]* s: INIT -> RUN' "$W/$n/controller.txt" | head -1 | sed 's/t=\([0-9.]*\).*/\1/')
+	# the board's state in each heartbeat the bridge applied, by tick
+	"$BUILD/tools/hil" dbc decode "$ROOT/configs/fish.dbc" "$W/$n/run/can.log" --json 2> /dev/null |
+		awk -F'"Ctrl_State":"' '{ s = "-"; if (/"message":"CtrlHeartbeat"/) { split($2, a, "\""); s = a[1] } print NR "," s }' \
+		> "$W/$n.states"
+	read -r run_tick not_run < <(awk -F, 'NR == FNR { st[$1] = $2; next } FNR > 1 && $3 == "applied" && st[$1] != "-" {
+		if (st[$1] == "RUN" && first == "") first = $2
+		if (st[$1] != "RUN" && $2 >= 1000) bad++ }
+		END { print (first == "" ? "never" : first), bad + 0 }' "$W/$n.states" "$W/$n/run/applied.csv")
 	if [ "${stale:-x}" = 0 ] && [ "${drops:-x}" = 0 ]; then
 		pass "$n: 0 stale events, 0 DDS snapshots dropped ($over overruns)"
 	else
 		fail "$n: stale events '${stale:-?}', ring drops '${drops:-?}' ($over overruns)"
 		grep -v overrun "$W/$n/run/events.csv" | head -5
 	fi
-	if [ -n "$run_t" ] && awk -v t="$run_t" 'BEGIN { exit !(t < 1.0) }'; then
-		pass "$n: the board in RUN at t = $run_t s"
+	if [ "$run_tick" != never ] && [ "$run_tick" -lt 1000 ] && [ "$not_run" = 0 ]; then
+		pass "$n: the board's heartbeat says RUN from tick $run_tick, and in every one after tick 1000"
 	else
-		fail "$n: the board in RUN at '${run_t:-never}' s (want < 1 s)"; cat "$W/$n/controller.txt"
+		fail "$n: the board's heartbeat says RUN from tick $run_tick (want < 1000); $not_run after tick 1000 do not"
+		cat "$W/$n/controller.txt"
 	fi
 done
 h1=$(heading rt1) h2=$(heading rt2) hl=$(heading ls)

@@ -11,7 +11,10 @@
  *  - a replayed recording that is not one (malformed line, ticks going
  *    backwards, a line past the end of can.log): the replay stops with the
  *    file and line and the run fails (-EBADMSG); a good one replays whole;
- *    --out the replayed directory is refused before anything is written.
+ *    --out the replayed directory is refused before anything is written;
+ *  - a command message as wide as the catalog allows (512 signals in a
+ *    64-byte FD frame) is decoded on a live bus without writing past the
+ *    bridge's buffers; a catalog with a wider message is refused, named.
  */
 #include "hil.h"
 
@@ -308,6 +311,71 @@ static void test_fd(const char *fd_cfg)
 		fprintf(stderr, "could not remove %s\n", dir);
 }
 
+/* A catalog whose command message has n one-bit signals in 64 bytes. */
+static void wide_catalog(const char *dir, int n)
+{
+	char p[600];
+	snprintf(p, sizeof p, "%s/wide.dbc", dir);
+	FILE *f = fopen(p, "w");
+	if (!f)
+		return;
+	fprintf(f, "VERSION \"\"\nBU_: Ctrl Plant\n\nBO_ 32 PlantSync: 8 Plant\n"
+		   " SG_ Sync_Tick : 0|32@1+ (1,0) [0|4294967295] \"\" Ctrl\n\n"
+		   "BO_ 272 Encoder_L1: 8 Plant\n SG_ L1_Position : 0|32@1- (1,0) [-2147483648|2147483647] "
+		   "\"counts\" Ctrl\n\nBO_ 256 MotorCmd_Wide: 64 Ctrl\n");
+	for (int i = 0; i < n; i++)
+		fprintf(f, " SG_ W%d : %d|1@1+ (1,0) [0|1] \"V\" Plant\n", i, i % 512);
+	fprintf(f, "\nBA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 65535;\nBA_ \"GenMsgCycleTime\" BO_ 32 5;\n"
+		   "BA_ \"GenMsgCycleTime\" BO_ 256 5;\nBA_ \"GenMsgCycleTime\" BO_ 272 5;\n");
+	fclose(f);
+	write_file(dir, "wide.yaml",
+		   "robot: manta\nplant: {model: manta}\nbus: {iface: vcan0, dbc: wide.dbc}\n"
+		   "loop: {duration_s: 1}\nsync: {message: PlantSync, tick: Sync_Tick}\n"
+		   "commands:\n  MotorCmd_Wide: {signals: {W0: motor_v.L1}}\n"
+		   "feedback:\n  Encoder_L1: {signals: {L1_Position: enc_counts.L1}}\n");
+}
+
+static void test_wide(void)
+{
+	char dir[] = "/tmp/hil-wide-XXXXXX", p[600];
+	CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+	wide_catalog(dir, 512);
+	int sv[2];
+	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
+	int big = 1 << 22;
+	setsockopt(sv[1], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
+	setsockopt(sv[0], SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
+	/* the frames a controller sends, waiting on the bus for the run */
+	int sent = 0;
+	for (int i = 0; i < 200; i++) {
+		struct canfd_frame k = {.can_id = 256, .len = 64, .flags = 0};
+		memset(k.data, i & 1 ? 0xff : 0x55, sizeof k.data);
+		sent += write(sv[1], &k, CANFD_MTU) == (ssize_t)CANFD_MTU;
+	}
+	snprintf(p, sizeof p, "%s/wide.yaml", dir);
+	char out[700];
+	snprintf(out, sizeof out, "%s/rec", dir);
+	CHECK(run(p, HIL_REALTIME, 0.05, sv[0], out, NULL) == 0, "the run with a 512-signal command");
+	CHECK(sent == 200 && st.rx_applied == 200, "applied %llu of %d wide frames",
+	      (unsigned long long)st.rx_applied, sent);
+	printf("a command of 512 signals (64 bytes): %llu of %d frames applied, nothing written past a "
+	       "buffer\n", (unsigned long long)st.rx_applied, sent);
+	close(sv[0]);
+	close(sv[1]);
+	/* one more signal: the catalog is refused, the message named */
+	wide_catalog(dir, 513);
+	hil_cdiag d;
+	int rc = hil_config_load(p, &c, &d);
+	CHECK(rc != 0 && strstr(d.msg, "MotorCmd_Wide has 513 signals, more than 512"),
+	      "a 513-signal message: rc %d, '%s'", rc, d.msg);
+	if (!rc)
+		hil_config_free(&c);
+	printf("a message of 513 signals: refused (%s:%d: %s)\n", d.file, d.line, d.msg);
+	snprintf(p, sizeof p, "rm -rf '%s'", dir);
+	if (system(p) != 0)
+		fprintf(stderr, "could not remove %s\n", dir);
+}
+
 int main(int argc, char **argv)
 {
 	CHECK(argc == 3, "usage: test_run_errors configs/fish.yaml tests/hil/fd.yaml");
@@ -317,5 +385,6 @@ int main(int argc, char **argv)
 	test_plant_error();
 	test_replay();
 	test_fd(argv[2]);
+	test_wide();
 	return check_done("test_run_errors");
 }
