@@ -134,14 +134,21 @@ int can_sig_in_range(const can_sigdef *s, double phys)
 }
 
 /* The raw integer limits of s's field, as doubles. */
-static void raw_limits(const can_sigdef *s, double *lo, double *hi)
+/* The raw field's range, exactly: [lo, lim) as doubles (lim a power of two,
+ * so exact), and its top as an integer.  A field of more than 53 bits has
+ * a top that no double holds: 2^63 - 1 rounds to 2^63 = lim, so a value
+ * that rounds to lim there is the top itself, not past it. */
+static void raw_limits(const can_sigdef *s, double *lo, double *lim, uint64_t *top)
 {
+	unsigned n = s->len ? s->len : 1;
 	if (s->is_signed) {
-		*lo = -ldexp(1.0, (int)s->len - 1);
-		*hi = ldexp(1.0, (int)s->len - 1) - 1.0;
+		*lo = -ldexp(1.0, (int)n - 1);
+		*lim = ldexp(1.0, (int)n - 1);
+		*top = (1ULL << (n - 1)) - 1;
 	} else {
 		*lo = 0.0;
-		*hi = ldexp(1.0, (int)s->len) - 1.0;
+		*lim = ldexp(1.0, (int)n);
+		*top = n >= 64 ? ~0ULL : (1ULL << n) - 1;
 	}
 }
 
@@ -174,19 +181,24 @@ int can_sig_phys_to_raw(const can_sigdef *s, double phys, can_range_policy pol, 
 		int rc = float_to_raw(s, x, raw);
 		return rc ? rc : clamped;
 	}
-	double lo, hi;
-	raw_limits(s, &lo, &hi);
+	double lo, lim;
+	uint64_t top;
+	raw_limits(s, &lo, &lim, &top);
 	x = nearbyint(x);
-	if (x < lo || x > hi) {
+	int at_top = x == lim && s->len > 53; /* the top, rounded up to lim */
+	if (x < lo || (x >= lim && !at_top)) {
 		if (pol == CAN_RANGE_REJECT)
 			return -ERANGE;
-		x = x < lo ? lo : hi;
 		clamped = 1;
 	}
-	if (s->is_signed)
+	if (x >= lim)
+		*raw = top;             /* (as an integer: 2^63 - 1 has no double) */
+	else if (x < lo)
+		*raw = s->is_signed ? (uint64_t)(-(int64_t)top - 1) & mask_bits(s->len) : 0;
+	else if (s->is_signed)
 		*raw = (uint64_t)(int64_t)x & mask_bits(s->len);
 	else
-		*raw = x >= 18446744073709551615.0 ? ~0ULL : (uint64_t)x;
+		*raw = (uint64_t)x;
 	return clamped;
 }
 

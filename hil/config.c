@@ -492,8 +492,14 @@ static int schedule(cctx *x, const ynode *root)
 	double tick_ms = 1e3 / c->rate_hz;
 	c->sync_period_ticks = (int)lround(c->sync_msg->cycle_ms / tick_ms);
 	if (c->sync_period_ticks < 1 || fabs(c->sync_period_ticks * tick_ms - c->sync_msg->cycle_ms) > 1e-9)
-		return bad(x, NULL, "loop.rate_hz: the sync cycle %d ms is not a whole number of ticks",
-			   c->sync_msg->cycle_ms);
+	{
+		/* at the rate where it is given, else at the sync's message */
+		const ynode *at = ymap_get(ymap_get(root, "loop"), "rate_hz");
+		if (!at)
+			at = ymap_get(ymap_get(root, "sync"), "message");
+		return bad(x, at ? at : root, "loop.rate_hz: the sync cycle %d ms is not a whole number "
+			   "of ticks (%g ms at %g Hz)", c->sync_msg->cycle_ms, tick_ms, c->rate_hz);
+	}
 	int span = 1;
 	for (size_t i = 0; i < c->n_tx; i++) {
 		hil_tx_msg *t = &c->tx[i];

@@ -177,6 +177,39 @@ static double random_in_range(const can_sigdef *s)
 	return s->min;
 }
 
+/* The top of a field wider than a double's 53 bits has no double: 2^63 - 1
+ * rounds to 2^63.  It must encode as the top, never wrap to the bottom. */
+static void test_wide_ints(void)
+{
+	static const char text[] = "VERSION \"\"\nBU_: A B\nBO_ 100 M: 8 A\n"
+				   " SG_ S : 0|64@1- (1,0) [0|0] \"\" B\n"
+				   "BO_ 101 N: 8 A\n SG_ S63 : 0|63@1- (1,0) [0|0] \"\" B\n"
+				   "BO_ 102 U: 8 A\n SG_ U64 : 0|64@1+ (1,0) [0|0] \"\" B\n";
+	can_dbc *dbc;
+	can_diag d;
+	CHECK(can_dbc_parse(text, sizeof text - 1, "wide.dbc", &dbc, &d) == 0, "wide.dbc: %s", d.msg);
+	const can_sigdef *s64 = &can_dbc_find_name(dbc, "M")->sigs[0];
+	const can_sigdef *s63 = &can_dbc_find_name(dbc, "N")->sigs[0];
+	const can_sigdef *u64 = &can_dbc_find_name(dbc, "U")->sigs[0];
+	uint64_t raw;
+	int rc = can_sig_phys_to_raw(s64, 9223372036854775807.0, CAN_RANGE_REJECT, &raw);
+	CHECK(rc == 0 && raw == 0x7fffffffffffffffULL, "S = 2^63-1: rc %d raw %016llx", rc, (unsigned long long)raw);
+	rc = can_sig_phys_to_raw(s64, 1e19, CAN_RANGE_CLAMP, &raw);
+	CHECK(rc == 1 && raw == 0x7fffffffffffffffULL, "S = 1e19 clamped: rc %d raw %016llx", rc,
+	      (unsigned long long)raw);
+	rc = can_sig_phys_to_raw(s64, -1e19, CAN_RANGE_CLAMP, &raw);
+	CHECK(rc == 1 && raw == 0x8000000000000000ULL, "S = -1e19 clamped: rc %d raw %016llx", rc,
+	      (unsigned long long)raw);
+	CHECK(can_sig_phys_to_raw(s64, 1e19, CAN_RANGE_REJECT, &raw) == -ERANGE, "S = 1e19 not refused");
+	rc = can_sig_phys_to_raw(s63, 4611686018427387903.0, CAN_RANGE_REJECT, &raw);
+	CHECK(rc == 0 && raw == 0x3fffffffffffffffULL, "S63 = 2^62-1: rc %d raw %016llx", rc,
+	      (unsigned long long)raw);
+	rc = can_sig_phys_to_raw(u64, 18446744073709551615.0, CAN_RANGE_REJECT, &raw);
+	CHECK(rc == 0 && raw == ~0ULL, "U64 = 2^64-1: rc %d raw %016llx", rc, (unsigned long long)raw);
+	can_dbc_free(dbc);
+	printf("ok   64- and 63-bit fields: their tops encode as the top, past them clamp to it\n");
+}
+
 static void test_identity(const char *path)
 {
 	can_dbc *dbc = load(path);
@@ -218,6 +251,7 @@ int main(int argc, char **argv)
 	test_golden(g);
 	test_fd_and_raw(g);
 	test_range_policy(g);
+	test_wide_ints();
 	can_dbc_free(g);
 	for (int i = 2; i < argc; i++)
 		test_identity(argv[i]);
