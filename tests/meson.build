@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 #
-# Suites: can, plant (unit and validation, on the host), sandbox and vcan
+# Suites: can, plant (unit and validation, on the host), fuzz, sandbox and vcan
 # (real SocketCAN inside tools/vcan-sandbox, with can-utils as the peer).
 #
 # AddressSanitizer cannot run inside user-mode-linux (the guest's address
@@ -25,3 +25,14 @@ if in_sandbox_ok
 endif
 subdir('dds')
 subdir('explain')
+
+# libFuzzer on every parser and on the bridge's receive path, bounded: each
+# harness runs its regression inputs, then 20 s of exploring (built with
+# clang on its own: tests/fuzz/run).  Once, in the unsanitized build (the
+# harnesses carry ASan and UBSan themselves); `tests/fuzz/run --seconds
+# 3600` runs them long.
+if not get_option('b_sanitize').contains('address') and get_option('b_sanitize') == 'none'
+  test('fuzz', find_program('fuzz/run'),
+    args: ['--seconds', '20', '--out', meson.project_build_root() / 'fuzz'],
+    suite: 'fuzz', timeout: 600, is_parallel: false)
+endif
