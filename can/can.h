@@ -110,6 +110,9 @@ typedef struct can_dbc can_dbc;
  * CAN FD frame of 64 bytes holds 512 one-bit signals.  Decoders size their
  * value buffers by it, so no frame can write past them. */
 #define CAN_MAX_SIGS 512
+/* The largest catalog file read (the robots' are a few kB; 80,000 messages
+ * are 6 MB). */
+#define CAN_DBC_MAX_BYTES (64 << 20)
 
 /* Parse a DBC file.  On failure *d says where and what was expected. */
 int can_dbc_load(const char *path, can_dbc **out, can_diag *d);

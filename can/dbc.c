@@ -15,6 +15,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 typedef enum attr_obj { OBJ_NET, OBJ_NODE, OBJ_MSG, OBJ_SIG, OBJ_ENV } attr_obj;
 typedef enum attr_type { ATTR_INT, ATTR_HEX, ATTR_FLOAT, ATTR_STRING, ATTR_ENUM } attr_type;
@@ -1127,6 +1128,18 @@ int can_dbc_load(const char *path, can_dbc **out, can_diag *d)
 		snprintf(d->msg, sizeof d->msg, "cannot open: %s", strerror(errno));
 		return rc;
 	}
+	struct stat st;
+	if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+		rc = -EISDIR;
+		snprintf(d->msg, sizeof d->msg, "is a directory, not a catalog");
+		goto out;
+	}
+	if (fstat(fileno(f), &st) == 0 && st.st_size > CAN_DBC_MAX_BYTES) {
+		rc = -EFBIG;
+		snprintf(d->msg, sizeof d->msg, "%lld bytes: larger than a catalog can be (%d MiB)",
+			 (long long)st.st_size, CAN_DBC_MAX_BYTES >> 20);
+		goto out;
+	}
 	for (;;) {
 		if (n + 4096 > cap) {
 			cap = cap ? cap * 2 : 65536;
@@ -1140,12 +1153,18 @@ int can_dbc_load(const char *path, can_dbc **out, can_diag *d)
 		}
 		size_t got = fread(buf + n, 1, cap - n, f);
 		n += got;
-		if (got == 0)
+		if (got == 0 || n > CAN_DBC_MAX_BYTES)
 			break;
 	}
 	if (ferror(f)) {
 		rc = -EIO;
-		snprintf(d->msg, sizeof d->msg, "read error");
+		snprintf(d->msg, sizeof d->msg, "read error: %s", strerror(errno));
+		goto out;
+	}
+	if (n > CAN_DBC_MAX_BYTES) { /* a pipe or a file that grew */
+		rc = -EFBIG;
+		snprintf(d->msg, sizeof d->msg, "more than %d MiB: larger than a catalog can be",
+			 CAN_DBC_MAX_BYTES >> 20);
 		goto out;
 	}
 	rc = can_dbc_parse(buf ? buf : "", n, path, out, d);

@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 static int wants_help(int argc, char **argv)
 {
@@ -28,7 +29,9 @@ static int load(const char *path, can_dbc **dbc)
 	int rc = can_dbc_load(path, dbc, &d);
 	if (rc) {
 		can_diag_print(&d, stderr);
-		return rc == -EINVAL || rc == -ENOENT ? HIL_EXIT_BADINPUT : HIL_EXIT_RUNTIME;
+		/* a file the user named that is not a catalog, or cannot be read
+		 * as one, is bad input; only running out of memory is not */
+		return rc == -ENOMEM ? HIL_EXIT_RUNTIME : HIL_EXIT_BADINPUT;
 	}
 	return 0;
 }
@@ -601,24 +604,38 @@ static void decode_one(decode_ctx *c, const can_msg *f, const char *iface)
 		decode_text(c, m, f, iface);
 }
 
+/* Lines of candump text: each read whole (up to 1023 characters), a line
+ * that is longer or holds a NUL byte refused by its number and counted. */
 static int decode_stream(decode_ctx *c, FILE *in, const char *name)
 {
 	char line[1024];
 	int lineno = 0;
-	while (fgets(line, sizeof line, in)) {
+	for (;;) {
+		size_t n = 0;
+		int ch, nul = 0, over = 0;
+		while ((ch = getc(in)) != EOF && ch != '\n') {
+			if (ch == 0 && !nul)
+				nul = (int)n + 1;
+			if (n < sizeof line - 1)
+				line[n++] = (char)ch;
+			else
+				over = 1;
+		}
+		if (ch == EOF && n == 0 && !over)
+			break;
+		line[n] = 0;
 		lineno++;
-		size_t n = strlen(line);
-		if (n && line[n - 1] == '\n')
-			line[--n] = 0;
-		else if (!feof(in)) {
-			fprintf(stderr, "%s:%d:1: error: line longer than %zu characters\n", name, lineno,
-				sizeof line - 1);
+		if (over || nul) {
+			if (nul)
+				fprintf(stderr, "%s:%d:%d: error: a NUL byte: not a text line\n", name, lineno, nul);
+			else
+				fprintf(stderr, "%s:%d:1: error: line longer than %zu characters\n", name, lineno,
+					sizeof line - 1);
 			c->n_bad++;
-			int ch;
-			while ((ch = fgetc(in)) != EOF && ch != '\n')
-				;
 			continue;
 		}
+		if (n && line[n - 1] == '\r')
+			line[--n] = 0;
 		const char *p = line;
 		while (*p == ' ' || *p == '\t')
 			p++;
@@ -633,6 +650,10 @@ static int decode_stream(decode_ctx *c, FILE *in, const char *name)
 			continue;
 		}
 		decode_one(c, &f, iface);
+	}
+	if (ferror(in)) {
+		fprintf(stderr, "%s: error: read failed: %s\n", name, strerror(errno));
+		c->n_bad++;
 	}
 	return 0;
 }
@@ -727,8 +748,13 @@ int cmd_dbc_decode(int argc, char **argv)
 		rc = decode_live(&c, iface, count, argv[0]);
 	} else {
 		FILE *in = (!log || !strcmp(log, "-")) ? stdin : fopen(log, "r");
+		struct stat st;
 		if (!in) {
 			fprintf(stderr, "%s: cannot open %s: %s\n", argv[0], log, strerror(errno));
+			rc = HIL_EXIT_BADINPUT;
+		} else if (in != stdin && fstat(fileno(in), &st) == 0 && S_ISDIR(st.st_mode)) {
+			fprintf(stderr, "%s: %s is a directory, not a log\n", argv[0], log);
+			fclose(in);
 			rc = HIL_EXIT_BADINPUT;
 		} else {
 			decode_stream(&c, in, in == stdin ? "<stdin>" : log);

@@ -10,6 +10,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 static const char *const ev_names[HIL_DATA_EV_N] = {
 	"backward", "duplicate", "gap", "unknown_id", "missing",
@@ -44,6 +45,65 @@ static int fail(hil_data_diag *dg, const char *file, int line, int col, const ch
 	vsnprintf(dg->msg, sizeof dg->msg, fmt, ap);
 	va_end(ap);
 	return -EINVAL;
+}
+
+/* Open a record's file: a directory or a file that cannot be read is
+ * refused by name (fopen takes a directory, and its first read fails). */
+static FILE *open_record(const char *path, hil_data_diag *dg, int *rc)
+{
+	FILE *f = fopen(path, "r");
+	struct stat st;
+	if (!f) {
+		*rc = -errno;
+		fail(dg, path, 0, 0, "", "cannot open: %s", strerror(errno));
+		return NULL;
+	}
+	if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+		fclose(f);
+		*rc = -EISDIR;
+		fail(dg, path, 0, 0, "", "is a directory, not a data file");
+		return NULL;
+	}
+	*rc = 0;
+	return f;
+}
+
+/* The next line of f into *buf (grown up to HIL_DATA_MAX_LINE, newline
+ * kept), its length, or -1 at the end; -2 with dg set for a line past the
+ * limit or one that holds a NUL byte (a text file has none: what follows
+ * it would be lost unseen). */
+static ssize_t next_line(FILE *f, char **buf, size_t *cap, const char *path, unsigned lineno,
+			 hil_data_diag *dg)
+{
+	size_t n = 0;
+	int c;
+	while ((c = getc(f)) != EOF) {
+		if (n + 2 > *cap) {
+			if (*cap >= HIL_DATA_MAX_LINE) {
+				fail(dg, path, (int)lineno, (int)n + 1, "", "a line longer than %d characters",
+				     HIL_DATA_MAX_LINE);
+				return -2;
+			}
+			size_t nc = *cap ? *cap * 2 : 256;
+			char *g = realloc(*buf, nc > HIL_DATA_MAX_LINE ? HIL_DATA_MAX_LINE : nc);
+			if (!g) {
+				fail(dg, path, (int)lineno, 0, "", "out of memory");
+				return -2;
+			}
+			*buf = g, *cap = nc > HIL_DATA_MAX_LINE ? HIL_DATA_MAX_LINE : nc;
+		}
+		if (c == 0) {
+			fail(dg, path, (int)lineno, (int)n + 1, "", "a NUL byte: not a text line");
+			return -2;
+		}
+		(*buf)[n++] = (char)c;
+		if (c == '\n')
+			break;
+	}
+	if (n == 0)
+		return ferror(f) ? (fail(dg, path, (int)lineno, 0, "", "read failed: %s", strerror(errno)), -2) : -1;
+	(*buf)[n] = 0;
+	return (ssize_t)n;
 }
 
 void hil_data_init(hil_data *d) { memset(d, 0, sizeof *d); }
@@ -296,9 +356,11 @@ static int parse_header(csv_ctx *x, const char *prefix, hil_data *d, int *col_ch
 {
 	ssize_t len;
 	do {
-		len = getline(&x->line, &x->cap, x->f);
 		x->lineno++;
+		len = next_line(x->f, &x->line, &x->cap, x->path, x->lineno, dg);
 	} while (len > 0 && (x->line[0] == '#'));
+	if (len == -2)
+		return -EINVAL;
 	if (len <= 0)
 		return fail(dg, x->path, 1, 0, "", "empty file: expected a header 't [s],NAME [UNIT],...'");
 	size_t nc = 0;
@@ -343,6 +405,12 @@ static int parse_header(csv_ctx *x, const char *prefix, hil_data *d, int *col_ch
 static int parse_num(const char *s, const char *e, double *v)
 {
 	char buf[64];
+	while (s < e && (*s == ' ' || *s == '\t'))
+		s++;
+	while (e > s && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r'))
+		e--;
+	if ((size_t)(e - s) >= sizeof buf)
+		return -1; /* no number is that long: junk past the copy would go unseen */
 	field_copy(s, e, buf, sizeof buf);
 	if (!buf[0])
 		return 1;
@@ -403,7 +471,7 @@ static int parse_rows(csv_ctx *x, hil_data *d, const int *col_ch, size_t nc, hil
 		      hil_data_diag *dg, row_times *rt)
 {
 	ssize_t len;
-	while ((len = getline(&x->line, &x->cap, x->f)) > 0) {
+	while ((len = next_line(x->f, &x->line, &x->cap, x->path, x->lineno + 1, dg)) > 0) {
 		x->lineno++;
 		r->lines++;
 		if (x->line[0] == '#' || x->line[strspn(x->line, " \t\r\n")] == 0)
@@ -445,7 +513,7 @@ static int parse_rows(csv_ctx *x, hil_data *d, const int *col_ch, size_t nc, hil
 			s = e + 1;
 		}
 	}
-	return 0;
+	return len == -2 ? -EINVAL : 0;
 }
 
 int hil_data_read_csv_prefixed(const char *path, const char *prefix, const hil_data_opts *o,
@@ -456,12 +524,8 @@ int hil_data_read_csv_prefixed(const char *path, const char *prefix, const hil_d
 	int col_ch[CSV_MAX_COLS];
 	size_t nc = 0;
 	int rc;
-	x.f = fopen(path, "r");
-	if (!x.f) {
-		rc = -errno;
-		fail(dg, path, 0, 0, "", "cannot open: %s", strerror(errno));
+	if (!(x.f = open_record(path, dg, &rc)))
 		return rc;
-	}
 	rc = parse_header(&x, prefix ? prefix : "", d, col_ch, &nc, dg);
 	if (rc == 0)
 		rc = parse_rows(&x, d, col_ch, nc, r, dg, &rt);
@@ -547,9 +611,12 @@ static int can_line(const char *path, unsigned ln, const char *line, const can_d
 	if (rc < 0)
 		return fail(dg, path, (int)ln, 0, m->name, "frame does not decode");
 	msg_chans *mc;
-	int first = msg_channels(d, m, tab, n_tab, 512, &mc);
+	int first = msg_channels(d, m, tab, n_tab, HIL_DATA_MAX_MSGS, &mc);
+	if (first == -ENOSPC)
+		return fail(dg, path, (int)ln, 1, m->name, "a log of more than %d of the catalog's messages",
+			    HIL_DATA_MAX_MSGS);
 	if (first < 0)
-		return first;
+		return fail(dg, path, (int)ln, 1, m->name, "out of memory");
 	if (t < mc->last_t)
 		report(r, HIL_DATA_EV_BACKWARD, path, ln, first, t, mc->last_t - t);
 	else
@@ -566,20 +633,17 @@ static int can_line(const char *path, unsigned ln, const char *line, const can_d
 int hil_data_read_can(const char *log_path, const can_dbc *dbc, const char *tracking_path,
 		      const hil_data_opts *o, hil_data *d, hil_data_report *r, hil_data_diag *dg)
 {
-	msg_chans tab[512];
+	msg_chans tab[HIL_DATA_MAX_MSGS];
 	size_t n_tab = 0;
 	char *line = NULL;
 	size_t cap = 0;
 	unsigned ln = 0;
 	int rc = 0;
-	FILE *f = fopen(log_path, "r");
-	if (!f) {
-		rc = -errno;
-		fail(dg, log_path, 0, 0, "", "cannot open: %s", strerror(errno));
+	FILE *f = open_record(log_path, dg, &rc);
+	if (!f)
 		return rc;
-	}
 	ssize_t len;
-	while (rc == 0 && (len = getline(&line, &cap, f)) > 0) {
+	while (rc == 0 && (len = next_line(f, &line, &cap, log_path, ln + 1, dg)) > 0) {
 		ln++;
 		r->lines++;
 		while (len > 0 && (line[len - 1] == '\n' || line[len - 1] == '\r'))
@@ -588,6 +652,8 @@ int hil_data_read_can(const char *log_path, const can_dbc *dbc, const char *trac
 			continue;
 		rc = can_line(log_path, ln, line, dbc, d, tab, &n_tab, r, dg);
 	}
+	if (rc == 0 && len == -2)
+		rc = -EINVAL;
 	free(line);
 	fclose(f);
 	/* duplicates and gaps once per message: on its first signal's channel */

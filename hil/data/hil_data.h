@@ -38,6 +38,10 @@
 /* The largest time stamp a record may hold [s] (the year 2286; a log's
  * stamps stop at 2262): a replay's tick arithmetic stays exact below it. */
 #define HIL_DATA_MAX_T_S 1e10
+/* A record's longest line (a CSV row of every column is a few kB) and the
+ * most messages of the catalog one log may hold. */
+#define HIL_DATA_MAX_LINE 65536
+#define HIL_DATA_MAX_MSGS 512
 
 /* One channel: samples at its own (sorted) time stamps. */
 typedef struct hil_data_chan {

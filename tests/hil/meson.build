@@ -25,3 +25,5 @@ if in_sandbox_ok
     workdir: meson.project_source_root(),
     suite: 'vcan', timeout: 300, is_parallel: false)
 endif
+test('bad_files', find_program('test_bad_files.sh'), args: [hil_exe, meson.project_source_root()],
+  suite: 'hil', timeout: 60)
