@@ -198,7 +198,7 @@ static int load_bus(cctx *x, const ynode *root, const char *dir)
 static int load_loop(cctx *x, const ynode *root)
 {
 	static const char *const keys[] = {"mode", "rate_hz", "overrun", "cpu", "seed", "duration_s",
-					   "lockstep_timeout_s", NULL};
+					   "lockstep_timeout_s", "miss_budget", NULL};
 	static const char *const modes[] = {"realtime", "lockstep", "replay", NULL};
 	static const char *const overruns[] = {"skip", "catch_up", NULL};
 	const ynode *l = ymap_get(root, "loop");
@@ -221,6 +221,8 @@ static int load_loop(cctx *x, const ynode *root)
 	if (!rc)
 		rc = get_num(x, l, "lockstep_timeout_s", "loop.lockstep_timeout_s",
 			     &c->lockstep_timeout_s, 0.001, 3600);
+	if (!rc)
+		rc = get_num(x, l, "miss_budget", "loop.miss_budget", &c->miss_budget, 0, 1);
 	c->mode = (hil_mode)mode;
 	c->overrun = (hil_overrun)ov;
 	c->cpu = (int)cpu;
@@ -565,6 +567,7 @@ static void defaults(hil_config *c)
 	c->stale_window_s = 0.05;
 	c->stale_alive_frames = 5;
 	c->lockstep_timeout_s = 2.0;
+	c->miss_budget = 0.05;
 	c->state_rate_hz = 100;
 	c->sync_tick_sig = c->sync_period_sig = c->sync_alive_sig = -1;
 }
@@ -674,4 +677,22 @@ void hil_stale_inputs(const hil_config *c, const hil_rx_msg *r, double *u)
 		if (c->stale_resp == HIL_STALE_ZERO || !strncmp(name, pre, strlen(pre)))
 			u[r->b[k].port] = 0;
 	}
+}
+
+int hil_realtime_valid(const hil_config *c, const hil_stats *st, char *why, size_t n)
+{
+	if (why && n)
+		why[0] = 0;
+	if (c->mode != HIL_REALTIME || !st->ticks)
+		return 1;
+	double miss = (double)st->overruns / (double)st->ticks;
+	if (miss <= c->miss_budget)
+		return 1;
+	if (why)
+		snprintf(why, n, "%llu of %llu ticks missed their deadline (%.1f %%, budget %.1f %%: "
+			 "loop.miss_budget), %llu ticks of wall time skipped: the plant fell behind the "
+			 "clock the board runs on", (unsigned long long)st->overruns,
+			 (unsigned long long)st->ticks, 100 * miss, 100 * c->miss_budget,
+			 (unsigned long long)st->skipped_ticks);
+	return 0;
 }

@@ -157,6 +157,8 @@ typedef struct hil_config {
 	int stale_alive_frames;      /* ... or its alive counter frozen this many frames */
 	hil_stale_resp stale_resp;
 	double lockstep_timeout_s;   /* lockstep: wait this long for tick N's commands */
+	double miss_budget;          /* realtime: the share of ticks that may miss their
+					deadline before the run is not a valid real-time run */
 	double state_rate_hz;        /* state CSV rate */
 	size_t n_params;
 	char param_name[HIL_MAX_PARAMS][64];
@@ -308,6 +310,13 @@ void hil_json_str(FILE *f, const char *s);
  * and whether that is a whole number >= 1: a rate that is not would be
  * written at another rate than the one asked for.  1 when whole. */
 int hil_whole_ticks(double loop_hz, double rate_hz, double *ticks);
+
+/* Was a finished run a valid real-time run?  In realtime mode, one whose
+ * ticks missed their deadline (overruns) more often than loop.miss_budget
+ * (default 5 %) is not: the plant fell behind the clock the board runs on,
+ * and what the board saw is not what a real robot would have shown it.
+ * Other modes have no deadline (1).  0 with why saying so. */
+int hil_realtime_valid(const hil_config *c, const hil_stats *st, char *why, size_t n);
 
 /* Run the bridge to the end of the duration.  Returns 0, or <0 with a
  * message on stderr. */

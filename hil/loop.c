@@ -965,17 +965,24 @@ static void write_manifest(bridge *b, const char *dir, const char *rec_err, char
 		(unsigned long long)ss->tx_dropped, (unsigned long long)ss->tx_queued,
 		(unsigned long long)ss->link_down, (unsigned long long)ss->link_up,
 		(unsigned long long)ss->reopen);
+	char why[400];
+	int valid = hil_realtime_valid(b->c, st, why, sizeof why);
+	fprintf(f, "  \"realtime_valid\": %s,\n  \"realtime_invalid_why\": ", valid ? "true" : "false");
+	hil_json_str(f, why);
+	fprintf(f, ",\n  \"miss_budget\": %g,\n", b->c->miss_budget);
 	fprintf(f, "  \"recording_error\": ");
 	hil_json_str(f, rec_err);
 	fprintf(f, ",\n  \"replay_error\": ");
 	hil_json_str(f, b->replay_err);
 	fprintf(f, ",\n");
 	fprintf(f, "  \"stale_events\": %llu,\n  \"lockstep_timeouts\": %llu,\n"
-		   "  \"overruns\": %llu,\n  \"recording_dropped\": %llu,\n  \"pending_overflow\": %llu,\n"
+		   "  \"overruns\": %llu,\n  \"skipped_ticks\": %llu,\n  \"recording_dropped\": %llu,\n"
+		   "  \"pending_overflow\": %llu,\n"
 		   "  \"wake_p50_us\": %.1f,\n  \"wake_p99_us\": %.1f,\n  \"wake_max_us\": %.1f,\n"
 		   "  \"compute_p99_us\": %.1f,\n  \"response_p50_us\": %.1f\n}\n",
 		(unsigned long long)st->stale_events, (unsigned long long)st->lockstep_timeouts,
-		(unsigned long long)st->overruns, (unsigned long long)atomic_load(&b->rec.dropped),
+		(unsigned long long)st->overruns, (unsigned long long)st->skipped_ticks,
+		(unsigned long long)atomic_load(&b->rec.dropped),
 		(unsigned long long)b->pend_overflow, hil_histo_pct(&st->wake, 0.5) / 1e3,
 		hil_histo_pct(&st->wake, 0.99) / 1e3, st->wake.max_ns / 1e3,
 		hil_histo_pct(&st->compute, 0.99) / 1e3, hil_histo_pct(&st->response, 0.5) / 1e3);

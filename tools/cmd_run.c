@@ -62,7 +62,17 @@ static const char run_help[] =
 	"and in manifest.json, exit status 1.  A replayed recording that does not\n"
 	"read as one (a malformed line, ticks going backwards) stops the replay\n"
 	"with the file and line, exit status 2; --out must not be the directory\n"
-	"being replayed.\n";
+	"being replayed.\n"
+	"\n"
+	"A realtime run whose ticks missed their deadline more often than\n"
+	"loop.miss_budget (default 0.05, a share of the ticks) is not a valid\n"
+	"real-time run: the plant fell behind the clock the board runs on.  The\n"
+	"summary says so first, in a box, stderr warns, and manifest.json has\n"
+	"realtime_valid: false with why; the exit status stays 0 (the recording is\n"
+	"whole), and a fault scenario's verdict counts it as not valid.  On a bench,\n"
+	"give the loop a CPU of its own (loop.cpu) and the board a priority below\n"
+	"the loop's SCHED_FIFO 80; tools/demo runs the board at 70 and candump and\n"
+	"the monitor at nice 19.\n";
 
 typedef struct dds_args {
 	int on, domain;
@@ -166,6 +176,15 @@ static void summary(const hil_config *c, const hil_stats *st, const char *out)
 {
 	printf("hil run: %llu ticks (%.2f s simulated) in %s mode\n", (unsigned long long)st->ticks,
 	       (double)st->ticks / c->rate_hz, hil_mode_name(c->mode));
+	char why[400];
+	if (!hil_realtime_valid(c, st, why, sizeof why)) {
+		printf("  ********************************************************************\n"
+		       "  NOT A VALID REAL-TIME RUN: %s.\n"
+		       "  Give the loop a CPU of its own (loop.cpu, docs: the README's bench\n"
+		       "  section) or run in lockstep; manifest.json says realtime_valid: false.\n"
+		       "  ********************************************************************\n", why);
+		fprintf(stderr, "hil run: warning: not a valid real-time run: %s\n", why);
+	}
 	printf("  frames: rx %llu (applied %llu), tx %llu\n", (unsigned long long)st->rx_frames,
 	       (unsigned long long)st->rx_applied, (unsigned long long)st->tx_frames);
 	if (st->rx_after_end)
@@ -200,16 +219,19 @@ static void summary(const hil_config *c, const hil_stats *st, const char *out)
 	printf("  rejects:");
 	for (int r = 0; r < HIL_REJ_N; r++)
 		printf(" %s %llu", hil_reject_name((hil_reject)r), (unsigned long long)st->rejects[r]);
-	printf("\n  stale events %llu, lockstep time-outs %llu, overruns %llu\n",
-	       (unsigned long long)st->stale_events, (unsigned long long)st->lockstep_timeouts,
-	       (unsigned long long)st->overruns);
+	printf("\n  stale events %llu, lockstep time-outs %llu, overruns %llu (%llu ticks of wall time "
+	       "skipped)\n", (unsigned long long)st->stale_events, (unsigned long long)st->lockstep_timeouts,
+	       (unsigned long long)st->overruns, (unsigned long long)st->skipped_ticks);
 	if (st->wake.n)
 		printf("  wake-up latency p50 %.1f us, p99 %.1f us, max %.1f us\n",
 		       hil_histo_pct(&st->wake, 0.5) / 1e3, hil_histo_pct(&st->wake, 0.99) / 1e3,
 		       st->wake.max_ns / 1e3);
-	printf("  compute per tick p50 %.1f us, p99 %.1f us; controller response p50 %.1f us\n",
-	       hil_histo_pct(&st->compute, 0.5) / 1e3, hil_histo_pct(&st->compute, 0.99) / 1e3,
-	       hil_histo_pct(&st->response, 0.5) / 1e3);
+	printf("  compute per tick p50 %.1f us, p99 %.1f us; ", hil_histo_pct(&st->compute, 0.5) / 1e3,
+	       hil_histo_pct(&st->compute, 0.99) / 1e3);
+	if (st->response.n)
+		printf("controller response p50 %.1f us\n", hil_histo_pct(&st->response, 0.5) / 1e3);
+	else
+		printf("no controller answered a sync\n");
 	printf("  recording: %s/{can.log,applied.csv,state.csv,events.csv,manifest.json}\n", out);
 }
 

@@ -27,6 +27,7 @@
 #include <linux/can.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "../check.h"
@@ -41,6 +42,18 @@ static int failing_step(void *plant, const double *in, double dt_s)
 {
 	if (calls++ >= FAIL_AT)
 		return -EDOM; /* as a model leaving its valid range: the state held */
+	return real->step(plant, in, dt_s);
+}
+
+/* A synthetic CPU load in the loop's own thread: 1.5 ms of work a step
+ * at 1 kHz, so that every tick misses its deadline. */
+static int slow_step(void *plant, const double *in, double dt_s)
+{
+	struct timespec t0, t1;
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	do
+		clock_gettime(CLOCK_MONOTONIC, &t1);
+	while ((t1.tv_sec - t0.tv_sec) * 1000000000L + (t1.tv_nsec - t0.tv_nsec) < 1500000);
 	return real->step(plant, in, dt_s);
 }
 
@@ -376,6 +389,49 @@ static void test_wide(void)
 		fprintf(stderr, "could not remove %s\n", dir);
 }
 
+/* A realtime run whose ticks miss their deadlines past the budget says it
+ * is not a valid real-time run (manifest, hil_realtime_valid); a run within
+ * it, or one in lockstep, is valid. */
+static void test_deadlines(void)
+{
+	int sv[2];
+	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
+	char dir[] = "/tmp/hil-deadline-XXXXXX";
+	CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+	hil_cdiag d;
+	CHECK(hil_config_load(cfg, &c, &d) == 0, "load");
+	wrapped = *c.ops;
+	real = c.ops;
+	wrapped.step = slow_step;
+	c.ops = &wrapped;
+	hil_run_opts o = {.out_dir = dir, .duration_s = 0.1, .mode_set = 1, .mode = HIL_REALTIME,
+			  .bus_fd = sv[0], .quiet = 1};
+	CHECK(hil_run(&c, &o, &st) == 0, "the run itself failed");
+	char why[400];
+	int valid = hil_realtime_valid(&c, &st, why, sizeof why);
+	CHECK(!valid && strstr(why, "missed their deadline"), "a starved loop: valid %d (%s), %llu overruns "
+	      "of %llu", valid, why, (unsigned long long)st.overruns, (unsigned long long)st.ticks);
+	CHECK(file_has(dir, "manifest.json", "\"realtime_valid\": false"), "manifest.json: realtime_valid");
+	char want[80];
+	snprintf(want, sizeof want, "\"skipped_ticks\": %llu,", (unsigned long long)st.skipped_ticks);
+	CHECK(st.skipped_ticks > 0 && file_has(dir, "manifest.json", want), "manifest.json: %s", want);
+	printf("a loop starved by 1.5 ms a tick: not a valid real-time run (%s)\n", why);
+	/* the budget's edge, and lockstep */
+	hil_stats s2 = {.ticks = 1000, .overruns = 50};
+	CHECK(hil_realtime_valid(&c, &s2, NULL, 0), "50 of 1000 ticks (the 5 %% budget) is valid");
+	s2.overruns = 51;
+	CHECK(!hil_realtime_valid(&c, &s2, NULL, 0), "51 of 1000 ticks is not");
+	c.mode = HIL_LOCKSTEP;
+	CHECK(hil_realtime_valid(&c, &s2, NULL, 0), "lockstep has no deadline");
+	hil_config_free(&c);
+	close(sv[0]);
+	close(sv[1]);
+	char p[600];
+	snprintf(p, sizeof p, "rm -rf '%s'", dir);
+	if (system(p) != 0)
+		fprintf(stderr, "could not remove %s\n", dir);
+}
+
 int main(int argc, char **argv)
 {
 	CHECK(argc == 3, "usage: test_run_errors configs/fish.yaml tests/hil/fd.yaml");
@@ -386,5 +442,6 @@ int main(int argc, char **argv)
 	test_replay();
 	test_fd(argv[2]);
 	test_wide();
+	test_deadlines();
 	return check_done("test_run_errors");
 }
