@@ -283,13 +283,15 @@ static void apply_pending(bridge *b, int64_t tick)
 	b->n_pend = 0;
 }
 
-/* Drain the socket into the pending list (non-blocking). */
-static void receive(bridge *b)
+/* Drain the socket into the pending list (non-blocking); a full list
+ * drops what follows and counts it, or with keep, leaves it in the socket. */
+static void receive_some(bridge *b, int keep)
 {
 	can_msg f;
-	int rc;
+	int rc = 0;
 	int bad = 0;
-	while ((rc = can_sock_recv(&b->sock, &f)) == 1 || (rc == -EPROTO && bad++ < PEND_MAX)) {
+	while ((!keep || b->n_pend < PEND_MAX) &&
+	       ((rc = can_sock_recv(&b->sock, &f)) == 1 || (rc == -EPROTO && bad++ < PEND_MAX))) {
 		if (rc == -EPROTO)
 			continue; /* not a frame: counted by the socket (rx_bad_size) */
 		b->st->rx_frames++;
@@ -307,6 +309,11 @@ static void receive(bridge *b)
 	}
 	if (rc < 0 && b->o->bus_fd <= 0)
 		can_sock_check_link(&b->sock);
+}
+
+static void receive(bridge *b)
+{
+	receive_some(b, 0);
 }
 
 /* --------------------------------------------------------------- stale */
@@ -1051,15 +1058,26 @@ int hil_run(hil_config *c, const hil_run_opts *o, hil_stats *st)
 		pthread_join(pth, NULL);
 	}
 	/* frames still pending came after the last tick (in lockstep the
-	 * controller's answer to the last PlantSync): in the recording, as
-	 * after_end at the tick that did not run, and counted, not applied */
-	for (size_t i = 0; i < b.n_pend; i++) {
-		rec_item it = {.kind = REC_RX, .tick = (int64_t)st->ticks, .code = REC_RX_AFTER_END,
-			       .f = b.pend[i]};
-		rec_push(&b.rec, &it);
+	 * controller's answer to the last PlantSync), and so did all that the
+	 * socket holds now (a realtime board keeps sending while the bridge
+	 * stops): in the recording, as after_end at the tick that did not run,
+	 * and counted, not applied */
+	st->rx_after_end = 0;
+	for (int pass = 0; pass < 1000; pass++) {
+		for (size_t i = 0; i < b.n_pend; i++) {
+			rec_item it = {.kind = REC_RX, .tick = (int64_t)st->ticks, .code = REC_RX_AFTER_END,
+				       .f = b.pend[i]};
+			rec_push(&b.rec, &it);
+		}
+		st->rx_after_end += b.n_pend;
+		b.n_pend = 0;
+		if (c->mode == HIL_REPLAY || b.sock.fd < 0)
+			break;
+		uint64_t before = st->rx_frames;
+		receive_some(&b, 1);
+		if (st->rx_frames == before)
+			break;
 	}
-	st->rx_after_end = b.n_pend;
-	b.n_pend = 0;
 	st->sock = b.sock.st;
 	char rerr[700] = "", merr[700] = "";
 	rec_close(&b.rec, rerr, sizeof rerr);

@@ -57,6 +57,21 @@ static int slow_step(void *plant, const double *in, double dt_s)
 	return real->step(plant, in, dt_s);
 }
 
+/* On the last step, a board's frames that will arrive after the last tick:
+ * more than one tick's pending list holds. */
+static int late_fd = -1, late_n = 5000;
+static long late_at, late_calls;
+static int late_step(void *plant, const double *in, double dt_s)
+{
+	if (++late_calls == late_at)
+		for (int i = 0; i < late_n; i++) {
+			struct can_frame k = {.can_id = 256, .len = 8};
+			if (write(late_fd, &k, CAN_MTU) != CAN_MTU)
+				break;
+		}
+	return real->step(plant, in, dt_s);
+}
+
 static int out_mode; /* 1: every output far past any signal's range, 2: NaN */
 
 static void bad_outputs(void *plant, double *out)
@@ -432,6 +447,50 @@ static void test_deadlines(void)
 		fprintf(stderr, "could not remove %s\n", dir);
 }
 
+/* Frames that arrive after the last tick are counted and recorded as
+ * after_end, however many: none lost while the recording closes. */
+static void test_after_end(void)
+{
+	int sv[2];
+	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
+	int big = 1 << 23;
+	setsockopt(sv[1], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
+	setsockopt(sv[0], SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
+	char dir[] = "/tmp/hil-afterend-XXXXXX";
+	CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+	hil_cdiag d;
+	CHECK(hil_config_load(cfg, &c, &d) == 0, "load");
+	wrapped = *c.ops;
+	real = c.ops;
+	wrapped.step = late_step;
+	c.ops = &wrapped;
+	late_fd = sv[1], late_calls = 0, late_at = 50;
+	hil_run_opts o = {.out_dir = dir, .duration_s = 0.05, .mode_set = 1, .mode = HIL_REALTIME,
+			  .bus_fd = sv[0], .quiet = 1};
+	CHECK(hil_run(&c, &o, &st) == 0, "the run itself failed");
+	hil_config_free(&c);
+	CHECK(st.ticks == 50, "%llu ticks", (unsigned long long)st.ticks);
+	CHECK(st.rx_after_end == (uint64_t)late_n && st.rx_overflow == 0,
+	      "%llu of %d frames after the last tick counted, %llu dropped", (unsigned long long)st.rx_after_end,
+	      late_n, (unsigned long long)st.rx_overflow);
+	char p[600], line[256];
+	snprintf(p, sizeof p, "%s/applied.csv", dir);
+	FILE *f = fopen(p, "r");
+	long n = 0;
+	while (f && fgets(line, sizeof line, f))
+		n += strstr(line, ",after_end") != NULL;
+	if (f)
+		fclose(f);
+	CHECK(n == late_n, "applied.csv lists %ld after_end, want %d", n, late_n);
+	printf("after the last tick: %llu frames counted and recorded as after_end (more than a tick's list "
+	       "of %d), none lost\n", (unsigned long long)st.rx_after_end, HIL_PEND_MAX);
+	close(sv[0]);
+	close(sv[1]);
+	snprintf(p, sizeof p, "rm -rf '%s'", dir);
+	if (system(p) != 0)
+		fprintf(stderr, "could not remove %s\n", dir);
+}
+
 int main(int argc, char **argv)
 {
 	CHECK(argc == 3, "usage: test_run_errors configs/fish.yaml tests/hil/fd.yaml");
@@ -443,5 +502,6 @@ int main(int argc, char **argv)
 	test_fd(argv[2]);
 	test_wide();
 	test_deadlines();
+	test_after_end();
 	return check_done("test_run_errors");
 }
