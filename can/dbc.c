@@ -33,6 +33,10 @@ typedef struct attr_def {
 struct can_dbc {
 	size_t n_msgs, cap_msgs;
 	can_msgdef *msgs;
+	/* open-addressing indexes of msgs by (id, ext) and by name: slot
+	 * holds index + 1, 0 is empty; cap_ix a power of two, at most half full */
+	size_t cap_ix;
+	uint32_t *ix_id, *ix_name;
 	size_t n_attrs, cap_attrs;
 	attr_def *attrs;
 	uint64_t hash;
@@ -189,20 +193,82 @@ static void skip_statement(parser *ps)
 
 /* --------------------------------------------------------------- lookups */
 
+static size_t hash_id(uint32_t id, int ext)
+{
+	uint64_t h = ((uint64_t)id << 1 | (ext ? 1u : 0u)) * 0x9E3779B97F4A7C15ULL;
+	return (size_t)(h >> 32);
+}
+
+static size_t hash_name(const char *s)
+{
+	uint64_t h = 0xcbf29ce484222325ULL;
+	for (; *s; s++)
+		h = (h ^ (unsigned char)*s) * 0x100000001b3ULL;
+	return (size_t)(h ^ (h >> 29));
+}
+
+/* Lookups by id and by name: a hash index, so that a catalog of many
+ * messages parses in linear time (each statement looks its message up). */
 const can_msgdef *can_dbc_find_id(const can_dbc *dbc, uint32_t id, int ext)
 {
-	for (size_t i = 0; i < dbc->n_msgs; i++)
-		if (dbc->msgs[i].id == id && dbc->msgs[i].ext == !!ext)
-			return &dbc->msgs[i];
-	return NULL;
+	if (!dbc->cap_ix)
+		return NULL;
+	for (size_t k = hash_id(id, !!ext) & (dbc->cap_ix - 1);; k = (k + 1) & (dbc->cap_ix - 1)) {
+		uint32_t v = dbc->ix_id[k];
+		if (!v)
+			return NULL;
+		const can_msgdef *m = &dbc->msgs[v - 1];
+		if (m->id == id && m->ext == !!ext)
+			return m;
+	}
 }
 
 const can_msgdef *can_dbc_find_name(const can_dbc *dbc, const char *name)
 {
-	for (size_t i = 0; i < dbc->n_msgs; i++)
-		if (!strcmp(dbc->msgs[i].name, name))
-			return &dbc->msgs[i];
-	return NULL;
+	if (!dbc->cap_ix || !name)
+		return NULL;
+	for (size_t k = hash_name(name) & (dbc->cap_ix - 1);; k = (k + 1) & (dbc->cap_ix - 1)) {
+		uint32_t v = dbc->ix_name[k];
+		if (!v)
+			return NULL;
+		if (!strcmp(dbc->msgs[v - 1].name, name))
+			return &dbc->msgs[v - 1];
+	}
+}
+
+static void ix_put(can_dbc *dbc, size_t i)
+{
+	const can_msgdef *m = &dbc->msgs[i];
+	size_t k = hash_id(m->id, m->ext) & (dbc->cap_ix - 1);
+	while (dbc->ix_id[k])
+		k = (k + 1) & (dbc->cap_ix - 1);
+	dbc->ix_id[k] = (uint32_t)i + 1;
+	k = hash_name(m->name) & (dbc->cap_ix - 1);
+	while (dbc->ix_name[k])
+		k = (k + 1) & (dbc->cap_ix - 1);
+	dbc->ix_name[k] = (uint32_t)i + 1;
+}
+
+/* Index message i (its id and name set), growing the index to keep it at
+ * most half full. */
+static int index_msg(can_dbc *dbc, size_t i)
+{
+	if (2 * (i + 1) > dbc->cap_ix) {
+		size_t cap = dbc->cap_ix ? 2 * dbc->cap_ix : 64;
+		uint32_t *a = calloc(cap, sizeof *a), *b = calloc(cap, sizeof *b);
+		if (!a || !b) {
+			free(a);
+			free(b);
+			return -ENOMEM;
+		}
+		free(dbc->ix_id);
+		free(dbc->ix_name);
+		dbc->ix_id = a, dbc->ix_name = b, dbc->cap_ix = cap;
+		for (size_t j = 0; j < i; j++)
+			ix_put(dbc, j);
+	}
+	ix_put(dbc, i);
+	return 0;
 }
 
 int can_msgdef_sig_index(const can_msgdef *m, const char *name)
@@ -384,6 +450,8 @@ static int parse_bo(parser *ps, can_msgdef **cur)
 	m->name = name;
 	m->line = (unsigned)line;
 	*cur = m;
+	if ((rc = index_msg(ps->dbc, (size_t)(m - ps->dbc->msgs))))
+		return rc;
 	rc = expect_punct(ps, ":", "after the message name");
 	if (rc)
 		return rc;
@@ -399,11 +467,21 @@ static int parse_bo(parser *ps, can_msgdef **cur)
 	return take_ident(ps, &m->transmitter, "the transmitting node (or Vector__XXX)");
 }
 
+/* Arrays grow by doubling (when the count reaches a power of two), so that a
+ * long list is built in linear time. */
+static int pow2(size_t n)
+{
+	return (n & (n - 1)) == 0;
+}
+
 static int add_sig(can_msgdef *m, can_sigdef **out)
 {
-	can_sigdef *s = realloc(m->sigs, (m->n_sigs + 1) * sizeof *s);
-	if (!s)
-		return -ENOMEM;
+	can_sigdef *s = m->sigs;
+	if (pow2(m->n_sigs)) {
+		s = realloc(m->sigs, (m->n_sigs ? 2 * m->n_sigs : 1) * sizeof *s);
+		if (!s)
+			return -ENOMEM;
+	}
 	m->sigs = s;
 	*out = &s[m->n_sigs++];
 	memset(*out, 0, sizeof **out);
@@ -820,9 +898,12 @@ static int parse_ba(parser *ps)
 
 static int add_val(can_sigdef *s, int64_t v, char *desc)
 {
-	can_valdesc *g = realloc(s->vals, (s->n_vals + 1) * sizeof *g);
-	if (!g)
-		return -ENOMEM;
+	can_valdesc *g = s->vals;
+	if (pow2(s->n_vals)) {
+		g = realloc(s->vals, (s->n_vals ? 2 * s->n_vals : 1) * sizeof *g);
+		if (!g)
+			return -ENOMEM;
+	}
 	s->vals = g;
 	g[s->n_vals].value = v;
 	g[s->n_vals].desc = desc;
@@ -1062,6 +1143,8 @@ void can_dbc_free(can_dbc *dbc)
 		free(dbc->attrs[i].name);
 	free(dbc->attrs);
 	free(dbc->msgs);
+	free(dbc->ix_id);
+	free(dbc->ix_name);
 	free(dbc);
 }
 

@@ -7,3 +7,4 @@ test('codec_golden_identity', executable('test_codec', 'test_codec.c', dependenc
          meson.project_source_root() / 'configs' / 'fish.dbc'], suite: 'can')
 test('candump_log', executable('test_log', 'test_log.c', dependencies: can_dep), suite: 'can')
 test('tx_policy', executable('test_txpolicy', 'test_txpolicy.c', dependencies: can_dep), suite: 'can')
+executable('bench_dbc', 'bench_dbc.c', dependencies: can_dep)
