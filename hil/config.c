@@ -233,7 +233,7 @@ static int load_loop(cctx *x, const ynode *root)
 static int load_stale(cctx *x, const ynode *root)
 {
 	static const char *const keys[] = {"window_ms", "alive_frames", "response", NULL};
-	static const char *const resp[] = {"hold", "zero", "coast", NULL};
+	static const char *const resp[] = {"hold", "zero", "coast", "brake", NULL};
 	const ynode *s = ymap_get(root, "stale");
 	double w = x->c->stale_window_s * 1e3, af = x->c->stale_alive_frames;
 	int r = 0;
@@ -667,15 +667,58 @@ int64_t hil_stale_window(const hil_config *c, const hil_rx_msg *r)
 	return (int64_t)llround((cyc > w ? cyc : w) * c->rate_hz);
 }
 
+/* The mode port of the motor whose voltage port is p, or -1. */
+static int mode_port(const hil_config *c, int p)
+{
+	const char *pre = c->ops->coast_prefix, *mpre = c->ops->mode_prefix;
+	const char *name = c->ops->in[p].name;
+	if (!pre || !mpre || strncmp(name, pre, strlen(pre)))
+		return -1;
+	char m[96];
+	snprintf(m, sizeof m, "%s%s", mpre, name + strlen(pre));
+	return hil_port_index(c->ops->in, c->ops->n_in, m);
+}
+
+static int bound_by_command(const hil_config *c, int p)
+{
+	for (size_t i = 0; i < c->n_rx; i++)
+		for (size_t k = 0; k < c->rx[i].n; k++)
+			if (c->rx[i].b[k].port == p)
+				return 1;
+	return 0;
+}
+
 void hil_stale_inputs(const hil_config *c, const hil_rx_msg *r, double *u)
 {
 	if (c->stale_resp == HIL_STALE_HOLD)
 		return;
-	const char *pre = c->ops->coast_prefix;
+	const char *pre = c->ops->coast_prefix, *mpre = c->ops->mode_prefix;
 	for (size_t k = 0; k < r->n; k++) {
-		const char *name = c->ops->in[r->b[k].port].name;
-		if (c->stale_resp == HIL_STALE_ZERO || !strncmp(name, pre, strlen(pre)))
-			u[r->b[k].port] = 0;
+		int p = r->b[k].port;
+		const char *name = c->ops->in[p].name;
+		if (c->stale_resp == HIL_STALE_ZERO) {
+			u[p] = 0;
+			continue;
+		}
+		/* coast: the motor's circuit open; brake: shorted (0 V) */
+		double mode = c->stale_resp == HIL_STALE_COAST ? 0 : 2;
+		if (pre && !strncmp(name, pre, strlen(pre))) {
+			u[p] = 0;
+			int mp = mode_port(c, p);
+			if (mp >= 0)
+				u[mp] = mode;
+		} else if (mpre && !strncmp(name, mpre, strlen(mpre))) {
+			u[p] = mode;
+		}
+	}
+}
+
+void hil_fresh_inputs(const hil_config *c, const hil_rx_msg *r, double *u)
+{
+	for (size_t k = 0; k < r->n; k++) {
+		int mp = mode_port(c, r->b[k].port);
+		if (mp >= 0 && !bound_by_command(c, mp))
+			u[mp] = 1; /* VOLTAGE again */
 	}
 }
 

@@ -85,7 +85,9 @@ typedef struct hil_plant_ops {
 	 * first step, so that the outputs are the expected readings. */
 	void (*noise_off)(void *plant);
 	/* The ports that go to zero under the "coast" safe response. */
-	const char *coast_prefix;
+	const char *coast_prefix; /* "motor_v.": a motor's voltage, 0 when coasting */
+	const char *mode_prefix;  /* "motor_mode.": the same motor's driver mode (0 COAST,
+				     1 VOLTAGE, 2 BRAKE), or NULL */
 	/* Per output port, the period its reading wraps at (an attitude from
 	 * atan2 wraps at 2 pi), or 0; NULL: none wraps.  A model's reading is
 	 * compared with a measured one modulo this period. */
@@ -102,7 +104,7 @@ int hil_unit_convert(const char *from, const char *to, double *scale, double *of
 /* ------------------------------------------------------------- config */
 
 typedef enum hil_mode { HIL_REALTIME = 0, HIL_LOCKSTEP, HIL_REPLAY } hil_mode;
-typedef enum hil_stale_resp { HIL_STALE_HOLD = 0, HIL_STALE_ZERO, HIL_STALE_COAST } hil_stale_resp;
+typedef enum hil_stale_resp { HIL_STALE_HOLD = 0, HIL_STALE_ZERO, HIL_STALE_COAST, HIL_STALE_BRAKE } hil_stale_resp;
 typedef enum hil_overrun { HIL_OVERRUN_SKIP = 0, HIL_OVERRUN_CATCHUP } hil_overrun;
 
 #define HIL_MAX_BIND 16
@@ -197,6 +199,10 @@ void hil_config_free(hil_config *c);
  * voltages (ports named by the plant's coast prefix). */
 int64_t hil_stale_window(const hil_config *c, const hil_rx_msg *r);
 void hil_stale_inputs(const hil_config *c, const hil_rx_msg *r, double *u);
+/* When a stale message is fresh again: a motor's mode port that no command
+ * binds (the stale response opened or shorted it) is back to VOLTAGE; what
+ * the message binds its next frame sets. */
+void hil_fresh_inputs(const hil_config *c, const hil_rx_msg *r, double *u);
 const char *hil_mode_name(hil_mode m);
 
 /* ------------------------------------------------------------ the bridge */

@@ -332,6 +332,7 @@ static void check_stale(bridge *b, int64_t tick)
 			event(b, tick, EV_STALE, (int)i);
 		} else if (!stale && t->stale) {
 			event(b, tick, EV_FRESH, (int)i);
+			hil_fresh_inputs(b->c, r, b->u);
 		}
 		t->stale = stale;
 		if (stale)

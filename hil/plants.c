@@ -59,7 +59,19 @@ static const hil_port manta_in[] = {
 	{"motor_v.L1", "V"}, {"motor_v.L2", "V"}, {"motor_v.R1", "V"}, {"motor_v.R2", "V"},
 	{"servo.P1", "rad"}, {"servo.P2", "rad"}, {"servo.B1", "rad"}, {"servo.B2", "rad"},
 	{"servo.T", "rad"},
+	/* each motor driver's mode, as the command frames' Mode signal carries it
+	 * (0 COAST: open circuit, 1 VOLTAGE, 2 BRAKE: shorted); 1 at rest */
+	{"motor_mode.L1", ""}, {"motor_mode.L2", ""}, {"motor_mode.R1", ""}, {"motor_mode.R2", ""},
 };
+
+#define MI_MODE (MANTA_N_MOTORS + MANTA_N_SERVOS)
+
+/* A Mode signal's value as the plant's mode: 0 coast, 2 brake, else voltage. */
+static int drive_mode(double v)
+{
+	long m = lround(v);
+	return isfinite(v) && m == 0 ? 0 : isfinite(v) && m == 2 ? 2 : 1;
+}
 
 enum { MO_ENC = 0, MO_VEL = 4, MO_CUR = 8, MO_SERVO = 12, MO_ACC = 17, MO_GYRO = 20, MO_ATT = 23,
        MO_PRESS = 26, MO_DEPTH, MO_T, MO_POS, MO_VB = MO_POS + 3, MO_WB = MO_VB + 3,
@@ -134,9 +146,13 @@ static void manta_destroy(void *plant)
 
 static int manta_step_port(void *plant, const double *in, double dt_s)
 {
-	manta_inputs u;
+	manta_inputs u = {0};
 	memcpy(u.motor_v, in, sizeof u.motor_v);
 	memcpy(u.servo_cmd_rad, in + MANTA_N_MOTORS, sizeof u.servo_cmd_rad);
+	for (int j = 0; j < MANTA_N_MOTORS; j++) {
+		int m = drive_mode(in[MI_MODE + j]);
+		u.motor_mode[j] = m == 0 ? MANTA_MOTOR_COAST : m == 2 ? MANTA_MOTOR_BRAKE : MANTA_MOTOR_VOLTAGE;
+	}
 	return manta_step(plant, &u, dt_s);
 }
 
@@ -171,6 +187,8 @@ static void manta_inputs0(void *plant, double *in)
 		in[i] = 0;
 	for (int i = 0; i < MANTA_N_SERVOS; i++)
 		in[MANTA_N_MOTORS + i] = s->servo_rad[i];
+	for (int i = 0; i < MANTA_N_MOTORS; i++)
+		in[MI_MODE + i] = 1; /* VOLTAGE */
 }
 
 static double manta_noise_sd(const void *plant, size_t k, double dt)
@@ -268,13 +286,17 @@ static const hil_plant_ops manta_ops = {
 	.set_output = manta_set_output,
 	.noise_off = manta_noise_off,
 	.coast_prefix = "motor_v.",
+	.mode_prefix = "motor_mode.",
 };
 
 /* ----------------------------------------------------------------- fish */
 
 #define FISH_CPR 4096.0
 
-static const hil_port fish_in[] = {{"motor_v.Wheel", "V"}};
+static const hil_port fish_in[] = {{"motor_v.Wheel", "V"},
+	/* the wheel driver's mode, as MotorCmd_Wheel's Mode carries it (0 COAST:
+	 * open circuit, 1 VOLTAGE, 2 BRAKE: shorted); 1 at rest */
+	{"motor_mode.Wheel", ""}};
 
 enum { FO_ENC = 0, FO_VEL, FO_CUR, FO_GYRO, FO_TAIL1, FO_TAIL2, FO_BETA1, FO_BETA2, FO_T, FO_X,
        FO_Y, FO_THETA, FO_U, FO_V, FO_R, FO_N };
@@ -386,6 +408,11 @@ static int fish_step_port(void *plant, const double *in, double dt_s)
 	double vbat = f->s.p.motor_vbat_v;
 	u.duty = vbat > 0 ? in[0] / vbat : 0;
 	u.duty = u.duty > 1 ? 1 : u.duty < -1 ? -1 : u.duty;
+	int m = drive_mode(in[1]);
+	if (m == 0)
+		u.mode = FISH_DRIVE_COAST;
+	else if (m == 2)
+		u.duty = 0; /* braking: the armature shorted */
 	int rc;
 	if (f->fp) {
 		if (dt_s != f->fp_dt) { /* a loop rate other than 1 kHz: a fresh panel for it */
@@ -426,6 +453,7 @@ static void fish_inputs0(void *plant, double *in)
 {
 	(void)plant;
 	in[0] = 0;
+	in[1] = 1; /* VOLTAGE */
 }
 
 static double fish_noise_sd(const void *plant, size_t k, double dt)
@@ -579,7 +607,7 @@ static unsigned long fish_events(const void *plant)
 
 static const hil_plant_ops fish_ops = {
 	.name = "fish",
-	.n_in = 1,
+	.n_in = sizeof fish_in / sizeof fish_in[0],
 	.n_out = FO_N,
 	.in = fish_in,
 	.out = fish_out,
@@ -600,6 +628,7 @@ static const hil_plant_ops fish_ops = {
 	.events = fish_events,
 	.noise_off = fish_noise_off,
 	.coast_prefix = "motor_v.",
+	.mode_prefix = "motor_mode.",
 };
 
 const hil_plant_ops *hil_plant_find(const char *name)

@@ -568,6 +568,8 @@ static double motor_duty(const fish_state *s, const fish_inputs *in, double psid
 {
 	const fish_params *p = &s->p;
 	double d;
+	if (in->mode == FISH_DRIVE_COAST)
+		return NAN; /* the circuit open: no duty, no current (motor_torque) */
 	if (in->mode == FISH_DRIVE_SPEED) {
 		double tgt = in->wheel_cmd_radps * (1 + p->ext.rotor_err_frac);
 		d = tgt / p->rotor_max_radps + p->speed_kp * (tgt - psid);
@@ -582,6 +584,8 @@ static double motor_duty(const fish_state *s, const fish_inputs *in, double psid
 static double motor_torque(const fish_params *p, double duty, double psid)
 {
 	double ke = p->motor_ke_vs;
+	if (isnan(duty)) /* coasting: the bearing's friction alone */
+		return -p->rotor_fric_nms * psid;
 	return ke * (duty * p->motor_vbat_v - ke * psid) / p->motor_r_ohm -
 	       p->rotor_fric_nms * psid;
 }
@@ -872,9 +876,10 @@ void fish_outputs_get(fish_state *s, fish_outputs *o)
 	o->wake_v_mps = s->wake_v;
 	o->spin_f_radps = s->spin_f;
 	o->motor_torque_nm = s->tau_m_nm;
-	o->motor_current_a = (s->duty * s->p.motor_vbat_v - s->p.motor_ke_vs * qd[QPSI]) /
-			     s->p.motor_r_ohm + noise(s, 3, e->i_noise_a);
-	o->duty = s->duty;
+	double i_a = isnan(s->duty) ? 0 /* coasting: the circuit open */
+				    : (s->duty * s->p.motor_vbat_v - s->p.motor_ke_vs * qd[QPSI]) / s->p.motor_r_ohm;
+	o->motor_current_a = i_a + noise(s, 3, e->i_noise_a);
+	o->duty = isnan(s->duty) ? 0 : s->duty;
 }
 
 /* ------------------------------------------------------- panel fidelity */

@@ -114,7 +114,9 @@ typedef struct fish_params {
 } fish_params;
 
 /* Wheel drive: duty in [-1, 1] of the battery voltage, or a wheel speed command. */
-typedef enum fish_drive { FISH_DRIVE_DUTY = 0, FISH_DRIVE_SPEED } fish_drive;
+/* FISH_DRIVE_COAST: the motor's circuit open, no current: the wheel spins
+ * down on its bearing friction (a brake is duty 0: the armature shorted). */
+typedef enum fish_drive { FISH_DRIVE_DUTY = 0, FISH_DRIVE_SPEED, FISH_DRIVE_COAST } fish_drive;
 
 typedef struct fish_inputs {
 	fish_drive mode;

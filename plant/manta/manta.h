@@ -134,8 +134,14 @@ typedef struct manta_params {
 } manta_params;
 
 /* Commands, as a controller board sends them. */
+/* How a motor's driver holds its armature: at the commanded voltage (the
+ * default, 0), open (coast: no current, the rotor spins down on friction)
+ * or shorted (brake: 0 V across it, the back-EMF drives the current). */
+typedef enum manta_motor_mode { MANTA_MOTOR_VOLTAGE = 0, MANTA_MOTOR_COAST, MANTA_MOTOR_BRAKE } manta_motor_mode;
+
 typedef struct manta_inputs {
 	double motor_v[MANTA_N_MOTORS];        /* armature voltage [V] */
+	manta_motor_mode motor_mode[MANTA_N_MOTORS];
 	double servo_cmd_rad[MANTA_N_SERVOS];  /* P1/P2 fin yaw psi, B1/B2 reservoir
 						  servo angle (lo..hi = empty..full), T tail */
 } manta_inputs;

@@ -190,7 +190,7 @@ int manta_exp_run(const manta_params *p, const manta_exp_cfg *cfg, manta_exp_res
 {
 	manta_state s;
 	manta_ctrl ctl;
-	manta_inputs u;
+	manta_inputs u = {0};
 	double phi[MANTA_N_MOTORS], w[2];
 	int rc = manta_init(&s, p, 0.75);
 	if (rc)

@@ -185,9 +185,13 @@ static void motors(manta_state *s, const manta_inputs *u, double dt, tick_ctx *c
 	double a = exp(-mp->r_ohm * dt / mp->l_h);
 	for (int j = 0; j < MANTA_N_MOTORS; j++) {
 		double v = fmin(mp->v_max_v, fmax(-mp->v_max_v, u->motor_v[j]));
+		if (u->motor_mode[j] == MANTA_MOTOR_BRAKE)
+			v = 0; /* the armature shorted */
 		double emf = mp->kt_nm_per_a * mp->gear_ratio * s->x.crank_radps[j];
 		double iss = (v - emf) / mp->r_ohm;
-		double i = iss + (s->motor_i_a[j] - iss) * a;
+		/* open: the current dies through the driver's freewheel within a
+		 * few L/R (0.2 ms), well inside a tick */
+		double i = u->motor_mode[j] == MANTA_MOTOR_COAST ? 0 : iss + (s->motor_i_a[j] - iss) * a;
 		i = fmin(mp->i_max_a, fmax(-mp->i_max_a, i));
 		s->motor_i_a[j] = i;
 		double tau = mp->eta * mp->gear_ratio * mp->kt_nm_per_a * i;

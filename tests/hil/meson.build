@@ -27,3 +27,5 @@ if in_sandbox_ok
 endif
 test('bad_files', find_program('test_bad_files.sh'), args: [hil_exe, meson.project_source_root()],
   suite: 'hil', timeout: 60)
+test('motor_modes', executable('test_motor_modes', 'test_motor_modes.c', dependencies: hil_dep),
+  args: files('../../configs/manta.yaml', '../../configs/fish.yaml'), suite: 'hil')

@@ -27,7 +27,7 @@ static void bench_once(int strips, double sim_s, double *t_plant_s, double *wall
 {
 	static manta_state s;
 	manta_params p;
-	manta_inputs u;
+	manta_inputs u = {0};
 	manta_ctrl c;
 	manta_params_default(&p);
 	p.fin.n_strips = strips;

@@ -47,7 +47,7 @@ static void test_table(void)
 static manta_outputs swim(const manta_params *p, double f, double beta_deg)
 {
 	static manta_state s;
-	manta_inputs u;
+	manta_inputs u = {0};
 	manta_ctrl c;
 	memset(&u, 0, sizeof u);
 	manta_init(&s, p, 0.75);
@@ -126,7 +126,7 @@ static double delay_run(double delay_s, int *first)
 	manta_params_default(&p);
 	manta_ext_set(&p, "delay.delay_s", delay_s);
 	manta_init(&s, &p, 0.5);
-	manta_inputs u;
+	manta_inputs u = {0};
 	memset(&u, 0, sizeof u);
 	u.servo_cmd_rad[MANTA_B1] = s.servo_rad[MANTA_B1];
 	u.servo_cmd_rad[MANTA_B2] = s.servo_rad[MANTA_B2];

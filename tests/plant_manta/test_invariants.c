@@ -41,7 +41,7 @@ static double kirchhoff_energy(const manta_state *s)
 
 static double run(manta_state *s, double dt, double t_end)
 {
-	manta_inputs u;
+	manta_inputs u = {0};
 	memset(&u, 0, sizeof u);
 	for (int k = 0; k < MANTA_N_SERVOS; k++)
 		u.servo_cmd_rad[k] = s->servo_rad[k];

@@ -22,7 +22,7 @@ static void hold(const manta_state *s, manta_inputs *u)
 static void test_seeded(void)
 {
 	manta_params p;
-	manta_inputs u;
+	manta_inputs u = {0};
 	manta_params_default(&p);
 	manta_init(&S, &p, 0.75);
 	manta_init(&T, &p, 0.75);
@@ -46,7 +46,7 @@ static void test_seeded(void)
 static void test_at_rest(void)
 {
 	manta_params p;
-	manta_inputs u;
+	manta_inputs u = {0};
 	manta_params_default(&p);
 	manta_init(&S, &p, 0.75);
 	hold(&S, &u);
@@ -69,7 +69,7 @@ static void test_at_rest(void)
 static void test_motor_and_encoder(void)
 {
 	manta_params p;
-	manta_inputs u;
+	manta_inputs u = {0};
 	manta_params_default(&p);
 	p.hydro_on = 0;   /* so that no fluid load back-drives the idle cranks */
 	manta_init(&S, &p, 0.75);
@@ -96,7 +96,7 @@ static void test_motor_and_encoder(void)
 static void test_servo(void)
 {
 	manta_params p;
-	manta_inputs u;
+	manta_inputs u = {0};
 	manta_params_default(&p);
 	manta_init(&S, &p, 0.75);
 	hold(&S, &u);
@@ -119,7 +119,7 @@ static void test_servo(void)
 static void test_reservoir(void)
 {
 	manta_params p;
-	manta_inputs u;
+	manta_inputs u = {0};
 	manta_params_default(&p);
 	manta_init(&S, &p, 0.75);
 	hold(&S, &u);

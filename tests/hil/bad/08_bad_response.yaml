@@ -1,9 +1,9 @@
-# expect: 6:13: stale.response: expected one of hold, zero, coast
+# expect: 6:13: stale.response: expected one of hold, zero, coast, brake
 robot: manta
 plant: {model: manta}
 bus: {iface: vcan0, dbc: ../../../configs/manta.dbc}
 stale:
-  response: brake
+  response: freewheel
 sync: {message: PlantSync, tick: Sync_Tick}
 commands:
   MotorCmd_L1: {alive: L1_Alive, tick: L1_Tick, signals: {L1_VoltageCmd: motor_v.L1}}
