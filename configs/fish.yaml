@@ -36,7 +36,7 @@ sync: {message: PlantSync, tick: Sync_Tick, period: Sync_Period, alive: Sync_Ali
 
 commands:
   CtrlHeartbeat: {alive: Ctrl_Alive, signals: {}}   # the board itself: stale when it stops
-  MotorCmd_Wheel: {alive: Wheel_Alive, tick: Wheel_Tick, signals: {Wheel_VoltageCmd: motor_v.Wheel}}
+  MotorCmd_Wheel: {alive: Wheel_Alive, tick: Wheel_Tick, signals: {Wheel_VoltageCmd: motor_v.Wheel, Wheel_Mode: motor_mode.Wheel}}
 
 feedback:
   Encoder_Wheel: {alive: Wheel_Alive, signals: {Wheel_Position: enc_counts.Wheel, Wheel_Velocity: enc_vel.Wheel, Wheel_Current: motor_i.Wheel}}

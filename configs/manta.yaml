@@ -34,10 +34,10 @@ sync: {message: PlantSync, tick: Sync_Tick, period: Sync_Period, alive: Sync_Ali
 
 commands:
   CtrlHeartbeat: {alive: Ctrl_Alive, signals: {}}   # the board itself: stale when it stops
-  MotorCmd_L1: {alive: L1_Alive, tick: L1_Tick, signals: {L1_VoltageCmd: motor_v.L1}}
-  MotorCmd_L2: {alive: L2_Alive, tick: L2_Tick, signals: {L2_VoltageCmd: motor_v.L2}}
-  MotorCmd_R1: {alive: R1_Alive, tick: R1_Tick, signals: {R1_VoltageCmd: motor_v.R1}}
-  MotorCmd_R2: {alive: R2_Alive, tick: R2_Tick, signals: {R2_VoltageCmd: motor_v.R2}}
+  MotorCmd_L1: {alive: L1_Alive, tick: L1_Tick, signals: {L1_VoltageCmd: motor_v.L1, L1_Mode: motor_mode.L1}}
+  MotorCmd_L2: {alive: L2_Alive, tick: L2_Tick, signals: {L2_VoltageCmd: motor_v.L2, L2_Mode: motor_mode.L2}}
+  MotorCmd_R1: {alive: R1_Alive, tick: R1_Tick, signals: {R1_VoltageCmd: motor_v.R1, R1_Mode: motor_mode.R1}}
+  MotorCmd_R2: {alive: R2_Alive, tick: R2_Tick, signals: {R2_VoltageCmd: motor_v.R2, R2_Mode: motor_mode.R2}}
   ServoCmd_P1: {alive: P1_Alive, signals: {P1_AngleCmd: servo.P1}}
   ServoCmd_P2: {alive: P2_Alive, signals: {P2_AngleCmd: servo.P2}}
   ServoCmd_B1: {alive: B1_Alive, signals: {B1_AngleCmd: servo.B1}}

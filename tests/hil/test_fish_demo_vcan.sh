@@ -25,7 +25,7 @@ fail() { echo "FAIL $*"; fails=$((fails + 1)); }
 demo() { # NAME [demo options]
 	local n=$1
 	shift
-	"$ROOT/tools/demo" --inside --iface vcan0 --build "$BUILD" --robot fishD --seconds 12 \
+	"$ROOT/tools/demo" --inside --iface vcan0 --build "$BUILD" --robot fishD --seconds 8 \
 		--schedule "$ROOT/controllers/schedules/fish_turn.sched" --out "$W/$n" "$@" > "$W/$n.txt" 2>&1 ||
 		fail "demo $n exited $?: $(tail -3 "$W/$n.txt")"
 }
