@@ -100,8 +100,8 @@ awk '{ t = substr($1, 2) + 0 } !(t >= 2.0 && t < 3.0 && $3 ~ /^(10[0-3]|12[0-4])
 cp "$W/a/tracking.csv" "$W/nocmd/"; cp "$W/a/tracking.csv" "$W/gap/"
 "$HIL" explain --config "$W/base.yaml" --data "$W/nocmd" --schedule "$SCHED" --json --quiet \
 	> "$W/nocmd.json" 2> "$W/nocmd.err"
-grep -q '"closed_loop": true' "$W/nocmd.json" && grep -q '"ports_filled": 9,' "$W/nocmd.json" \
-	&& pass "no commands in the log: the controller fills all 9 ports" \
+grep -q '"closed_loop": true' "$W/nocmd.json" && grep -q '"ports_filled": 13,' "$W/nocmd.json" \
+	&& pass "no commands in the log: the controller fills all 13 ports (4 motor voltages and modes, 5 servos)" \
 	|| fail "no commands: $(grep -o '"replay": {[^}]*}' "$W/nocmd.json") $(tail -2 "$W/nocmd.err")"
 d=$(delay_of "$W/nocmd.json")
 [ "$(first_effect "$W/nocmd.json")" = delay ] && awk -v d="$d" 'BEGIN { exit !(d > 0.0036 && d < 0.0044) }' \
@@ -109,9 +109,10 @@ d=$(delay_of "$W/nocmd.json")
 	|| fail "closed loop: '$(first_effect "$W/nocmd.json")' $d s ($(grep -o '"verdict": "[a-z]*"' "$W/nocmd.json"))"
 "$HIL" explain --config "$W/base.yaml" --data "$W/gap" --schedule "$SCHED" --json --quiet \
 	> "$W/gap.json" 2> "$W/gap.err"
-# the 1 s gap less the gap limit (5 x 5 ms motor, 5 x 10 ms servo frames), 9 ports
+# the 1 s gap less the gap limit (5 x 5 ms motor, 5 x 10 ms servo frames): 8 motor
+# ports (voltage and mode) x 975 ticks + 5 servos x 950 = 12550
 filled=$(grep -o '"port_ticks_filled": [0-9]*' "$W/gap.json" | sed 's/.*: //')
-awk -v n="${filled:-0}" 'BEGIN { exit !(n > 8000 && n <= 9000) }' \
+awk -v n="${filled:-0}" 'BEGIN { exit !(n > 12000 && n <= 13000) }' \
 	&& pass "a 1 s gap: the controller fills $filled port-ticks" || fail "gap: filled '$filled'"
 d=$(delay_of "$W/gap.json")
 [ "$(first_effect "$W/gap.json")" = delay ] && awk -v d="$d" 'BEGIN { exit !(d > 0.0036 && d < 0.0044) }' \
