@@ -263,8 +263,24 @@ static int find_sig(cctx *x, const can_msgdef *m, const ynode *n, const char *fi
 
 /* SIGNAL: PORT, checking the units convert (direction sig -> port for
  * commands, port -> sig for feedback: both stored as port = sig*scale+off). */
+const hil_port hil_bridge_ports[HIL_BP_N] = {
+	{"bridge.rejects", ""}, {"bridge.stale", ""}, {"bridge.overruns", ""},
+	{"bridge.skipped", ""}, {"bridge.rx", ""}, {"bridge.lockstep_timeouts", ""},
+	{"bridge.plant_errors", ""},
+};
+
+const char *hil_out_port_name(const hil_plant_ops *ops, int port)
+{
+	if (port >= 0 && (size_t)port < ops->n_out)
+		return ops->out[port].name;
+	if (port >= 0 && (size_t)port < ops->n_out + HIL_BP_N)
+		return hil_bridge_ports[(size_t)port - ops->n_out].name;
+	return "?";
+}
+
+/* bridge: a feedback frame, which may carry the bridge's own figures too. */
 static int bind_one(cctx *x, const can_msgdef *m, const ynode *sk, const ynode *pv,
-		    const hil_port *ports, size_t np, const char *field, hil_bind *b)
+		    const hil_port *ports, size_t np, const char *field, hil_bind *b, int bridge)
 {
 	int s = find_sig(x, m, sk, field);
 	if (s < 0)
@@ -272,12 +288,19 @@ static int bind_one(cctx *x, const can_msgdef *m, const ynode *sk, const ynode *
 	if (pv->kind != Y_SCALAR)
 		return bad(x, pv, "%s.%s: expected a port name", field, sk->value);
 	int p = hil_port_index(ports, np, pv->value);
-	if (p < 0)
-		return bad(x, pv, "%s.%s: plant %s has no port '%s' (`hil run --ports %s`)", field,
-			   sk->value, x->c->plant, pv->value, x->c->plant);
-	if (hil_unit_convert(m->sigs[s].unit, ports[p].unit, &b->scale, &b->offset))
+	const hil_port *port = p >= 0 ? &ports[p] : NULL;
+	if (p < 0 && bridge && (p = hil_port_index(hil_bridge_ports, HIL_BP_N, pv->value)) >= 0) {
+		port = &hil_bridge_ports[p];
+		p += (int)np; /* after the plant's outputs */
+	}
+	if (!port)
+		return bad(x, pv, "%s.%s: plant %s has no port '%s' (`hil run --ports %s`%s)", field,
+			   sk->value, x->c->plant, pv->value, x->c->plant,
+			   bridge ? "; the bridge's own: bridge.rejects, .stale, .overruns, .skipped, .rx, "
+				    ".lockstep_timeouts, .plant_errors" : "");
+	if (hil_unit_convert(m->sigs[s].unit, port->unit, &b->scale, &b->offset))
 		return bad(x, pv, "%s.%s: signal unit '%s' does not convert to port %s's unit '%s'",
-			   field, sk->value, m->sigs[s].unit, ports[p].name, ports[p].unit);
+			   field, sk->value, m->sigs[s].unit, port->name, port->unit);
 	b->sig = s;
 	b->port = p;
 	return 0;
@@ -351,7 +374,7 @@ static int load_commands(cctx *x, const ynode *root)
 			if (r->n == HIL_MAX_BIND)
 				return bad(x, sg->keys[k], "%s: more than %d signals", field, HIL_MAX_BIND);
 			rc = bind_one(x, r->msg, sg->keys[k], sg->vals[k], x->c->ops->in, x->c->ops->n_in,
-				      field, &r->b[r->n]);
+				      field, &r->b[r->n], 0);
 			if (rc)
 				return rc;
 			r->n++;
@@ -432,7 +455,7 @@ static int load_feedback(cctx *x, const ynode *root)
 			if (t->n == HIL_MAX_BIND)
 				return bad(x, sg->keys[k], "%s: more than %d signals", field, HIL_MAX_BIND);
 			rc = bind_one(x, t->msg, sg->keys[k], sg->vals[k], x->c->ops->out, x->c->ops->n_out,
-				      field, &t->b[t->n]);
+				      field, &t->b[t->n], 1);
 			if (rc)
 				return rc;
 			t->n++;

@@ -138,6 +138,16 @@ typedef struct hil_tx_msg {
 	int period_ticks, phase_ticks;
 } hil_tx_msg;
 
+/* The bridge's own figures, as output ports a feedback frame may carry
+ * (PlantStatus.Plant_Rejects: `signals: {Plant_Rejects: bridge.rejects}`):
+ * counts since the run began.  In the bridge's output vector they follow
+ * the plant's outputs: port ops->n_out + k. */
+enum { HIL_BP_REJECTS = 0, HIL_BP_STALE, HIL_BP_OVERRUNS, HIL_BP_SKIPPED, HIL_BP_RX,
+       HIL_BP_LOCKSTEP_TIMEOUTS, HIL_BP_PLANT_ERRORS, HIL_BP_N };
+extern const hil_port hil_bridge_ports[HIL_BP_N];
+/* An output port's name: the plant's, or one of the bridge's own figures. */
+const char *hil_out_port_name(const hil_plant_ops *ops, int port);
+
 /* The physical values of feedback frame t from the plant's outputs y: its
  * constants, its bound ports (port = sig * scale + offset inverted) and its
  * alive counter (*alive, advanced).  vals holds t->msg's signals; the config

@@ -58,7 +58,7 @@ typedef struct bridge {
 	const hil_run_opts *o;
 	const hil_plant_ops *ops;
 	void *plant;
-	double u[HIL_MAX_PORTS], y[HIL_MAX_PORTS];
+	double u[HIL_MAX_PORTS], y[HIL_MAX_PORTS + HIL_BP_N]; /* y: the plant's, then the bridge's own */
 	can_sock sock;
 	rx_track trk[HIL_MAX_MSGS];
 	uint8_t tx_alive[HIL_MAX_MSGS], sync_alive;
@@ -627,6 +627,18 @@ static void publish(bridge *b, int64_t tick)
 	if (b->faults.outputs)
 		b->faults.outputs(b->faults.ctx, tick, b->y, b->ops->n_out);
 	if (b->c->mode != HIL_REPLAY) {
+		/* the bridge's own figures, after the plant's outputs */
+		double *bp = b->y + b->ops->n_out;
+		uint64_t rej = 0;
+		for (int r = 0; r < HIL_REJ_N; r++)
+			rej += b->st->rejects[r];
+		bp[HIL_BP_REJECTS] = (double)rej;
+		bp[HIL_BP_STALE] = (double)b->st->stale_events;
+		bp[HIL_BP_OVERRUNS] = (double)b->st->overruns;
+		bp[HIL_BP_SKIPPED] = (double)b->st->skipped_ticks;
+		bp[HIL_BP_RX] = (double)b->st->rx_frames;
+		bp[HIL_BP_LOCKSTEP_TIMEOUTS] = (double)b->st->lockstep_timeouts;
+		bp[HIL_BP_PLANT_ERRORS] = (double)b->st->plant_errors;
 		send_feedback(b, tick);
 		if (tick % b->c->sync_period_ticks == 0)
 			send_sync(b, tick);

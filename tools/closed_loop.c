@@ -111,7 +111,11 @@ static void plant_frames(hil_cl *s)
 		const hil_tx_msg *t = &c->tx[i];
 		if (t->msg->n_sigs > 256 || s->tick % t->period_ticks != t->phase_ticks)
 			continue;
-		hil_tx_values(t, s->y, &s->tx_alive[i], s->vals);
+		/* the plant's outputs, and the bridge's own figures at 0: a
+		 * simulation rejects nothing and misses no deadline */
+		double y[HIL_MAX_PORTS + HIL_BP_N] = {0};
+		memcpy(y, s->y, c->ops->n_out * sizeof *y);
+		hil_tx_values(t, y, &s->tx_alive[i], s->vals);
 		can_msg f;
 		memset(&f, 0, sizeof f);
 		int nc = can_msg_encode(t->msg, s->vals, CAN_RANGE_CLAMP, &f, NULL);

@@ -122,6 +122,9 @@ static int list_ports(const char *name)
 	printf("outputs:\n");
 	for (size_t i = 0; i < ops->n_out; i++)
 		printf("  %-18s [%s]\n", ops->out[i].name, ops->out[i].unit);
+	printf("the bridge's own figures (counts since the start), for feedback frames too:\n");
+	for (size_t i = 0; i < HIL_BP_N; i++)
+		printf("  %s\n", hil_bridge_ports[i].name);
 	return HIL_EXIT_OK;
 }
 
@@ -167,7 +170,7 @@ static void print_bindings(const hil_config *c)
 		for (size_t k = 0; k < c->tx[i].n; k++) {
 			const hil_bind *b = &c->tx[i].b[k];
 			printf("  feedback %s.%s <- %s every %d ticks, phase %d\n", c->tx[i].msg->name,
-			       c->tx[i].msg->sigs[b->sig].name, c->ops->out[b->port].name,
+			       c->tx[i].msg->sigs[b->sig].name, hil_out_port_name(c->ops, b->port),
 			       c->tx[i].period_ticks, c->tx[i].phase_ticks);
 		}
 }

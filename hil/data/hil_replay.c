@@ -28,7 +28,7 @@ static src find_src(const hil_config *c, const hil_data *d, const char *port, in
 		size_t nb = input ? c->rx[i].n : c->tx[i].n;
 		for (size_t k = 0; k < nb; k++) {
 			const hil_bind *b = input ? &c->rx[i].b[k] : &c->tx[i].b[k];
-			const char *pn = input ? c->ops->in[b->port].name : c->ops->out[b->port].name;
+			const char *pn = input ? c->ops->in[b->port].name : hil_out_port_name(c->ops, b->port);
 			if (strcmp(pn, port))
 				continue;
 			char name[160];

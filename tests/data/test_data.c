@@ -401,7 +401,7 @@ static void compare_forms(const char *robot)
 			for (size_t k = 0; k < nb; k++) {
 				const hil_bind *bd = dir ? &c->rx[i].b[k] : &c->tx[i].b[k];
 				const can_sigdef *sd = &m->sigs[bd->sig];
-				const char *port = dir ? c->ops->in[bd->port].name : c->ops->out[bd->port].name;
+				const char *port = dir ? c->ops->in[bd->port].name : hil_out_port_name(c->ops, bd->port);
 				char name[160];
 				snprintf(name, sizeof name, "%s.%s", m->name, sd->name);
 				int ia = hil_data_find(&a, name), ib = hil_data_find(&b, port);
@@ -498,7 +498,7 @@ static double replay_max(const char *robot, const char *dir, int form_a, uint64_
 				(void)ix;
 				for (size_t m = 0; m < c->n_tx; m++)
 					for (size_t k = 0; k < c->tx[m].n; k++)
-						if (strcmp(c->ops->out[c->tx[m].b[k].port].name, ch->port) == 0)
+						if (strcmp(hil_out_port_name(c->ops, c->tx[m].b[k].port), ch->port) == 0)
 							q = 0.5 * fabs(c->tx[m].msg->sigs[c->tx[m].b[k].sig].factor *
 								       c->tx[m].b[k].scale) * (1 + 1e-9) + 1e-12;
 			}

@@ -19,6 +19,7 @@
 #include "hil.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -491,6 +492,69 @@ static void test_after_end(void)
 		fprintf(stderr, "could not remove %s\n", dir);
 }
 
+/* A feedback frame carries the bridge's own figures where the config binds
+ * them: PlantStatus.Plant_Rejects counts the frames the bridge rejected. */
+static void test_bridge_ports(void)
+{
+	char dir[] = "/tmp/hil-bports-XXXXXX", p[700], line[512];
+	CHECK(mkdtemp(dir) != NULL, "mkdtemp");
+	/* the fish's config with Plant_Rejects bound, its catalog named absolutely */
+	char cdir[PATH_MAX];
+	if (!realpath(cfg, cdir))
+		snprintf(cdir, sizeof cdir, "%s", cfg);
+	char *slash = strrchr(cdir, '/');
+	if (slash)
+		*slash = 0;
+	snprintf(p, sizeof p, "%s/robot.yaml", dir);
+	FILE *in = fopen(cfg, "r"), *out = fopen(p, "w");
+	int bound = 0;
+	while (in && out && fgets(line, sizeof line, in)) {
+		char *d = strstr(line, "dbc: ");
+		if (d && !strchr(d + 5, '/')) {
+			fprintf(out, "%.*sdbc: %s/%s", (int)(d - line), line, cdir, d + 5);
+			continue;
+		}
+		if (strstr(line, "PlantStatus:")) {
+			fputs("  PlantStatus: {alive: Plant_Alive, signals: {Plant_SimTime: t, Plant_Rejects: "
+			      "bridge.rejects}, const: {Plant_State: 1, Plant_Faults: 0}}\n", out);
+			bound = 1;
+			continue;
+		}
+		fputs(line, out);
+	}
+	if (in)
+		fclose(in);
+	if (out)
+		fclose(out);
+	CHECK(bound, "%s has no PlantStatus line", cfg);
+	int sv[2];
+	CHECK(socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv) == 0, "socketpair");
+	for (int i = 0; i < 7; i++) { /* an id the catalog does not hold: rejected */
+		struct can_frame k = {.can_id = 0x7ee, .len = 8};
+		CHECK(write(sv[1], &k, CAN_MTU) == CAN_MTU, "write");
+	}
+	char rec[720];
+	snprintf(rec, sizeof rec, "%s/rec", dir);
+	CHECK(run(p, HIL_REALTIME, 0.25, sv[0], rec, NULL) == 0, "the run");
+	CHECK(st.rejects[HIL_REJ_UNKNOWN_ID] == 7, "%llu unknown ids rejected",
+	      (unsigned long long)st.rejects[HIL_REJ_UNKNOWN_ID]);
+	struct canfd_frame k;
+	ssize_t n;
+	int status = 0, last = -1;
+	while ((n = read(sv[1], &k, sizeof k)) > 0)
+		if (k.can_id == 0x011 && n == CAN_MTU) { /* PlantStatus: Plant_Rejects in byte 7 */
+			status++;
+			last = k.data[7];
+		}
+	CHECK(status >= 2 && last == 7, "%d PlantStatus frames, the last says %d rejects (want 7)", status, last);
+	printf("PlantStatus.Plant_Rejects bound to bridge.rejects: %d frames, the last says %d\n", status, last);
+	close(sv[0]);
+	close(sv[1]);
+	snprintf(p, sizeof p, "rm -rf '%s'", dir);
+	if (system(p) != 0)
+		fprintf(stderr, "could not remove %s\n", dir);
+}
+
 int main(int argc, char **argv)
 {
 	CHECK(argc == 3, "usage: test_run_errors configs/fish.yaml tests/hil/fd.yaml");
@@ -503,5 +567,6 @@ int main(int argc, char **argv)
 	test_wide();
 	test_deadlines();
 	test_after_end();
+	test_bridge_ports();
 	return check_done("test_run_errors");
 }
