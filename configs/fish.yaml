@@ -47,4 +47,4 @@ feedback:
   TailGyro2:  {alive: Tail2_Alive, signals: {Tail2_R: gyro.tail2, Tail2_Angle: hinge.tail2}, const: {Tail2_Present: 1}}
   Depth:      {alive: Depth_Alive, const: {Depth_Pressure: 101815, Depth_Depth: 0.05, Depth_WaterTemp: 21}}
   Temps:      {alive: Temp_Alive, const: {Temp_Wheel: 30, Temp_Battery: 28, Temp_Cabin: 29, Temp_BattVoltage: 7.4}}
-  PlantStatus: {alive: Plant_Alive, signals: {Plant_SimTime: t}, const: {Plant_State: 1, Plant_Faults: 0, Plant_Rejects: 0}}
+  PlantStatus: {alive: Plant_Alive, signals: {Plant_SimTime: t, Plant_Rejects: bridge.rejects}, const: {Plant_State: 1, Plant_Faults: 0}}

@@ -59,4 +59,4 @@ feedback:
   Imu_Attitude: {alive: Imu_AttAlive, signals: {Imu_Roll: att.roll, Imu_Pitch: att.pitch, Imu_Yaw: att.yaw}, const: {Imu_TempBoard: 31.5}}
   Depth:      {alive: Depth_Alive, signals: {Depth_Pressure: pressure, Depth_Depth: depth}, const: {Depth_WaterTemp: 21.0}}
   Temps:      {alive: Temp_Alive, const: {Temp_L1: 35, Temp_L2: 35, Temp_R1: 35, Temp_R2: 35, Temp_Battery: 30, Temp_Cabin: 31, Temp_BattVoltage: 29.6}}
-  PlantStatus: {alive: Plant_Alive, signals: {Plant_SimTime: t}, const: {Plant_State: 1, Plant_Faults: 0, Plant_Rejects: 0}}
+  PlantStatus: {alive: Plant_Alive, signals: {Plant_SimTime: t, Plant_Rejects: bridge.rejects}, const: {Plant_State: 1, Plant_Faults: 0}}
