@@ -400,6 +400,8 @@ static void compare_forms(const char *robot)
 			size_t nb = dir ? c->rx[i].n : c->tx[i].n;
 			for (size_t k = 0; k < nb; k++) {
 				const hil_bind *bd = dir ? &c->rx[i].b[k] : &c->tx[i].b[k];
+				if (!dir && (size_t)bd->port >= c->ops->n_out)
+					continue; /* the bridge's own count: no plant column in data.csv */
 				const can_sigdef *sd = &m->sigs[bd->sig];
 				const char *port = dir ? c->ops->in[bd->port].name : hil_out_port_name(c->ops, bd->port);
 				char name[160];
