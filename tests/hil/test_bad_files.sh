@@ -47,5 +47,15 @@ expect2 "hil run of a missing config" "cannot open: No such file" "$HIL" run "$W
 # a config of 5 MB (a file given by mistake): refused by its size, not read
 head -c 5000000 /dev/zero | tr '\0' a > "$W/big.yaml"
 expect2 "a config of 5 MB" "larger than a config file can be" "$HIL" run "$W/big.yaml" --check
+# a log of more of the catalog's messages than a record holds (512): said, not an empty message
+{ cat "$ROOT/configs/manta.dbc"; for i in $(seq 0 599); do
+	printf 'BO_ %d Extra%d: 8 MantaPlant\n SG_ X%d : 0|8@1+ (1,0) [0|255] "" MantaCtrl\n\n' \
+		$((0x200 + i)) "$i" "$i"; done; } > "$W/wide.dbc"
+sed -e "s|^  dbc: .*|  dbc: $W/wide.dbc|" "$ROOT/configs/manta.yaml" > "$W/wide.yaml"
+mkdir -p "$W/many"
+for i in $(seq 0 599); do printf '(%d.000000) vcan0 %03X#0000000000000000\n' "$i" $((0x200 + i)); done \
+	> "$W/many/can.log"
+expect2 "a log of 600 of the catalog's messages" "can.log:513:1: error: Extra512: a log of more than 512" \
+	"$HIL" explain --config "$W/wide.yaml" --data "$W/many"
 echo "bad files: $fails failure(s)"
 [ "$fails" = 0 ]
