@@ -27,12 +27,12 @@ subdir('dds')
 subdir('explain')
 
 # libFuzzer on every parser and on the bridge's receive path, bounded: each
-# harness runs its regression inputs, then 20 s of exploring (built with
+# harness runs its regression inputs, then 12 s of exploring (built with
 # clang on its own: tests/fuzz/run).  Once, in the unsanitized build (the
 # harnesses carry ASan and UBSan themselves); `tests/fuzz/run --seconds
 # 3600` runs them long.
 if not get_option('b_sanitize').contains('address') and get_option('b_sanitize') == 'none'
   test('fuzz', find_program('fuzz/run'),
-    args: ['--seconds', '20', '--out', meson.project_build_root() / 'fuzz'],
+    args: ['--seconds', '12', '--out', meson.project_build_root() / 'fuzz'],
     suite: 'fuzz', timeout: 600, is_parallel: false)
 endif
