@@ -58,7 +58,9 @@ static const char help_opts[] =
 	"                      tracking.csv when present), as `hil simulate` writes\n"
 	"                      or `hil run` records; a log stamped by a host's clock\n"
 	"                      (a bench) has its frames put on the ticks its PlantSync\n"
-	"                      frames give, each command at the step after it came\n"
+	"                      frames give, each command at the step after it came;\n"
+	"                      in the bridge's own record, at the tick its applied.csv\n"
+	"                      gives (frames it did not apply left out)\n"
 	"  --tracking FILE     the tracking CSV of a form (a) log\n"
 	"  --json              print the result as one JSON object on stdout: verdict\n"
 	"                      (effect | none | unexplained), reason, effects (name,\n"
@@ -66,7 +68,8 @@ static const char help_opts[] =
 	"                      p_value), candidates, channels, stamps (how a log's\n"
 	"                      frames were put on the ticks: placed csv | on_ticks |\n"
 	"                      syncs | grid | rounded, syncs, dropped, merged,\n"
-	"                      max_shift_s); the summary goes to stderr\n"
+	"                      max_shift_s, cmds_from_applied, cmds_moved_by_applied,\n"
+	"                      not_applied); the summary goes to stderr\n"
 	"  --report DIR        write DIR/report.md with SVG plots (measured, base and\n"
 	"                      extended model of the channels that moved most, and\n"
 	"                      their residuals) and DIR/extended.yaml\n"
@@ -252,6 +255,7 @@ typedef struct stamp_note {
 	const char *how;   /* csv, on_ticks, syncs, grid, rounded */
 	size_t n_sync, n_dropped, n_merged;
 	double max_shift_s;
+	size_t n_cmd_exact, n_cmd_moved, n_not_applied;   /* from applied.csv */
 } stamp_note;
 
 static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_data_report *rep, int *is_csv,
@@ -292,16 +296,40 @@ static int load_data(const ex_opts *o, const hil_config *c, hil_data *d, hil_dat
 	}
 	if (form_a) {   /* a bench log's host stamps onto the ticks */
 		hil_sync_info sy;
-		if (hil_replay_sync_ticks(c, d, &sy))
+		hil_applied ap = {0};
+		char apath[PATH_MAX];
+		if (is_dir(o->data)) {   /* the bridge's own record: its applied ticks */
+			snprintf(apath, sizeof apath, "%s/applied.csv", o->data);
+			int ar = exists(apath) ? hil_applied_read(apath, &ap, &dg) : 0;
+			if (ar == -ENOMEM)
+				return HIL_EXIT_RUNTIME;
+			if (ar) {
+				fprintf(stderr, "hil explain: ");
+				hil_data_diag_print(&dg, stderr);
+				return HIL_EXIT_BADINPUT;
+			}
+		}
+		int sr = hil_replay_sync_ticks_applied(c, d, &ap, &sy);
+		hil_applied_free(&ap);
+		if (sr)
 			return HIL_EXIT_RUNTIME;
 		sn->how = "on_ticks";
 		if (sy.applied) {
-			*sn = (stamp_note){"syncs", sy.n_sync, sy.n_dropped, sy.n_merged, sy.max_shift_s};
+			*sn = (stamp_note){"syncs", sy.n_sync, sy.n_dropped, sy.n_merged, sy.max_shift_s,
+					   sy.n_cmd_exact, sy.n_cmd_moved, sy.n_not_applied};
 			fprintf(stderr, "hil explain: the frames' stamps are off the %g Hz ticks (a host clock); "
 					"each frame is put on the tick its %zu %s frames give (moved by up to "
-					"%.2f ms), each command at the tick of the last frame sent before it "
-					"(%zu merged",
-				c->rate_hz, sy.n_sync, c->sync_msg->name, 1e3 * sy.max_shift_s, sy.n_merged);
+					"%.2f ms), ",
+				c->rate_hz, sy.n_sync, c->sync_msg->name, 1e3 * sy.max_shift_s);
+			if (sy.n_cmd_exact || sy.n_not_applied)
+				fprintf(stderr, "each command at the tick the bridge applied it (applied.csv: "
+						"%zu commands, %zu of them where their stamps alone would have "
+						"put them elsewhere; %zu frames it did not apply left out; %zu "
+						"merged",
+					sy.n_cmd_exact, sy.n_cmd_moved, sy.n_not_applied, sy.n_merged);
+			else
+				fprintf(stderr, "each command at the tick of the last frame sent before it "
+						"(%zu merged", sy.n_merged);
 			if (sy.n_dropped)
 				fprintf(stderr, "; %zu sent frames had no tick of their schedule left before the "
 						"next sync and are left out", sy.n_dropped);
@@ -526,7 +554,9 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 	jnum(f, r->impact_window_s);
 	fprintf(f, ", \"samples_left_out\": %zu}", r->n_left_out);
 	fprintf(f, ",\n \"stamps\": {\"placed\": \"%s\", \"syncs\": %zu, \"dropped\": %zu, \"merged\": %zu, "
-		   "\"max_shift_s\": %.6g}", sn->how, sn->n_sync, sn->n_dropped, sn->n_merged, sn->max_shift_s);
+		   "\"max_shift_s\": %.6g, \"cmds_from_applied\": %zu, \"cmds_moved_by_applied\": %zu, "
+		   "\"not_applied\": %zu}", sn->how, sn->n_sync, sn->n_dropped, sn->n_merged, sn->max_shift_s,
+		sn->n_cmd_exact, sn->n_cmd_moved, sn->n_not_applied);
 	fputs(",\n \"initial_state\": {", f);
 	for (size_t i = 0; i < r->n_init; i++) {
 		fputs(i ? ", " : "", f);

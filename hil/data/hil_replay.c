@@ -700,7 +700,104 @@ static void place_frames(const hil_config *c, sframe *f, size_t n, hil_sync_info
 	free(grid_after);
 }
 
+void hil_applied_free(hil_applied *a)
+{
+	free(a->line);
+	free(a->tick);
+	free(a->used);
+	memset(a, 0, sizeof *a);
+}
+
+static int applied_bad(hil_data_diag *dg, const char *path, long line, const char *why)
+{
+	memset(dg, 0, sizeof *dg);
+	snprintf(dg->file, sizeof dg->file, "%s", path);
+	dg->line = (int)line;
+	snprintf(dg->msg, sizeof dg->msg, "%s", why);
+	return -EBADMSG;
+}
+
+int hil_applied_read(const char *path, hil_applied *a, hil_data_diag *dg)
+{
+	memset(a, 0, sizeof *a);
+	FILE *f = fopen(path, "r");
+	if (!f) {
+		int e = errno;
+		memset(dg, 0, sizeof *dg);
+		snprintf(dg->file, sizeof dg->file, "%s", path);
+		snprintf(dg->msg, sizeof dg->msg, "%s", strerror(e));
+		return -e;
+	}
+	char l[128];
+	long ln = 1;
+	int rc = 0;
+	if (!fgets(l, sizeof l, f) || strcmp(l, "can_log_line,tick,result\n"))
+		rc = applied_bad(dg, path, 1, "want the header can_log_line,tick,result");
+	while (!rc && fgets(l, sizeof l, f)) {
+		ln++;
+		long long line, tick;
+		char res[32], tail;
+		if (sscanf(l, "%lld,%lld,%31[a-z_]%c", &line, &tick, res, &tail) != 4 || tail != '\n' ||
+		    (strcmp(res, "applied") && strcmp(res, "rejected") && strcmp(res, "after_end") &&
+		     strcmp(res, "fault_dropped"))) {
+			rc = applied_bad(dg, path, ln, "want can_log_line,tick,applied|rejected|after_end|"
+					 "fault_dropped");
+			break;
+		}
+		if (line < 1 || line > (long long)UINT32_MAX || (a->n && (unsigned)line <= a->line[a->n - 1])) {
+			rc = applied_bad(dg, path, ln, "can_log_line does not increase");
+			break;
+		}
+		if (tick < 0 || tick > (long long)HIL_REPLAY_MAX_TICKS ||
+		    (a->n && tick < a->tick[a->n - 1])) {
+			rc = applied_bad(dg, path, ln, "tick goes backwards or past a record's span");
+			break;
+		}
+		if (a->n == a->cap) {
+			size_t cap = a->cap ? 2 * a->cap : 1024;
+			unsigned *nl = realloc(a->line, cap * sizeof *nl);
+			if (nl)
+				a->line = nl;
+			int64_t *nt = nl ? realloc(a->tick, cap * sizeof *nt) : NULL;
+			if (nt)
+				a->tick = nt;
+			unsigned char *nu = nt ? realloc(a->used, cap) : NULL;
+			if (!nu) {
+				rc = -ENOMEM;
+				break;
+			}
+			a->used = nu, a->cap = cap;
+		}
+		a->line[a->n] = (unsigned)line, a->tick[a->n] = tick;
+		a->used[a->n++] = !strcmp(res, "applied");
+	}
+	fclose(f);
+	if (rc)
+		hil_applied_free(a);
+	return rc;
+}
+
+/* The entry of can.log line `line` in ap, or -1. */
+static long applied_at(const hil_applied *ap, unsigned line)
+{
+	size_t lo = 0, hi = ap->n;
+	while (lo < hi) {
+		size_t mid = lo + (hi - lo) / 2;
+		if (ap->line[mid] < line)
+			lo = mid + 1;
+		else
+			hi = mid;
+	}
+	return lo < ap->n && ap->line[lo] == line ? (long)lo : -1;
+}
+
 int hil_replay_sync_ticks(const hil_config *c, hil_data *d, hil_sync_info *si)
+{
+	return hil_replay_sync_ticks_applied(c, d, NULL, si);
+}
+
+int hil_replay_sync_ticks_applied(const hil_config *c, hil_data *d, const hil_applied *ap,
+				  hil_sync_info *si)
 {
 	memset(si, 0, sizeof *si);
 	if (!c->sync_msg || c->sync_tick_sig < 0 || (size_t)c->sync_tick_sig >= c->sync_msg->n_sigs)
@@ -754,6 +851,21 @@ int hil_replay_sync_ticks(const hil_config *c, hil_data *d, hil_sync_info *si)
 		return 0;
 	}
 	place_frames(c, f, m, si);
+	/* the bridge's own word on its commands' ticks */
+	for (size_t j = 0; ap && ap->n && j < m; j++) {
+		if (f[j].kind)
+			continue;
+		long e = applied_at(ap, f[j].line);
+		if (e < 0)
+			continue;
+		if (!ap->used[e]) {
+			f[j].tick = INT64_MIN, si->n_not_applied++;
+			continue;
+		}
+		si->n_cmd_exact++;
+		si->n_cmd_moved += f[j].tick != ap->tick[e];
+		f[j].tick = ap->tick[e];
+	}
 	double t0 = INFINITY;
 	for (size_t j = 0; j < m; j++)
 		if (f[j].kind == 2 && f[j].tick != INT64_MIN && f[j].stamp - (double)f[j].tick * dt < t0)

@@ -110,8 +110,35 @@ typedef struct hil_sync_info {
 	size_t n_dropped;     /* sent frames the schedule had no tick for */
 	size_t n_merged;      /* samples that met another of their channel on a tick */
 	double max_shift_s;   /* the largest |stamp - its tick's time| */
+	size_t n_cmd_exact;   /* commands on the tick applied.csv gives */
+	size_t n_cmd_moved;   /* ... where the stamps would have put them elsewhere */
+	size_t n_not_applied; /* frames applied.csv says the bridge did not apply */
 } hil_sync_info;
 int hil_replay_sync_ticks(const hil_config *c, hil_data *d, hil_sync_info *si);
+
+/* The bridge's own record says, in applied.csv, at which tick it applied
+ * each frame it received ("can_log_line,tick,applied|rejected|after_end|
+ * fault_dropped").  Where it is there, the commands need no placing: each is
+ * put at the tick the bridge applied it, and a frame the bridge did not
+ * apply (rejected, after the last tick, dropped by a scripted fault) is left
+ * out, as the plant never had it.  A loaded host that starved the bridge and
+ * moved frames by hundreds of milliseconds leaves the replay exact. */
+typedef struct hil_applied {
+	size_t n, cap;
+	unsigned *line;        /* can.log line, increasing */
+	int64_t *tick;         /* non-decreasing */
+	unsigned char *used;   /* 1 applied, 0 not (rejected, after_end, fault_dropped) */
+} hil_applied;
+void hil_applied_free(hil_applied *a);
+/* Read path; 0, -ENOENT (no such file: the record is not the bridge's),
+ * -EBADMSG with dg naming file:line and what is wrong, -ENOMEM. */
+int hil_applied_read(const char *path, hil_applied *a, hil_data_diag *dg);
+/* hil_replay_sync_ticks with the bridge's own applied ticks (ap may be NULL):
+ * si->n_cmd_exact commands took their tick from it, si->n_cmd_moved of them
+ * where the stamps alone would have put them elsewhere, si->n_not_applied
+ * left out. */
+int hil_replay_sync_ticks_applied(const hil_config *c, hil_data *d, const hil_applied *ap,
+				  hil_sync_info *si);
 
 typedef struct hil_replay_in_opts {
 	double duration_s;    /* > 0: limit the span */

@@ -543,6 +543,10 @@ static void test_replay(void)
 
 /* ------------------------------------------------------- bench stamps */
 
+/* Commands stamped this much earlier than they came [s]: a host whose
+ * receive stamps lie (only the bridge's applied.csv then places them). */
+static double g_cmd_shift;
+
 /* hil simulate's fish log (on the ticks) restamped as a bridge on a host
  * sends it: a tick's frames at the end of the step before it, 50-650 us
  * after the grid's tick, with late wake-ups (some past a whole tick, which
@@ -575,7 +579,8 @@ static int restamp(const char *in, const char *out, int syncs, int jitter, int *
 			/* a command applied at tick 39, which sends no frame: it came
 			 * after those of tick 38, 0.2 ms before the wake-up (past the
 			 * wake-ups' jitter: within it, it may land a tick early) */
-			fprintf(g, "(%.6f%s", 0.999 + (k - 2) * 1e-3 + skew + 0.0008, strchr(last_cmd, ')'));
+			fprintf(g, "(%.6f%s", 0.999 + (k - 2) * 1e-3 + skew + 0.0008 - g_cmd_shift,
+				strchr(last_cmd, ')'));
 			if (n < nref)
 				ref[n++] = k - 1;
 		}
@@ -589,7 +594,7 @@ static int restamp(const char *in, const char *out, int syncs, int jitter, int *
 		}
 		double st;
 		if (cmd) {   /* after the sync it answers, before the next wake-up */
-			st = sync_at + 0.00008;
+			st = sync_at + 0.00008 - g_cmd_shift;
 		} else {
 			st = 0.999 + (k - 1) * 1e-3 + skew + 0.00005 + wake + within;
 			within += 0.00002;
@@ -669,6 +674,108 @@ static void test_sync_ticks(void)
 	free(c);
 }
 
+/* The bridge's own record: applied.csv gives each command's tick, so
+ * commands stamped 5 ms earlier than they came (the stamps alone put a few
+ * dozen of them on other ticks) all land on their ticks, and a frame the
+ * bridge rejected is left out. */
+static void test_applied_ticks(void)
+{
+	char cfgp[512], a[512], b[512], ap[512];
+	CHECK(simulate("fish", "--seed 5 --duration 2 --form a", "st_b") == 0, "simulate fish form a");
+	snprintf(cfgp, sizeof cfgp, "%s/configs/fish.yaml", g_root);
+	path(a, sizeof a, "st_b", "can.log");
+	hil_config *c = calloc(1, sizeof *c);
+	hil_cdiag cd;
+	CHECK(hil_config_load(cfgp, c, &cd) == 0, "config: %s", cd.msg);
+	static int ref[20000];
+	snprintf(b, sizeof b, "%s/ap.log", g_tmp);
+	int lost;
+	g_cmd_shift = 0.005;
+	int nref = restamp(a, b, 1, 1, ref, 20000, &lost);
+	g_cmd_shift = 0;
+	CHECK(nref > 1000, "restamped %d lines", nref);
+	/* applied.csv for the command lines (ids 100, 010), the tenth rejected */
+	snprintf(ap, sizeof ap, "%s/ap_applied.csv", g_tmp);
+	FILE *f = fopen(b, "r"), *g = fopen(ap, "w");
+	CHECK(f && g, "open %s, %s", b, ap);
+	fprintf(g, "can_log_line,tick,result\n");
+	char l[256];
+	unsigned ln = 0, n_cmd = 0, rejected_line = 0;
+	while (fgets(l, sizeof l, f)) {
+		ln++;
+		if (!strstr(l, " 100#") && !strstr(l, " 010#"))
+			continue;
+		n_cmd++;
+		int rej = n_cmd == 10;
+		if (rej)
+			rejected_line = ln;
+		fprintf(g, "%u,%d,%s\n", ln, ref[ln - 1], rej ? "rejected" : "applied");
+	}
+	fclose(f);
+	fclose(g);
+	hil_applied apl;
+	hil_data_diag dg;
+	CHECK(hil_applied_read(ap, &apl, &dg) == 0 && apl.n == n_cmd, "applied.csv read: %s (%zu of %u)",
+	      dg.msg, apl.n, n_cmd);
+	for (int with = 0; with < 2; with++) {
+		hil_data d;
+		hil_data_report r;
+		hil_data_init(&d);
+		hil_data_report_init(&r);
+		CHECK(hil_data_read_can(b, c->dbc, NULL, NULL, &d, &r, &dg) == 0, "read: %s", dg.msg);
+		hil_sync_info si;
+		CHECK(hil_replay_sync_ticks_applied(c, &d, with ? &apl : NULL, &si) == 0 && si.applied,
+		      "sync ticks");
+		double off = NAN;
+		size_t n = 0, bad = 0, seen_rejected = 0;
+		for (size_t i = 0; i < d.n_ch; i++) {
+			const hil_data_chan *ch = &d.ch[i];
+			for (size_t j = 0; j < ch->n; j++) {
+				unsigned l2 = ch->line[j];
+				if (l2 < 1 || (int)l2 > nref)
+					continue;
+				seen_rejected += l2 == rejected_line;
+				double o = ch->t_s[j] - ref[l2 - 1] * 1e-3;
+				if (isnan(off))
+					off = o;
+				bad += fabs(o - off) > 1e-7;
+				n++;
+			}
+		}
+		if (with) {
+			CHECK(n > 2000 && bad == 0, "with applied.csv: %zu of %zu samples off their tick", bad, n);
+			CHECK(si.n_cmd_exact == n_cmd - 1 && si.n_not_applied == 1 && !seen_rejected,
+			      "applied.csv: %zu exact, %zu not applied (want %u, 1), rejected frame kept %zu",
+			      si.n_cmd_exact, si.n_not_applied, n_cmd - 1, seen_rejected);
+			CHECK(si.n_cmd_moved >= 10, "the lying stamps would have moved only %zu of %u",
+			      si.n_cmd_moved, n_cmd);
+		} else {
+			CHECK(bad >= 10, "without applied.csv the lying stamps must show: %zu off", bad);
+		}
+		hil_data_free(&d);
+	}
+	hil_applied_free(&apl);
+	/* applied.csv that does not read as one: file and line */
+	static const struct { const char *text; int line; } badf[] = {
+		{"can_log_line,tick\n", 1},
+		{"can_log_line,tick,result\n1,2,applied\n1,3,applied\n", 3},
+		{"can_log_line,tick,result\n1,5,applied\n2,4,applied\n", 3},
+		{"can_log_line,tick,result\n1,5,maybe\n", 2},
+		{"can_log_line,tick,result\n1,5,applied", 2},
+		{"can_log_line,tick,result\n-3,5,applied\n", 2},
+	};
+	for (size_t k = 0; k < sizeof badf / sizeof badf[0]; k++) {
+		g = fopen(ap, "w");
+		fputs(badf[k].text, g);
+		fclose(g);
+		CHECK(hil_applied_read(ap, &apl, &dg) == -EBADMSG && dg.line == badf[k].line &&
+			      strstr(dg.file, "ap_applied.csv"),
+		      "bad applied.csv %zu: line %d (want %d): %s", k, dg.line, badf[k].line, dg.msg);
+	}
+	hil_config_free(c);
+	free(c);
+}
+
 static void test_bad_options(void)
 {
 	CHECK(simulate("manta", "--set nosuch.param=1", "x") == 2, "unknown --set");
@@ -696,6 +803,7 @@ int main(int argc, char **argv)
 	test_csv_reversed();
 	test_can_irregular();
 	test_bad(argc - 3, argv + 3);
+	test_applied_ticks();
 	test_round_trip();
 	compare_forms("manta");
 	compare_forms("fish");
