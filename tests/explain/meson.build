@@ -22,9 +22,12 @@ if get_option('b_sanitize') == 'none'
            '--duration', '4', '--class', 'fish', '--fish-variant', 'B,C,D', '--shuffle-every', '10'],
     suite: 'explain', timeout: 600, is_parallel: false)
 endif
-# in three parts that run side by side (under ASan the whole took 260 s)
+# in three parts that run side by side (under ASan the whole took 260 s).
+# Parts 2 and 3 are the engine's answers on more records (the same code
+# paths as part 1, simulated again and again): suite 'heavy', which the
+# sanitized build leaves out (tools/run-tests).
 foreach part : ['1', '2', '3']
   test('explain_cli_' + part, find_program('test_explain_cli.sh'),
     args: [hil_exe, meson.project_source_root(), part],
-    suite: 'explain', timeout: 300, priority: 10)
+    suite: part == '1' ? ['explain'] : ['explain', 'heavy'], timeout: 300, priority: 10)
 endforeach

@@ -125,7 +125,8 @@ fi
 # a bench recording: robot D whose added mass is 5 % lower, in realtime with
 # its controller; the bridge's own can.log stamps frames by the host's clock
 # after late wake-ups and skipped ticks.  hil explain with the base model puts
-# every frame on the tick its PlantSync frames give and finds the change.
+# every frame it sent on the tick its PlantSync frames give, every command on
+# the tick its applied.csv says, and finds the change.
 sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01}|; s|^  variant:.*|  variant: D|" \
 	-e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/fish.yaml" > "$W/fishD.yaml"
 sed "s|^  params: {|  params: {added_mass.scale: 0.95, |" "$W/fishD.yaml" > "$W/fishDam.yaml"
@@ -136,11 +137,15 @@ kill $ctrl 2>/dev/null; wait $ctrl 2>/dev/null
 "$HIL" explain --config "$W/fishD.yaml" --data "$W/am" --json > "$W/am.json" 2> "$W/am.err"
 am=$(sed -n '/"effects"/,/"candidates"/p' "$W/am.json" | grep -o '"added_mass.scale": [0-9.e-]*' | head -1 | sed 's/.*: //')
 overruns=$(grep -o 'overruns [0-9]*' "$W/am.txt" | grep -o '[0-9]*$')
-if grep -q "each frame is put on the tick its [0-9]* PlantSync frames give" "$W/am.err" &&
+if grep -q "each frame is put on the tick its [0-9]* PlantSync frames give.*each command at the tick the bridge applied it" "$W/am.err" &&
 	grep -q '"verdict": "effect"' "$W/am.json" && awk -v a="$am" 'BEGIN { exit !(a > 0.94 && a < 0.96) }'; then
 	pass "fish D bench recording ($overruns overruns): frames on their syncs' ticks, added mass fitted $am (0.95)"
 else
-	fail "fish D bench recording: added mass '${am:-none}', $(grep -o '"verdict": "[a-z]*"' "$W/am.json"); $(grep stamps "$W/am.err")"
+	fail "fish D bench recording ($overruns overruns, $(grep -o 'stale events [0-9]*' "$W/am.txt")): added mass '${am:-none}', $(grep -o '"verdict": "[a-z]*"' "$W/am.json"); $(grep stamps "$W/am.err")"
+	# kept for a look: the record, the configs and what explain said
+	keep=$PWD/closed_loop_vcan-failed
+	rm -rf "$keep" && mkdir -p "$keep" && cp -r "$W/am" "$W/am.json" "$W/am.err" "$W/am.txt" "$W/fishD.yaml" \
+		"$W/fishDam.yaml" "$keep/" && echo "     (kept in $keep)"
 fi
 
 # realtime: kill the controller, the stale response follows within its window

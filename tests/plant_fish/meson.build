@@ -11,8 +11,10 @@ test('fish_panel_hydro', executable('test_fish_panel_hydro', 'test_fish_panel_hy
   dependencies: plant_dep), suite: 'plant', timeout: 120)
 # the long tests that may share the machine start first (priority), so the
 # short ones fill in beside them before the tests that run alone
+# (suite 'heavy': the fish's calibration fit again and again; the sanitized
+# build leaves it out, as tools/run-tests says)
 test('fish_reproduce_cli', find_program('test_reproduce_cli.sh'), args: [hil_exe],
-  suite: 'plant', timeout: 300, priority: 10)
+  suite: ['plant', 'heavy'], timeout: 300, priority: 10)
 # diagnostic, not a test: `build/tests/plant_fish/swim_phase B --stop-scale 2`
 executable('swim_phase', 'swim_phase.c', dependencies: plant_dep)
 # diagnostic, not a test: `build/tests/plant_fish/panel_turn A --speed`
