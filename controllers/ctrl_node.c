@@ -13,6 +13,7 @@
 #include "ctrl.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
 #include <math.h>
 #include <signal.h>
@@ -165,6 +166,7 @@ typedef struct args {
 	const char *gains[CTRL_MAX_KEYS * 2];
 	size_t n_gains;
 	int check;
+	int bus_fd;   /* > 0: --bus-fd */
 } args;
 
 static void usage(const ctrl_robot *r, FILE *f)
@@ -176,6 +178,9 @@ static void usage(const ctrl_robot *r, FILE *f)
 		"frames and sends commands, every frame looked up by name in the DBC file.\n"
 		"\n"
 		"  --iface IF          CAN interface (vcan0, can0)\n"
+		"  --bus-fd N          instead of an interface: inherited descriptor N, a\n"
+		"                      datagram socket carrying CAN frames (hil test opens one\n"
+		"                      with the bridge on hosts without CAN)\n"
 		"  --dbc FILE          the robot's catalog (configs/*.dbc)\n"
 		"  --schedule FILE     setpoint schedule (format: controllers/README.md)\n"
 		"  --mode M            realtime (default): own cycle every --period-ms,\n"
@@ -236,7 +241,7 @@ static int parse_args(int argc, char **argv, const ctrl_robot *r, args *a)
 		{"log", required_argument, 0, 'l'},     {"cpr", required_argument, 0, 'c'},
 		{"gain", required_argument, 0, 'g'},    {"stale-ms", required_argument, 0, 'S'},
 		{"check", no_argument, 0, 'C'},         {"verbose", no_argument, 0, 'v'},
-		{"tick-us", required_argument, 0, 'T'},
+		{"tick-us", required_argument, 0, 'T'}, {"bus-fd", required_argument, 0, 'B'},
 		{"help", no_argument, 0, 'h'},          {0, 0, 0, 0},
 	};
 	double v;
@@ -250,6 +255,12 @@ static int parse_args(int argc, char **argv, const ctrl_robot *r, args *a)
 	while ((c = getopt_long(argc, argv, ":vh", lo, NULL)) != -1) {
 		switch (c) {
 		case 'i': a->o.iface = optarg; break;
+		case 'B':
+			if ((rc = num_opt(r, "--bus-fd", optarg, 3, 1023, &v, "a descriptor number 3..1023")))
+				return rc;
+			a->bus_fd = (int)v;
+			a->o.iface = "pair";
+			break;
 		case 'd': a->o.dbc_path = optarg; break;
 		case 's': a->o.sched_path = optarg; break;
 		case 'l': a->o.log_path = optarg; break;
@@ -616,7 +627,19 @@ int ctrl_main(int argc, char **argv, ctrl_robot *r)
 	can_sock_opts so;
 	can_sock_opts_default(&so);
 	so.tx_policy = CAN_TX_QUEUE;
-	if ((rc = can_sock_open(&n.sock, a.o.iface, &so)) < 0) {
+	if (a.bus_fd > 0) {   /* a socket pair's end: frames as the bridge's own bus_fd carries them */
+		memset(&n.sock, 0, sizeof n.sock);
+		n.sock.fd = a.bus_fd;
+		n.sock.link_up = 1;
+		snprintf(n.sock.ifname, sizeof n.sock.ifname, "pair");
+		n.sock.opts = so;
+		int fl = fcntl(a.bus_fd, F_GETFL);
+		if (fl < 0 || fcntl(a.bus_fd, F_SETFL, fl | O_NONBLOCK) < 0) {
+			fprintf(stderr, "%s: --bus-fd %d: %s\n", r->prog, a.bus_fd, strerror(errno));
+			rc = 1;
+			goto close_log;
+		}
+	} else if ((rc = can_sock_open(&n.sock, a.o.iface, &so)) < 0) {
 		fprintf(stderr, "%s: can_sock_open %s: %s\n", r->prog, a.o.iface, strerror(-rc));
 		rc = 1;
 		goto close_log;

@@ -260,6 +260,12 @@ typedef struct hil_stats {
 	uint64_t stale_events, lockstep_timeouts;
 	uint64_t rx_fault_dropped;   /* received frames an rx fault hook dropped (applied.csv:
 					fault_dropped; a replay drops them again) */
+	uint64_t rx_fault_added;     /* received frames the fault layer handed in (delayed,
+					duplicated): applied or rejected as any other */
+	uint64_t tx_fault_dropped;   /* frames a tx fault hook kept off the bus */
+	uint64_t tx_fault_added;     /* frames the fault layer sent (delayed, duplicated,
+					babbled, injected) */
+	uint64_t fault_events;       /* fault activations recorded */
 	uint64_t tx_clamped;         /* feedback signals sent at their range's limit (the
 					plant's output was past it; first per message: an event) */
 	uint64_t tx_encode_errors;   /* feedback frames not sent: an output was NaN */
@@ -281,14 +287,31 @@ typedef struct hil_stats {
 	hil_id_count per_id[HIL_MAX_IDS];
 } hil_stats;
 
-/* Seams where faults bite (the fault-injection capability fills them). */
+/* Seams where faults bite (hil/faults fills them; the loop learns no fault
+ * kind).  Every member may be NULL.  All run on the loop thread, in tick
+ * order: rx_extra and rx_frame as the tick's received frames are applied,
+ * inputs and params before the step, outputs after it (before the outputs
+ * are sent and recorded), tx_frame on each frame sent, tx_extra after the
+ * tick's own frames, next_event at the end of the tick. */
 typedef struct hil_faults {
 	void *ctx;
 	int (*rx_frame)(void *ctx, int64_t tick, can_msg *f);          /* 0 drop, 1 pass */
-	int (*tx_frame)(void *ctx, int64_t tick, can_msg *f);
+	int (*tx_frame)(void *ctx, int64_t tick, can_msg *f);          /* 0 drop, 1 pass */
 	void (*inputs)(void *ctx, int64_t tick, double *u, size_t n);
 	void (*outputs)(void *ctx, int64_t tick, double *y, size_t n);
 	void (*params)(void *ctx, int64_t tick, void *plant);
+	/* Frames the fault layer hands in at this tick, up to max: received
+	 * ones (delayed or duplicated) applied before the tick's own, each
+	 * recorded; sent ones (delayed, duplicated, a babbling or injected id)
+	 * sent after the tick's own.  The count. */
+	size_t (*rx_extra)(void *ctx, int64_t tick, can_msg *out, size_t max);
+	size_t (*tx_extra)(void *ctx, int64_t tick, can_msg *out, size_t max);
+	/* The next fault activation to record (events.csv "fault", the sink's
+	 * HIL_EVK_FAULT): 1 with *arg an index into names, 0 when none is left
+	 * this tick. */
+	int (*next_event)(void *ctx, int64_t *tick, int *arg);
+	const char *const *names;   /* "NAME on" / "NAME off" ...: what an event says */
+	size_t n_names;
 } hil_faults;
 
 /* Where the loop hands its state over without waiting (the DDS publisher's

@@ -36,6 +36,7 @@
 #define EV_OVERRUN 4
 #define EV_PLANT_ERROR 5
 #define EV_TX_CLAMP 6
+#define EV_FAULT 7
 _Static_assert(HIL_MAX_MSGS <= 64, "clamp_seen holds a bit a feedback message");
 
 typedef struct rx_track {
@@ -67,6 +68,8 @@ typedef struct bridge {
 	int64_t rt_off_ns;        /* CLOCK_REALTIME less CLOCK_MONOTONIC, read once a second */
 	int64_t tick_rt_ns;       /* the tick's start on CLOCK_REALTIME: its frames' stamp */
 	can_msg txq[HIL_MAX_MSGS + 1]; /* a tick's frames, sent together */
+	can_msg fx[64];                /* frames the fault layer hands in, one tick's */
+	double uf[HIL_MAX_PORTS];      /* the inputs after the actuator faults */
 	int txq_rc[HIL_MAX_MSGS + 1];
 	size_t n_txq;
 	int64_t sync_tick;        /* its tick */
@@ -153,8 +156,10 @@ static void event(bridge *b, int64_t tick, int code, int arg)
 	if (b->o->sink.event) {
 		static const int kinds[] = {HIL_EVK_STALE, HIL_EVK_FRESH, HIL_EVK_LOCKSTEP_TIMEOUT,
 					    HIL_EVK_REJECT, HIL_EVK_OVERRUN, HIL_EVK_PLANT_ERROR,
-					    HIL_EVK_TX_CLAMP};
-		const char *what = code == EV_REJECT ? hil_reject_name((hil_reject)arg)
+					    HIL_EVK_TX_CLAMP, HIL_EVK_FAULT};
+		const char *what = code == EV_FAULT ? (arg >= 0 && (size_t)arg < b->faults.n_names
+						       ? b->faults.names[arg] : "fault")
+				   : code == EV_REJECT ? hil_reject_name((hil_reject)arg)
 				   : (code == EV_STALE || code == EV_FRESH) ? b->c->rx[arg].msg->name
 				   : code == EV_OVERRUN ? "overrun"
 				   : code == EV_PLANT_ERROR ? strerror(arg)
@@ -266,6 +271,18 @@ static void sort_by_stamp(can_msg *f, size_t n)
 /* Frames received during the last tick, applied now in time-stamp order. */
 static void apply_pending(bridge *b, int64_t tick)
 {
+	/* frames the fault layer held back (delayed) or repeats, first: they
+	 * came before this tick's own */
+	if (b->faults.rx_extra) {
+		size_t n = b->faults.rx_extra(b->faults.ctx, tick, b->fx, sizeof b->fx / sizeof b->fx[0]);
+		for (size_t i = 0; i < n; i++) {
+			b->st->rx_fault_added++;
+			int ok = apply_frame(b, tick, &b->fx[i]);
+			rec_item it = {.kind = REC_RX, .tick = tick,
+				       .code = ok ? REC_RX_APPLIED : REC_RX_REJECTED, .f = b->fx[i]};
+			rec_push(&b->rec, &it);
+		}
+	}
 	/* a replay feeds them in the order they were applied already */
 	if (b->n_pend > 1 && b->c->mode != HIL_REPLAY)
 		sort_by_stamp(b->pend, b->n_pend);
@@ -275,9 +292,11 @@ static void apply_pending(bridge *b, int64_t tick)
 		int ok = pass ? apply_frame(b, tick, &f) : 0;
 		if (!pass)
 			b->st->rx_fault_dropped++; /* a scripted loss: recorded as such */
+		/* recorded as applied (a corrupted frame as the bridge took it), a
+		 * dropped one as it came */
 		rec_item it = {.kind = REC_RX, .tick = tick,
 			       .code = !pass ? REC_RX_FAULT_DROPPED : ok ? REC_RX_APPLIED : REC_RX_REJECTED,
-			       .f = b->pend[i]};
+			       .f = pass ? f : b->pend[i]};
 		rec_push(&b->rec, &it);
 	}
 	b->n_pend = 0;
@@ -348,8 +367,10 @@ static void flush_tx(bridge *b, int64_t tick);
 
 static void send_frame(bridge *b, int64_t tick, can_msg *f)
 {
-	if (b->faults.tx_frame && !b->faults.tx_frame(b->faults.ctx, tick, f))
+	if (b->faults.tx_frame && !b->faults.tx_frame(b->faults.ctx, tick, f)) {
+		b->st->tx_fault_dropped++;
 		return;
+	}
 	if (b->n_txq == sizeof b->txq / sizeof b->txq[0])
 		flush_tx(b, tick);
 	f->t_ns = b->tick_rt_ns;
@@ -642,6 +663,17 @@ static void publish(bridge *b, int64_t tick)
 		send_feedback(b, tick);
 		if (tick % b->c->sync_period_ticks == 0)
 			send_sync(b, tick);
+		if (b->faults.tx_extra) {   /* not faulted again */
+			size_t n = b->faults.tx_extra(b->faults.ctx, tick, b->fx,
+						      sizeof b->fx / sizeof b->fx[0]);
+			for (size_t i = 0; i < n; i++) {
+				if (b->n_txq == sizeof b->txq / sizeof b->txq[0])
+					flush_tx(b, tick);
+				b->fx[i].t_ns = b->tick_rt_ns;
+				b->txq[b->n_txq++] = b->fx[i];
+				b->st->tx_fault_added++;
+			}
+		}
 		flush_tx(b, tick);
 	}
 	record_state(b, tick);
@@ -703,11 +735,17 @@ static int one_tick(bridge *b, int64_t k)
 		replay_feed(b, k);
 	apply_pending(b, k);
 	check_stale(b, k);
-	if (b->faults.inputs)
-		b->faults.inputs(b->faults.ctx, k, b->u, b->ops->n_in);
+	/* the actuator faults change what the plant gets this step, not the
+	 * commands in force (a copy: a fault that ends leaves them as sent) */
+	const double *u = b->u;
+	if (b->faults.inputs) {
+		memcpy(b->uf, b->u, b->ops->n_in * sizeof b->uf[0]);
+		b->faults.inputs(b->faults.ctx, k, b->uf, b->ops->n_in);
+		u = b->uf;
+	}
 	if (b->faults.params)
 		b->faults.params(b->faults.ctx, k, b->plant);
-	int rc = b->ops->step(b->plant, b->u, (double)b->period_ns * 1e-9);
+	int rc = b->ops->step(b->plant, u, (double)b->period_ns * 1e-9);
 	if (rc) {
 		/* the plant keeps its last valid state and the loop goes on (the
 		 * controller still gets its frames); counted, recorded, reported */
@@ -753,6 +791,14 @@ static void run_loop(bridge *b, atomic_llong *progress)
 			clock_offset(b);
 		b->tick_rt_ns = c0 + b->rt_off_ns;
 		one_tick(b, k);
+		if (b->faults.next_event) {
+			int64_t et;
+			int arg;
+			while (b->faults.next_event(b->faults.ctx, &et, &arg)) {
+				b->st->fault_events++;
+				event(b, et, EV_FAULT, arg);
+			}
+		}
 		int64_t end = now_ns(CLOCK_MONOTONIC);
 		hil_histo_add(&b->st->compute, end - c0);
 		b->st->ticks++;
@@ -914,6 +960,8 @@ static int setup(bridge *b, hil_config *c, const hil_run_opts *o, hil_stats *st)
 	for (size_t i = 0; !rc && i < c->n_tx; i++)
 		b->rec.tx_names[i] = c->tx[i].msg->name;
 	b->rec.n_tx = c->n_tx;
+	b->rec.fault_names = o->faults ? o->faults->names : NULL;
+	b->rec.n_fault_names = o->faults ? o->faults->n_names : 0;
 	if (rc) {
 		fprintf(stderr, "hil run: cannot write the recording in %s: %s\n", o->out_dir, strerror(-rc));
 		return rc;
@@ -973,6 +1021,10 @@ static void write_manifest(bridge *b, const char *dir, const char *rec_err, char
 	fprintf(f, ",\n");
 	const can_sock_stats *ss = &st->sock;
 	fprintf(f, "  \"rx_fault_dropped\": %llu,\n", (unsigned long long)st->rx_fault_dropped);
+	fprintf(f, "  \"rx_fault_added\": %llu,\n  \"tx_fault_dropped\": %llu,\n  \"tx_fault_added\": %llu,\n"
+		   "  \"fault_events\": %llu,\n",
+		(unsigned long long)st->rx_fault_added, (unsigned long long)st->tx_fault_dropped,
+		(unsigned long long)st->tx_fault_added, (unsigned long long)st->fault_events);
 	fprintf(f, "  \"tx_clamped\": %llu,\n  \"tx_encode_errors\": %llu,\n",
 		(unsigned long long)st->tx_clamped, (unsigned long long)st->tx_encode_errors);
 	fprintf(f, "  \"tx_unsent\": %llu,\n", (unsigned long long)st->tx_unsent);

@@ -10,3 +10,4 @@ hil_dep = declare_dependency(link_with: hil_lib, include_directories: include_di
 subdir('dds')
 subdir('data')
 subdir('explain')
+subdir('faults')

@@ -9,7 +9,7 @@
 #include <time.h>
 
 static const char *const event_names[] = {"stale", "fresh", "lockstep_timeout", "reject",
-					  "overrun", "plant_error", "clamped"};
+					  "overrun", "plant_error", "clamped", "fault"};
 
 static FILE *open_in(const recorder *r, const char *name)
 {
@@ -45,10 +45,12 @@ static void write_item(recorder *r, const rec_item *it)
 			what = strerror(it->arg);
 		else if (it->code == 6 && it->arg >= 0 && (size_t)it->arg < r->n_tx)
 			what = r->tx_names[it->arg];
+		else if (it->code == 7 && it->arg >= 0 && (size_t)it->arg < r->n_fault_names)
+			what = r->fault_names[it->arg];
 		else
 			what = (snprintf(num, sizeof num, "%d", it->arg), num);
 		fprintf(r->events, "%.9f,%lld,%s,%s\n", (double)it->tick * r->dt_s, (long long)it->tick,
-			it->code >= 0 && it->code < 7 ? event_names[it->code] : "?", what);
+			it->code >= 0 && it->code < 8 ? event_names[it->code] : "?", what);
 		break;
 	}
 	}

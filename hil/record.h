@@ -9,7 +9,8 @@
  *                at which it was applied (what replay needs, bit for bit), or
  *                rejected, or after_end (came after the last tick)
  *   state.csv    the plant's outputs at the state rate, a header of names and units
- *   events.csv   stale commands, lockstep time-outs, rejects (first of a kind)
+ *   events.csv   stale commands, lockstep time-outs, rejects (first of a kind),
+ *                fault activations
  *   manifest.json  config, seed, catalog hash, version, mode, figures
  */
 #ifndef HIL_RECORD_H
@@ -71,6 +72,8 @@ typedef struct recorder {
 	size_t n_rx;
 	const char *tx_names[HIL_MAX_MSGS]; /* feedback messages, for clamped events */
 	size_t n_tx;
+	const char *const *fault_names;     /* fault activations, for fault events */
+	size_t n_fault_names;
 	const hil_plant_ops *ops;
 	double dt_s;
 	char dir[512];

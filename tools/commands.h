@@ -5,6 +5,8 @@
  * first two arguments.  Each plant's tools add their rows in their own file.
  */
 HIL_CMD("run", cmd_run, "run the bridge: a plant against a CAN bus (realtime, lockstep, replay)")
+HIL_CMD("test", cmd_test, "scripted faults against a controller board: scenarios, expectations, a verdict (JUnit)")
+HIL_CMD("faults", cmd_faults, "the fault registry: every fault kind a scenario may name (--list)")
 HIL_CMD("dbc list", cmd_dbc_list, "list a DBC catalog: messages, signals, units, cycle times")
 HIL_CMD("dbc encode", cmd_dbc_encode, "encode physical signal values into a frame ID#HEXDATA")
 HIL_CMD("dbc decode", cmd_dbc_decode, "decode candump lines (file, stdin or a live interface)")

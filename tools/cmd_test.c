@@ -1,0 +1,395 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* cmd_test.c - `hil test SCENARIO...`: scripted faults against a controller
+ * board, and a verdict CI reads; `hil faults --list`: the fault registry. */
+#include "faults.h"
+#include "hil.h"
+#include "hil_cmd.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+static const char test_help[] =
+	"usage: hil test SCENARIO... [--iface IF] [--ctrl CMD|none] [--out DIR]\n"
+	"                [--junit FILE] [--json] [--quiet]\n"
+	"\n"
+	"Runs each scenario (YAML, configs/scenarios/; the format is in\n"
+	"hil/faults/faults.h and `hil faults --list`): the bridge with the scenario's\n"
+	"robot config, its faults on one timeline, against the controller under test,\n"
+	"and judges every expectation on the run, tick by tick:\n"
+	"  within_s: T, after: FAULT, that: P   P holds within T of each activation\n"
+	"  always: P / never: P                 at every tick where P can be judged\n"
+	"  eventually: P                        at some tick\n"
+	"each reported with the time it held or failed and its margin.\n"
+	"\n"
+	"The controller: by default the reference board of the robot (manta-ctrl,\n"
+	"fish-ctrl beside this program) with the scenario's schedule.  Without\n"
+	"--iface the board and the bridge share a socket pair (no CAN needed, any\n"
+	"host); with --iface IF they meet on that bus (vcan0, or can0 with a real\n"
+	"board: --ctrl none).  --ctrl CMD runs CMD through the shell instead, with\n"
+	"HIL_IFACE (or HIL_BUS_FD, descriptor 3, on the socket pair), HIL_DBC,\n"
+	"HIL_SCHEDULE and HIL_MODE set.\n"
+	"\n"
+	"  --out DIR     recordings (default out/test): DIR/NAME/ holds can.log,\n"
+	"                applied.csv, state.csv, events.csv (every fault activation),\n"
+	"                manifest.json, verdict.json and controller.txt\n"
+	"  --junit FILE  JUnit XML: one testsuite a scenario, one testcase an\n"
+	"                expectation and one for the run's validity (GitLab, Jenkins,\n"
+	"                GitHub read it)\n"
+	"  --json        the verdicts as JSON lines on stdout (verdict.json's)\n"
+	"  --quiet       no table\n"
+	"\n"
+	"A realtime run that missed more deadlines than its miss_budget is reported\n"
+	"not valid, and its expectations are not passed.\n"
+	"Exit status: 0 every expectation of every scenario held, 1 one failed (or a\n"
+	"run failed), 2 bad input (file:line:col and the field named).\n";
+
+static const char faults_help[] =
+	"usage: hil faults --list\n"
+	"\n"
+	"Prints the fault registry: every kind a scenario's faults[].kind may name,\n"
+	"the seam it acts at, what it is aimed at, and its parameters with units,\n"
+	"defaults and ranges.\n";
+
+int cmd_faults(int argc, char **argv)
+{
+	if (argc == 2 && !strcmp(argv[1], "--list")) {
+		hf_list(stdout);
+		return HIL_EXIT_OK;
+	}
+	if (argc == 2 && (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h"))) {
+		fputs(faults_help, stdout);
+		return HIL_EXIT_OK;
+	}
+	fputs(faults_help, stderr);
+	return HIL_EXIT_BADINPUT;
+}
+
+static double mono_s(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* The reference board of robot beside this program (the build tree's
+ * controllers/, or an installed one on PATH). */
+static void board_path(const char *robot, char *out, size_t n)
+{
+	char self[PATH_MAX] = "";
+	ssize_t l = readlink("/proc/self/exe", self, sizeof self - 1);
+	self[l > 0 ? l : 0] = 0;
+	char *slash = strrchr(self, '/');
+	if (slash) {
+		*slash = 0;
+		slash = strrchr(self, '/');
+		if (slash) {
+			*slash = 0;
+			snprintf(out, n, "%s/controllers/%s-ctrl", self, robot);
+			if (access(out, X_OK) == 0)
+				return;
+		}
+	}
+	snprintf(out, n, "%s-ctrl", robot);
+}
+
+static int mkdirs(const char *p)
+{
+	char b[PATH_MAX];
+	snprintf(b, sizeof b, "%s", p);
+	for (char *s = b + 1; *s; s++)
+		if (*s == '/') {
+			*s = 0;
+			if (mkdir(b, 0755) && errno != EEXIST)
+				return -errno;
+			*s = '/';
+		}
+	return mkdir(b, 0755) && errno != EEXIST ? -errno : 0;
+}
+
+typedef struct test_opts {
+	const char *iface, *ctrl, *out, *junit;
+	int json, quiet;
+} test_opts;
+
+/* Start the controller: its pid, 0 for none, -1 when it could not start. */
+static pid_t start_ctrl(const test_opts *o, const hil_config *c, const hf_scenario *s, int fd,
+			const char *dir)
+{
+	if (o->ctrl && !strcmp(o->ctrl, "none"))
+		return 0;
+	char board[PATH_MAX], log[PATH_MAX];
+	board_path(c->robot, board, sizeof board);
+	snprintf(log, sizeof log, "%.4000s/controller.txt", dir);
+	const char *mode = c->mode == HIL_LOCKSTEP ? "lockstep" : "realtime";
+	pid_t pid = fork();
+	if (pid < 0)
+		return -1;
+	if (pid == 0) {
+		int lf = open(log, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+		if (lf >= 0) {
+			dup2(lf, 2);
+			dup2(lf, 1);
+		}
+		if (fd >= 0) {
+			if (fd != 3) {
+				dup2(fd, 3);
+				close(fd);
+			}
+			int fl = fcntl(3, F_GETFD);
+			fcntl(3, F_SETFD, fl & ~FD_CLOEXEC);
+		}
+		setenv("HIL_DBC", c->dbc_path, 1);
+		setenv("HIL_SCHEDULE", s->schedule_path, 1);
+		setenv("HIL_MODE", mode, 1);
+		if (fd >= 0)
+			setenv("HIL_BUS_FD", "3", 1);
+		else
+			setenv("HIL_IFACE", o->iface, 1);
+		if (o->ctrl) {
+			execl("/bin/sh", "sh", "-c", o->ctrl, (char *)NULL);
+		} else if (fd >= 0) {
+			execlp(board, board, "--bus-fd", "3", "--dbc", c->dbc_path, "--schedule", s->schedule_path,
+			       "--mode", mode, (char *)NULL);
+		} else {
+			execlp(board, board, "--iface", o->iface, "--dbc", c->dbc_path, "--schedule",
+			       s->schedule_path, "--mode", mode, (char *)NULL);
+		}
+		fprintf(stderr, "hil test: cannot start %s: %s\n", o->ctrl ? o->ctrl : board, strerror(errno));
+		_exit(127);
+	}
+	return pid;
+}
+
+/* Default schedule: controllers/schedules/ beside the config's folder. */
+static void default_schedule(hf_scenario *s, const hil_config *c)
+{
+	if (s->schedule_path[0])
+		return;
+	char dir[PATH_MAX];
+	snprintf(dir, sizeof dir, "%s", c->path);
+	char *slash = strrchr(dir, '/');
+	if (slash)
+		*slash = 0;
+	else
+		snprintf(dir, sizeof dir, ".");
+	snprintf(s->schedule_path, sizeof s->schedule_path, "%.900s/../controllers/schedules/%s", dir,
+		 !strcmp(c->robot, "manta") ? "manta_forward.sched" : "fish_swim.sched");
+}
+
+/* One scenario: HIL_EXIT_OK (all held), _RUNTIME (one failed or the run
+ * did), _BADINPUT. */
+static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
+{
+	static hf_scenario sc;
+	static hil_config c;
+	hf_diag d;
+	hil_cdiag cd;
+	int rc = hf_scenario_read(path, &sc, &d);
+	if (rc) {
+		fprintf(stderr, "hil test: ");
+		hf_diag_print(&d, stderr);
+		hf_scenario_free(&sc);
+		return HIL_EXIT_BADINPUT;
+	}
+	if ((rc = hil_config_load(sc.config_path, &c, &cd))) {
+		fprintf(stderr, "hil test: %s: the scenario's config: %s:%d:%d: error: %s\n", path, cd.file,
+			cd.line, cd.col, cd.msg);
+		hf_scenario_free(&sc);
+		return HIL_EXIT_BADINPUT;
+	}
+	c.mode = sc.mode;
+	if (sc.seed_set)
+		c.seed = sc.seed;
+	if (sc.budget_set)
+		c.miss_budget = sc.miss_budget;
+	if ((rc = hf_scenario_bind(&sc, &c, &d))) {
+		fprintf(stderr, "hil test: ");
+		hf_diag_print(&d, stderr);
+		rc = HIL_EXIT_BADINPUT;
+		goto out;
+	}
+	default_schedule(&sc, &c);
+	if (access(sc.schedule_path, R_OK) && !(o->ctrl && !strcmp(o->ctrl, "none"))) {
+		fprintf(stderr, "hil test: %s: scenario.schedule: %s: %s\n", path, sc.schedule_path, strerror(errno));
+		rc = HIL_EXIT_BADINPUT;
+		goto out;
+	}
+	char dir[PATH_MAX];
+	const char *base = o->out ? o->out : "out/test";
+	if (multi || !o->out)
+		snprintf(dir, sizeof dir, "%s/%s", base, sc.name);
+	else
+		snprintf(dir, sizeof dir, "%s", base);
+	if (mkdirs(dir)) {
+		fprintf(stderr, "hil test: --out %s: %s\n", dir, strerror(errno));
+		rc = HIL_EXIT_BADINPUT;
+		goto out;
+	}
+	int sv[2] = {-1, -1};
+	if (!o->iface) {
+		if (socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK | SOCK_CLOEXEC, 0, sv)) {
+			fprintf(stderr, "hil test: socketpair: %s\n", strerror(errno));
+			rc = HIL_EXIT_RUNTIME;
+			goto out;
+		}
+		int big = 1 << 20;
+		setsockopt(sv[0], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
+		setsockopt(sv[1], SOL_SOCKET, SO_SNDBUF, &big, sizeof big);
+	}
+	if (!o->quiet)
+		fprintf(stderr, "hil test: %s: %s, %s, %.3g s, seed %llu, %zu faults, %zu expectations -> %s\n",
+			sc.name, c.robot, hil_mode_name(c.mode), sc.duration_s, (unsigned long long)c.seed,
+			sc.n_faults, sc.n_expect, dir);
+	pid_t ctrl = start_ctrl(o, &c, &sc, sv[1], dir);
+	if (sv[1] >= 0)
+		close(sv[1]);
+	if (ctrl < 0) {
+		fprintf(stderr, "hil test: cannot start the controller: %s\n", strerror(errno));
+		if (sv[0] >= 0)
+			close(sv[0]);
+		rc = HIL_EXIT_RUNTIME;
+		goto out;
+	}
+	hil_faults h;
+	hf_hooks(&sc, &h);
+	hil_run_opts ro = {.out_dir = dir, .iface = o->iface, .duration_s = sc.duration_s, .mode_set = 1,
+			   .mode = c.mode, .bus_fd = sv[0] >= 0 ? sv[0] : 0, .faults = &h,
+			   .progress = !o->quiet && isatty(2), .quiet = 1};
+	static hil_stats st;
+	memset(&st, 0, sizeof st);
+	double t0 = mono_s();
+	int run_rc = hil_run(&c, &ro, &st);
+	double wall = mono_s() - t0;
+	if (ctrl > 0) {
+		kill(ctrl, SIGTERM);
+		int status;
+		waitpid(ctrl, &status, 0);
+	}
+	if (sv[0] >= 0)
+		close(sv[0]);
+	char why[256] = "";
+	int valid = hil_realtime_valid(&c, &st, why, sizeof why);
+	if (run_rc < 0 && valid) {
+		valid = 0;
+		snprintf(why, sizeof why, "the run failed (%s)", strerror(-run_rc));
+	}
+	if (st.ticks == 0 && valid) {
+		valid = 0;
+		snprintf(why, sizeof why, "no tick ran (did the controller answer? %.150s/controller.txt)", dir);
+	}
+	int failed = hf_finish(&sc, &st, valid, why);
+	char vp[PATH_MAX];
+	snprintf(vp, sizeof vp, "%.4000s/verdict.json", dir);
+	FILE *vf = fopen(vp, "w");
+	if (vf) {
+		hf_json(&sc, &st, valid, vf);
+		fclose(vf);
+	}
+	if (o->json)
+		hf_json(&sc, &st, valid, stdout);
+	if (!o->quiet) {
+		printf("== %s (%s): %s in %.2f s, %llu ticks, lockstep time-outs %llu, overruns %llu\n", sc.name, path,
+		       !valid ? "NOT A VALID RUN" : failed ? "FAIL" : "PASS", wall, (unsigned long long)st.ticks,
+		       (unsigned long long)st.lockstep_timeouts, (unsigned long long)st.overruns);
+		if (!valid)
+			printf("   not valid: %s\n", why);
+		hf_report(&sc, stdout);
+		unsigned long long rej = 0;
+		for (int r = 0; r < HIL_REJ_N; r++)
+			rej += st.rejects[r];
+		printf("frames: received %llu = applied %llu + rejected %llu + dropped by a fault %llu - added by a "
+		       "fault %llu (+ %llu after the end, %llu overflowed); sent %llu (%llu kept off by a fault, "
+		       "%llu added by one, %llu not encoded)\n",
+		       (unsigned long long)st.rx_frames, (unsigned long long)st.rx_applied, rej,
+		       (unsigned long long)st.rx_fault_dropped, (unsigned long long)st.rx_fault_added,
+		       (unsigned long long)st.rx_after_end, (unsigned long long)st.rx_overflow,
+		       (unsigned long long)st.tx_frames, (unsigned long long)st.tx_fault_dropped,
+		       (unsigned long long)st.tx_fault_added, (unsigned long long)st.tx_encode_errors);
+	}
+	if (junit)
+		hf_junit_suite(&sc, valid, why, wall, junit);
+	rc = (!valid || failed || run_rc < 0) ? HIL_EXIT_RUNTIME : HIL_EXIT_OK;
+out:
+	hf_scenario_free(&sc);
+	hil_config_free(&c);
+	return rc;
+}
+
+int cmd_test(int argc, char **argv)
+{
+	test_opts o = {0};
+	const char *files[256];
+	size_t n = 0;
+	for (int i = 1; i < argc; i++) {
+		const char *a = argv[i];
+		const char **dst = !strcmp(a, "--iface") ? &o.iface : !strcmp(a, "--ctrl") ? &o.ctrl
+				 : !strcmp(a, "--out") ? &o.out : !strcmp(a, "--junit") ? &o.junit : NULL;
+		if (dst) {
+			if (i + 1 >= argc) {
+				fprintf(stderr, "hil test: %s needs a value (hil test --help)\n", a);
+				return HIL_EXIT_BADINPUT;
+			}
+			*dst = argv[++i];
+		} else if (!strcmp(a, "--json")) {
+			o.json = 1;
+		} else if (!strcmp(a, "--quiet")) {
+			o.quiet = 1;
+		} else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+			fputs(test_help, stdout);
+			return HIL_EXIT_OK;
+		} else if (a[0] == '-') {
+			fprintf(stderr, "hil test: unknown option %s (hil test --help)\n", a);
+			return HIL_EXIT_BADINPUT;
+		} else if (n < sizeof files / sizeof files[0]) {
+			files[n++] = a;
+		} else {
+			fprintf(stderr, "hil test: at most %zu scenarios a run\n", sizeof files / sizeof files[0]);
+			return HIL_EXIT_BADINPUT;
+		}
+	}
+	if (!n) {
+		fprintf(stderr, "hil test: no scenario given (hil test --help)\n");
+		return HIL_EXIT_BADINPUT;
+	}
+	if (o.ctrl && !strcmp(o.ctrl, "none") && !o.iface) {
+		fprintf(stderr, "hil test: --ctrl none needs --iface (a real board on a bus)\n");
+		return HIL_EXIT_BADINPUT;
+	}
+	FILE *junit = NULL;
+	char jtmp[PATH_MAX];
+	if (o.junit) {
+		snprintf(jtmp, sizeof jtmp, "%s.part", o.junit);
+		if (!(junit = fopen(jtmp, "w"))) {
+			fprintf(stderr, "hil test: --junit %s: %s\n", o.junit, strerror(errno));
+			return HIL_EXIT_BADINPUT;
+		}
+		fprintf(junit, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"hil test\">\n");
+	}
+	int worst = HIL_EXIT_OK, passed = 0, failed = 0, bad = 0;
+	for (size_t i = 0; i < n; i++) {
+		int rc = run_one(&o, files[i], junit, n > 1);
+		passed += rc == HIL_EXIT_OK, failed += rc == HIL_EXIT_RUNTIME, bad += rc == HIL_EXIT_BADINPUT;
+		if (rc == HIL_EXIT_BADINPUT || (rc == HIL_EXIT_RUNTIME && worst == HIL_EXIT_OK))
+			worst = rc;
+	}
+	if (junit) {
+		fprintf(junit, "</testsuites>\n");
+		if (fclose(junit) || rename(jtmp, o.junit)) {
+			fprintf(stderr, "hil test: --junit %s: %s\n", o.junit, strerror(errno));
+			return HIL_EXIT_RUNTIME;
+		}
+	}
+	if (n > 1 && !o.quiet)
+		printf("hil test: %d scenario(s) passed, %d failed, %d not read\n", passed, failed, bad);
+	return worst;
+}
