@@ -151,6 +151,9 @@ enum {
 	CTRL_FAULT_NO_FB = 1u << 1,    /* a needed feedback frame never arrived */
 	CTRL_FAULT_TX = 1u << 2,       /* a frame could not be sent */
 	CTRL_FAULT_SCHED_END = 1u << 3,/* past the schedule's last line (informational) */
+	CTRL_FAULT_FB_LOST = 1u << 4,  /* a feedback frame seen before stopped coming: SAFE while
+					  it is older than three of its DBC cycles (and the stale
+					  window), in either mode (lockstep: simulated time) */
 };
 
 #define CTRL_MAX_MSGS 24

@@ -198,7 +198,10 @@ static void usage(const ctrl_robot *r, FILE *f)
 		"  --cpr N             encoder counts per revolution (default %g)\n"
 		"  --gain KEY=VALUE    override a gain (repeatable; also settable by a\n"
 		"                      'gains' line at the head of the schedule)\n"
-		"  --stale-ms MS       realtime: plant frames older than this -> SAFE (default 100)\n"
+		"  --stale-ms MS       plant frames older than this -> SAFE (default 100); a\n"
+		"                      feedback message seen before and then missing for this\n"
+		"                      and three of its DBC cycles -> SAFE, in either mode\n"
+		"                      (lockstep: simulated time), heartbeat fault bit 4\n"
 		"  --check             load catalog and schedule, bind, print the schedule, exit\n"
 		"  -v, --verbose       a progress line per second on stderr\n"
 		"  -h, --help          this text\n"
@@ -409,7 +412,7 @@ static void heartbeat(loop *L, const ctrl_cycle *c)
 	if (!ctrl_msg_due(&n->hb, n->t_now_s, n->o.period_s))
 		return;
 	unsigned faults = n->faults;
-	if (c->state == CTRL_ST_SAFE)
+	if (c->state == CTRL_ST_SAFE && !(faults & CTRL_FAULT_FB_LOST))
 		faults |= CTRL_FAULT_STALE;
 	ctrl_msg_set(&n->hb, 0, n->hb_state[c->state]);
 	ctrl_msg_set(&n->hb, 1, faults);
@@ -418,10 +421,31 @@ static void heartbeat(loop *L, const ctrl_cycle *c)
 	n->faults &= ~CTRL_FAULT_TX;
 }
 
+/* Is a feedback message that came before now missing?  Older than three of
+ * its DBC cycles and the stale window (board time: in lockstep the
+ * simulated time the syncs give). */
+static int feedback_lost(const ctrl_node *n, double t)
+{
+	for (size_t i = 0; i < n->n_rx; i++) {
+		const ctrl_msg *b = n->rx[i];
+		if (!b->n_rx || b->m->cycle_ms <= 0)
+			continue;
+		if (t - b->rx_s > fmax(3e-3 * b->m->cycle_ms, n->o.stale_s))
+			return 1;
+	}
+	return 0;
+}
+
 /* One control cycle at schedule time t, dt_s after the previous (< 0: from t). */
 static void run_cycle(loop *L, double t, double dt_s, uint32_t tick, ctrl_state st)
 {
 	ctrl_node *n = L->n;
+	if (st == CTRL_ST_RUN && feedback_lost(n, t)) {
+		st = CTRL_ST_SAFE;
+		n->faults |= CTRL_FAULT_FB_LOST;
+	} else if (st == CTRL_ST_RUN) {
+		n->faults &= ~CTRL_FAULT_FB_LOST;
+	}
 	ctrl_cycle c = {.t_s = t, .tick = tick, .state = st};
 	if (!L->have_prev) {
 		L->t_first_s = t;

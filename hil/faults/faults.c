@@ -1004,7 +1004,7 @@ static int bind_fault(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 static int bind_expect(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 {
 	static const char *const keys[] = {"name", "within_s", "after", "that", "always", "never",
-					   "eventually", NULL};
+					   "eventually", "during", NULL};
 	hf_expect *e = &s->e[i];
 	char fld[48], field[96];
 	snprintf(fld, sizeof fld, "expect[%zu]", i);
@@ -1047,8 +1047,22 @@ static int bind_expect(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 	}
 	if (compile(s, &e->pred, pn, field, d))
 		return -EINVAL;
-	const ynode *nm = ymap_get(m, "name");
+	e->during = -1;
+	const ynode *du = ymap_get(m, "during");
 	const char *v;
+	if (du) {
+		snprintf(field, sizeof field, "%s.during", fld);
+		if (e->kind != HF_EXP_ALWAYS && e->kind != HF_EXP_NEVER)
+			return bad(d, du, field, "during goes with always or never");
+		if (scalar(d, du, field, &v))
+			return -EINVAL;
+		for (size_t j = 0; j < s->n_faults; j++)
+			if (!strcmp(s->f[j].name, v))
+				e->during = (int)j;
+		if (e->during < 0)
+			return bad(d, du, field, "no fault named '%s' in this scenario", v);
+	}
+	const ynode *nm = ymap_get(m, "name");
 	if (nm) {
 		if (scalar(d, nm, fld, &v))
 			return -EINVAL;
@@ -1057,7 +1071,8 @@ static int bind_expect(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 		snprintf(e->name, sizeof e->name, "within %g s after %s: %s", e->within_s,
 			 s->f[e->after].name, e->pred.text);
 	} else {
-		snprintf(e->name, sizeof e->name, "%s: %s", al ? "always" : nv ? "never" : "eventually",
+		snprintf(e->name, sizeof e->name, "%s%s%s: %s", al ? "always" : nv ? "never" : "eventually",
+			 e->during >= 0 ? " during " : "", e->during >= 0 ? s->f[e->during].name : "",
 			 e->pred.text);
 	}
 	return 0;
@@ -1205,6 +1220,8 @@ static void judge(hf_scenario *s, int64_t tick)
 		switch (e->kind) {
 		case HF_EXP_ALWAYS:
 		case HF_EXP_NEVER:
+			if (e->during >= 0 && !s->f[e->during].acted)
+				break;
 			t = eval(s, &e->pred, &m);
 			if (t < 0)
 				break;
@@ -1453,6 +1470,7 @@ static void h_inputs(void *ctx, int64_t tick, double *u, size_t n)
 			continue;
 		double *x = &u[f->port];
 		const char *k = f->kind->name + 9;
+		f->acted = f->active;
 		if (!f->active) {
 			f->have_last = 0;
 			continue;
@@ -1492,6 +1510,8 @@ static void h_outputs(void *ctx, int64_t tick, double *y, size_t n)
 	triggers(s, tick);
 	for (size_t i = 0; i < s->n_faults; i++) {
 		hf_fault *f = &s->f[i];
+		if (f->kind->seam != HF_SEAM_INPUTS)
+			f->acted = f->active;
 		if (f->kind->seam != HF_SEAM_OUTPUTS || !f->active || f->port < 0 || (size_t)f->port >= n)
 			continue;
 		f->ticks_active++;

@@ -26,6 +26,8 @@
  *       after: enc_lost
  *       that: CtrlHeartbeat.Ctrl_State == SAFE
  *     - never: motor_i.L1 > 3
+ *     - always: abs(motor_v.L1) <= 2  # judged only while a fault is on
+ *       during: sag
  *     - always: depth < 2
  *     - eventually: t > 7
  *
@@ -124,6 +126,9 @@ typedef struct hf_fault {
 	/* run */
 	uint64_t rng;
 	int active, n_on;
+	int acted;                    /* it changed what the tick being judged shows: outputs and
+					 bus faults active now, input faults active in the step
+					 that led to it */
 	int64_t on_tick, off_tick;
 	int armed;                    /* HF_TRIG_WHEN: waits for the predicate to be false again */
 	uint64_t seen;                /* frames of count_id seen */
@@ -151,6 +156,7 @@ typedef struct hf_expect {
 	int line, col;
 	double within_s;
 	int after;                    /* HF_EXP_WITHIN: the fault */
+	int during;                   /* always/never: judged only while this fault is on (-1: all) */
 	hf_pred pred;
 	/* run */
 	int decided, ok;
