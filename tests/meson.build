@@ -25,6 +25,7 @@ if in_sandbox_ok
 endif
 subdir('dds')
 subdir('explain')
+subdir('faults')
 
 # libFuzzer on every parser and on the bridge's receive path, bounded: each
 # harness runs its regression inputs, then 12 s of exploring (built with

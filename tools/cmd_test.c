@@ -202,8 +202,11 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 		return HIL_EXIT_BADINPUT;
 	}
 	if ((rc = hil_config_load(sc.config_path, &c, &cd))) {
-		fprintf(stderr, "hil test: %s: the scenario's config: %s:%d:%d: error: %s\n", path, cd.file,
-			cd.line, cd.col, cd.msg);
+		if (cd.line > 0)
+			fprintf(stderr, "hil test: %s: the scenario's config: %s:%d:%d: error: %s\n", path,
+				cd.file, cd.line, cd.col, cd.msg);
+		else
+			fprintf(stderr, "hil test: %s: scenario.config: %s: %s\n", path, cd.file, cd.msg);
 		hf_scenario_free(&sc);
 		return HIL_EXIT_BADINPUT;
 	}

@@ -753,6 +753,10 @@ static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, 
 				const can_msgdef *md = can_dbc_find_name(s->c->dbc, v);
 				if (!md)
 					return bad(d, mm, field, "no message '%s' in %s", v, s->c->dbc_path);
+				if (md == s->c->sync_msg && s->mode == HIL_LOCKSTEP)
+					return bad(d, mm, field, "%s is the lockstep's clock (the board answers each "
+								 "one before the plant steps on): fault it in a "
+								 "realtime scenario", v);
 				f->match_id = md->id, f->match_ext = md->ext;
 				/* the direction follows from the catalog when not given */
 				int is_rx = 0, is_tx = s->c->sync_msg == md;
@@ -1271,9 +1275,13 @@ static void judge(hf_scenario *s, int64_t tick)
 	}
 }
 
-static int match(const hf_fault *f, const can_msg *m)
+static int match(const hf_scenario *s, const hf_fault *f, const can_msg *m)
 {
 	if (m->flags & CAN_MSG_ERR)
+		return 0;
+	/* message: all leaves the lockstep's clock alone */
+	if (f->match_all && s->mode == HIL_LOCKSTEP && s->c->sync_msg && m->id == s->c->sync_msg->id &&
+	    ((m->flags & CAN_MSG_EFF) != 0) == (s->c->sync_msg->ext != 0))
 		return 0;
 	return f->match_all ||
 	       (m->id == f->match_id && ((m->flags & CAN_MSG_EFF) != 0) == (f->match_ext != 0));
@@ -1331,7 +1339,7 @@ static int bus_faults(hf_scenario *s, int dir, int64_t tick, can_msg *m)
 {
 	for (size_t i = 0; i < s->n_faults; i++) {
 		hf_fault *f = &s->f[i];
-		if (f->kind->seam != HF_SEAM_BUS || f->dir != dir || !match(f, m))
+		if (f->kind->seam != HF_SEAM_BUS || f->dir != dir || !match(s, f, m))
 			continue;
 		const char *k = f->kind->name + 4;
 		if (!f->active) {

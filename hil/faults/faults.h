@@ -16,7 +16,8 @@
  *   faults:
  *     - name: enc_lost              # what expectations and events call it
  *       kind: bus.drop              # hil faults --list
- *       message: Encoder_L1         # bus faults: message, id (0x..) or all
+ *       message: Encoder_L1         # bus faults: message, id (0x..) or all (in
+ *                                   # lockstep, all but PlantSync: the clock)
  *       direction: tx               # tx: bridge -> board, rx: board -> bridge
  *       at_s: 5                     # trigger: at_s | at_tick | when | after_frames
  *       duration_s: 2               # 0 or absent: to the end

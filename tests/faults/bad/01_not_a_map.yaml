@@ -1,0 +1,2 @@
+# want: 2:1 expected a map
+- just a list

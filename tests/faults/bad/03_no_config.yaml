@@ -1,0 +1,3 @@
+# want: 3:3 scenario.config
+scenario:
+  name: x

@@ -1,0 +1,4 @@
+# want: 4:9 scenario.mode
+scenario:
+  config: ../../../configs/manta.yaml
+  mode: fast

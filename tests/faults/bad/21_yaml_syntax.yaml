@@ -1,0 +1,3 @@
+# want: 4:1 did not find expected
+scenario:
+  config: [unclosed

@@ -1,0 +1,3 @@
+# want: - scenario.config: .*no_such.yaml: cannot open
+scenario:
+  config: ../../../configs/no_such.yaml

@@ -1,0 +1,12 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Scripted fault injection (hil test): the example scenarios, the
+# expectation kinds, bad scenario files, and a seeded random campaign, all on
+# a socket pair with the reference boards (the host, ASan included).
+test('hil_test_scenarios', find_program('test_scenarios.sh'),
+  args: [hil_exe, meson.project_source_root()],
+  depends: [manta_ctrl_exe, fish_ctrl_exe],
+  suite: 'faults', timeout: 300)
+test('fault_campaign', find_program('random_campaign.py'),
+  args: [hil_exe, meson.project_source_root(), '100', '2026'],
+  depends: [manta_ctrl_exe, fish_ctrl_exe],
+  suite: 'faults', timeout: 600)

@@ -1,0 +1,167 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+#
+# hil test as a bench engineer meets it, on a socket pair with the reference
+# boards (no CAN needed: it runs under ASan on the host too):
+#   - every scenario of configs/scenarios runs to its verdict: all pass but
+#     manta_imu_frozen, which fails by design (exit 1, the expectation named);
+#     JUnit XML parses and counts the same;
+#   - frames are accounted for in every scenario: received = applied +
+#     rejected + dropped by a fault - added by a fault + after the end +
+#     overflowed; every bus fault's own count is exact where the schedule
+#     fixes it (300 encoder frames in 1.5 s at 200 Hz);
+#   - every trigger kind activates where it must (events.csv), and the
+#     seeded random time is the same twice;
+#   - each expectation kind holds and fails (tests/faults/kinds.yaml);
+#   - a faulted lockstep run gives identical recordings twice;
+#   - each bad scenario of tests/faults/bad is refused with exit 2 at its
+#     line and column.
+#
+# usage: test_scenarios.sh HIL SOURCE_ROOT
+set -u
+HIL=$1
+ROOT=$2
+W=$(mktemp -d)
+trap 'rm -rf "$W"' EXIT
+fails=0
+pass() { echo "ok   $*"; }
+fail() { echo "FAIL $*"; fails=$((fails + 1)); }
+SC=$ROOT/configs/scenarios
+
+n_sc=$(ls "$SC"/*.yaml | wc -l)
+[ "$n_sc" -ge 12 ] && pass "$n_sc example scenarios" || fail "only $n_sc example scenarios"
+
+# every example: its verdict, JSON and accounting
+for f in "$SC"/*.yaml; do
+	name=$(basename "$f" .yaml)
+	"$HIL" test "$f" --out "$W/$name" --junit "$W/$name.xml" --quiet > /dev/null 2> "$W/$name.err"
+	rc=$?
+	want=0
+	[ "$name" = manta_imu_frozen ] && want=1
+	if [ $rc -ne $want ]; then
+		fail "$name: exit $rc, want $want: $(head -c 400 "$W/$name.err")"
+		continue
+	fi
+	python3 - "$W/$name/verdict.json" "$W/$name.xml" "$want" <<'PY' || fail "$name: verdict.json / JUnit"
+import json, sys, xml.etree.ElementTree as ET
+v = json.load(open(sys.argv[1]))
+want_fail = sys.argv[3] == '1'
+fr = v['frames']
+lhs = fr['rx']
+rhs = fr['applied'] + fr['rejected'] + fr['rx_fault_dropped'] - fr['rx_fault_added'] + fr['after_end'] + fr['overflow']
+assert lhs == rhs, f"frames received {lhs} != accounted {rhs}: {fr}"
+for x in v['faults']:
+    if x['kind'].startswith('bus.') and x['kind'] not in ('bus.babble', 'bus.inject'):
+        assert x['dropped'] + x['delayed'] <= x['matched'], x
+        assert x['released'] <= x['delayed'] + x['duplicated'], x
+failed = [e['name'] for e in v['expectations'] if not e['ok']]
+assert bool(failed) == want_fail, f"failed: {failed}"
+assert v['verdict'] == ('fail' if want_fail else 'pass'), v['verdict']
+suites = ET.parse(sys.argv[2]).getroot().findall('testsuite')
+assert len(suites) == 1
+cases = suites[0].findall('testcase')
+assert len(cases) == len(v['expectations']) + 1, len(cases)
+assert sum(1 for c in cases if c.find('failure') is not None) == len(failed)
+assert int(suites[0].get('failures')) == len(failed)
+PY
+	pass "$name: exit $rc, verdict, frames accounted, JUnit"
+done
+"$HIL" test "$SC/manta_imu_frozen.yaml" --out "$W/frozen_table" > "$W/frozen.txt" 2>&1
+grep -q "FAIL.*not by t = 1.800 s" "$W/frozen.txt" &&
+	pass "the failing scenario names its expectation and when it failed" ||
+	fail "failing scenario table: $(cat "$W/frozen.txt")"
+
+# exact fault counts and activation ticks
+python3 - "$W" <<'PY' && pass "fault counts exact, activations on their ticks" || fail "fault counts / activations"
+import json, sys, csv
+w = sys.argv[1]
+def faults(n):
+    return {x['name']: x for x in json.load(open(f'{w}/{n}/verdict.json'))['faults']}
+def events(n):
+    return [(int(r[1]), r[3]) for r in csv.reader(open(f'{w}/{n}/events.csv')) if r[2] == 'fault']
+f = faults('manta_encoder_lost')['enc_lost']
+assert f['dropped'] == 300 and f['matched'] == 300, f        # 1.5 s of a 5 ms frame
+assert events('manta_encoder_lost') == [(2000, 'enc_lost on'), (3500, 'enc_lost off')], events('manta_encoder_lost')
+f = faults('fish_encoder_lost')['enc_lost']
+assert f['dropped'] == 200, f                                # after_frames: 1 s of a 5 ms frame
+ev = events('fish_encoder_lost')
+assert len(ev) == 2 and ev[1][0] - ev[0][0] == 1000, ev
+ev = events('manta_supply_sag')
+assert [t for t, w_ in ev if w_ == 'sag_l1 on'] == [1000, 3500], ev   # repeat every 2.5 s
+assert [t for t, w_ in ev if w_ == 'sag_l1 off'] == [3000, 5500], ev
+ev = events('fish_wheel_open')
+assert len(ev) == 2 and 1000 <= ev[0][0] <= 3000 and ev[1][0] - ev[0][0] == 500, ev   # random_at_s [1, 3]
+ev = events('manta_servo_jam')
+assert len(ev) == 1 and ev[0][1] == 'jam on', ev               # when: once, to the end
+st = list(csv.reader(open(f'{w}/manta_servo_jam/state.csv')))
+col = st[0].index(next(h for h in st[0] if h.startswith('depth ')))
+first = next(int(round(float(r[0]) * 1000)) for r in st[1:] if float(r[col]) > 0.05)
+assert abs(first - ev[0][0]) <= 10, (first, ev)                 # state.csv at 100 Hz
+f = faults('fish_command_delay')['slow_bus']
+assert f['delayed'] > 700 and f['released'] >= f['delayed'] - 10, f
+f = faults('fish_babble')
+assert f['flood']['added'] == 4000 and f['errors']['added'] == 20, f
+v = json.load(open(f'{w}/manta_command_corrupt/verdict.json'))
+assert faults('manta_command_corrupt')['bad_dlc']['corrupted'] == 200 and v['frames']['rejected'] == 200, v
+PY
+
+# the seeded random time: the same in a second run
+"$HIL" test "$SC/fish_wheel_open.yaml" --out "$W/wheel2" --quiet > /dev/null 2>&1
+cmp -s <(grep fault "$W/fish_wheel_open/events.csv") <(grep fault "$W/wheel2/events.csv") &&
+	pass "random_at_s: the same activation twice" || fail "random_at_s differs between runs"
+
+# a faulted lockstep run twice: the same recording (frames without their
+# wall-clock stamps)
+"$HIL" test "$SC/fish_command_delay.yaml" --out "$W/delay2" --quiet > /dev/null 2>&1
+same=1
+for k in applied.csv state.csv events.csv; do
+	cmp -s "$W/fish_command_delay/$k" "$W/delay2/$k" || same=0
+done
+cmp -s <(cut -d' ' -f2- "$W/fish_command_delay/can.log") <(cut -d' ' -f2- "$W/delay2/can.log") || same=0
+[ $same = 1 ] && pass "faulted lockstep run twice: identical recordings" || fail "faulted runs differ"
+
+# each expectation kind holding and failing
+"$HIL" test "$ROOT/tests/faults/kinds.yaml" --out "$W/kinds" --quiet > /dev/null 2>&1
+rc=$?
+python3 - "$W/kinds/verdict.json" <<'PY' && [ $rc = 1 ] && pass "every expectation kind holds and fails as it must" ||
+import json, sys
+v = {e['name']: e for e in json.load(open(sys.argv[1]))['expectations']}
+want = {'always holds': True, 'always fails': False, 'never holds': True, 'never fails': False,
+        'eventually holds': True, 'eventually fails': False, 'within holds': True, 'within fails': False,
+        'within, never on': False, 'during holds': True}
+for k, ok in want.items():
+    assert v[k]['ok'] == ok, (k, v[k])
+assert abs(v['never fails']['t_s'] - 1.001) < 1e-9, v['never fails']
+assert abs(v['eventually holds']['t_s'] - 2.001) < 1e-9, v['eventually holds']
+assert abs(v['within holds']['margin'] - 0.3) < 0.0011, v['within holds']
+assert abs(v['always holds']['margin'] - 0.5) < 1e-9, v['always holds']   # 3.5 - t at its end, 3 s
+PY
+	fail "expectation kinds (exit $rc): $(cat "$W/kinds/verdict.json" 2>/dev/null | head -c 1500)"
+
+# bad scenarios: exit 2 at their line and column
+nbad=0
+for f in "$ROOT"/tests/faults/bad/*.yaml; do
+	want=$(head -1 "$f" | sed 's/^# want: //')
+	pos=${want%% *}
+	msg=${want#* }
+	"$HIL" test "$f" --out "$W/bad" > "$W/bad.txt" 2>&1
+	rc=$?
+	b=$(basename "$f")
+	if [ $rc -ne 2 ]; then
+		fail "$b: exit $rc, want 2: $(cat "$W/bad.txt")"
+	elif [ "$pos" != "-" ] && { ! grep -q "$b:$pos: error: " "$W/bad.txt" || ! grep -qF "$msg" "$W/bad.txt"; }; then
+		fail "$b: want $pos: $msg, got: $(cat "$W/bad.txt")"
+	elif [ "$pos" = "-" ] && ! grep -qE "$msg" "$W/bad.txt"; then
+		fail "$b: want $msg, got: $(cat "$W/bad.txt")"
+	else
+		nbad=$((nbad + 1))
+	fi
+done
+[ $nbad -ge 15 ] && pass "$nbad bad scenarios refused at their line and column" || fail "only $nbad bad scenarios refused right"
+
+"$HIL" test --help | grep -q "within_s: T, after: FAULT" && "$HIL" faults --list | grep -q "actuator.servo_jam" &&
+	pass "hil test --help, hil faults --list" || fail "help / list"
+"$HIL" test > /dev/null 2>&1; [ $? = 2 ] && pass "no scenario: exit 2" || fail "no scenario: not exit 2"
+
+echo "hil test: $fails failure(s)"
+[ "$fails" = 0 ]
