@@ -21,6 +21,7 @@
 static const char test_help[] =
 	"usage: hil test SCENARIO... [--iface IF] [--ctrl CMD|none] [--out DIR]\n"
 	"                [--junit FILE] [--json] [--quiet]\n"
+	"       hil test SCENARIO --replay DIR [--out DIR2]\n"
 	"\n"
 	"Runs each scenario (YAML, configs/scenarios/; the format is in\n"
 	"hil/faults/faults.h and `hil faults --list`): the bridge with the scenario's\n"
@@ -47,6 +48,12 @@ static const char test_help[] =
 	"                GitHub read it)\n"
 	"  --json        the verdicts as JSON lines on stdout (verdict.json's)\n"
 	"  --quiet       no table\n"
+	"  --replay DIR  judge a recording of the scenario again: the plant replays\n"
+	"                the frames DIR applied, at their ticks (the bus faults' work is\n"
+	"                in them), with the scenario's sensor and actuator faults on\n"
+	"                their triggers again; the state comes out bit for bit (a\n"
+	"                trigger on what the bridge sent, which a replay does not send,\n"
+	"                is said: its activations differ)\n"
 	"\n"
 	"A realtime run that missed more deadlines than its miss_budget is reported\n"
 	"not valid, and its expectations are not passed.\n"
@@ -117,7 +124,7 @@ static int mkdirs(const char *p)
 }
 
 typedef struct test_opts {
-	const char *iface, *ctrl, *out, *junit;
+	const char *iface, *ctrl, *out, *junit, *replay;
 	int json, quiet;
 } test_opts;
 
@@ -186,6 +193,31 @@ static void default_schedule(hf_scenario *s, const hil_config *c)
 		 !strcmp(c->robot, "manta") ? "manta_forward.sched" : "fish_swim.sched");
 }
 
+/* Do two recordings hold the same fault activations (events.csv)? */
+static int same_activations(const char *a, const char *b)
+{
+	char p[2][PATH_MAX], l[2][256];
+	snprintf(p[0], sizeof p[0], "%.4000s/events.csv", a);
+	snprintf(p[1], sizeof p[1], "%.4000s/events.csv", b);
+	FILE *f[2] = {fopen(p[0], "r"), fopen(p[1], "r")};
+	int same = f[0] && f[1];
+	while (same) {
+		int got[2];
+		for (int k = 0; k < 2; k++) {
+			while ((got[k] = fgets(l[k], sizeof l[k], f[k]) != NULL) && !strstr(l[k], ",fault,"))
+				;
+		}
+		if (got[0] != got[1] || (got[0] && strcmp(l[0], l[1])))
+			same = 0;
+		if (!got[0] || !got[1])
+			break;
+	}
+	for (int k = 0; k < 2; k++)
+		if (f[k])
+			fclose(f[k]);
+	return same;
+}
+
 /* One scenario: HIL_EXIT_OK (all held), _RUNTIME (one failed or the run
  * did), _BADINPUT. */
 static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
@@ -210,7 +242,8 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 		hf_scenario_free(&sc);
 		return HIL_EXIT_BADINPUT;
 	}
-	c.mode = sc.mode;
+	c.mode = o->replay ? HIL_REPLAY : sc.mode;
+	sc.replay = o->replay != NULL;
 	if (sc.seed_set)
 		c.seed = sc.seed;
 	if (sc.budget_set)
@@ -230,7 +263,7 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 	char dir[PATH_MAX];
 	const char *base = o->out ? o->out : "out/test";
 	if (multi || !o->out)
-		snprintf(dir, sizeof dir, "%s/%s", base, sc.name);
+		snprintf(dir, sizeof dir, "%s/%s%s", base, sc.name, o->replay ? "-replay" : "");
 	else
 		snprintf(dir, sizeof dir, "%s", base);
 	if (mkdirs(dir)) {
@@ -239,7 +272,7 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 		goto out;
 	}
 	int sv[2] = {-1, -1};
-	if (!o->iface) {
+	if (!o->iface && !o->replay) {
 		if (socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK | SOCK_CLOEXEC, 0, sv)) {
 			fprintf(stderr, "hil test: socketpair: %s\n", strerror(errno));
 			rc = HIL_EXIT_RUNTIME;
@@ -253,7 +286,7 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 		fprintf(stderr, "hil test: %s: %s, %s, %.3g s, seed %llu, %zu faults, %zu expectations -> %s\n",
 			sc.name, c.robot, hil_mode_name(c.mode), sc.duration_s, (unsigned long long)c.seed,
 			sc.n_faults, sc.n_expect, dir);
-	pid_t ctrl = start_ctrl(o, &c, &sc, sv[1], dir);
+	pid_t ctrl = o->replay ? 0 : start_ctrl(o, &c, &sc, sv[1], dir);
 	if (sv[1] >= 0)
 		close(sv[1]);
 	if (ctrl < 0) {
@@ -266,6 +299,7 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 	hil_faults h;
 	hf_hooks(&sc, &h);
 	hil_run_opts ro = {.out_dir = dir, .iface = o->iface, .duration_s = sc.duration_s, .mode_set = 1,
+			   .replay_dir = o->replay,
 			   .mode = c.mode, .bus_fd = sv[0] >= 0 ? sv[0] : 0, .faults = &h,
 			   .progress = !o->quiet && isatty(2), .quiet = 1};
 	static hil_stats st;
@@ -289,6 +323,11 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 	if (st.ticks == 0 && valid) {
 		valid = 0;
 		snprintf(why, sizeof why, "no tick ran (did the controller answer? %.150s/controller.txt)", dir);
+	}
+	if (o->replay && valid && !same_activations(o->replay, dir)) {
+		valid = 0;
+		snprintf(why, sizeof why, "the replay's fault activations differ from %.120s/events.csv (a "
+					  "trigger on what the bridge sent, which a replay does not send)", o->replay);
 	}
 	int failed = hf_finish(&sc, &st, valid, why);
 	char vp[PATH_MAX];
@@ -336,7 +375,8 @@ int cmd_test(int argc, char **argv)
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i];
 		const char **dst = !strcmp(a, "--iface") ? &o.iface : !strcmp(a, "--ctrl") ? &o.ctrl
-				 : !strcmp(a, "--out") ? &o.out : !strcmp(a, "--junit") ? &o.junit : NULL;
+				 : !strcmp(a, "--out") ? &o.out : !strcmp(a, "--junit") ? &o.junit
+				 : !strcmp(a, "--replay") ? &o.replay : NULL;
 		if (dst) {
 			if (i + 1 >= argc) {
 				fprintf(stderr, "hil test: %s needs a value (hil test --help)\n", a);
@@ -362,6 +402,10 @@ int cmd_test(int argc, char **argv)
 	}
 	if (!n) {
 		fprintf(stderr, "hil test: no scenario given (hil test --help)\n");
+		return HIL_EXIT_BADINPUT;
+	}
+	if (o.replay && (n > 1 || o.iface || o.ctrl)) {
+		fprintf(stderr, "hil test: --replay judges one recording of one scenario (no --iface, --ctrl)\n");
 		return HIL_EXIT_BADINPUT;
 	}
 	if (o.ctrl && !strcmp(o.ctrl, "none") && !o.iface) {

@@ -1337,7 +1337,7 @@ static void q_push(hf_fault *f, const can_msg *m, int64_t due)
 /* A frame through the bus faults of one direction: 0 gone (or held), 1 on. */
 static int bus_faults(hf_scenario *s, int dir, int64_t tick, can_msg *m)
 {
-	for (size_t i = 0; i < s->n_faults; i++) {
+	for (size_t i = 0; i < s->n_faults && !s->replay; i++) {
 		hf_fault *f = &s->f[i];
 		if (f->kind->seam != HF_SEAM_BUS || f->dir != dir || !match(s, f, m))
 			continue;
@@ -1419,6 +1419,8 @@ static int h_tx_frame(void *ctx, int64_t tick, can_msg *f)
 static size_t release(hf_scenario *s, int dir, int64_t tick, can_msg *out, size_t max)
 {
 	size_t n = 0;
+	if (s->replay)
+		return 0;
 	for (size_t i = 0; i < s->n_faults && n < max; i++) {
 		hf_fault *f = &s->f[i];
 		if (f->kind->seam != HF_SEAM_BUS || f->dir != dir)

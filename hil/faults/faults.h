@@ -188,6 +188,8 @@ typedef struct hf_scenario {
 	int seed_set;
 	double miss_budget;
 	int budget_set;
+	int replay;                   /* judging a recording again: its frames hold the bus
+					 faults' work already, so those only watch */
 	size_t n_faults, n_expect;
 	hf_fault f[HF_MAX_FAULTS];
 	hf_expect e[HF_MAX_EXPECT];

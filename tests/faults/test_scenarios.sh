@@ -13,7 +13,8 @@
 #   - every trigger kind activates where it must (events.csv), and the
 #     seeded random time is the same twice;
 #   - each expectation kind holds and fails (tests/faults/kinds.yaml);
-#   - a faulted lockstep run gives identical recordings twice;
+#   - a faulted lockstep run gives identical recordings twice, and --replay
+#     of it the same state.csv bit for bit;
 #   - each bad scenario of tests/faults/bad is refused with exit 2 at its
 #     line and column.
 #
@@ -119,6 +120,23 @@ for k in applied.csv state.csv events.csv; do
 done
 cmp -s <(cut -d' ' -f2- "$W/fish_command_delay/can.log") <(cut -d' ' -f2- "$W/delay2/can.log") || same=0
 [ $same = 1 ] && pass "faulted lockstep run twice: identical recordings" || fail "faulted runs differ"
+
+# --replay: the recording judged again, its state bit for bit (sensor,
+# actuator and bus faults, triggers on time, ports and predicates); a trigger
+# on frames the bridge sent cannot be replayed, and says so
+for n in manta_depth_bias manta_supply_sag fish_command_delay fish_gyro_noisy manta_servo_jam; do
+	"$HIL" test "$SC/$n.yaml" --replay "$W/$n" --out "$W/$n-replay" --quiet > /dev/null 2> "$W/$n-replay.err"
+	rc=$?
+	if [ $rc = 0 ] && cmp -s "$W/$n/state.csv" "$W/$n-replay/state.csv" &&
+		cmp -s <(grep ,fault, "$W/$n/events.csv") <(grep ,fault, "$W/$n-replay/events.csv"); then
+		pass "$n: --replay gives its state.csv bit for bit and passes again"
+	else
+		fail "$n: --replay exit $rc, state or activations differ: $(cat "$W/$n-replay.err")"
+	fi
+done
+"$HIL" test "$SC/fish_encoder_lost.yaml" --replay "$W/fish_encoder_lost" --out "$W/fel-replay" > "$W/fel.txt" 2>&1
+[ $? = 1 ] && grep -q "activations differ" "$W/fel.txt" && pass "a trigger on sent frames: the replay says it cannot judge" ||
+	fail "fish_encoder_lost replay: $(cat "$W/fel.txt")"
 
 # each expectation kind holding and failing
 "$HIL" test "$ROOT/tests/faults/kinds.yaml" --out "$W/kinds" --quiet > /dev/null 2>&1
