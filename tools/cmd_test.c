@@ -4,6 +4,7 @@
 #include "faults.h"
 #include "hil.h"
 #include "hil_cmd.h"
+#include "hil_dds.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -20,7 +21,7 @@
 
 static const char test_help[] =
 	"usage: hil test SCENARIO... [--iface IF] [--ctrl CMD|none] [--out DIR]\n"
-	"                [--junit FILE] [--json] [--quiet]\n"
+	"                [--junit FILE] [--json] [--quiet] [--dds [--domain N]]\n"
 	"       hil test SCENARIO --replay DIR [--out DIR2]\n"
 	"\n"
 	"Runs each scenario (YAML, configs/scenarios/; the format is in\n"
@@ -48,6 +49,10 @@ static const char test_help[] =
 	"                GitHub read it)\n"
 	"  --json        the verdicts as JSON lines on stdout (verdict.json's)\n"
 	"  --quiet       no table\n"
+	"  --dds         publish the run over DDS as hil run --dds does: the state,\n"
+	"                the statistics and the events, every fault activation among\n"
+	"                them (kind 6, \"NAME on\" / \"NAME off\"; hil monitor shows them);\n"
+	"                --domain N its domain (default 0)\n"
 	"  --replay DIR  judge a recording of the scenario again: the plant replays\n"
 	"                the frames DIR applied, at their ticks (the bus faults' work is\n"
 	"                in them), with the scenario's sensor and actuator faults on\n"
@@ -125,7 +130,7 @@ static int mkdirs(const char *p)
 
 typedef struct test_opts {
 	const char *iface, *ctrl, *out, *junit, *replay;
-	int json, quiet;
+	int json, quiet, dds, domain;
 } test_opts;
 
 /* Start the controller: its pid, 0 for none, -1 when it could not start. */
@@ -304,8 +309,31 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 			   .progress = !o->quiet && isatty(2), .quiet = 1};
 	static hil_stats st;
 	memset(&st, 0, sizeof st);
+	hil_dds *dd = NULL;
+	if (o->dds) {
+		hil_dds_opts dopt = {.robot = c.robot, .domain = o->domain, .out = c.ops->out,
+				     .n_out = c.ops->n_out};
+		if (hil_dds_start(&dd, &dopt) == 0) {
+			char man[1200];
+			snprintf(man, sizeof man, "{\"robot\":\"%s\",\"plant\":\"%s\",\"config\":\"%.500s\","
+				 "\"mode\":\"%s\",\"rate_hz\":%g,\"seed\":%llu,\"scenario\":\"%.400s\"}",
+				 c.robot, c.plant, c.path, hil_mode_name(c.mode), c.rate_hz,
+				 (unsigned long long)c.seed, sc.path);
+			hil_dds_publish_manifest(dd, man);
+			ro.sink = hil_dds_sink(dd);
+		} else {
+			fprintf(stderr, "hil test: --dds: no DDS participant; the run goes on without it\n");
+		}
+	}
 	double t0 = mono_s();
 	int run_rc = hil_run(&c, &ro, &st);
+	if (dd) {
+		hil_dds_report rep;
+		hil_dds_stop(dd, &rep);
+		if (!o->quiet)
+			fprintf(stderr, "hil test: dds: %llu events published, %llu dropped in the ring\n",
+				(unsigned long long)rep.events_pushed, (unsigned long long)rep.events_dropped);
+	}
 	double wall = mono_s() - t0;
 	if (ctrl > 0) {
 		kill(ctrl, SIGTERM);
@@ -383,6 +411,16 @@ int cmd_test(int argc, char **argv)
 				return HIL_EXIT_BADINPUT;
 			}
 			*dst = argv[++i];
+		} else if (!strcmp(a, "--dds")) {
+			o.dds = 1;
+		} else if (!strcmp(a, "--domain")) {
+			double dv;
+			if (i + 1 >= argc || hil_cmd_num(argv[i + 1], 0, 232, &dv) || dv != (int)dv) {
+				fprintf(stderr, "hil test: --domain: a DDS domain id, 0-232\n");
+				return HIL_EXIT_BADINPUT;
+			}
+			o.domain = (int)dv;
+			i++;
 		} else if (!strcmp(a, "--json")) {
 			o.json = 1;
 		} else if (!strcmp(a, "--quiet")) {

@@ -10,7 +10,8 @@
 #     rejected + dropped by a fault - added by a fault + after the end +
 #     overflowed; every bus fault's own count is exact where the schedule
 #     fixes it (300 encoder frames in 1.5 s at 200 Hz);
-#   - every trigger kind activates where it must (events.csv), and the
+#   - every trigger kind activates where it must (events.csv, and on DDS
+#     with --dds), and the
 #     seeded random time is the same twice;
 #   - each expectation kind holds and fails (tests/faults/kinds.yaml);
 #   - a faulted lockstep run gives identical recordings twice, and --replay
@@ -176,6 +177,18 @@ for f in "$ROOT"/tests/faults/bad/*.yaml; do
 	fi
 done
 [ $nbad -ge 15 ] && pass "$nbad bad scenarios refused at their line and column" || fail "only $nbad bad scenarios refused right"
+
+# DDS: every fault activation is an event on rt/ROBOT/events (domain 7,
+# loopback only: the project's local Cyclone configuration)
+export CYCLONEDDS_URI=file://$ROOT/configs/cyclonedds-local.xml
+"$HIL" monitor --robot manta --domain 7 --json --duration 8 > "$W/mon.jsonl" 2> "$W/mon.err" &
+mon=$!
+sleep 2
+"$HIL" test "$SC/manta_supply_sag.yaml" --dds --domain 7 --out "$W/dds" --quiet > /dev/null 2>&1
+wait $mon
+got=$(grep '"topic":"events"' "$W/mon.jsonl" | grep -o '"what":"sag_[lr]1 o[nf]*"' | sort | uniq -c | tr -s ' ' | tr '\n' ';')
+[ "$got" = ' 2 "what":"sag_l1 off"; 2 "what":"sag_l1 on"; 2 "what":"sag_r1 off"; 2 "what":"sag_r1 on";' ] &&
+	pass "--dds: the 8 fault activations as events on DDS" || fail "--dds events: '$got' $(head -c 300 "$W/mon.err")"
 
 "$HIL" test --help | grep -q "within_s: T, after: FAULT" && "$HIL" faults --list | grep -q "actuator.servo_jam" &&
 	pass "hil test --help, hil faults --list" || fail "help / list"
