@@ -9,6 +9,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -147,6 +148,12 @@ static pid_t start_ctrl(const test_opts *o, const hil_config *c, const hf_scenar
 	if (pid < 0)
 		return -1;
 	if (pid == 0) {
+		/* realtime: the board below the bridge's loop (SCHED_FIFO 80), as
+		 * on a bench; where that is not permitted it runs as it is */
+		if (c->mode == HIL_REALTIME) {
+			struct sched_param sp = {.sched_priority = 70};
+			sched_setscheduler(0, SCHED_FIFO, &sp);
+		}
 		int lf = open(log, O_WRONLY | O_CREAT | O_TRUNC, 0644);
 		if (lf >= 0) {
 			dup2(lf, 2);
