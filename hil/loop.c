@@ -307,6 +307,7 @@ static void apply_pending(bridge *b, int64_t tick)
 static void receive_some(bridge *b, int keep)
 {
 	can_msg f;
+	int64_t now_rt = 0;
 	int rc = 0;
 	int bad = 0;
 	while ((!keep || b->n_pend < PEND_MAX) &&
@@ -315,6 +316,11 @@ static void receive_some(bridge *b, int keep)
 			continue; /* not a frame: counted by the socket (rx_bad_size) */
 		b->st->rx_frames++;
 		count_id(b->st, &f, 0);
+		if (f.t_ns <= 0) {   /* a socket pair stamps nothing: the time it was read, once a batch */
+			if (!now_rt)
+				now_rt = now_ns(CLOCK_MONOTONIC) + b->rt_off_ns;
+			f.t_ns = now_rt;
+		}
 		if (b->n_pend == PEND_MAX) {
 			b->pend_overflow++;
 			b->st->rx_overflow++;
@@ -775,6 +781,7 @@ static void run_loop(bridge *b, atomic_llong *progress)
 	int64_t t0 = now_ns(CLOCK_MONOTONIC) + 2 * b->period_ns, next = t0;
 	int64_t ticks_per_s = b->period_ns > 0 ? 1000000000 / b->period_ns : 1000;
 	hil_config *c = b->c;
+	clock_offset(b);   /* for the stamps of what comes before the first tick */
 	if (c->mode == HIL_LOCKSTEP)
 		wait_lockstep(b, 0);
 	for (int64_t k = 0; k < b->n_ticks && !g_stop; k++) {

@@ -6,6 +6,7 @@
 #include "hil_cmd.h"
 #include "hil_dds.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
@@ -205,6 +206,32 @@ static void default_schedule(hf_scenario *s, const hil_config *c)
 		 !strcmp(c->robot, "manta") ? "manta_forward.sched" : "fish_swim.sched");
 }
 
+/* On a bus, a frame sent before the board holds its socket is lost to it:
+ * wait (at most 5 s) until the board's process has a socket open, then a
+ * moment for its bind and filters.  A socket pair holds the frames. */
+static void wait_socket(pid_t pid)
+{
+	char d[64];
+	snprintf(d, sizeof d, "/proc/%d/fd", (int)pid);
+	for (int i = 0; i < 500; i++) {
+		DIR *dir = opendir(d);
+		int found = 0;
+		struct dirent *e;
+		while (dir && !found && (e = readdir(dir))) {
+			char p[128], l[64];
+			snprintf(p, sizeof p, "%s/%.40s", d, e->d_name);
+			ssize_t n = readlink(p, l, sizeof l - 1);
+			found = n > 7 && !strncmp(l, "socket:", 7);
+		}
+		if (dir)
+			closedir(dir);
+		if (found || kill(pid, 0))
+			break;
+		usleep(10000);
+	}
+	usleep(50000);
+}
+
 /* Do two recordings hold the same fault activations (events.csv)? */
 static int same_activations(const char *a, const char *b)
 {
@@ -301,6 +328,8 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 	pid_t ctrl = o->replay ? 0 : start_ctrl(o, &c, &sc, sv[1], dir);
 	if (sv[1] >= 0)
 		close(sv[1]);
+	if (ctrl > 0 && o->iface)
+		wait_socket(ctrl);
 	if (ctrl < 0) {
 		fprintf(stderr, "hil test: cannot start the controller: %s\n", strerror(errno));
 		if (sv[0] >= 0)

@@ -10,3 +10,9 @@ test('fault_campaign', find_program('random_campaign.py'),
   args: [hil_exe, meson.project_source_root(), '100', '2026'],
   depends: [manta_ctrl_exe, fish_ctrl_exe],
   suite: 'faults', timeout: 600)
+if in_sandbox_ok
+  test('hil_test_vcan', vcan_sandbox,
+    args: ['--timeout', '240', '--', files('test_vcan.sh'), hil_exe, meson.project_source_root()],
+    depends: [manta_ctrl_exe, fish_ctrl_exe],
+    suite: 'vcan', timeout: 300, is_parallel: false)
+endif

@@ -157,6 +157,24 @@ assert abs(v['always holds']['margin'] - 0.5) < 1e-9, v['always holds']   # 3.5 
 PY
 	fail "expectation kinds (exit $rc): $(cat "$W/kinds/verdict.json" 2>/dev/null | head -c 1500)"
 
+# a realtime scenario: not valid exactly when it missed more deadlines than
+# its budget (0), and then nothing passes
+"$HIL" test "$ROOT/tests/faults/realtime.yaml" --out "$W/rt" --quiet > /dev/null 2>&1
+rc=$?
+python3 - "$W/rt" "$rc" <<'PY' && pass "realtime scenario: valid exactly when it kept its deadlines (exit $rc)" ||
+import json, sys
+v = json.load(open(sys.argv[1] + '/verdict.json'))
+m = json.load(open(sys.argv[1] + '/manifest.json'))
+over = m['overruns'] > 0
+assert v['valid'] == (not over), (v['valid'], m['overruns'])
+assert v['verdict'] == ('invalid' if over else 'pass'), v['verdict']
+assert int(sys.argv[2]) == (1 if over else 0), sys.argv[2]
+if over:
+    assert not any(e['ok'] for e in v['expectations'])
+print(f"realtime scenario: {m['overruns']} overruns of {m['ticks']} ticks, verdict {v['verdict']}")
+PY
+	fail "realtime scenario validity (exit $rc)"
+
 # bad scenarios: exit 2 at their line and column
 nbad=0
 for f in "$ROOT"/tests/faults/bad/*.yaml; do
