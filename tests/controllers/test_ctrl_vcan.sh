@@ -29,7 +29,16 @@ trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$W"' EXIT
 fails=0
 pass() { echo "ok   $*"; }
 fail() { echo "FAIL $*"; fails=$((fails + 1)); }
-settle() { sleep 0.4; }
+# settle PID: until PID holds its CAN socket (at most 5 s: a loaded machine
+# starts it late, and a frame before it is lost to it), then a moment more
+settle() {
+	for _ in $(seq 1 500); do
+		ls -l /proc/$1/fd 2>/dev/null | grep -q 'socket:' && break
+		kill -0 $1 2>/dev/null || break
+		sleep 0.01
+	done
+	sleep 0.4
+}
 
 command -v candump >/dev/null || { echo "FAIL can-utils missing: candump"; exit 1; }
 
@@ -81,11 +90,11 @@ printf '0 f=1 beta_l=45 beta_r=45 psi_m=10\n' > "$W/m.sched"
 
 candump -L vcan0 > "$W/m.cap" &
 cd_pid=$!
-settle
+settle $cd_pid
 "$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --mode lockstep \
 	--duration 0.045 --log "$W/m.csv" 2> "$W/m.err" &
 ctl=$!
-settle
+settle $ctl
 play_lockstep "$MDBC" "$W/plant.log" 5 "$W/m.cap" R2_Tick
 wait_pid $ctl 10
 rc=$?
@@ -157,11 +166,11 @@ printf '0 mode=spin omega=300\n' > "$W/f.sched"
 "$HIL" dbc encode "$FDBC" --batch < "$W/fplant.txt" > "$W/fplant.log" || fail "building the fish plant log"
 candump -L vcan0 > "$W/f.cap" &
 cd_pid=$!
-settle
+settle $cd_pid
 "$FISH" --iface vcan0 --dbc "$FDBC" --schedule "$W/f.sched" --mode lockstep --duration 0.045 \
 	--log "$W/f.csv" 2> "$W/f.err" &
 ctl=$!
-settle
+settle $ctl
 play_lockstep "$FDBC" "$W/fplant.log" 2 "$W/f.cap" Wheel_Tick
 wait_pid $ctl 10
 rc=$?
@@ -199,13 +208,13 @@ fi
 "$HIL" dbc encode "$MDBC" --batch < "$W/rt.txt" > "$W/rt.log" || fail "building the realtime plant log"
 candump -L vcan0 > "$W/r.cap" &
 cd_pid=$!
-settle
+settle $cd_pid
 # the controller runs until stopped with SIGINT: once it has logged RUN -> SAFE
 # after the played plant's silence, or 20 s after the play (a fixed --duration
 # ended before a slow sandbox got there)
 "$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" 2> "$W/r.err" &
 ctl=$!
-settle
+settle $ctl
 "$HIL" can play vcan0 "$W/rt.log" --timing
 for _ in $(seq 200); do grep -q 'RUN -> SAFE' "$W/r.err" && break; sleep 0.1; done
 sleep 0.2

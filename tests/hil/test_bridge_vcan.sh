@@ -36,6 +36,11 @@ awk 'BEGIN { split("L1 L2 R1 R2", m, " ")
 
 stdbuf -oL candump -r 8388608 -L vcan0,0:0,#FFFFFFFF > "$W/candump.log" &
 cd_pid=$!
+# until candump holds its socket (a loaded machine starts it late), then a moment
+for _ in $(seq 1 500); do
+	ls -l /proc/$cd_pid/fd 2>/dev/null | grep -q 'socket:' && break
+	sleep 0.01
+done
 sleep 0.3
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!

@@ -37,10 +37,24 @@ SCHED=$ROOT/controllers/schedules
 sed -e "s|^  lockstep_timeout_s:.*|  lockstep_timeout_s: 20|" -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" \
 	"$ROOT/configs/manta.yaml" > "$W/manta.yaml"
 
+# wait_sock PID: until the board holds its CAN socket (at most 5 s), then a
+# moment for its bind: on a bus, the bridge's first PlantSync is lost to a
+# board that is not listening yet (on a loaded machine the board starts
+# late), and lockstep then waits out its time-out for tick 0
+wait_sock() {
+	for _ in $(seq 1 500); do
+		ls -l /proc/$1/fd 2>/dev/null | grep -q 'socket:' && break
+		kill -0 $1 2>/dev/null || break
+		sleep 0.01
+	done
+	sleep 0.05
+}
+
 # lockstep_run OUT CONFIG CTRL DBC SCHEDULE SECONDS [slow]
 lockstep_run() {
 	"$4" --iface vcan0 --dbc "$5" --schedule "$6" --mode lockstep 2> "$1.ctrl.txt" &
 	local ctrl=$!
+	wait_sock $ctrl
 	local slower=
 	if [ "${8:-}" = slow ]; then
 		( while kill -STOP $ctrl 2>/dev/null; do sleep 0.02; kill -CONT $ctrl; sleep 0.01; done ) &
@@ -132,6 +146,7 @@ sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 
 sed "s|^  params: {|  params: {added_mass.scale: 0.95, |" "$W/fishD.yaml" > "$W/fishDam.yaml"
 "${RT[@]}" "$FCTRL" --iface vcan0 --dbc "$FDBC" --schedule "$SCHED/fish_swim.sched" --mode realtime 2> /dev/null &
 ctrl=$!
+wait_sock $ctrl
 "$HIL" run "$W/fishDam.yaml" --duration 5 --out "$W/am" > "$W/am.txt" 2>&1 || fail "fish D bench run exited $?"
 kill $ctrl 2>/dev/null; wait $ctrl 2>/dev/null
 "$HIL" explain --config "$W/fishD.yaml" --data "$W/am" --json > "$W/am.json" 2> "$W/am.err"
@@ -151,6 +166,7 @@ fi
 # realtime: kill the controller, the stale response follows within its window
 "${RT[@]}" "$MCTRL" --iface vcan0 --dbc "$MDBC" --schedule "$SCHED/manta_forward.sched" --mode realtime 2> /dev/null &
 ctrl=$!
+wait_sock $ctrl
 "$HIL" can dump vcan0 --filter 020:7FF --count 1 --timeout 20 > /dev/null &
 ready=$!
 # (a long run, ended with SIGINT 0.5 s after the kill: a run of fixed length
