@@ -1657,7 +1657,7 @@ void hf_report(const hf_scenario *s, FILE *f)
 			fprintf(f, ", %llu ticks active", (unsigned long long)x->ticks_active);
 		fputc('\n', f);
 	}
-	fprintf(f, " #  %-58s %-6s %-10s %s\n", "expectation", "", "t [s]", "margin / why");
+	fprintf(f, " #  %-64s %-7s %-8s %s\n", "expectation", "verdict", "t [s]", "margin; why");
 	for (size_t i = 0; i < s->n_expect; i++) {
 		const hf_expect *e = &s->e[i];
 		char m[64] = "";
@@ -1665,7 +1665,7 @@ void hf_report(const hf_scenario *s, FILE *f)
 			snprintf(m, sizeof m, "%.0f ms to spare; ", 1e3 * e->margin);
 		else if ((e->kind == HF_EXP_ALWAYS || e->kind == HF_EXP_NEVER) && !isnan(e->margin))
 			snprintf(m, sizeof m, "least margin %.4g at %.3f s; ", e->margin, e->margin_t_s);
-		fprintf(f, "%2zu  %-58.58s %-6s %-10.3f %s%s\n", i + 1, e->name, e->ok ? "PASS" : "FAIL", e->t_s,
+		fprintf(f, "%2zu  %-64.64s %-7s %-8.3f %s%s\n", i + 1, e->name, e->ok ? "PASS" : "FAIL", e->t_s,
 			m, e->why);
 	}
 }
