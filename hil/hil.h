@@ -75,6 +75,10 @@ typedef struct hil_plant_ops {
 	/* The value of parameter TERM.PARAM in this plant (its default, or what
 	 * create set).  0, or -ENOENT. */
 	int (*get_param)(const void *plant, const char *name, double *v);
+	/* Set parameter TERM.PARAM of a running plant (a scripted plant fault:
+	 * a leak, a changed drag), from the next step on.  0, or -EINVAL for a
+	 * name it does not take or a value outside its range. */
+	int (*set_param)(void *plant, const char *name, double v);
 	/* How many times so far the plant's state has jumped (the fish's hinges
 	 * arriving at their stops: the rates jump within a step).  A reading
 	 * sampled next to such a jump is known only to within the tick the jump

@@ -144,6 +144,16 @@ static void manta_destroy(void *plant)
 	free(plant);
 }
 
+static int manta_set_param(void *plant, const char *name, double value)
+{
+	manta_state *s = plant;
+	manta_params p = s->p;   /* only a value it takes changes the plant */
+	if (manta_ext_set(&p, name, value))
+		return -EINVAL;
+	s->p = p;
+	return 0;
+}
+
 static int manta_step_port(void *plant, const double *in, double dt_s)
 {
 	manta_inputs u = {0};
@@ -283,6 +293,7 @@ static const hil_plant_ops manta_ops = {
 	.inputs0 = manta_inputs0,
 	.noise_sd = manta_noise_sd,
 	.get_param = manta_get_param,
+	.set_param = manta_set_param,
 	.set_output = manta_set_output,
 	.noise_off = manta_noise_off,
 	.coast_prefix = "motor_v.",
@@ -391,6 +402,21 @@ static int fish_check_param(const char *name, double value)
 	snprintf(ext, sizeof ext, "%.*s", (int)(dot - name), name);
 	fish_params_default(&p, FISH_D);
 	return fish_ext_set(&p, ext, dot + 1, value) ? -EINVAL : 0;
+}
+
+static int fish_set_param(void *plant, const char *name, double value)
+{
+	fish_plant *f = plant;
+	char ext[64];
+	const char *dot = strchr(name, '.');
+	if (!dot || (size_t)(dot - name) >= sizeof ext)
+		return -EINVAL;
+	snprintf(ext, sizeof ext, "%.*s", (int)(dot - name), name);
+	fish_params p = f->s.p;
+	if (fish_ext_set(&p, ext, dot + 1, value))
+		return -EINVAL;
+	f->s.p = p;
+	return 0;
 }
 
 static void fish_destroy(void *plant)
@@ -620,6 +646,7 @@ static const hil_plant_ops fish_ops = {
 	.inputs0 = fish_inputs0,
 	.noise_sd = fish_noise_sd,
 	.get_param = fish_get_param,
+	.set_param = fish_set_param,
 	.set_output = fish_set_output,
 	.restart_port = fish_restart_port,
 	.horizon_s = fish_horizon,

@@ -91,6 +91,15 @@ static const hf_kind kinds[] = {
 	{"actuator.backlash", HF_SEAM_INPUTS, HF_T_SERVO, 1,
 	 {P("width_rad", "rad", 0.05, 0, 1, "dead band the command must cross to move it")},
 	 "play in the servo's gear"},
+	{"plant.param", HF_SEAM_PARAMS, HF_T_PARAM, 1,
+	 {P("value", "param", 0, -1e12, 1e12, "the parameter's value while the fault is on (within its range)")},
+	 "a plant parameter (hil run --params PLANT) changed during the fault, restored after"},
+	{"plant.ramp", HF_SEAM_PARAMS, HF_T_PARAM, 1,
+	 {P("rate", "param/s", 0, -1e12, 1e12, "change a second from its value at activation; held at its range's end")},
+	 "a plant parameter drifting (wear, fouling); it keeps its last value when the fault ends"},
+	{"plant.leak", HF_SEAM_PARAMS, HF_T_NONE, 1,
+	 {P("rate", "1/s", 0.005, 0, 0.05, "buoyancy lost a second, as a share of the weight (buoyancy.excess falls)")},
+	 "the manta's hull takes on water: net buoyancy lost at a rate, down to buoyancy.excess's range end"},
 };
 #undef P
 
@@ -110,7 +119,7 @@ const hf_kind *hf_kind_find(const char *name)
 
 static const char *target_key(hf_target t)
 {
-	static const char *const k[] = {"message", "id", "port", "motor", "servo"};
+	static const char *const k[] = {"message", "id", "port", "motor", "servo", "param", "(none)"};
 	return k[t];
 }
 
@@ -118,7 +127,7 @@ void hf_list(FILE *f)
 {
 	size_t n;
 	const hf_kind *k = hf_kinds(&n);
-	static const char *const seam[] = {"bus", "outputs", "inputs"};
+	static const char *const seam[] = {"bus", "outputs", "inputs", "params"};
 	fprintf(f, "fault kinds (scenario faults[].kind; params: {NAME: VALUE}):\n");
 	for (size_t i = 0; i < n; i++) {
 		fprintf(f, "  %-24s %s seam, aimed by %s: %s\n", k[i].name, seam[k[i].seam],
@@ -714,6 +723,114 @@ int hf_scenario_read(const char *path, hf_scenario *s, hf_diag *d)
 
 /* ---------------------------------------------------------------- bind */
 
+/* Does setting name to v in a running plant act as it does from the start?
+ * Two plants of the config, one made with it, one given it before its first
+ * step, 200 steps on the inputs that hold them: the same outputs, bit for bit. */
+static int param_runtime_ok(const hil_config *c, const char *name, double v)
+{
+	const hil_plant_ops *ops = c->ops;
+	if (!ops->set_param || !ops->create)
+		return 0;
+	const char *names[HIL_MAX_PARAMS + 1];
+	double vals[HIL_MAX_PARAMS + 1];
+	size_t n = 0;
+	for (size_t i = 0; i < c->n_params && n < HIL_MAX_PARAMS; i++)
+		names[n] = c->param_name[i], vals[n++] = c->param_value[i];
+	names[n] = name, vals[n] = v;
+	void *a = NULL, *b = NULL;
+	char err[256];
+	int ok = ops->create(&a, c->variant, c->seed, n + 1, names, vals, err, sizeof err) == 0 &&
+		 ops->create(&b, c->variant, c->seed, n, names, vals, err, sizeof err) == 0 &&
+		 ops->set_param(b, name, v) == 0;
+	double u0[HIL_MAX_PORTS], u[HIL_MAX_PORTS], ya[HIL_MAX_PORTS], yb[HIL_MAX_PORTS];
+	if (ok && ops->inputs0)
+		ops->inputs0(a, u0);
+	else
+		memset(u0, 0, sizeof u0);
+	double dt = 1.0 / c->rate_hz;
+	size_t lp = ops->mode_prefix ? strlen(ops->mode_prefix) : 0;
+	for (int k = 0; ok && k < 300; k++) {
+		/* inputs that move (a delay, a saturation show only then); the
+		 * motors' modes stay as they are */
+		for (size_t i = 0; i < ops->n_in; i++)
+			u[i] = lp && !strncmp(ops->in[i].name, ops->mode_prefix, lp)
+				       ? u0[i] : u0[i] + 0.5 * sin(0.05 * k + (double)i);
+		int ra = ops->step(a, u, dt), rb = ops->step(b, u, dt);
+		ops->outputs(a, ya);
+		ops->outputs(b, yb);
+		ok = ra == rb && !memcmp(ya, yb, ops->n_out * sizeof ya[0]);
+	}
+	if (a)
+		ops->destroy(a);
+	if (b)
+		ops->destroy(b);
+	return ok;
+}
+
+static int bind_param(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, const char *fld)
+{
+	const hil_plant_ops *ops = s->c->ops;
+	char field[96];
+	const ynode *n = ymap_get(m, "param");
+	const char *v = "buoyancy.excess";
+	f->port = f->port2 = -1;
+	if (f->kind->target == HF_T_PARAM) {
+		snprintf(field, sizeof field, "%s.param", fld);
+		if (!n)
+			return bad(d, m, field, "missing: the plant parameter TERM.PARAM (hil run --params %s)",
+				   ops->name);
+		if (scalar(d, n, field, &v))
+			return -EINVAL;
+	} else if (n) {
+		return bad(d, n, fld, "%s names its own parameter", f->kind->name);
+	}
+	double cur = 0;
+	int known = 0;
+	void *tmp = NULL;
+	char err[200];
+	if (ops->get_param && ops->check_param && ops->set_param &&
+	    ops->create(&tmp, s->c->variant, s->c->seed, 0, NULL, NULL, err, sizeof err) == 0) {
+		known = ops->get_param(tmp, v, &cur) == 0;
+		ops->destroy(tmp);
+	}
+	if (!known)
+		return bad(d, n ? n : m, n ? field : fld, "plant %s has no parameter '%s' (hil run --params %s)",
+			   ops->name, v, ops->name);
+	snprintf(f->param, sizeof f->param, "%s", v);
+	/* its range, from the plant's table of terms */
+	f->p_lo = f->p_hi = f->p_neutral = NAN;
+	size_t ne = 0;
+	const plant_ext_desc *ex = ops->extensions ? ops->extensions(&ne) : NULL;
+	const char *dot = strchr(v, '.');
+	for (size_t i = 0; dot && ex && i < ne; i++) {
+		if (strncmp(ex[i].name, v, (size_t)(dot - v)) || ex[i].name[dot - v])
+			continue;
+		for (size_t j = 0; j < ex[i].n_params; j++)
+			if (!strcmp(ex[i].params[j].name, dot + 1))
+				f->p_lo = ex[i].params[j].lo, f->p_hi = ex[i].params[j].hi,
+				f->p_neutral = ex[i].params[j].neutral;
+	}
+	double probe = f->p[0];
+	if (!strcmp(f->kind->name, "plant.param") &&
+	    (ops->check_param(v, probe) ||
+	     (!isnan(f->p_lo) && probe != f->p_neutral && (probe < f->p_lo || probe > f->p_hi)))) {
+		const ynode *pm = ymap_get(m, "params");
+		return bad(d, pm ? pm : m, fld, "%g is outside the range of %s (%g..%g; hil run --params %s)",
+			   probe, v, f->p_lo, f->p_hi, ops->name);
+	}
+	if (strcmp(f->kind->name, "plant.param")) {
+		/* a value inside the range for the probe: the plant's own, moved a little */
+		probe = cur;
+		double step = probe != 0 ? 0.01 * fabs(probe) : 0.001;
+		probe = ops->check_param(v, probe - step) == 0 ? probe - step : probe + step;
+	}
+	if (!param_runtime_ok(s->c, v, probe))
+		return bad(d, n ? n : m, n ? field : fld, "%s is fixed when the plant is made (a run's plant "
+							  "does not take it from the next step as it would from "
+							  "the start): not a parameter a fault can change", v);
+	return 0;
+}
+
 static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, const char *fld)
 {
 	const hil_plant_ops *ops = s->c->ops;
@@ -790,6 +907,8 @@ static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, 
 			return bad(d, m, fld, "%s needs one id", f->kind->name);
 		return 0;
 	}
+	if (f->kind->seam == HF_SEAM_PARAMS)
+		return bind_param(s, f, m, d, fld);
 	const char *tk = target_key(f->kind->target);
 	if (!(n = ymap_get(m, tk))) {
 		snprintf(field, sizeof field, "%s.%s", fld, tk);
@@ -832,7 +951,7 @@ static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, 
 static int bind_fault(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 {
 	static const char *const keys[] = {"name", "kind", "message", "id", "port", "motor", "servo",
-					   "direction", "at_s", "at_tick", "when", "after_frames",
+					   "param", "direction", "at_s", "at_tick", "when", "after_frames",
 					   "random_at_s", "duration_s", "repeat", "every_s", "params", NULL};
 	hf_fault *f = &s->f[i];
 	char fld[48], field[96];
@@ -866,8 +985,6 @@ static int bind_fault(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 				return bad(d, n, field, "'%s' names faults[%zu] already", v, j);
 		snprintf(f->name, sizeof f->name, "%s", v);
 	}
-	if (bind_target(s, f, m, d, fld))
-		return -EINVAL;
 	for (size_t j = 0; j < f->kind->n_params; j++)
 		f->p[j] = f->kind->p[j].def;
 	if ((n = ymap_get(m, "params"))) {
@@ -892,6 +1009,8 @@ static int bind_fault(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 				return -EINVAL;
 		}
 	}
+	if (bind_target(s, f, m, d, fld))
+		return -EINVAL;
 	/* the trigger: one of them */
 	static const char *const trig[] = {"at_s", "at_tick", "when", "after_frames", "random_at_s"};
 	const ynode *tn = NULL;
@@ -1520,7 +1639,7 @@ static void h_outputs(void *ctx, int64_t tick, double *y, size_t n)
 	triggers(s, tick);
 	for (size_t i = 0; i < s->n_faults; i++) {
 		hf_fault *f = &s->f[i];
-		if (f->kind->seam != HF_SEAM_INPUTS)
+		if (f->kind->seam != HF_SEAM_INPUTS && f->kind->seam != HF_SEAM_PARAMS)
 			f->acted = f->active;
 		if (f->kind->seam != HF_SEAM_OUTPUTS || !f->active || f->port < 0 || (size_t)f->port >= n)
 			continue;
@@ -1561,6 +1680,41 @@ static void h_outputs(void *ctx, int64_t tick, double *y, size_t n)
 	judge(s, tick);
 }
 
+static void h_params(void *ctx, int64_t tick, void *plant)
+{
+	hf_scenario *s = ctx;
+	const hil_plant_ops *ops = s->c->ops;
+	(void)tick;
+	for (size_t i = 0; i < s->n_faults; i++) {
+		hf_fault *f = &s->f[i];
+		if (f->kind->seam != HF_SEAM_PARAMS)
+			continue;
+		int ramp = strcmp(f->kind->name, "plant.param") != 0;
+		f->acted = f->active;
+		if (f->active && !f->p_applied) {
+			if (ops->get_param(plant, f->param, &f->p_saved))
+				f->p_saved = NAN;
+			f->p_applied = 1;
+		}
+		if (f->active) {
+			f->ticks_active++;
+			double v = ramp ? f->p_saved + (f->kind->name[6] == 'l' ? -f->p[0] : f->p[0]) *
+							      (double)(f->ticks_active) * s->dt_s
+					: f->p[0];
+			if (ramp && !isnan(f->p_lo) && (v < f->p_lo || v > f->p_hi)) {
+				v = fmax(f->p_lo, fmin(f->p_hi, v));   /* held at its range's end */
+				f->p_refused++;
+			}
+			if (ops->set_param(plant, f->param, v))
+				f->p_refused++;
+		} else if (f->p_applied) {
+			f->p_applied = 0;
+			if (!ramp && isfinite(f->p_saved))
+				ops->set_param(plant, f->param, f->p_saved);
+		}
+	}
+}
+
 static int h_next_event(void *ctx, int64_t *tick, int *arg)
 {
 	hf_scenario *s = ctx;
@@ -1581,6 +1735,7 @@ void hf_hooks(hf_scenario *s, hil_faults *h)
 	h->tx_frame = h_tx_frame;
 	h->inputs = h_inputs;
 	h->outputs = h_outputs;
+	h->params = h_params;
 	h->rx_extra = h_rx_extra;
 	h->tx_extra = h_tx_extra;
 	h->next_event = h_next_event;
@@ -1653,6 +1808,10 @@ void hf_report(const hf_scenario *s, FILE *f)
 				(unsigned long long)x->corrupted, (unsigned long long)x->delayed,
 				(unsigned long long)x->duplicated, (unsigned long long)x->released,
 				(unsigned long long)x->added, (unsigned long long)x->queue_full);
+		else if (x->kind->seam == HF_SEAM_PARAMS)
+			fprintf(f, ", %llu ticks active, %s from %.6g, %llu ticks held at its range's end",
+				(unsigned long long)x->ticks_active, x->param, x->p_saved,
+				(unsigned long long)x->p_refused);
 		else
 			fprintf(f, ", %llu ticks active", (unsigned long long)x->ticks_active);
 		fputc('\n', f);

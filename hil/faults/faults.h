@@ -62,9 +62,10 @@
 #define HF_MAX_SIGS 32
 #define HF_QUEUE 512     /* frames a delay fault holds */
 
-typedef enum hf_seam { HF_SEAM_BUS = 0, HF_SEAM_OUTPUTS, HF_SEAM_INPUTS } hf_seam;
+typedef enum hf_seam { HF_SEAM_BUS = 0, HF_SEAM_OUTPUTS, HF_SEAM_INPUTS, HF_SEAM_PARAMS } hf_seam;
 /* What a fault is aimed at. */
-typedef enum hf_target { HF_T_MESSAGE = 0, HF_T_ID, HF_T_PORT, HF_T_MOTOR, HF_T_SERVO } hf_target;
+typedef enum hf_target { HF_T_MESSAGE = 0, HF_T_ID, HF_T_PORT, HF_T_MOTOR, HF_T_SERVO, HF_T_PARAM,
+			 HF_T_NONE } hf_target;
 
 typedef struct hf_param_desc {
 	const char *name, *unit;
@@ -112,6 +113,11 @@ typedef struct hf_fault {
 	uint32_t match_id;
 	int match_ext;
 	int port, port2;              /* output / input ports (-1: none) */
+	char param[64];               /* plant faults: TERM.PARAM */
+	double p_saved;               /* its value before the fault */
+	double p_lo, p_hi, p_neutral; /* its range in the plant's table (NaN: none given) */
+	int p_applied;
+	uint64_t p_refused;           /* ramp steps past the parameter's range (held) */
 	double p[HF_MAX_PARAMS];
 	/* trigger */
 	int trig;

@@ -33,12 +33,16 @@ robots = {
               'tx': ['Encoder_L1', 'Encoder_R2', 'Imu_Gyro', 'Depth', 'ServoFb_P1'],
               'rx': ['MotorCmd_L1', 'MotorCmd_R1', 'ServoCmd_T', 'CtrlHeartbeat'],
               'ports': ['depth', 'enc_counts.L1', 'enc_vel.R1', 'imu_w.z', 'att.pitch', 'servo_pos.T'],
-              'motors': ['L1', 'L2', 'R1', 'R2'], 'servos': ['P1', 'P2', 'B1', 'B2', 'T']},
+              'motors': ['L1', 'L2', 'R1', 'R2'], 'servos': ['P1', 'P2', 'B1', 'B2', 'T'],
+              'params': {'body_drag.scale': (0.3, 3), 'buoyancy.excess': (-0.05, 0.05),
+                         'buoyancy.cb_x_m': (-0.03, 0.03), 'torque_sat.tau_max_Nm': (0.05, 5)}},
     'fish': {'config': 'configs/fish.yaml',
              'tx': ['Encoder_Wheel', 'Imu_Gyro', 'TailGyro1'],
              'rx': ['MotorCmd_Wheel', 'CtrlHeartbeat'],
              'ports': ['gyro.body', 'enc_counts.Wheel', 'enc_vel.Wheel', 'heading', 'hinge.tail1'],
-             'motors': ['Wheel'], 'servos': []},
+             'motors': ['Wheel'], 'servos': [],
+             'params': {'passive_tail.free': (0, 1), 'added_mass.scale': (0, 2),
+                        'rotor_speed_error.frac': (-0.07, 0.01)}},
 }
 
 def value(lo, hi):
@@ -54,6 +58,8 @@ def fault(i, robot, dur):
         k = rng.choice(sorted(kinds))
         t = kinds[k]['target']
         if t == 'servo' and not r['servos']:
+            continue
+        if k == 'plant.leak' and robot != 'manta':
             continue
         break
     lines = [f'  - name: f{i}', f'    kind: {k}']
@@ -71,8 +77,11 @@ def fault(i, robot, dur):
         lines.append(f'    port: {rng.choice(r["ports"])}')
     elif t == 'motor':
         lines.append(f'    motor: {rng.choice(r["motors"])}')
-    else:
+    elif t == 'servo':
         lines.append(f'    servo: {rng.choice(r["servos"])}')
+    elif t == 'param':
+        pname = rng.choice(sorted(r['params']))
+        lines.append(f'    param: {pname}')
     trig = rng.choice(['at_s', 'at_tick', 'when', 'after_frames', 'random_at_s'])
     if trig == 'at_s':
         lines.append(f'    at_s: {round(rng.uniform(0, dur), 3)}')
@@ -93,7 +102,13 @@ def fault(i, robot, dur):
         elif trig == 'when' and rng.random() < 0.3:
             lines.append(f'    repeat: {rng.randrange(2, 4)}')
     ps = kinds[k]['params']
-    if ps and rng.random() < 0.9:
+    if k == 'plant.param':   # a value in the parameter's own range
+        lo, hi = r['params'][pname]
+        lines.append(f'    params: {{value: {value(lo, hi):g}}}')
+    elif k == 'plant.ramp':
+        lo, hi = r['params'][pname]
+        lines.append(f'    params: {{rate: {rng.uniform(-1, 1) * (hi - lo):g}}}')
+    elif ps and rng.random() < 0.9:
         chosen = {p: value(*rng_) for p, rng_ in ps.items() if rng.random() < 0.7}
         if chosen:
             lines.append('    params: {' + ', '.join(f'{p}: {v:g}' for p, v in chosen.items()) + '}')

@@ -103,6 +103,12 @@ f = faults('fish_command_delay')['slow_bus']
 assert f['delayed'] > 700 and f['released'] >= f['delayed'] - 10, f
 f = faults('fish_babble')
 assert f['flood']['added'] == 4000 and f['errors']['added'] == 20, f
+f = faults('manta_leak')
+assert f['leak']['ticks_active'] == 7000 and f['net']['ticks_active'] == 2000, f
+st = list(csv.reader(open(f'{w}/manta_leak/state.csv')))
+col = st[0].index(next(h for h in st[0] if h.startswith('depth ')))
+d3, d8 = float(st[301][col]), float(st[-1][col])
+assert d8 > d3 + 0.1, (d3, d8)                                  # it sinks as it leaks
 v = json.load(open(f'{w}/manta_command_corrupt/verdict.json'))
 assert faults('manta_command_corrupt')['bad_dlc']['corrupted'] == 200 and v['frames']['rejected'] == 200, v
 PY
@@ -125,7 +131,7 @@ cmp -s <(cut -d' ' -f2- "$W/fish_command_delay/can.log") <(cut -d' ' -f2- "$W/de
 # --replay: the recording judged again, its state bit for bit (sensor,
 # actuator and bus faults, triggers on time, ports and predicates); a trigger
 # on frames the bridge sent cannot be replayed, and says so
-for n in manta_depth_bias manta_supply_sag fish_command_delay fish_gyro_noisy manta_servo_jam; do
+for n in manta_depth_bias manta_supply_sag fish_command_delay fish_gyro_noisy manta_servo_jam manta_leak fish_tail_stuck; do
 	"$HIL" test "$SC/$n.yaml" --replay "$W/$n" --out "$W/$n-replay" --quiet > /dev/null 2> "$W/$n-replay.err"
 	rc=$?
 	if [ $rc = 0 ] && cmp -s "$W/$n/state.csv" "$W/$n-replay/state.csv" &&
