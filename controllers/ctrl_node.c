@@ -440,6 +440,11 @@ static int feedback_lost(const ctrl_node *n, double t)
 static void run_cycle(loop *L, double t, double dt_s, uint32_t tick, ctrl_state st)
 {
 	ctrl_node *n = L->n;
+	if (!L->have_prev)   /* what came before the first cycle came at its time (lockstep: the
+				board's clock starts at the first sync's tick, not at 0) */
+		for (size_t i = 0; i < n->n_rx; i++)
+			if (n->rx[i]->n_rx)
+				n->rx[i]->rx_s = t;
 	if (st == CTRL_ST_RUN && feedback_lost(n, t)) {
 		st = CTRL_ST_SAFE;
 		n->faults |= CTRL_FAULT_FB_LOST;
