@@ -43,3 +43,12 @@ expect:
   - name: during holds
     always: depth == true.depth or t >= 1
     during: stuck
+  # the predicate language
+  - name: and binds tighter than or
+    eventually: t > 2.5 or t > 1 and t < 0.5
+  - name: not and parentheses
+    eventually: not (t < 2 or t < 1) and t < 2.1
+  - name: abs, minus, a value name
+    eventually: abs(-t + 1) > 1.5 and CtrlHeartbeat.Ctrl_State == RUN
+  - name: unknown until the first frame
+    always: CtrlHeartbeat.Ctrl_State >= 0

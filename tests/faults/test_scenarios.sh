@@ -160,6 +160,11 @@ assert abs(v['never fails']['t_s'] - 1.001) < 1e-9, v['never fails']
 assert abs(v['eventually holds']['t_s'] - 2.001) < 1e-9, v['eventually holds']
 assert abs(v['within holds']['margin'] - 0.3) < 0.0011, v['within holds']
 assert abs(v['always holds']['margin'] - 0.5) < 1e-9, v['always holds']   # 3.5 - t at its end, 3 s
+assert abs(v['and binds tighter than or']['t_s'] - 2.501) < 1e-9, v['and binds tighter than or']
+assert abs(v['not and parentheses']['t_s'] - 2.0) < 1e-9, v['not and parentheses']
+assert abs(v['abs, minus, a value name']['t_s'] - 2.501) < 1e-9, v['abs, minus, a value name']
+u = v['unknown until the first frame']
+assert u['ok'] and u['why'].startswith('held over') and 0 < int(u['why'].split()[2]) < 3001, u
 PY
 	fail "expectation kinds (exit $rc): $(cat "$W/kinds/verdict.json" 2>/dev/null | head -c 1500)"
 
