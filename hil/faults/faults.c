@@ -905,6 +905,8 @@ static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, 
 			return bad(d, m, fld, "missing: direction: rx (board -> bridge) or tx (bridge -> board)");
 		if (f->kind->target == HF_T_ID && f->match_all)
 			return bad(d, m, fld, "%s needs one id", f->kind->name);
+		if (f->match_all && !strcmp(f->kind->name, "bus.freeze"))
+			return bad(d, mm, fld, "bus.freeze repeats one message's last frame: name the message");
 		return 0;
 	}
 	if (f->kind->seam == HF_SEAM_PARAMS)
@@ -1278,7 +1280,7 @@ static void switch_on(hf_scenario *s, hf_fault *f, int64_t tick)
 		f->held = s->slot[s->n_out + (size_t)f->port2];
 	if (!strcmp(f->kind->name, "bus.freeze")) {
 		f->frozen = f->last;
-		f->have_frozen = f->hit > 0 || f->last.len > 0 || f->last.id == f->match_id;
+		f->have_frozen = f->have_last_frame;   /* none yet: the frames pass as they are */
 	}
 	note(s, tick, (int)(2 * (size_t)(f - s->f)));
 	/* expectations waiting on it open a window */
@@ -1463,7 +1465,7 @@ static int bus_faults(hf_scenario *s, int dir, int64_t tick, can_msg *m)
 		const char *k = f->kind->name + 4;
 		if (!f->active) {
 			if (!strcmp(k, "freeze"))
-				f->last = *m;
+				f->last = *m, f->have_last_frame = 1;
 			continue;
 		}
 		f->hit++;

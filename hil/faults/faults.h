@@ -144,7 +144,7 @@ typedef struct hf_fault {
 	double last_u;                /* slowed, backlash: the servo's last command */
 	int have_last;
 	can_msg last, frozen;         /* freeze */
-	int have_frozen;
+	int have_last_frame, have_frozen;
 	int burst_left;
 	double babble_acc;
 	int injected;
