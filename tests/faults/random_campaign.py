@@ -66,7 +66,7 @@ def fault(i, robot, dur):
     if t == 'message':
         if k == 'sensor.dropout':
             lines.append(f'    message: {rng.choice(r["tx"])}')
-        elif rng.random() < 0.15:
+        elif rng.random() < 0.15 and k != 'bus.freeze':
             lines += ['    message: all', f'    direction: {rng.choice(["rx", "tx"])}']
         else:
             d = rng.choice(['rx', 'tx'])
