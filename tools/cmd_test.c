@@ -232,6 +232,59 @@ static void wait_socket(pid_t pid)
 	usleep(50000);
 }
 
+/* The scenario in the recording's manifest: its file, name, seed and every
+ * fault activation ("scenario": {...} before the closing brace). */
+static void add_to_manifest(const char *dir, const hf_scenario *s)
+{
+	char p[PATH_MAX], tmp[PATH_MAX];
+	snprintf(p, sizeof p, "%.4000s/manifest.json", dir);
+	snprintf(tmp, sizeof tmp, "%.4000s/manifest.json.part", dir);
+	FILE *in = fopen(p, "r");
+	if (!in)
+		return;
+	char *buf = NULL;
+	size_t cap = 0, n = 0;
+	for (;;) {
+		if (n + 4096 > cap) {
+			char *nb = realloc(buf, cap = cap ? 2 * cap : 65536);
+			if (!nb)
+				break;
+			buf = nb;
+		}
+		size_t r = fread(buf + n, 1, cap - n, in);
+		if (!r)
+			break;
+		n += r;
+	}
+	fclose(in);
+	while (buf && n && (buf[n - 1] == '\n' || buf[n - 1] == ' '))
+		n--;
+	if (!buf || !n || buf[n - 1] != '}') {
+		free(buf);
+		return;
+	}
+	n--;
+	while (n && (buf[n - 1] == '\n' || buf[n - 1] == ' '))
+		n--;
+	FILE *out = fopen(tmp, "w");
+	if (!out) {
+		free(buf);
+		return;
+	}
+	fwrite(buf, 1, n, out);
+	fprintf(out, ",\n  \"scenario\": {\"file\": ");
+	hil_json_str(out, s->path);
+	fprintf(out, ", \"name\": ");
+	hil_json_str(out, s->name);
+	fprintf(out, ", \"seed\": %llu, \"faults\": %zu, \"expectations\": %zu, \"activations\": ",
+		(unsigned long long)s->seed, s->n_faults, s->n_expect);
+	hf_json_activations(s, out);
+	fprintf(out, ", \"activations_unlisted\": %llu}\n}\n", (unsigned long long)s->act_unlisted);
+	free(buf);
+	if (fclose(out) == 0)
+		rename(tmp, p);
+}
+
 /* Do two recordings hold the same fault activations (events.csv)? */
 static int same_activations(const char *a, const char *b)
 {
@@ -394,6 +447,7 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 					  "trigger on what the bridge sent, which a replay does not send)", o->replay);
 	}
 	int failed = hf_finish(&sc, &st, valid, why);
+	add_to_manifest(dir, &sc);
 	char vp[PATH_MAX];
 	snprintf(vp, sizeof vp, "%.4000s/verdict.json", dir);
 	FILE *vf = fopen(vp, "w");

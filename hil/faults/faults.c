@@ -1260,6 +1260,10 @@ void hf_scenario_free(hf_scenario *s)
 
 static void note(hf_scenario *s, int64_t tick, int arg)
 {
+	if (s->n_act < sizeof s->act_arg / sizeof s->act_arg[0])
+		s->act_tick[s->n_act] = tick, s->act_arg[s->n_act++] = arg;
+	else
+		s->act_unlisted++;
 	if (s->ev_n == sizeof s->ev_arg / sizeof s->ev_arg[0]) {
 		s->ev_lost++;
 		return;
@@ -1914,6 +1918,19 @@ void hf_json(const hf_scenario *s, const hil_stats *st, int valid, FILE *f)
 		(unsigned long long)st->tx_frames, (unsigned long long)st->tx_fault_dropped,
 		(unsigned long long)st->tx_fault_added, (unsigned long long)st->tx_encode_errors,
 		(unsigned long long)st->fault_events, (unsigned long long)s->ev_lost);
+}
+
+void hf_json_activations(const hf_scenario *s, FILE *f)
+{
+	fputc('[', f);
+	for (size_t i = 0; i < s->n_act; i++) {
+		fprintf(f, "%s{\"tick\": %lld, \"t_s\": ", i ? ", " : "", (long long)s->act_tick[i]);
+		jnum(f, (double)s->act_tick[i] * s->dt_s);
+		fprintf(f, ", \"what\": ");
+		jstr(f, s->names[s->act_arg[i]]);
+		fputc('}', f);
+	}
+	fputc(']', f);
 }
 
 static void xml(FILE *f, const char *s)

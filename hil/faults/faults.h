@@ -216,6 +216,10 @@ typedef struct hf_scenario {
 	int ev_arg[4 * HF_MAX_FAULTS];
 	size_t ev_n, ev_i;
 	uint64_t ev_lost;
+	int64_t act_tick[1024];       /* every activation of the run, for the manifest */
+	int act_arg[1024];
+	size_t n_act;
+	uint64_t act_unlisted;
 	double u_save[HIL_MAX_PORTS];
 } hf_scenario;
 
@@ -247,6 +251,9 @@ void hf_hooks(hf_scenario *s, hil_faults *h);
 int hf_finish(hf_scenario *s, const hil_stats *st, int valid, const char *invalid_why);
 /* The verdict table, the faults' accounting. */
 void hf_report(const hf_scenario *s, FILE *f);
+/* The run's fault activations as a JSON list [{"tick": K, "t_s": T, "what": "NAME on"}, ...]
+ * (the manifest's "scenario" section). */
+void hf_json_activations(const hf_scenario *s, FILE *f);
 /* JSON of the verdict (verdict.json in the recording). */
 void hf_json(const hf_scenario *s, const hil_stats *st, int valid, FILE *f);
 /* JUnit XML, one testcase per expectation (and one for the run's validity):

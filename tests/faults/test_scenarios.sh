@@ -91,6 +91,8 @@ assert len(ev) == 2 and ev[1][0] - ev[0][0] == 1000, ev
 ev = events('manta_supply_sag')
 assert [t for t, w_ in ev if w_ == 'sag_l1 on'] == [1000, 3500], ev   # repeat every 2.5 s
 assert [t for t, w_ in ev if w_ == 'sag_l1 off'] == [3000, 5500], ev
+m = json.load(open(f'{w}/manta_supply_sag/manifest.json'))['scenario']
+assert [(a['tick'], a['what']) for a in m['activations']] == ev and m['faults'] == 2, m   # the manifest too
 ev = events('fish_wheel_open')
 assert len(ev) == 2 and 1000 <= ev[0][0] <= 3000 and ev[1][0] - ev[0][0] == 500, ev   # random_at_s [1, 3]
 ev = events('manta_servo_jam')
