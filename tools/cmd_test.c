@@ -24,6 +24,7 @@
 static const char test_help[] =
 	"usage: hil test SCENARIO... [--iface IF] [--ctrl CMD|none] [--out DIR]\n"
 	"                [--junit FILE] [--json] [--quiet] [--dds [--domain N]]\n"
+	"       hil test SCENARIO... --check\n"
 	"       hil test SCENARIO --replay DIR [--out DIR2]\n"
 	"\n"
 	"Runs each scenario (YAML, configs/scenarios/; the format is in\n"
@@ -51,6 +52,9 @@ static const char test_help[] =
 	"                GitHub read it)\n"
 	"  --json        the verdicts as JSON lines on stdout (verdict.json's)\n"
 	"  --quiet       no table\n"
+	"  --check       read and check the scenarios (their configs, every fault and\n"
+	"                expectation against the robot's ports and catalog), list what\n"
+	"                they hold, run nothing\n"
 	"  --dds         publish the run over DDS as hil run --dds does: the state,\n"
 	"                the statistics and the events, every fault activation among\n"
 	"                them (kind 6, \"NAME on\" / \"NAME off\"; hil monitor shows them);\n"
@@ -132,7 +136,7 @@ static int mkdirs(const char *p)
 
 typedef struct test_opts {
 	const char *iface, *ctrl, *out, *junit, *replay;
-	int json, quiet, dds, domain;
+	int json, quiet, dds, domain, check;
 } test_opts;
 
 /* Start the controller: its pid, 0 for none, -1 when it could not start. */
@@ -347,6 +351,16 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 		goto out;
 	}
 	default_schedule(&sc, &c);
+	if (o->check) {
+		printf("%s: %s, %s, %g s, seed %llu, schedule %s\n", path, c.robot, hil_mode_name(sc.mode),
+		       sc.duration_s, (unsigned long long)c.seed, sc.schedule_path);
+		for (size_t i = 0; i < sc.n_faults; i++)
+			printf("  fault %-16s %s (line %d)\n", sc.f[i].name, sc.f[i].kind->name, sc.f[i].line);
+		for (size_t i = 0; i < sc.n_expect; i++)
+			printf("  expect %s (line %d)\n", sc.e[i].name, sc.e[i].line);
+		rc = HIL_EXIT_OK;
+		goto out;
+	}
 	if (access(sc.schedule_path, R_OK) && !(o->ctrl && !strcmp(o->ctrl, "none"))) {
 		fprintf(stderr, "hil test: %s: scenario.schedule: %s: %s\n", path, sc.schedule_path, strerror(errno));
 		rc = HIL_EXIT_BADINPUT;
@@ -511,6 +525,8 @@ int cmd_test(int argc, char **argv)
 			}
 			o.domain = (int)dv;
 			i++;
+		} else if (!strcmp(a, "--check")) {
+			o.check = 1;
 		} else if (!strcmp(a, "--json")) {
 			o.json = 1;
 		} else if (!strcmp(a, "--quiet")) {
@@ -564,7 +580,9 @@ int cmd_test(int argc, char **argv)
 			return HIL_EXIT_RUNTIME;
 		}
 	}
-	if (n > 1 && !o.quiet)
+	if (n > 1 && !o.quiet && o.check)
+		printf("hil test: %d scenario(s) read and checked, %d not\n", passed, bad);
+	else if (n > 1 && !o.quiet)
 		printf("hil test: %d scenario(s) passed, %d failed, %d not read\n", passed, failed, bad);
 	return worst;
 }

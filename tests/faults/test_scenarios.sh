@@ -221,6 +221,9 @@ got=$(grep '"topic":"events"' "$W/mon.jsonl" | grep -o '"what":"sag_[lr]1 o[nf]*
 [ "$got" = ' 2 "what":"sag_l1 off"; 2 "what":"sag_l1 on"; 2 "what":"sag_r1 off"; 2 "what":"sag_r1 on";' ] &&
 	pass "--dds: the 8 fault activations as events on DDS" || fail "--dds events: '$got' $(head -c 300 "$W/mon.err")"
 
+"$HIL" test "$SC"/*.yaml --check > "$W/check.txt" 2>&1 && grep -q "$n_sc scenario(s) read and checked, 0 not" "$W/check.txt" &&
+	[ ! -e out/test ] && pass "--check reads every example, runs nothing" || fail "--check: $(tail -3 "$W/check.txt")"
+
 "$HIL" test --help | grep -q "within_s: T, after: FAULT" && "$HIL" faults --list | grep -q "actuator.servo_jam" &&
 	pass "hil test --help, hil faults --list" || fail "help / list"
 "$HIL" test > /dev/null 2>&1; [ $? = 2 ] && pass "no scenario: exit 2" || fail "no scenario: not exit 2"
