@@ -34,6 +34,8 @@ static const char test_help[] =
 	"  within_s: T, after: FAULT, that: P   P holds within T of each activation\n"
 	"  always: P / never: P                 at every tick where P can be judged\n"
 	"  eventually: P                        at some tick\n"
+	"triggered at_s, at_tick, when: P, after_frames, random_at_s or on_event (a\n"
+	"stale, reject, ... event of the bridge),\n"
 	"each reported with the time it held or failed and its margin.\n"
 	"\n"
 	"The controller: by default the reference board of the robot (manta-ctrl,\n"
@@ -236,6 +238,35 @@ static void wait_socket(pid_t pid)
 	usleep(50000);
 }
 
+/* The run's sink: the bridge's events reach the fault engine (on_event
+ * triggers), and everything goes on to DDS when --dds is on. */
+typedef struct test_sink {
+	hf_scenario *sc;
+	hil_sink dds;
+} test_sink;
+
+static void ts_state(void *ctx, int64_t tick, double t_s, const double *y, size_t n)
+{
+	test_sink *t = ctx;
+	if (t->dds.state)
+		t->dds.state(t->dds.ctx, tick, t_s, y, n);
+}
+
+static void ts_stats(void *ctx, const hil_stats *st)
+{
+	test_sink *t = ctx;
+	if (t->dds.stats)
+		t->dds.stats(t->dds.ctx, st);
+}
+
+static void ts_event(void *ctx, int64_t tick, int kind, const char *what)
+{
+	test_sink *t = ctx;
+	hf_on_event(t->sc, tick, kind, what);
+	if (t->dds.event)
+		t->dds.event(t->dds.ctx, tick, kind, what);
+}
+
 /* The scenario in the recording's manifest: its file, name, seed and every
  * fault activation ("scenario": {...} before the closing brace). */
 static void add_to_manifest(const char *dir, const hf_scenario *s)
@@ -413,6 +444,8 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 	static hil_stats st;
 	memset(&st, 0, sizeof st);
 	hil_dds *dd = NULL;
+	static test_sink tsink;
+	tsink = (test_sink){.sc = &sc};
 	if (o->dds) {
 		hil_dds_opts dopt = {.robot = c.robot, .domain = o->domain, .out = c.ops->out,
 				     .n_out = c.ops->n_out};
@@ -423,11 +456,12 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 				 c.robot, c.plant, c.path, hil_mode_name(c.mode), c.rate_hz,
 				 (unsigned long long)c.seed, sc.path);
 			hil_dds_publish_manifest(dd, man);
-			ro.sink = hil_dds_sink(dd);
+			tsink.dds = hil_dds_sink(dd);
 		} else {
 			fprintf(stderr, "hil test: --dds: no DDS participant; the run goes on without it\n");
 		}
 	}
+	ro.sink = (hil_sink){.ctx = &tsink, .state = ts_state, .stats = ts_stats, .event = ts_event};
 	double t0 = mono_s();
 	int run_rc = hil_run(&c, &ro, &st);
 	if (dd) {

@@ -954,7 +954,8 @@ static int bind_fault(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 {
 	static const char *const keys[] = {"name", "kind", "message", "id", "port", "motor", "servo",
 					   "param", "direction", "at_s", "at_tick", "when", "after_frames",
-					   "random_at_s", "duration_s", "repeat", "every_s", "params", NULL};
+					   "random_at_s", "on_event", "duration_s", "repeat", "every_s", "params",
+					   NULL};
 	hf_fault *f = &s->f[i];
 	char fld[48], field[96];
 	snprintf(fld, sizeof fld, "faults[%zu]", i);
@@ -1014,10 +1015,11 @@ static int bind_fault(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 	if (bind_target(s, f, m, d, fld))
 		return -EINVAL;
 	/* the trigger: one of them */
-	static const char *const trig[] = {"at_s", "at_tick", "when", "after_frames", "random_at_s"};
+	static const char *const trig[] = {"at_s", "at_tick", "when", "after_frames", "random_at_s",
+					   "on_event"};
 	const ynode *tn = NULL;
 	int which = -1;
-	for (int k = 0; k < 5; k++)
+	for (int k = 0; k < 6; k++)
 		if ((n = ymap_get(m, trig[k]))) {
 			if (tn)
 				return bad(d, n, fld, "one trigger a fault: %s and %s", trig[which], trig[k]);
@@ -1029,7 +1031,8 @@ static int bind_fault(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 	snprintf(field, sizeof field, "%s.%s", fld, which >= 0 ? trig[which] : "at_s");
 	switch (which) {
 	case -1:
-		return bad(d, m, fld, "missing: a trigger (at_s, at_tick, when, after_frames, random_at_s)");
+		return bad(d, m, fld, "missing: a trigger (at_s, at_tick, when, after_frames, random_at_s, "
+				      "on_event)");
 	case 0:
 		if (number(d, tn, field, 0, s->duration_s, &x))
 			return -EINVAL;
@@ -1086,6 +1089,44 @@ static int bind_fault(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 			return -EINVAL;
 		/* drawn now, from the fault's own generator: the same every run */
 		f->trig = HF_TRIG_AT, f->start_tick = llround((a + (b - a) * rng_u(&f->rng)) * rate);
+		break;
+	}
+	case 5: {
+		static const char *const ek[] = {"kind", "what", "count", NULL};
+		static const struct { const char *name; int kind; } evk[] = {
+			{"stale", HIL_EVK_STALE}, {"fresh", HIL_EVK_FRESH},
+			{"lockstep_timeout", HIL_EVK_LOCKSTEP_TIMEOUT}, {"reject", HIL_EVK_REJECT},
+			{"overrun", HIL_EVK_OVERRUN}, {"plant_error", HIL_EVK_PLANT_ERROR},
+			{"clamped", HIL_EVK_TX_CLAMP}};
+		if (tn->kind != Y_MAP)
+			return bad(d, tn, field, "expected {kind: stale|fresh|reject|overrun|lockstep_timeout|"
+						 "plant_error|clamped, what: NAME, count: N}");
+		if (check_keys(d, tn, field, ek))
+			return -EINVAL;
+		const ynode *kn = ymap_get(tn, "kind"), *wn = ymap_get(tn, "what"), *cn = ymap_get(tn, "count");
+		if (!kn)
+			return bad(d, tn, field, "missing: kind (stale, fresh, reject, overrun, lockstep_timeout, "
+						 "plant_error, clamped)");
+		if (scalar(d, kn, field, &v))
+			return -EINVAL;
+		f->ev_kind = -1;
+		for (size_t k = 0; k < sizeof evk / sizeof evk[0]; k++)
+			if (!strcmp(evk[k].name, v))
+				f->ev_kind = evk[k].kind;
+		if (f->ev_kind < 0)
+			return bad(d, kn, field, "no bridge event '%s' (stale, fresh, reject, overrun, "
+						 "lockstep_timeout, plant_error, clamped)", v);
+		if (wn) {
+			if (scalar(d, wn, field, &v))
+				return -EINVAL;
+			if (strlen(v) >= sizeof f->ev_what)
+				return bad(d, wn, field, "too long");
+			snprintf(f->ev_what, sizeof f->ev_what, "%s", v);
+		}
+		x = 1;
+		if (cn && number(d, cn, field, 1, 1e12, &x))
+			return -EINVAL;
+		f->trig = HF_TRIG_EVENT, f->count_n = (uint64_t)x;
 		break;
 	}
 	}
@@ -1330,6 +1371,9 @@ static void triggers(hf_scenario *s, int64_t tick)
 		}
 		case HF_TRIG_AFTER_FRAMES:
 			go = f->seen >= f->count_n * (uint64_t)(f->n_on + 1);
+			break;
+		case HF_TRIG_EVENT:
+			go = f->ev_seen >= f->count_n * (uint64_t)(f->n_on + 1);
 			break;
 		}
 		if (go)
@@ -1731,6 +1775,17 @@ static int h_next_event(void *ctx, int64_t *tick, int *arg)
 	*tick = s->ev_tick[s->ev_i], *arg = s->ev_arg[s->ev_i];
 	s->ev_i++;
 	return 1;
+}
+
+void hf_on_event(hf_scenario *s, int64_t tick, int kind, const char *what)
+{
+	(void)tick;
+	for (size_t i = 0; i < s->n_faults; i++) {
+		hf_fault *f = &s->f[i];
+		if (f->trig == HF_TRIG_EVENT && f->ev_kind == kind &&
+		    (!f->ev_what[0] || (what && !strcmp(what, f->ev_what))))
+			f->ev_seen++;
+	}
 }
 
 void hf_hooks(hf_scenario *s, hil_faults *h)

@@ -19,7 +19,8 @@
  *       message: Encoder_L1         # bus faults: message, id (0x..) or all (in
  *                                   # lockstep, all but PlantSync: the clock)
  *       direction: tx               # tx: bridge -> board, rx: board -> bridge
- *       at_s: 5                     # trigger: at_s | at_tick | when | after_frames
+ *       at_s: 5                     # trigger: at_s | at_tick | when | after_frames |
+ *                                   # random_at_s | on_event
  *       duration_s: 2               # 0 or absent: to the end
  *       params: {probability: 1}
  *   expect:
@@ -100,7 +101,7 @@ typedef struct hf_pred {
 	char text[240];
 } hf_pred;
 
-enum { HF_TRIG_AT = 0, HF_TRIG_WHEN, HF_TRIG_AFTER_FRAMES };
+enum { HF_TRIG_AT = 0, HF_TRIG_WHEN, HF_TRIG_AFTER_FRAMES, HF_TRIG_EVENT };
 enum { HF_EXP_WITHIN = 0, HF_EXP_ALWAYS, HF_EXP_NEVER, HF_EXP_EVENTUALLY };
 
 typedef struct hf_fault {
@@ -127,6 +128,9 @@ typedef struct hf_fault {
 	uint32_t count_id;
 	int count_ext;
 	uint64_t count_n;
+	int ev_kind;                  /* HF_TRIG_EVENT: a HIL_EVK_* kind */
+	char ev_what[64];             /* ... and what it names ("" any) */
+	uint64_t ev_seen;
 	int64_t dur_ticks;            /* 0: to the end */
 	int repeat;                   /* activations (default 1) */
 	int64_t every_ticks;          /* HF_TRIG_AT: between the starts of repeats */
@@ -243,6 +247,10 @@ void hf_scenario_free(hf_scenario *s);
 
 /* The seams' hooks for hil_run_opts.faults (s stays in place for the run). */
 void hf_hooks(hf_scenario *s, hil_faults *h);
+
+/* A bridge event (the sink's HIL_EVK_* kind and what it names), for the
+ * on_event triggers: hil test hands them over from the run's sink. */
+void hf_on_event(hf_scenario *s, int64_t tick, int kind, const char *what);
 
 /* After the run: the expectations still open are decided (an eventually
  * never seen fails; a window the run ended in fails).  valid: whether the

@@ -82,7 +82,7 @@ def fault(i, robot, dur):
     elif t == 'param':
         pname = rng.choice(sorted(r['params']))
         lines.append(f'    param: {pname}')
-    trig = rng.choice(['at_s', 'at_tick', 'when', 'after_frames', 'random_at_s'])
+    trig = rng.choice(['at_s', 'at_tick', 'when', 'after_frames', 'random_at_s', 'on_event'])
     if trig == 'at_s':
         lines.append(f'    at_s: {round(rng.uniform(0, dur), 3)}')
     elif trig == 'at_tick':
@@ -91,6 +91,10 @@ def fault(i, robot, dur):
         lines.append(f'    when: "t > {round(rng.uniform(0, dur), 2)} or abs(true.{rng.choice(r["ports"])}) > {rng.choice([0.1, 1, 100])}"')
     elif trig == 'after_frames':
         lines.append(f'    after_frames: {{message: {rng.choice(r["tx"] + r["rx"])}, count: {rng.randrange(1, 400)}}}')
+    elif trig == 'on_event':
+        kind = rng.choice(['stale', 'fresh', 'reject', 'overrun', 'lockstep_timeout', 'clamped'])
+        what = rng.choice(['', ', what: ' + rng.choice(r['rx']), ', what: wrong_dlc'])
+        lines.append(f'    on_event: {{kind: {kind}{what}, count: {rng.randrange(1, 3)}}}')
     else:
         a = round(rng.uniform(0, dur / 2), 3)
         lines.append(f'    random_at_s: [{a}, {round(rng.uniform(a, dur), 3)}]')
@@ -99,7 +103,7 @@ def fault(i, robot, dur):
         lines.append(f'    duration_s: {d}')
         if trig in ('at_s', 'at_tick') and rng.random() < 0.3:
             lines += [f'    repeat: {rng.randrange(2, 4)}', f'    every_s: {round(d + rng.uniform(0.002, 0.3), 3)}']
-        elif trig == 'when' and rng.random() < 0.3:
+        elif trig in ('when', 'on_event', 'after_frames') and rng.random() < 0.3:
             lines.append(f'    repeat: {rng.randrange(2, 4)}')
     ps = kinds[k]['params']
     if k == 'plant.param':   # a value in the parameter's own range

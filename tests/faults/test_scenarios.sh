@@ -115,6 +115,21 @@ v = json.load(open(f'{w}/manta_command_corrupt/verdict.json'))
 assert faults('manta_command_corrupt')['bad_dlc']['corrupted'] == 200 and v['frames']['rejected'] == 200, v
 PY
 
+# on_event: a fault started by the bridge's own events (stale, reject)
+"$HIL" test "$ROOT/tests/faults/events.yaml" --out "$W/events" --quiet > /dev/null 2>&1
+rc=$?
+python3 - "$W/events/events.csv" <<'PY' && [ $rc = 0 ] && pass "on_event: faults start the tick after a stale and a reject event" ||
+import csv, sys
+ev = [(int(r[1]), r[2], r[3]) for r in list(csv.reader(open(sys.argv[1])))[1:]]
+def first(kind, what):
+    return next(t for t, k, w in ev if k == kind and w == what)
+st = first('stale', 'MotorCmd_L1')
+assert 1040 <= st <= 1060 and first('fault', 'on_stale on') == st + 1, ev
+rj = first('reject', 'wrong_dlc')
+assert rj == 2000 and first('fault', 'on_reject on') == rj + 1, ev
+PY
+	fail "on_event triggers (exit $rc): $(grep -v ',overrun,' "$W/events/events.csv" | head -20)"
+
 # the seeded random time: the same in a second run
 "$HIL" test "$SC/fish_wheel_open.yaml" --out "$W/wheel2" --quiet > /dev/null 2>&1
 cmp -s <(grep fault "$W/fish_wheel_open/events.csv") <(grep fault "$W/wheel2/events.csv") &&
