@@ -10,8 +10,10 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <pthread.h>
 #include <sched.h>
 #include <signal.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -268,6 +270,43 @@ static void ts_event(void *ctx, int64_t tick, int kind, const char *what)
 		t->dds.event(t->dds.ctx, tick, kind, what);
 }
 
+/* A controller that exits during the run (it crashed, or refused its
+ * options) would leave a lockstep bridge waiting out a time-out at every
+ * sync: a watcher sees it go and stops the run (SIGINT to the loop's thread,
+ * which the loop takes as the end), and the run is reported not valid. */
+typedef struct watcher {
+	pid_t pid;
+	pthread_t loop;
+	atomic_int stop, exited;
+	int status;
+} watcher;
+
+static void *watch_ctrl(void *arg)
+{
+	watcher *w = arg;
+	while (!atomic_load(&w->stop)) {
+		int st;
+		pid_t r = waitpid(w->pid, &st, WNOHANG);
+		if (r == w->pid) {
+			w->status = st;
+			atomic_store(&w->exited, 1);
+			break;
+		}
+		usleep(20000);
+	}
+	/* again until the run ends: the loop may not have taken its handler yet */
+	while (atomic_load(&w->exited) && !atomic_load(&w->stop)) {
+		pthread_kill(w->loop, SIGINT);
+		usleep(100000);
+	}
+	return NULL;
+}
+
+static void sig_nothing(int s)
+{
+	(void)s;
+}
+
 /* The scenario in the recording's manifest: its file, name, seed and every
  * fault activation ("scenario": {...} before the closing brace). */
 static void add_to_manifest(const char *dir, const hf_scenario *s)
@@ -463,8 +502,23 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 		}
 	}
 	ro.sink = (hil_sink){.ctx = &tsink, .state = ts_state, .stats = ts_stats, .event = ts_event};
+	static watcher wch;
+	pthread_t wth;
+	int watching = 0;
+	if (ctrl > 0) {
+		signal(SIGINT, sig_nothing);   /* until hil_run takes it: never the default's end */
+		wch.pid = ctrl, wch.loop = pthread_self(), wch.status = 0;
+		atomic_store(&wch.stop, 0);
+		atomic_store(&wch.exited, 0);
+		watching = pthread_create(&wth, NULL, watch_ctrl, &wch) == 0;
+	}
 	double t0 = mono_s();
 	int run_rc = hil_run(&c, &ro, &st);
+	if (watching) {
+		atomic_store(&wch.stop, 1);
+		pthread_join(wth, NULL);
+	}
+	int ctrl_gone = watching && atomic_load(&wch.exited);
 	if (dd) {
 		hil_dds_report rep;
 		hil_dds_stop(dd, &rep);
@@ -473,7 +527,7 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 				(unsigned long long)rep.events_pushed, (unsigned long long)rep.events_dropped);
 	}
 	double wall = mono_s() - t0;
-	if (ctrl > 0) {
+	if (ctrl > 0 && !ctrl_gone) {
 		kill(ctrl, SIGTERM);
 		int status;
 		waitpid(ctrl, &status, 0);
@@ -485,6 +539,17 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 	if (run_rc < 0 && valid) {
 		valid = 0;
 		snprintf(why, sizeof why, "the run failed (%s)", strerror(-run_rc));
+	}
+	if (ctrl_gone && valid) {
+		valid = 0;
+		if (WIFEXITED(wch.status))
+			snprintf(why, sizeof why, "the controller exited with status %d after %llu ticks (%.120s/"
+						  "controller.txt)", WEXITSTATUS(wch.status),
+				 (unsigned long long)st.ticks, dir);
+		else
+			snprintf(why, sizeof why, "the controller died of signal %d after %llu ticks (%.120s/"
+						  "controller.txt)", WIFSIGNALED(wch.status) ? WTERMSIG(wch.status) : 0,
+				 (unsigned long long)st.ticks, dir);
 	}
 	if (st.ticks == 0 && valid) {
 		valid = 0;

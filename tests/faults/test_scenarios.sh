@@ -243,5 +243,14 @@ got=$(grep '"topic":"events"' "$W/mon.jsonl" | grep -o '"what":"sag_[lr]1 o[nf]*
 	pass "hil test --help, hil faults --list" || fail "help / list"
 "$HIL" test > /dev/null 2>&1; [ $? = 2 ] && pass "no scenario: exit 2" || fail "no scenario: not exit 2"
 
+# a controller that dies: the run stops at once and is not valid (not a
+# lockstep time-out at every sync)
+t0=$(date +%s)
+"$HIL" test "$SC/manta_encoder_lost.yaml" --ctrl 'sleep 0.3; exit 3' --out "$W/dead" > "$W/dead.txt" 2>&1
+rc=$?
+[ $rc = 1 ] && [ $(($(date +%s) - t0)) -lt 20 ] && grep -q "the controller exited with status 3" "$W/dead.txt" &&
+	grep -q '"verdict": "invalid"' "$W/dead/verdict.json" && pass "a controller that exits: the run stops, not valid" ||
+	fail "dead controller: exit $rc: $(cat "$W/dead.txt")"
+
 echo "hil test: $fails failure(s)"
 [ "$fails" = 0 ]
