@@ -46,6 +46,12 @@ static const hf_kind kinds[] = {
 	  P("byte", "1", 0, 0, 255, "every data byte"),
 	  P("error", "1", 0, 0, 1, "1: error frames (the id is the error class)")},
 	 "frames of any id (or error frames) put on the bus at activation (direction tx)"},
+	{"bus.bitrate", HF_SEAM_BUS, HF_T_NONE, 2,
+	 {P("bitrate", "bit/s", 500000, 10000, 1000000, "the classic CAN bus's bit rate"),
+	  P("stuffing", "1", 1, 0, 1, "1: each frame's own stuff bits counted (CRC included)")},
+	 "every frame both ways held to what one classic CAN bus carries: in arbitration order "
+	 "(lowest id first), each taking its bits (47 + 8 x bytes for an 11-bit id, 67 + 8 x bytes "
+	 "for 29, plus stuffing); frames cross in whole ticks, queueing when the bus is full"},
 	{"sensor.stuck", HF_SEAM_OUTPUTS, HF_T_PORT, 0, {{0}}, "the reading held at its value at activation"},
 	{"sensor.bias", HF_SEAM_OUTPUTS, HF_T_PORT, 1,
 	 {P("offset", "port", 0, -1e9, 1e9, "added to the reading, in the port's unit")},
@@ -838,6 +844,16 @@ static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, 
 	const char *v;
 	char field[96];
 	f->port = f->port2 = -1;
+	if (!strcmp(f->kind->name, "bus.bitrate")) {
+		if (ymap_get(m, "message") || ymap_get(m, "id") || ymap_get(m, "direction"))
+			return bad(d, m, fld, "bus.bitrate holds every frame both ways: no message, id or "
+					      "direction");
+		for (size_t i = 0; i < s->n_faults; i++)
+			if (&s->f[i] != f && s->f[i].kind == f->kind)
+				return bad(d, m, fld, "one bus, one bit rate: faults[%zu] sets it already", i);
+		f->match_all = 1, f->dir = 2;
+		return 0;
+	}
 	if (f->kind->seam == HF_SEAM_BUS) {
 		int fixed_tx = !strcmp(f->kind->name, "sensor.dropout") || !strcmp(f->kind->name, "bus.babble") ||
 			       !strcmp(f->kind->name, "bus.inject");
@@ -1508,9 +1524,22 @@ static int bus_faults(hf_scenario *s, int dir, int64_t tick, can_msg *m)
 {
 	for (size_t i = 0; i < s->n_faults && !s->replay; i++) {
 		hf_fault *f = &s->f[i];
-		if (f->kind->seam != HF_SEAM_BUS || f->dir != dir || !match(s, f, m))
+		if (f->kind->seam != HF_SEAM_BUS || (f->dir != dir && f->dir != 2) || !match(s, f, m))
 			continue;
 		const char *k = f->kind->name + 4;
+		if (f->dir == 2) {   /* bus.bitrate: on the bus, in arbitration */
+			if (!f->active)
+				continue;
+			f->hit++;
+			if (f->q_len == HF_QUEUE) {
+				f->queue_full++, f->dropped++;
+				return 0;
+			}
+			size_t at = (f->q_head + f->q_len++) % HF_QUEUE;
+			f->q[at] = *m, f->q_tick[at] = tick, f->q_dir[at] = (unsigned char)dir;
+			f->delayed++;
+			return 0;
+		}
 		if (!f->active) {
 			if (!strcmp(k, "freeze"))
 				f->last = *m, f->have_last_frame = 1;
@@ -1585,15 +1614,142 @@ static int h_tx_frame(void *ctx, int64_t tick, can_msg *f)
 	return pass;
 }
 
+/* The bits a classic CAN frame takes on the wire: SOF to the CRC stuffed
+ * (a bit of the other level after five equal ones, counted on the real
+ * stream, CRC-15 included), then the CRC delimiter, ACK, EOF and the
+ * inter-frame space.  An FD frame is counted as a classic one of its length. */
+unsigned hf_frame_bits(const can_msg *m, int stuffing)
+{
+	unsigned char b[200];
+	unsigned n = 0, len = m->len > 64 ? 64 : m->len;
+	int ext = (m->flags & CAN_MSG_EFF) != 0, rtr = (m->flags & CAN_MSG_RTR) != 0;
+	unsigned dlc = len <= 8 ? len : 15;
+	b[n++] = 0;   /* SOF */
+	if (ext) {
+		for (int i = 28; i >= 18; i--)
+			b[n++] = (m->id >> i) & 1;
+		b[n++] = 1, b[n++] = 1;   /* SRR, IDE */
+		for (int i = 17; i >= 0; i--)
+			b[n++] = (m->id >> i) & 1;
+		b[n++] = (unsigned char)rtr, b[n++] = 0, b[n++] = 0;   /* RTR, r1, r0 */
+	} else {
+		for (int i = 10; i >= 0; i--)
+			b[n++] = (m->id >> i) & 1;
+		b[n++] = (unsigned char)rtr, b[n++] = 0, b[n++] = 0;   /* RTR, IDE, r0 */
+	}
+	for (int i = 3; i >= 0; i--)
+		b[n++] = (dlc >> i) & 1;
+	unsigned bytes = rtr ? 0 : len > 8 ? 8 : len;   /* the stream holds 8; the rest counted below */
+	for (unsigned j = 0; j < bytes; j++)
+		for (int i = 7; i >= 0; i--)
+			b[n++] = (m->data[j] >> i) & 1;
+	unsigned crc = 0;
+	for (unsigned i = 0; i < n; i++) {
+		unsigned nxt = b[i] ^ ((crc >> 14) & 1);
+		crc = (crc << 1) & 0x7FFF;
+		if (nxt)
+			crc ^= 0x4599;
+	}
+	for (int i = 14; i >= 0; i--)
+		b[n++] = (crc >> i) & 1;
+	/* the stream as sent: after five equal bits, one of the other level,
+	 * which itself counts towards the next run */
+	unsigned stuff = 0, run = 0, last = 2;
+	for (unsigned i = 0; stuffing && i < n; i++) {
+		run = b[i] == last ? run + 1 : 1;
+		last = b[i];
+		if (run == 5) {
+			stuff++;
+			last = !last, run = 1;
+		}
+	}
+	unsigned extra = len > 8 && !rtr ? 8 * (len - 8) : 0;
+	return n + stuff + extra + 1 + 2 + 7 + 3;
+}
+
+/* bus.bitrate, once a tick: the frames that finish crossing the bus during
+ * it, in arbitration order (the lowest id of those waiting first), within
+ * its bit time; they come out of the queue marked for release. */
+static void bus_pass(hf_scenario *s, hf_fault *f, int64_t tick)
+{
+	if (f->bus_tick == tick + 1)
+		return;
+	f->bus_tick = tick + 1;
+	if (!f->active) {   /* the fault is over: what waited crosses now */
+		for (size_t k = 0; k < f->q_len; k++) {
+			size_t at = (f->q_head + k) % HF_QUEUE;
+			if (f->q_dir[at] < 2)
+				f->q_dir[at] += 2;
+		}
+		f->bus_bits = 0;
+		return;
+	}
+	if (!f->q_len) {
+		f->bus_bits = 0;   /* an idle bus keeps nothing for later */
+		return;
+	}
+	f->bus_bits += f->p[0] * s->dt_s;
+	f->busy_ticks++;
+	/* the queue is in arrival order; pick the lowest id of those waiting,
+	 * send it if its bits fit, repeat */
+	for (;;) {
+		size_t best = SIZE_MAX;
+		uint64_t bid = UINT64_MAX;
+		for (size_t k = 0; k < f->q_len; k++) {
+			size_t at = (f->q_head + k) % HF_QUEUE;
+			if (f->q_dir[at] >= 2)   /* done, waiting for its seam */
+				continue;
+			/* arbitration: the first 11 id bits, then (SRR/IDE recessive) an
+			 * 11-bit id before a 29-bit one, then the 18 low bits */
+			uint64_t id = f->q[at].id;
+			uint64_t key = (f->q[at].flags & CAN_MSG_EFF)
+					       ? ((id >> 18) << 19) | (1u << 18) | (id & 0x3FFFF)
+					       : (id & 0x7FF) << 19;
+			if (key < bid)
+				bid = key, best = at;
+		}
+		if (best == SIZE_MAX)
+			break;
+		unsigned bits = hf_frame_bits(&f->q[best], f->p[1] > 0.5);
+		if (bits > f->bus_bits)
+			break;
+		f->bus_bits -= bits;
+		f->bits_sent += bits;
+		if (tick - f->q_tick[best] > f->max_wait_ticks)
+			f->max_wait_ticks = tick - f->q_tick[best];
+		f->q_dir[best] += 2;   /* 2: to be received, 3: to be sent */
+	}
+}
+
 static size_t release(hf_scenario *s, int dir, int64_t tick, can_msg *out, size_t max)
 {
 	size_t n = 0;
 	if (s->replay)
 		return 0;
+	for (size_t i = 0; i < s->n_faults; i++) {
+		hf_fault *f = &s->f[i];
+		if (f->dir != 2 || !f->q_len)
+			continue;
+		bus_pass(s, f, tick);
+		/* take out the done frames of this direction, keep the order of the rest */
+		size_t w = 0, len = f->q_len;
+		for (size_t k = 0; k < len; k++) {
+			size_t at = (f->q_head + k) % HF_QUEUE;
+			if (f->q_dir[at] == 2 + dir && n < max) {
+				out[n++] = f->q[at];
+				see_signals(s, &f->q[at]);
+				f->released++;
+				continue;
+			}
+			size_t to = (f->q_head + w++) % HF_QUEUE;
+			f->q[to] = f->q[at], f->q_tick[to] = f->q_tick[at], f->q_dir[to] = f->q_dir[at];
+		}
+		f->q_len = w;
+	}
 	for (size_t i = 0; i < s->n_faults && n < max; i++) {
 		hf_fault *f = &s->f[i];
 		if (f->kind->seam != HF_SEAM_BUS || f->dir != dir)
-			continue;
+			continue;   /* (bus.bitrate, dir 2, above) */
 		while (f->q_len && f->q_tick[f->q_head] <= tick && n < max) {
 			out[n] = f->q[f->q_head];
 			see_signals(s, &out[n]);
@@ -1691,6 +1847,8 @@ static void h_outputs(void *ctx, int64_t tick, double *y, size_t n)
 		hf_fault *f = &s->f[i];
 		if (f->kind->seam != HF_SEAM_INPUTS && f->kind->seam != HF_SEAM_PARAMS)
 			f->acted = f->active;
+		if (f->kind->seam == HF_SEAM_BUS && f->active)
+			f->ticks_active++;
 		if (f->kind->seam != HF_SEAM_OUTPUTS || !f->active || f->port < 0 || (size_t)f->port >= n)
 			continue;
 		f->ticks_active++;
@@ -1862,7 +2020,18 @@ void hf_report(const hf_scenario *s, FILE *f)
 	for (size_t i = 0; i < s->n_faults; i++) {
 		const hf_fault *x = &s->f[i];
 		fprintf(f, "  %-16s %-24s on %d time%s", x->name, x->kind->name, x->n_on, x->n_on == 1 ? "" : "s");
-		if (x->kind->seam == HF_SEAM_BUS)
+		if (x->dir == 2)
+			fprintf(f, ", frames: %llu on the bus, %llu crossed, %llu lost to a full queue; bus load "
+				   "%.1f %% of the run, busy %llu ticks, the longest wait %lld ticks",
+				(unsigned long long)x->hit, (unsigned long long)x->released,
+				(unsigned long long)x->queue_full,
+				100.0 * (double)x->bits_sent / (x->p[0] * (double)x->ticks_active * s->dt_s + 1e-12),
+				(unsigned long long)x->busy_ticks, (long long)x->max_wait_ticks);
+		if (x->dir == 2 && x->q_len)
+			fprintf(f, "; %zu still waiting when the run ended", x->q_len);
+		if (x->dir == 2)
+			;
+		else if (x->kind->seam == HF_SEAM_BUS)
 			fprintf(f, ", frames: %llu matched, %llu dropped, %llu corrupted, %llu delayed, %llu "
 				   "duplicated, %llu released, %llu added, %llu lost to a full queue",
 				(unsigned long long)x->hit, (unsigned long long)x->dropped,
@@ -1933,12 +2102,14 @@ void hf_json(const hf_scenario *s, const hil_stats *st, int valid, FILE *f)
 		jstr(f, x->name);
 		fprintf(f, ", \"kind\": \"%s\", \"activations\": %d, \"matched\": %llu, \"dropped\": %llu, "
 			   "\"corrupted\": %llu, \"delayed\": %llu, \"duplicated\": %llu, \"released\": %llu, "
-			   "\"added\": %llu, \"queue_full\": %llu, \"ticks_active\": %llu}",
+			   "\"added\": %llu, \"queue_full\": %llu, \"ticks_active\": %llu, \"waiting_at_end\": %zu, "
+			   "\"bus_bits\": %llu, \"max_wait_ticks\": %lld}",
 			x->kind->name, x->n_on, (unsigned long long)x->hit, (unsigned long long)x->dropped,
 			(unsigned long long)x->corrupted, (unsigned long long)x->delayed,
 			(unsigned long long)x->duplicated, (unsigned long long)x->released,
 			(unsigned long long)x->added, (unsigned long long)x->queue_full,
-			(unsigned long long)x->ticks_active);
+			(unsigned long long)x->ticks_active, x->kind->seam == HF_SEAM_BUS ? x->q_len : 0,
+			(unsigned long long)x->bits_sent, (long long)x->max_wait_ticks);
 	}
 	fprintf(f, "],\n \"expectations\": [");
 	for (size_t i = 0; i < s->n_expect; i++) {

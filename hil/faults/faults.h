@@ -83,6 +83,10 @@ typedef struct hf_kind {
 	const char *what;
 } hf_kind;
 
+/* The bits a classic CAN frame takes on the wire, SOF to the inter-frame
+ * space, with its own stuff bits when stuffing (bus.bitrate). */
+unsigned hf_frame_bits(const can_msg *m, int stuffing);
+
 /* The registry: every fault kind the engine has. */
 const hf_kind *hf_kinds(size_t *n);
 const hf_kind *hf_kind_find(const char *name);
@@ -155,7 +159,13 @@ typedef struct hf_fault {
 	size_t q_head, q_len;         /* delay and duplicate: held frames */
 	can_msg q[HF_QUEUE];
 	int64_t q_tick[HF_QUEUE];
+	unsigned char q_dir[HF_QUEUE];
 	int64_t q_last;
+	/* bus.bitrate: the bus time left over, the frames done this tick */
+	double bus_bits;
+	int64_t bus_tick;
+	uint64_t bits_sent, busy_ticks;
+	int64_t max_wait_ticks;
 	/* accounting */
 	uint64_t hit, dropped, corrupted, delayed, released, duplicated, added, queue_full;
 	uint64_t ticks_active;

@@ -2,6 +2,8 @@
 # Scripted fault injection (hil test): the example scenarios, the
 # expectation kinds, bad scenario files, and a seeded random campaign, all on
 # a socket pair with the reference boards (the host, ASan included).
+test('frame_bits', executable('test_bits', 'test_bits.c', dependencies: hil_faults_dep),
+  suite: 'faults')
 test('hil_test_scenarios', find_program('test_scenarios.sh'),
   args: [hil_exe, meson.project_source_root()],
   depends: [manta_ctrl_exe, fish_ctrl_exe],

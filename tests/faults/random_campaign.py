@@ -18,7 +18,7 @@ rng = random.Random(int(sys.argv[4]) if len(sys.argv) > 4 else 2026)
 # the registry, as the program prints it
 kinds, cur = {}, None
 for line in subprocess.run([hil, 'faults', '--list'], capture_output=True, text=True, check=True).stdout.splitlines():
-    m = re.match(r'  (\S+)\s+(\w+) seam, aimed by (\w+):', line)
+    m = re.match(r'  (\S+)\s+(\w+) seam, aimed by (\S+):', line)
     if m:
         cur = m.group(1)
         kinds[cur] = {'target': m.group(3), 'params': {}}
@@ -48,15 +48,21 @@ robots = {
 def value(lo, hi):
     if rng.random() < 0.15:
         return rng.choice([lo, hi])
-    if hi - lo > 1e4:
-        return round(rng.uniform(max(lo, -100), min(hi, 100)), 4)
+    if hi - lo > 1e4:   # a wide range: mostly its small values (a rate from its low end up)
+        a, b = max(lo, -100), min(hi, 100)
+        if b <= a:
+            a, b = lo, min(hi, 10 * lo)
+        return round(rng.uniform(a, b), 4)
     return round(rng.uniform(lo, hi), 6)
 
-def fault(i, robot, dur):
+def fault(i, robot, dur, used):
     r = robots[robot]
     while True:
         k = rng.choice(sorted(kinds))
         t = kinds[k]['target']
+        if k == 'bus.bitrate' and k in used:   # one bus, one bit rate
+            continue
+        used.add(k)
         if t == 'servo' and not r['servos']:
             continue
         if k == 'plant.leak' and robot != 'manta':
@@ -79,6 +85,8 @@ def fault(i, robot, dur):
         lines.append(f'    motor: {rng.choice(r["motors"])}')
     elif t == 'servo':
         lines.append(f'    servo: {rng.choice(r["servos"])}')
+    elif t == '(none)':
+        pass
     elif t == 'param':
         pname = rng.choice(sorted(r['params']))
         lines.append(f'    param: {pname}')
@@ -127,8 +135,9 @@ for run in range(n):
     lines = ['scenario:', f'  name: r{run}', f'  config: {os.path.join(root, robots[robot]["config"])}',
              f'  duration_s: {dur}', f'  seed: {rng.randrange(1 << 32)}', 'faults:']
     nf = rng.randrange(1, 6)
+    used = set()
     for i in range(nf):
-        lines += fault(i, robot, dur)
+        lines += fault(i, robot, dur, used)
     lines += ['expect:', '  - never: t > 1000', f'  - within_s: {round(rng.uniform(0, 0.5), 3)}',
               '    after: f0', f'    that: abs(true.{rng.choice(robots[robot]["ports"])}) >= 0']
     path = os.path.join(tmp, f'r{run}.yaml')

@@ -105,6 +105,9 @@ f = faults('fish_command_delay')['slow_bus']
 assert f['delayed'] > 700 and f['released'] >= f['delayed'] - 10, f
 f = faults('fish_babble')
 assert f['flood']['added'] == 4000 and f['errors']['added'] == 20, f
+f = faults('manta_bus_250k')['slow_bus']
+assert f['matched'] == f['released'] + f['queue_full'] + f['waiting_at_end'] and f['queue_full'] > 0, f
+assert f['bus_bits'] > 0.99 * 250000 * 2.5, f                   # a full bus from 0.5 s to 3 s
 f = faults('manta_leak')
 assert f['leak']['ticks_active'] == 7000 and f['net']['ticks_active'] == 2000, f
 st = list(csv.reader(open(f'{w}/manta_leak/state.csv')))
@@ -148,7 +151,7 @@ cmp -s <(cut -d' ' -f2- "$W/fish_command_delay/can.log") <(cut -d' ' -f2- "$W/de
 # --replay: the recording judged again, its state bit for bit (sensor,
 # actuator and bus faults, triggers on time, ports and predicates); a trigger
 # on frames the bridge sent cannot be replayed, and says so
-for n in manta_depth_bias manta_supply_sag fish_command_delay fish_gyro_noisy manta_servo_jam manta_leak fish_tail_stuck; do
+for n in manta_depth_bias manta_supply_sag fish_command_delay fish_gyro_noisy manta_servo_jam manta_leak fish_tail_stuck manta_bus_250k; do
 	"$HIL" test "$SC/$n.yaml" --replay "$W/$n" --out "$W/$n-replay" --quiet > /dev/null 2> "$W/$n-replay.err"
 	rc=$?
 	if [ $rc = 0 ] && cmp -s "$W/$n/state.csv" "$W/$n-replay/state.csv" &&
