@@ -133,6 +133,51 @@ assert rj == 2000 and first('fault', 'on_reject on') == rj + 1, ev
 PY
 	fail "on_event triggers (exit $rc): $(grep -v ',overrun,' "$W/events/events.csv" | head -20)"
 
+# each sensor fault's exact effect, on ports the board does not read (the
+# plant runs as without the faults until the actuator faults at 1.5 s), a
+# dropout and a duplicate counted frame by frame
+"$HIL" test "$ROOT/tests/faults/effects.yaml" --out "$W/eff" --quiet > /dev/null 2>&1
+rc=$?
+"$HIL" test "$ROOT/tests/faults/effects_none.yaml" --out "$W/eff0" --quiet > /dev/null 2>&1
+python3 - "$W/eff" "$W/eff0" <<'PY' && [ $rc = 0 ] && pass "every sensor fault's effect exact, the plant untouched; dropout and duplicate counted; short and encoder loss seen" ||
+import csv, json, math, statistics, sys
+a = list(csv.reader(open(sys.argv[1] + '/state.csv')))
+b = list(csv.reader(open(sys.argv[2] + '/state.csv')))
+h = [x.split(' ')[0] for x in a[0]]
+col = {n: h.index(n) for n in ('imu_f.x', 'imu_f.y', 'imu_f.z', 'imu_w.x', 'imu_w.y', 'imu_w.z', 'att.roll')}
+rows = [r for r in range(1, len(a)) if float(a[r][0]) < 1.5]
+changed = {h[i] for i in range(len(h)) if any(a[r][i] != b[r][i] for r in rows)}
+assert changed == set(col), changed                    # nothing else moved before 1.5 s
+win = [r for r in rows if 500 <= round(float(a[r][0]) * 1000) < 1000]
+out = [r for r in rows if not 500 <= round(float(a[r][0]) * 1000) < 1000]
+assert len(win) == 50 and all(a[r][col[c]] == b[r][col[c]] for r in out for c in col), 'outside the window'
+v = lambda t, r, c: float(t[r][col[c]])
+held = v(b, win[0], 'imu_f.x')
+for r in win:
+    k = round(float(a[r][0]) * 1000)
+    assert v(a, r, 'imu_f.x') == held, ('stuck', r)
+    assert v(a, r, 'imu_f.y') == v(b, r, 'imu_f.y') + 0.25, ('bias', r)
+    assert abs(v(a, r, 'imu_f.z') - (v(b, r, 'imu_f.z') + 2 * (k - 500) * 1e-3)) < 1e-12, ('drift', r)
+    assert abs(v(a, r, 'imu_w.x') - 3 * v(b, r, 'imu_w.x')) <= 1e-15 * abs(v(b, r, 'imu_w.x')), ('scale', r)
+    assert abs(v(a, r, 'att.roll') - 0.01 * round(v(b, r, 'att.roll') / 0.01)) < 1e-15, ('quantize', r)
+    assert math.isnan(v(a, r, 'imu_w.z')), ('nan', r)
+sd = statistics.pstdev(v(a, r, 'imu_w.y') - v(b, r, 'imu_w.y') for r in win)
+assert 0.06 < sd < 0.15, ('noise sd', sd)
+def ids(d):
+    n = {}
+    for l in open(d + '/can.log'):
+        i = l.split()[2].split('#')[0]
+        n[i] = n.get(i, 0) + 1
+    return n
+f = {x['name']: x for x in json.load(open(sys.argv[1] + '/verdict.json'))['faults']}
+na, nb = ids(sys.argv[1]), ids(sys.argv[2])
+assert f['gone']['dropped'] == 30 and na['142'] == nb['142'] - 30, (f['gone'], na['142'], nb['142'])
+assert f['twice']['duplicated'] == f['twice']['released'] > 0 and na['160'] == nb['160'] + f['twice']['duplicated'], f['twice']
+# NaN on imu_w.z: its frame (Imu_Gyro, 10 ms) not encoded for 0.5 s
+assert json.load(open(sys.argv[1] + '/verdict.json'))['frames']['tx_encode_errors'] == 50 and na['141'] == nb['141'] - 50
+PY
+	fail "sensor fault effects (exit $rc)"
+
 # the seeded random time: the same in a second run
 "$HIL" test "$SC/fish_wheel_open.yaml" --out "$W/wheel2" --quiet > /dev/null 2>&1
 cmp -s <(grep fault "$W/fish_wheel_open/events.csv") <(grep fault "$W/wheel2/events.csv") &&
