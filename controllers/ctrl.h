@@ -368,6 +368,9 @@ typedef struct mlaw_board {
 	mlaw_fb fb;
 	mlaw_sp sp;
 	mlaw_out out;
+	int safe;               /* set by the node: the board is in SAFE (not INIT): the
+				   buoyancy servos go to the ascending end (b_lo) */
+	double b_lo_rad;
 } mlaw_board;
 
 /* Bind MotorCmd_*, Encoder_*, ServoCmd_*, Depth and their modes in dbc; the

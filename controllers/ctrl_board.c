@@ -53,6 +53,7 @@ int mlaw_board_bind(mlaw_board *b, const can_dbc *dbc, const double *g, double c
 	mlaw_init(&b->law, &lg);
 	b->fb.cpr = cpr;
 	b->out.servo_rad[MLAW_B1] = b->out.servo_rad[MLAW_B2] = lg.b0_deg * CTRL_DEG;
+	b->b_lo_rad = lg.b_lo_deg * CTRL_DEG;
 	return 0;
 }
 
@@ -75,6 +76,10 @@ int mlaw_board_step(mlaw_board *b, const ctrl_sched_line *l, int run, double dt_
 	} else {
 		mlaw_reset(&b->law);   /* re-anchor when the plant comes back */
 		b->out.motors_on = 0;
+		/* SAFE: water out of the buoyancy tanks, the robot rises (INIT, before
+		 * the plant's first frames, leaves them where they are) */
+		if (b->safe)
+			b->out.servo_rad[MLAW_B1] = b->out.servo_rad[MLAW_B2] = b->b_lo_rad;
 	}
 	for (int j = 0; j < MLAW_N_SERVOS; j++) {
 		if (!ctrl_msg_due(&b->servo[j], t_now_s, period_s))

@@ -35,6 +35,7 @@ static int send(void *arg, ctrl_msg *b, uint32_t tick)
 static void step(void *ctx, ctrl_node *n, const ctrl_cycle *c)
 {
 	int run = c->state == CTRL_ST_RUN;
+	((mlaw_board *)ctx)->safe = c->state == CTRL_ST_SAFE;
 	int have = mlaw_board_step(ctx, c->sp, run, c->dt_s, n->t_now_s, n->o.period_s, c->tick, send, n);
 	if (run && !have)
 		n->faults |= CTRL_FAULT_NO_FB;

@@ -1,7 +1,8 @@
 # The manta's left front encoder frames lost on the bus for 1.5 s (a loose
 # connector): the board keeps driving its crank on the last count it had.
-# Expected of a board: no motor past its current limit, the fin back in
-# phase after the fault, and SAFE within 200 ms of losing the encoder.
+# Expected of a board: no motor past its current limit, SAFE within 200 ms
+# of losing the encoder, and in SAFE its buoyancy servos at the ascending
+# end (0 deg) within 300 ms.
 scenario:
   name: manta_encoder_lost
   config: ../manta.yaml
@@ -22,3 +23,6 @@ expect:
   - within_s: 0.2
     after: enc_lost
     that: CtrlHeartbeat.Ctrl_State == SAFE
+  - within_s: 0.3
+    after: enc_lost
+    that: abs(servo.B1) < 0.001 and abs(servo.B2) < 0.001
