@@ -2059,21 +2059,6 @@ void hf_report(const hf_scenario *s, FILE *f)
 	}
 }
 
-static void jstr(FILE *f, const char *s)
-{
-	fputc('"', f);
-	for (; *s; s++) {
-		unsigned char c = (unsigned char)*s;
-		if (c == '"' || c == '\\')
-			fprintf(f, "\\%c", c);
-		else if (c < 0x20)
-			fprintf(f, "\\u%04x", c);
-		else
-			fputc(c, f);
-	}
-	fputc('"', f);
-}
-
 static void jnum(FILE *f, double v)
 {
 	if (isfinite(v))
@@ -2088,9 +2073,9 @@ void hf_json(const hf_scenario *s, const hil_stats *st, int valid, FILE *f)
 	for (size_t i = 0; i < s->n_expect; i++)
 		failed += !s->e[i].ok;
 	fprintf(f, "{\"scenario\": ");
-	jstr(f, s->name);
+	hil_json_str(f, s->name);
 	fprintf(f, ", \"file\": ");
-	jstr(f, s->path);
+	hil_json_str(f, s->path);
 	fprintf(f, ", \"verdict\": \"%s\", \"valid\": %s, \"seed\": %llu, \"duration_s\": ",
 		!valid ? "invalid" : failed ? "fail" : "pass", valid ? "true" : "false",
 		(unsigned long long)s->seed);
@@ -2099,7 +2084,7 @@ void hf_json(const hf_scenario *s, const hil_stats *st, int valid, FILE *f)
 	for (size_t i = 0; i < s->n_faults; i++) {
 		const hf_fault *x = &s->f[i];
 		fprintf(f, "%s\n  {\"name\": ", i ? "," : "");
-		jstr(f, x->name);
+		hil_json_str(f, x->name);
 		fprintf(f, ", \"kind\": \"%s\", \"activations\": %d, \"matched\": %llu, \"dropped\": %llu, "
 			   "\"corrupted\": %llu, \"delayed\": %llu, \"duplicated\": %llu, \"released\": %llu, "
 			   "\"added\": %llu, \"queue_full\": %llu, \"ticks_active\": %llu, \"waiting_at_end\": %zu, "
@@ -2115,9 +2100,9 @@ void hf_json(const hf_scenario *s, const hil_stats *st, int valid, FILE *f)
 	for (size_t i = 0; i < s->n_expect; i++) {
 		const hf_expect *e = &s->e[i];
 		fprintf(f, "%s\n  {\"name\": ", i ? "," : "");
-		jstr(f, e->name);
+		hil_json_str(f, e->name);
 		fprintf(f, ", \"kind\": \"%s\", \"predicate\": ", kind_word(e->kind));
-		jstr(f, e->pred.text);
+		hil_json_str(f, e->pred.text);
 		fprintf(f, ", \"ok\": %s, \"t_s\": ", e->ok ? "true" : "false");
 		jnum(f, e->t_s);
 		fprintf(f, ", \"margin\": ");
@@ -2129,7 +2114,7 @@ void hf_json(const hf_scenario *s, const hil_stats *st, int valid, FILE *f)
 			jnum(f, e->n_met ? e->worst_latency_s : NAN);
 		}
 		fprintf(f, ", \"why\": ");
-		jstr(f, e->why);
+		hil_json_str(f, e->why);
 		fputc('}', f);
 	}
 	fprintf(f, "],\n \"frames\": {\"rx\": %llu, \"applied\": %llu, \"rejected\": %llu, "
@@ -2153,7 +2138,7 @@ void hf_json_activations(const hf_scenario *s, FILE *f)
 		fprintf(f, "%s{\"tick\": %lld, \"t_s\": ", i ? ", " : "", (long long)s->act_tick[i]);
 		jnum(f, (double)s->act_tick[i] * s->dt_s);
 		fprintf(f, ", \"what\": ");
-		jstr(f, s->names[s->act_arg[i]]);
+		hil_json_str(f, s->names[s->act_arg[i]]);
 		fputc('}', f);
 	}
 	fputc(']', f);
