@@ -136,6 +136,8 @@ int ctrl_msg_enum(const ctrl_msg *b, size_t field, const char *name, double *v, 
 /* Physical range of field i. */
 void ctrl_msg_range(const ctrl_msg *b, size_t field, double *lo, double *hi);
 static inline double ctrl_msg_get(const ctrl_msg *b, size_t field) { return b->phys[b->idx[field]]; }
+/* The index in b->phys of signal prefix+field, or -1 (an optional signal). */
+int ctrl_msg_sig(const ctrl_msg *b, const char *prefix, const char *field);
 static inline void ctrl_msg_set(ctrl_msg *b, size_t field, double v) { b->phys[b->idx[field]] = v; }
 
 /* ---------------------------------------------------------------- the node */
@@ -154,7 +156,37 @@ enum {
 	CTRL_FAULT_FB_LOST = 1u << 4,  /* a feedback frame seen before stopped coming: SAFE while
 					  it is older than three of its DBC cycles (and the stale
 					  window), in either mode (lockstep: simulated time) */
+	CTRL_FAULT_STALL = 1u << 5,    /* a motor driven (|V| >= --stall-v) that does not turn
+					  (|velocity| < --stall-radps) for --stall-ms: a locked rotor,
+					  an open winding, a dead encoder; latched SAFE */
+	CTRL_FAULT_OVERCURRENT = 1u << 6, /* a motor's current above --i-trip for --i-trip-ms;
+					  latched SAFE */
+	CTRL_FAULT_SERVO = 1u << 7,    /* a servo whose feedback stands still off its command
+					  by more than --servo-err-deg for --servo-ms; latched SAFE */
 };
+/* The faults a board does not recover from by itself (until restarted). */
+#define CTRL_FAULT_LATCHED (CTRL_FAULT_STALL | CTRL_FAULT_OVERCURRENT | CTRL_FAULT_SERVO)
+
+/* One actuator's plausibility: its feedback against what the board
+ * commands.  A board in RUN calls ctrl_motor_check_step each cycle for each
+ * motor and ctrl_servo_check_step for each servo with a feedback frame; each
+ * returns the CTRL_FAULT_* bits found (0 while plausible). */
+typedef struct ctrl_checks {
+	double stall_v, stall_radps, stall_s;   /* stall_v 0: off */
+	double i_trip_a, i_trip_s;              /* i_trip_a 0: off */
+	double servo_err_rad, servo_s;          /* servo_err_rad 0: off */
+} ctrl_checks;
+typedef struct ctrl_motor_check {
+	double stalled_s, over_s;
+} ctrl_motor_check;
+typedef struct ctrl_servo_check {
+	double ref_rad, still_s;
+	int have;
+} ctrl_servo_check;
+unsigned ctrl_motor_check_step(ctrl_motor_check *m, const ctrl_checks *k, double v_cmd, double w_radps,
+			       double i_a, double dt_s);
+unsigned ctrl_servo_check_step(ctrl_servo_check *m, const ctrl_checks *k, double cmd_rad, double fb_rad,
+			       double dt_s);
 
 #define CTRL_MAX_MSGS 24
 
@@ -166,6 +198,7 @@ typedef struct ctrl_opts {
 	double duration_s;      /* 0: until signalled */
 	double cpr;             /* encoder counts per revolution */
 	double stale_s;         /* realtime: plant frames older than this -> SAFE */
+	ctrl_checks checks;     /* the actuators' plausibility checks */
 	int verbose;
 } ctrl_opts;
 
@@ -191,6 +224,8 @@ typedef struct ctrl_robot {
 	const ctrl_key *gkeys;
 	size_t n_gkeys;
 	double cpr_default;
+	double i_trip_default;  /* --i-trip's default [A] (0: off, the robot's current says
+				   nothing: the fish's wheel draws its stall current in a swim) */
 	void *ctx;
 	/* Bind the robot's frames (ctrl_node_rx / ctrl_node_tx); gains[] are the
 	 * final gains (defaults < schedule header < --gain). */

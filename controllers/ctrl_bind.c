@@ -15,6 +15,11 @@ static int sig_index(const can_msgdef *m, const char *prefix, const char *field)
 	return can_msgdef_sig_index(m, name);
 }
 
+int ctrl_msg_sig(const ctrl_msg *b, const char *prefix, const char *field)
+{
+	return b->m ? sig_index(b->m, prefix, field) : -1;
+}
+
 int ctrl_msg_bind(ctrl_msg *b, const can_dbc *dbc, const char *msg, const char *prefix,
 		  const char *const *fields, size_t n_fields, char *err, size_t errn)
 {

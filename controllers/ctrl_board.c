@@ -142,3 +142,41 @@ int flaw_board_step(flaw_board *b, const ctrl_sched_line *l, double sp_t0_s, dou
 	send(arg, &b->cmd, tick);
 	return b->on;
 }
+
+unsigned ctrl_motor_check_step(ctrl_motor_check *m, const ctrl_checks *k, double v_cmd, double w_radps,
+			       double i_a, double dt_s)
+{
+	unsigned f = 0;
+	/* driven and not turning: a back-EMF of nearly nothing at a voltage
+	 * that turns a healthy motor within a few tens of ms */
+	if (k->stall_v > 0 && fabs(v_cmd) >= k->stall_v && fabs(w_radps) < k->stall_radps)
+		m->stalled_s += dt_s;
+	else
+		m->stalled_s = 0;
+	if (k->stall_v > 0 && m->stalled_s >= k->stall_s)
+		f |= CTRL_FAULT_STALL;
+	if (k->i_trip_a > 0 && isfinite(i_a) && fabs(i_a) > k->i_trip_a)
+		m->over_s += dt_s;
+	else
+		m->over_s = 0;
+	if (k->i_trip_a > 0 && m->over_s >= k->i_trip_s)
+		f |= CTRL_FAULT_OVERCURRENT;
+	return f;
+}
+
+unsigned ctrl_servo_check_step(ctrl_servo_check *m, const ctrl_checks *k, double cmd_rad, double fb_rad,
+			       double dt_s)
+{
+	if (!(k->servo_err_rad > 0) || !isfinite(fb_rad))
+		return 0;
+	/* standing still: within a tenth of the allowed error of where it was */
+	if (!m->have || fabs(fb_rad - m->ref_rad) > 0.1 * k->servo_err_rad) {
+		m->ref_rad = fb_rad, m->still_s = 0, m->have = 1;
+		return 0;
+	}
+	if (fabs(cmd_rad - fb_rad) > k->servo_err_rad)
+		m->still_s += dt_s;
+	else
+		m->still_s = 0;
+	return m->still_s >= k->servo_s ? CTRL_FAULT_SERVO : 0;
+}

@@ -202,12 +202,20 @@ static void usage(const ctrl_robot *r, FILE *f)
 		"                      feedback message seen before and then missing for this\n"
 		"                      and three of its DBC cycles -> SAFE, in either mode\n"
 		"                      (lockstep: simulated time), heartbeat fault bit 4\n"
+		"  --stall-v V         a motor commanded |V| >= this that turns slower than\n"
+		"                      --stall-radps (default 0.3) for --stall-ms (default 250)\n"
+		"                      -> SAFE, latched, heartbeat fault bit 5 (default 3 V; 0 off)\n"
+		"  --i-trip A          a motor's current above this for --i-trip-ms (default\n"
+		"                      100) -> SAFE, latched, bit 6 (default %g A; 0 off)\n"
+		"  --servo-err-deg D   a servo's feedback (ServoFb_*) standing still more than\n"
+		"                      this off its command for --servo-ms (default 500) ->\n"
+		"                      SAFE, latched, bit 7 (default 5; 0 off)\n"
 		"  --check             load catalog and schedule, bind, print the schedule, exit\n"
 		"  -v, --verbose       a progress line per second on stderr\n"
 		"  -h, --help          this text\n"
 		"\n%s\n"
 		"Gains (defaults):\n",
-		r->prog, r->what, r->cpr_default, r->help);
+		r->prog, r->what, r->cpr_default, r->i_trip_default, r->help);
 	for (size_t i = 0; i < r->n_gkeys; i++)
 		fprintf(f, "  %-14s %-10g %-10s %s\n", r->gkeys[i].name, r->gkeys[i].def,
 			r->gkeys[i].unit, r->gkeys[i].help);
@@ -245,6 +253,10 @@ static int parse_args(int argc, char **argv, const ctrl_robot *r, args *a)
 		{"gain", required_argument, 0, 'g'},    {"stale-ms", required_argument, 0, 'S'},
 		{"check", no_argument, 0, 'C'},         {"verbose", no_argument, 0, 'v'},
 		{"tick-us", required_argument, 0, 'T'}, {"bus-fd", required_argument, 0, 'B'},
+		{"stall-v", required_argument, 0, 1},   {"stall-radps", required_argument, 0, 2},
+		{"stall-ms", required_argument, 0, 3},  {"i-trip", required_argument, 0, 4},
+		{"i-trip-ms", required_argument, 0, 5}, {"servo-err-deg", required_argument, 0, 6},
+		{"servo-ms", required_argument, 0, 7},
 		{"help", no_argument, 0, 'h'},          {0, 0, 0, 0},
 	};
 	double v;
@@ -254,6 +266,9 @@ static int parse_args(int argc, char **argv, const ctrl_robot *r, args *a)
 	a->o.period_s = 5e-3;
 	a->o.cpr = r->cpr_default;
 	a->o.stale_s = 0.1;
+	a->o.checks = (ctrl_checks){.stall_v = 3, .stall_radps = 0.3, .stall_s = 0.25,
+				    .i_trip_a = r->i_trip_default, .i_trip_s = 0.1,
+				    .servo_err_rad = 5 * CTRL_DEG, .servo_s = 0.5};
 	opterr = 0;
 	while ((c = getopt_long(argc, argv, ":vh", lo, NULL)) != -1) {
 		switch (c) {
@@ -303,6 +318,22 @@ static int parse_args(int argc, char **argv, const ctrl_robot *r, args *a)
 				return rc;
 			a->o.stale_s = v * 1e-3;
 			break;
+		case 1: case 2: case 3: case 4: case 5: case 6: case 7: {
+			static const char *const nm[] = {"", "--stall-v", "--stall-radps", "--stall-ms", "--i-trip",
+							 "--i-trip-ms", "--servo-err-deg", "--servo-ms"};
+			double hi = c == 1 ? 100 : c == 2 ? 1e3 : c == 4 ? 1e3 : c == 6 ? 180 : 1e6;
+			if ((rc = num_opt(r, nm[c], optarg, 0, hi, &v, "a number >= 0")))
+				return rc;
+			ctrl_checks *k = &a->o.checks;
+			if (c == 1) k->stall_v = v;
+			else if (c == 2) k->stall_radps = v;
+			else if (c == 3) k->stall_s = v * 1e-3;
+			else if (c == 4) k->i_trip_a = v;
+			else if (c == 5) k->i_trip_s = v * 1e-3;
+			else if (c == 6) k->servo_err_rad = v * CTRL_DEG;
+			else k->servo_s = v * 1e-3;
+			break;
+		}
 		case 'g':
 			if (a->n_gains == sizeof a->gains / sizeof a->gains[0])
 				return bad_opt(r, "--gain", optarg, "fewer --gain options");
@@ -412,7 +443,7 @@ static void heartbeat(loop *L, const ctrl_cycle *c)
 	if (!ctrl_msg_due(&n->hb, n->t_now_s, n->o.period_s))
 		return;
 	unsigned faults = n->faults;
-	if (c->state == CTRL_ST_SAFE && !(faults & CTRL_FAULT_FB_LOST))
+	if (c->state == CTRL_ST_SAFE && !(faults & (CTRL_FAULT_FB_LOST | CTRL_FAULT_LATCHED)))
 		faults |= CTRL_FAULT_STALE;
 	ctrl_msg_set(&n->hb, 0, n->hb_state[c->state]);
 	ctrl_msg_set(&n->hb, 1, faults);
@@ -445,7 +476,9 @@ static void run_cycle(loop *L, double t, double dt_s, uint32_t tick, ctrl_state 
 		for (size_t i = 0; i < n->n_rx; i++)
 			if (n->rx[i]->n_rx)
 				n->rx[i]->rx_s = t;
-	if (st == CTRL_ST_RUN && feedback_lost(n, t)) {
+	if (st == CTRL_ST_RUN && (n->faults & CTRL_FAULT_LATCHED)) {
+		st = CTRL_ST_SAFE;   /* an actuator fault: until the board is restarted */
+	} else if (st == CTRL_ST_RUN && feedback_lost(n, t)) {
 		st = CTRL_ST_SAFE;
 		n->faults |= CTRL_FAULT_FB_LOST;
 	} else if (st == CTRL_ST_RUN) {

@@ -13,6 +13,8 @@
 #include <string.h>
 
 static flaw_board g_fish;
+static ctrl_motor_check g_motor;   /* the wheel's plausibility (the node's) */
+static int g_i_idx = -1;
 
 static int bind(void *ctx, ctrl_node *n, const double *g, char *err, size_t errn)
 {
@@ -20,6 +22,7 @@ static int bind(void *ctx, ctrl_node *n, const double *g, char *err, size_t errn
 	int rc = flaw_board_bind(f, n->dbc, g, n->o.cpr, err, errn);
 	if (rc == 0)
 		rc = ctrl_node_rx(n, &f->enc);
+	g_i_idx = ctrl_msg_sig(&f->enc, "Wheel_", "Current");
 	return rc;
 }
 
@@ -36,6 +39,15 @@ static void step(void *ctx, ctrl_node *n, const ctrl_cycle *c)
 		n->faults &= ~CTRL_FAULT_NO_FB;
 	else if (run)
 		n->faults |= CTRL_FAULT_NO_FB;
+	flaw_board *b = ctx;
+	if (!on || !(c->dt_s > 0))
+		return;
+	double i = g_i_idx >= 0 ? b->enc.phys[g_i_idx] : NAN;
+	unsigned f = ctrl_motor_check_step(&g_motor, &n->o.checks, b->v, b->w_meas, i, c->dt_s);
+	if (f & ~n->faults)
+		fprintf(stderr, "fish-ctrl: t=%.3f s: wheel fault%s%s: SAFE until restarted\n", c->t_s,
+			f & CTRL_FAULT_STALL ? " stall" : "", f & CTRL_FAULT_OVERCURRENT ? " over-current" : "");
+	n->faults |= f;
 }
 
 static void log_header(void *ctx, FILE *f)

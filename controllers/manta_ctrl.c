@@ -16,14 +16,39 @@ static const char *const motor_name[MLAW_N_MOTORS] = {"L1", "L2", "R1", "R2"};
 
 static mlaw_board g_manta;
 
+/* The actuators' plausibility (the node's, not the law's: the tools' own
+ * closed loops run the law without it). */
+static struct {
+	ctrl_motor_check motor[MLAW_N_MOTORS];
+	int i_idx[MLAW_N_MOTORS];
+	ctrl_msg fb[MLAW_N_SERVOS];
+	int have_fb[MLAW_N_SERVOS];
+	ctrl_servo_check servo[MLAW_N_SERVOS];
+} g_chk;
+static const char *const servo_name[MLAW_N_SERVOS] = {"P1", "P2", "B1", "B2", "T"};
+
 static int bind(void *ctx, ctrl_node *n, const double *g, char *err, size_t errn)
 {
 	mlaw_board *m = ctx;
 	int rc = mlaw_board_bind(m, n->dbc, g, n->o.cpr, err, errn);
-	for (int j = 0; rc == 0 && j < MLAW_N_MOTORS; j++)
+	char pre[8];
+	for (int j = 0; rc == 0 && j < MLAW_N_MOTORS; j++) {
 		rc = ctrl_node_rx(n, &m->enc[j]);
+		snprintf(pre, sizeof pre, "%s_", motor_name[j]);
+		g_chk.i_idx[j] = ctrl_msg_sig(&m->enc[j], pre, "Current");   /* optional */
+	}
 	if (rc == 0)
 		rc = ctrl_node_rx(n, &m->depth);
+	/* the servos' feedback, where the catalog has it (optional) */
+	static const char *const fb_f[] = {"Angle"};
+	for (int j = 0; rc == 0 && j < MLAW_N_SERVOS; j++) {
+		char name[32], e2[128];
+		snprintf(pre, sizeof pre, "%s_", servo_name[j]);
+		snprintf(name, sizeof name, "ServoFb_%s", servo_name[j]);
+		g_chk.have_fb[j] = ctrl_msg_bind(&g_chk.fb[j], n->dbc, name, pre, fb_f, 1, e2, sizeof e2) == 0;
+		if (g_chk.have_fb[j])
+			rc = ctrl_node_rx(n, &g_chk.fb[j]);
+	}
 	return rc;
 }
 
@@ -41,6 +66,24 @@ static void step(void *ctx, ctrl_node *n, const ctrl_cycle *c)
 		n->faults |= CTRL_FAULT_NO_FB;
 	else if (run)
 		n->faults &= ~CTRL_FAULT_NO_FB;
+	mlaw_board *m = ctx;
+	if (!run || !have || !m->out.motors_on || !(c->dt_s > 0))
+		return;
+	unsigned f = 0;
+	for (int j = 0; j < MLAW_N_MOTORS; j++) {
+		double i = g_chk.i_idx[j] >= 0 ? m->enc[j].phys[g_chk.i_idx[j]] : NAN;
+		f |= ctrl_motor_check_step(&g_chk.motor[j], &n->o.checks, m->out.v[j], ctrl_msg_get(&m->enc[j], 1),
+					   i, c->dt_s);
+	}
+	for (int j = 0; j < MLAW_N_SERVOS; j++)
+		if (g_chk.have_fb[j] && g_chk.fb[j].n_rx)
+			f |= ctrl_servo_check_step(&g_chk.servo[j], &n->o.checks, m->out.servo_rad[j],
+						   ctrl_msg_get(&g_chk.fb[j], 0) * CTRL_DEG, c->dt_s);
+	if (f & ~n->faults)
+		fprintf(stderr, "manta-ctrl: t=%.3f s: actuator fault%s%s%s: SAFE until restarted\n", c->t_s,
+			f & CTRL_FAULT_STALL ? " stall" : "", f & CTRL_FAULT_OVERCURRENT ? " over-current" : "",
+			f & CTRL_FAULT_SERVO ? " servo" : "");
+	n->faults |= f;
 }
 
 static void log_header(void *ctx, FILE *f)
@@ -88,6 +131,7 @@ int main(int argc, char **argv)
 		.keys = mlaw_keys, .n_keys = MLAW_K_N,
 		.gkeys = gkeys, .n_gkeys = MLAW_G_N,
 		.cpr_default = 4680, /* configs/manta.dbc: 13-line Hall x4, 90:1 gearbox */
+		.i_trip_default = 1.5, /* the driver limits at 2 A; a crank under its fin draws < 1 */
 		.ctx = &g_manta,
 		.bind = bind, .step = step,
 		.log_header = log_header, .log_row = log_row,

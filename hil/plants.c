@@ -415,8 +415,7 @@ static int fish_set_param(void *plant, const char *name, double value)
 	fish_params p = f->s.p;
 	if (fish_ext_set(&p, ext, dot + 1, value))
 		return -EINVAL;
-	f->s.p = p;
-	return 0;
+	return fish_set_params_live(&f->s, &p);
 }
 
 static void fish_destroy(void *plant)

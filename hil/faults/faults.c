@@ -103,6 +103,29 @@ static const hf_kind kinds[] = {
 	{"plant.ramp", HF_SEAM_PARAMS, HF_T_PARAM, 1,
 	 {P("rate", "param/s", 0, -1e12, 1e12, "change a second from its value at activation; held at its range's end")},
 	 "a plant parameter drifting (wear, fouling); it keeps its last value when the fault ends"},
+	{"actuator.locked_rotor", HF_SEAM_PARAMS, HF_T_MOTOR, 0, {{0}},
+	 "the motor's rotor held (a seized gearbox; the fish: its wheel against the body): no motion, "
+	 "no back-EMF, the stall current"},
+	{"plant.fin_damage", HF_SEAM_PARAMS, HF_T_SIDE, 1,
+	 {P("area_lost", "1", 0.3, 0, 1, "share of the film's area lost, along its whole span")},
+	 "the manta's pectoral fin on one side (side: L or R) torn: its normal force falls with its area"},
+	{"plant.hinge_stuck", HF_SEAM_PARAMS, HF_T_HINGE, 0, {{0}},
+	 "the fish's tail hinge (hinge: tail1 or tail2) seized at its angle at activation"},
+	{"plant.hinge_broken", HF_SEAM_PARAMS, HF_T_HINGE, 0, {{0}},
+	 "the fish's tail hinge's stop broken: it swings free to 80 deg, against the body"},
+	{"plant.bearing_friction", HF_SEAM_PARAMS, HF_T_NONE, 2,
+	 {P("viscous_nms", "N m s/rad", 1e-4, 0, 1, "viscous friction added to the bearing's own"),
+	  P("coulomb_nm", "N m", 0.002, 0, 1, "dry friction torque")},
+	 "the fish's wheel bearing damaged: friction against the wheel's rate"},
+	{"plant.current", HF_SEAM_PARAMS, HF_T_NONE, 5,
+	 {P("n_mps", "m/s", 0.1, -5, 5, "the steady current, north"),
+	  P("e_mps", "m/s", 0, -5, 5, "east"),
+	  P("d_mps", "m/s", 0, -5, 5, "down"),
+	  P("gust_mps", "m/s", 0, 0, 2, "gusts: standard deviation of a seeded first-order (Gauss-Markov) "
+					 "variation of the north and east components"),
+	  P("gust_tau_s", "s", 2, 0.01, 100, "the gusts' correlation time")},
+	 "a water current around the manta (world frame): the fins, the body's drag and the tail see "
+	 "the flow relative to the body"},
 	{"plant.leak", HF_SEAM_PARAMS, HF_T_NONE, 1,
 	 {P("rate", "1/s", 0.005, 0, 0.05, "buoyancy lost a second, as a share of the weight (buoyancy.excess falls)")},
 	 "the manta's hull takes on water: net buoyancy lost at a rate, down to buoyancy.excess's range end"},
@@ -125,7 +148,8 @@ const hf_kind *hf_kind_find(const char *name)
 
 static const char *target_key(hf_target t)
 {
-	static const char *const k[] = {"message", "id", "port", "motor", "servo", "param", "(none)"};
+	static const char *const k[] = {"message", "id", "port", "motor", "servo", "param", "(none)",
+					"side", "hinge"};
 	return k[t];
 }
 
@@ -837,6 +861,99 @@ static int bind_param(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, c
 	return 0;
 }
 
+/* The plant faults that set the plant's own fault parameters (fault.*). */
+static int fixed_kind(const hf_kind *k)
+{
+	return k->seam == HF_SEAM_PARAMS && strcmp(k->name, "plant.param") && strcmp(k->name, "plant.ramp") &&
+	       strcmp(k->name, "plant.leak");
+}
+
+static int plant_has(const hil_config *c, const char *name, double *cur)
+{
+	const hil_plant_ops *ops = c->ops;
+	void *tmp = NULL;
+	char err[200];
+	double v = 0;
+	int known = 0;
+	if (ops->get_param && ops->set_param &&
+	    ops->create(&tmp, c->variant, c->seed, 0, NULL, NULL, err, sizeof err) == 0) {
+		known = ops->get_param(tmp, name, &v) == 0;
+		ops->destroy(tmp);
+	}
+	if (cur)
+		*cur = v;
+	return known;
+}
+
+static int bind_fixed(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, const char *fld)
+{
+	const hil_plant_ops *ops = s->c->ops;
+	const char *k = f->kind->name, *v = "";
+	char field[96];
+	const ynode *n = NULL;
+	f->port = f->port2 = -1;
+	if (ymap_get(m, "param"))
+		return bad(d, ymap_get(m, "param"), fld, "%s names its own parameters", k);
+	if (f->kind->target != HF_T_NONE) {
+		const char *tk = target_key(f->kind->target);
+		snprintf(field, sizeof field, "%s.%s", fld, tk);
+		if (!(n = ymap_get(m, tk)))
+			return bad(d, m, field, "missing: the %s %s acts on", tk, k);
+		if (scalar(d, n, field, &v))
+			return -EINVAL;
+		if (strlen(v) > 20 || strspn(v, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") !=
+					      strlen(v))
+			return bad(d, n, field, "expected a name, got '%s'", v);
+	}
+	const char *what = f->kind->target == HF_T_MOTOR ? "motor" : f->kind->target == HF_T_SIDE ? "fin side"
+			   : f->kind->target == HF_T_HINGE ? "tail hinge" : "";
+	f->n_xp = 0;
+	if (!strcmp(k, "actuator.locked_rotor")) {
+		char pn[96];
+		snprintf(pn, sizeof pn, "motor_mode.%s", v);
+		if (hil_port_index(ops->in, ops->n_in, pn) < 0)
+			return bad(d, n, field, "plant %s has no motor '%s' (no port %s)", ops->name, v, pn);
+		snprintf(f->xp[0], sizeof f->xp[0], "fault.locked.%s", v);
+		if (!plant_has(s->c, f->xp[0], NULL))
+			snprintf(f->xp[0], sizeof f->xp[0], "fault.wheel_locked");
+		f->n_xp = 1;
+	} else if (!strcmp(k, "plant.fin_damage")) {
+		snprintf(f->xp[0], sizeof f->xp[0], "fault.fin_lost.%s", v), f->n_xp = 1;
+	} else if (!strcmp(k, "plant.hinge_stuck") || !strcmp(k, "plant.hinge_broken")) {
+		snprintf(f->xp[0], sizeof f->xp[0], "fault.%s.%s", k[12] == 's' ? "hinge_stuck" : "hinge_broken", v);
+		f->n_xp = 1;
+	} else if (!strcmp(k, "plant.bearing_friction")) {
+		snprintf(f->xp[0], sizeof f->xp[0], "fault.bearing.viscous_nms");
+		snprintf(f->xp[1], sizeof f->xp[1], "fault.bearing.coulomb_nm");
+		f->n_xp = 2;
+	} else if (!strcmp(k, "plant.current")) {
+		snprintf(f->xp[0], sizeof f->xp[0], "fault.current.n_mps");
+		snprintf(f->xp[1], sizeof f->xp[1], "fault.current.e_mps");
+		snprintf(f->xp[2], sizeof f->xp[2], "fault.current.d_mps");
+		f->n_xp = 3;
+	}
+	for (int j = 0; j < f->n_xp; j++) {
+		double cur;
+		if (!plant_has(s->c, f->xp[j], &cur)) {
+			if (*what)
+				return bad(d, n, field, "plant %s has no %s '%s' for %s (no parameter %s)", ops->name,
+					   what, v, k, f->xp[j]);
+			return bad(d, m, fld, "%s does not act on plant %s (no parameter %s)", k, ops->name,
+				   f->xp[j]);
+		}
+		double probe = f->kind->n_params ? 0.5 * (f->kind->p[j < (int)f->kind->n_params ? j : 0].def) : 1;
+		if (probe == 0)
+			probe = 0.05;
+		if (!param_runtime_ok(s->c, f->xp[j], probe))
+			return bad(d, m, fld, "%s: plant %s takes %s only when it is made: not a fault it can "
+					      "take while it runs", k, ops->name, f->xp[j]);
+	}
+	memcpy(f->param, f->xp[0], sizeof f->param < sizeof f->xp[0] ? sizeof f->param : sizeof f->xp[0]);
+	f->param[sizeof f->param - 1] = 0;
+	f->p_lo = f->p_hi = f->p_neutral = NAN;
+	return 0;
+}
+
 static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, const char *fld)
 {
 	const hil_plant_ops *ops = s->c->ops;
@@ -925,6 +1042,8 @@ static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, 
 			return bad(d, mm, fld, "bus.freeze repeats one message's last frame: name the message");
 		return 0;
 	}
+	if (fixed_kind(f->kind))
+		return bind_fixed(s, f, m, d, fld);
 	if (f->kind->seam == HF_SEAM_PARAMS)
 		return bind_param(s, f, m, d, fld);
 	const char *tk = target_key(f->kind->target);
@@ -969,7 +1088,7 @@ static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, 
 static int bind_fault(hf_scenario *s, size_t i, const ynode *m, hf_diag *d)
 {
 	static const char *const keys[] = {"name", "kind", "message", "id", "port", "motor", "servo",
-					   "param", "direction", "at_s", "at_tick", "when", "after_frames",
+					   "param", "side", "hinge", "direction", "at_s", "at_tick", "when", "after_frames",
 					   "random_at_s", "on_event", "duration_s", "repeat", "every_s", "params",
 					   NULL};
 	hf_fault *f = &s->f[i];
@@ -1897,6 +2016,38 @@ static void h_params(void *ctx, int64_t tick, void *plant)
 		hf_fault *f = &s->f[i];
 		if (f->kind->seam != HF_SEAM_PARAMS)
 			continue;
+		if (f->n_xp) {   /* the plant's own fault parameters */
+			f->acted = f->active;
+			if (f->active && !f->p_applied) {
+				for (int j = 0; j < f->n_xp; j++)
+					if (ops->get_param(plant, f->xp[j], &f->xp_saved[j]))
+						f->xp_saved[j] = 0;
+				f->p_saved = f->xp_saved[0];
+				f->p_applied = 1;
+			}
+			if (f->active) {
+				f->ticks_active++;
+				int cur = !strcmp(f->kind->name, "plant.current");
+				if (cur && f->p[3] > 0) {   /* gusts: first-order Gauss-Markov */
+					double a = exp(-s->dt_s / f->p[4]), b = sqrt(1 - a * a) * f->p[3];
+					for (int j = 0; j < 2; j++)
+						f->gust[j] = a * f->gust[j] + b * rng_gauss(&f->rng);
+				}
+				for (int j = 0; j < f->n_xp; j++) {
+					double v = f->kind->n_params ? f->p[j] : 1;
+					if (cur)
+						v = fmax(-5, fmin(5, v + f->gust[j]));
+					if (ops->set_param(plant, f->xp[j], v))
+						f->p_refused++;
+				}
+			} else if (f->p_applied) {
+				f->p_applied = 0;
+				memset(f->gust, 0, sizeof f->gust);
+				for (int j = 0; j < f->n_xp; j++)
+					ops->set_param(plant, f->xp[j], f->xp_saved[j]);
+			}
+			continue;
+		}
 		int ramp = strcmp(f->kind->name, "plant.param") != 0;
 		f->acted = f->active;
 		if (f->active && !f->p_applied) {

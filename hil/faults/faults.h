@@ -66,7 +66,7 @@
 typedef enum hf_seam { HF_SEAM_BUS = 0, HF_SEAM_OUTPUTS, HF_SEAM_INPUTS, HF_SEAM_PARAMS } hf_seam;
 /* What a fault is aimed at. */
 typedef enum hf_target { HF_T_MESSAGE = 0, HF_T_ID, HF_T_PORT, HF_T_MOTOR, HF_T_SERVO, HF_T_PARAM,
-			 HF_T_NONE } hf_target;
+			 HF_T_NONE, HF_T_SIDE, HF_T_HINGE } hf_target;
 
 typedef struct hf_param_desc {
 	const char *name, *unit;
@@ -122,6 +122,12 @@ typedef struct hf_fault {
 	double p_saved;               /* its value before the fault */
 	double p_lo, p_hi, p_neutral; /* its range in the plant's table (NaN: none given) */
 	int p_applied;
+	/* plant faults on the plant's own fault parameters (fault.*): up to
+	 * three set together (param holds the first) */
+	int n_xp;
+	char xp[3][64];
+	double xp_saved[3];
+	double gust[3];               /* plant.current: the gusts' state [m/s] */
 	uint64_t p_refused;           /* ramp steps past the parameter's range (held) */
 	double p[HF_MAX_PARAMS];
 	/* trigger */

@@ -224,6 +224,13 @@ static double *ext_slot(fish_ext *e, const char *ext, const char *param)
 		{"sensor", "ar1", offsetof(fish_ext, noise_ar1)},
 		{"disturbance", "yaw_Nm", offsetof(fish_ext, dist_yaw_nm)},
 		{"disturbance", "hinge_k_Nm_per_rad", offsetof(fish_ext, dist_hinge_k)},
+		{"fault", "hinge_stuck.tail1", offsetof(fish_ext, hinge_stuck[0])},
+		{"fault", "hinge_stuck.tail2", offsetof(fish_ext, hinge_stuck[1])},
+		{"fault", "hinge_broken.tail1", offsetof(fish_ext, hinge_broken[0])},
+		{"fault", "hinge_broken.tail2", offsetof(fish_ext, hinge_broken[1])},
+		{"fault", "wheel_locked", offsetof(fish_ext, wheel_locked)},
+		{"fault", "bearing.viscous_nms", offsetof(fish_ext, bearing_visc_nms)},
+		{"fault", "bearing.coulomb_nm", offsetof(fish_ext, bearing_coul_nm)},
 	};
 	for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
 		if (!strcmp(map[i].ext, ext) && !strcmp(map[i].param, param))
@@ -253,6 +260,8 @@ int fish_ext_set(fish_params *p, const char *ext, const char *param, double v)
 		return -ERANGE;
 	if (!e && !isfinite(v))
 		return -ERANGE;
+	if (!strcmp(ext, "fault") && !(v >= 0 && v <= 1))
+		return -ERANGE;   /* flags and frictions: 0..1 */
 	*d = v;
 	return 0;
 }
@@ -367,7 +376,9 @@ static void build_links(const fish_params *p, const double *q, link *L)
 static int dof_free(const fish_params *p, int j)
 {
 	if (j == QB1 || j == QB2)
-		return (j - QB1) < p->n_seg && p->ext.tail_free >= 0.5;
+		return (j - QB1) < p->n_seg && p->ext.tail_free >= 0.5 && p->ext.hinge_stuck[j - QB1] < 0.5;
+	if (j == QPSI)
+		return p->ext.wheel_locked < 0.5;
 	return 1;
 }
 
@@ -584,10 +595,13 @@ static double motor_duty(const fish_state *s, const fish_inputs *in, double psid
 static double motor_torque(const fish_params *p, double duty, double psid)
 {
 	double ke = p->motor_ke_vs;
+	double fr = p->rotor_fric_nms * psid;
+	if (p->ext.bearing_visc_nms != 0 || p->ext.bearing_coul_nm != 0)   /* a damaged bearing */
+		fr += p->ext.bearing_visc_nms * psid +
+		      p->ext.bearing_coul_nm * psid / sqrt(psid * psid + 0.0025);   /* smooth sign, 0.05 rad/s */
 	if (isnan(duty)) /* coasting: the bearing's friction alone */
-		return -p->rotor_fric_nms * psid;
-	return ke * (duty * p->motor_vbat_v - ke * psid) / p->motor_r_ohm -
-	       p->rotor_fric_nms * psid;
+		return -fr;
+	return ke * (duty * p->motor_vbat_v - ke * psid) / p->motor_r_ohm - fr;
 }
 
 /* ------------------------------------------------------------ dynamics */
@@ -682,7 +696,7 @@ static void hinge_stops(fish_state *s)
 	const fish_params *p = &s->p;
 	for (int k = 0; k < p->n_seg; k++) {
 		int j = QB1 + k, was = s->at_stop[k];
-		double bm = p->seg[k].beta_max_rad;
+		double bm = p->ext.hinge_broken[k] >= 0.5 ? FISH_BROKEN_STOP_RAD : p->seg[k].beta_max_rad;
 		s->at_stop[k] = 0;
 		if (!dof_free(p, j) || fabs(s->q[j]) <= bm)
 			continue;
@@ -740,6 +754,24 @@ void fish_set_qdot(fish_state *s, const double qd_in[FISH_NQ])
 	}
 	/* theta row of M qdot is the momentum about the rotor centre */
 	s->mom[QTH] += s->q[QX] * s->mom[QY] - s->q[QY] * s->mom[QX];
+}
+
+int fish_set_params_live(fish_state *s, const fish_params *p)
+{
+	/* A coordinate that a fault locks keeps the others' momenta (the lock's
+	 * impulse acts on its own coordinate alone); one that it frees starts
+	 * at rest relative to its neighbours: the velocities carry on, its own
+	 * rate 0, and the momenta follow from the unlocked mass matrix. */
+	int freed = 0;
+	for (int j = 0; j < FISH_NQ; j++)
+		freed |= !dof_free(&s->p, j) && dof_free(p, j);
+	double qd[FISH_NQ];
+	if (freed)
+		fish_qdot(s, qd);
+	s->p = *p;
+	if (freed)
+		fish_set_qdot(s, qd);
+	return 0;
 }
 
 void fish_set_velocity(fish_state *s, double u_mps, double v_mps, double r_radps)

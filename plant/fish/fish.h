@@ -59,7 +59,21 @@ typedef struct fish_ext {
 	double dist_hinge_k;     /* disturbance.hinge_k_Nm_per_rad: a torsional spring at
 				    each tail hinge; the unsprung-hinge model has none, and
 				    no term models it (the discrepancy engine's decoy) */
+	/* Faults (not in the table; neutral 0), which a scenario's plant faults
+	 * set while the plant runs (hil/faults), as "fault.NAME": */
+	double hinge_stuck[2];   /* fault.hinge_stuck.tail1|tail2: 1 the hinge seized
+				    at its angle (its rate 0) */
+	double hinge_broken[2];  /* fault.hinge_broken.tail1|tail2: 1 the hinge's stop
+				    broken: it swings to FISH_BROKEN_STOP_RAD */
+	double wheel_locked;     /* fault.wheel_locked: 1 the wheel held against the
+				    body (a locked rotor) */
+	double bearing_visc_nms; /* fault.bearing.viscous_nms: extra viscous friction
+				    of a damaged wheel bearing [N m s/rad] */
+	double bearing_coul_nm;  /* fault.bearing.coulomb_nm: its dry friction [N m] */
 } fish_ext;
+
+/* Where a hinge whose stop broke comes to rest against the body (80 deg). */
+#define FISH_BROKEN_STOP_RAD 1.396
 
 typedef struct fish_params {
 	fish_robot robot;
@@ -169,6 +183,10 @@ int fish_robot_from_name(const char *s);
 int fish_init(fish_state *s, const fish_params *p, uint64_t seed);
 /* Set a forward speed (body x) with the fluid at rest, momentum consistent
  * (the hinges and the wheel at rest relative to the body). */
+/* The parameters changed while the plant runs (a fault): a coordinate that
+ * becomes locked keeps the other momenta, one that is freed starts at the
+ * rate 0. */
+int fish_set_params_live(fish_state *s, const fish_params *p);
 void fish_set_velocity(fish_state *s, double u_mps, double v_mps, double r_radps);
 /* Set the generalised velocities (order of q; a locked DOF stays at rest):
  * the momenta follow from the mass matrix at the current q. */

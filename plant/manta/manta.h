@@ -117,6 +117,17 @@ typedef struct manta_ext_params {
 	 * body, as from a tether, that no term of the library models.  The
 	 * discrepancy engine's tests use it to check "unexplained". */
 	double dist_yaw_nm;
+	/* Faults (not extension terms, not in the table; neutral 0), which a
+	 * scenario's plant faults set while the plant runs (hil/faults):
+	 * fault.fin_lost.L|R: share of that side's film area lost (torn or
+	 * perforated, along its whole span) [1]; fault.locked.L1..R2: 1 holds
+	 * the motor's rotor (and its crank) at rest, a locked rotor;
+	 * fault.current.n_mps|e_mps|d_mps: a uniform water current in the world
+	 * frame (NED) [m/s], which the fins, the body's drag and the tail see as
+	 * relative flow. */
+	double fin_lost[2];
+	double locked[4];
+	double current_w_mps[3];
 } manta_ext_params;
 
 typedef struct manta_params {

@@ -101,6 +101,15 @@ static double *ext_field(manta_params *p, const char *name)
 		{"sensor_bias.gyro_z_radps", E(gyro_bias[2])},
 		{"sensor_bias.depth_m", E(depth_bias_m)},
 		{"disturbance.yaw_Nm", E(dist_yaw_nm)},
+		{"fault.fin_lost.L", E(fin_lost[0])},
+		{"fault.fin_lost.R", E(fin_lost[1])},
+		{"fault.locked.L1", E(locked[0])},
+		{"fault.locked.L2", E(locked[1])},
+		{"fault.locked.R1", E(locked[2])},
+		{"fault.locked.R2", E(locked[3])},
+		{"fault.current.n_mps", E(current_w_mps[0])},
+		{"fault.current.e_mps", E(current_w_mps[1])},
+		{"fault.current.d_mps", E(current_w_mps[2])},
 		{"sensor.acc_noise_mps2", S(acc_noise_mps2)},
 		{"sensor.acc_bias_sd_mps2", S(acc_bias_sd_mps2)},
 		{"sensor.gyro_noise_radps", S(gyro_noise_radps)},
@@ -123,6 +132,11 @@ int manta_ext_set(manta_params *p, const char *name, double value)
 	double *f = ext_field(p, name);
 	if (!f)
 		return -ENOENT;
+	if (!strncmp(name, "fault.", 6)) {   /* a share or a flag in 0..1; a current to 5 m/s */
+		double hi = strncmp(name, "fault.current.", 14) ? 1 : 5, lo = hi > 1 ? -5 : 0;
+		if (!(value >= lo && value <= hi))
+			return -ERANGE;
+	}
 	*f = value;
 	return 0;
 }
@@ -145,4 +159,7 @@ void manta_ext_neutral(manta_params *p)
 			manta_ext_set(p, name, table[i].params[j].neutral);
 		}
 	p->ext.dist_yaw_nm = 0;
+	memset(p->ext.fin_lost, 0, sizeof p->ext.fin_lost);
+	memset(p->ext.locked, 0, sizeof p->ext.locked);
+	memset(p->ext.current_w_mps, 0, sizeof p->ext.current_w_mps);
 }

@@ -129,6 +129,7 @@ void manta_fin_side(const manta_params *p, const manta_linkage_rot *rot, int sid
 	double slack = slack_factor(&p->ext, beta);
 	int n = fp->n_strips;
 	double ds = fp->w_m / n;
+	double area = ds * (1.0 - p->ext.fin_lost[side]);   /* a torn film: fault.fin_lost */
 	/* strip crank angles phi1 - (k + 1/2) beta / n + phase0, stepped by rotation */
 	double a0 = phi[0] - 0.5 * beta / n + p->link.phase0_rad;
 	double cp = cos(a0), sp = sin(a0), cd = cos(beta / n), sd = sin(beta / n);
@@ -193,7 +194,7 @@ void manta_fin_side(const manta_params *p, const manta_linkage_rot *rot, int sid
 		double phis = (1.0 - w) * phid[0] + w * phid[1];
 		double q = 0;
 		for (int i = 0; i < 2; i++)
-			q += element_force(p, &c, &g, i, phis, ds, slack, f_b, m_b);
+			q += element_force(p, &c, &g, i, phis, area, slack, f_b, m_b);
 		q_crank[0] += (1.0 - w) * q;
 		q_crank[1] += w * q;
 	}

@@ -79,11 +79,24 @@ static void deriv(tick_ctx *c, double tau, const manta_x *x, manta_x *dx)
 	memset(c->q_crank, 0, sizeof c->q_crank);
 	if (p->hydro_on) {
 		double psi[2] = {c->psi0[0] + c->psid[0] * tau, c->psi0[1] + c->psid[1] * tau};
-		manta_fin_wrench(p, x, psi, c->psid, c->f_fin, c->m_fin, c->q_crank);
-		manta_body_drag(p, x->v_b_mps, x->w_b_radps, ft, mt);
+		/* a water current (fault.current): the fluid forces see the body's
+		 * velocity relative to the water; the kinematics its own */
+		const manta_x *xf = x;
+		manta_x xr;
+		const double *cw = p->ext.current_w_mps;
+		if (cw[0] != 0 || cw[1] != 0 || cw[2] != 0) {
+			double cb[3];
+			m3_tmul(r, cw, cb);
+			xr = *x;
+			for (int j = 0; j < 3; j++)
+				xr.v_b_mps[j] -= cb[j];
+			xf = &xr;
+		}
+		manta_fin_wrench(p, xf, psi, c->psid, c->f_fin, c->m_fin, c->q_crank);
+		manta_body_drag(p, xf->v_b_mps, x->w_b_radps, ft, mt);
 		v3_axpy(c->f_fin, 1.0, ft, f);
 		v3_axpy(c->m_fin, 1.0, mt, m);
-		tail_wrench(c, x->v_b_mps, ft, mt);
+		tail_wrench(c, xf->v_b_mps, ft, mt);
 		v3_axpy(f, 1.0, ft, f);
 		v3_axpy(m, 1.0, mt, m);
 	}
@@ -101,8 +114,9 @@ static void deriv(tick_ctx *c, double tau, const manta_x *x, manta_x *dx)
 	dx->q_wb[2] = 0.5 * (q[0] * w[1] + q[3] * w[0] - q[1] * w[2]);
 	dx->q_wb[3] = 0.5 * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0]);
 	for (int j = 0; j < MANTA_N_MOTORS; j++) {
-		dx->crank_rad[j] = x->crank_radps[j];
-		dx->crank_radps[j] = crank_accel(c, j, x->crank_radps[j], c->q_crank[j]);
+		int held = p->ext.locked[j] >= 0.5;   /* a locked rotor: fault.locked */
+		dx->crank_rad[j] = held ? 0 : x->crank_radps[j];
+		dx->crank_radps[j] = held ? 0 : crank_accel(c, j, x->crank_radps[j], c->q_crank[j]);
 	}
 }
 
@@ -225,6 +239,9 @@ int manta_step(manta_state *s, const manta_inputs *u_in, double dt)
 		c.psid[side] = s->servo_radps[MANTA_P1 + side];
 	}
 	c.tail_rad = s->servo_rad[MANTA_T];
+	for (int j = 0; j < MANTA_N_MOTORS; j++)
+		if (s->p.ext.locked[j] >= 0.5)
+			s->x.crank_radps[j] = 0;   /* held at rest: no back-EMF, the stall current */
 	motors(s, u, dt, &c);
 	double r[9], v_w0[3];
 	quat_to_dcm(s->x.q_wb, r);
