@@ -122,6 +122,8 @@ typedef struct ctrl_msg {
 	double phys[CTRL_MAX_SIGS];
 	double last_tx_s;          /* TX: when last sent (controller time), or -inf */
 	uint64_t n_rx;             /* RX: frames decoded */
+	unsigned alive_same;       /* RX: frames in a row whose alive counter repeated the
+				      one before (a frozen sender): not fresh */
 	double rx_s;               /* RX: controller time of the last one */
 } ctrl_msg;
 
@@ -161,6 +163,8 @@ enum {
 					  an open winding, a dead encoder; latched SAFE */
 	CTRL_FAULT_OVERCURRENT = 1u << 6, /* a motor's current above --i-trip for --i-trip-ms;
 					  latched SAFE */
+	CTRL_FAULT_ALIVE = 1u << 8,    /* with bit 4: the message lost is one whose alive
+					  counter stopped (its frames keep coming, frozen) */
 	CTRL_FAULT_SERVO = 1u << 7,    /* a servo whose feedback stands still off its command
 					  by more than --servo-err-deg for --servo-ms; latched SAFE */
 };

@@ -150,11 +150,18 @@ static int dispatch(ctrl_node *n, const can_msg *f, double now)
 			b = n->rx[i];
 	if (!b || can_msg_decode(m, f, phys, active) < 0)
 		return 0;
+	/* a frame whose alive counter repeats the last one's is not fresh (a
+	 * frozen sender repeats its last frame): it does not refresh the
+	 * message, which is lost when that lasts (feedback_lost) */
+	int ai = b->alive_idx;
+	int same = ai >= 0 && (size_t)ai < m->n_sigs && active[ai] && b->n_rx && phys[ai] == b->phys[ai];
+	b->alive_same = same ? b->alive_same + 1 : 0;
 	for (size_t i = 0; i < m->n_sigs; i++)
 		if (active[i])
 			b->phys[i] = phys[i];
 	b->n_rx++;
-	b->rx_s = now;
+	if (!same)
+		b->rx_s = now;
 	n->last_plant_s = now;
 	return b == &n->sync ? 2 : 1;
 }
@@ -455,15 +462,19 @@ static void heartbeat(loop *L, const ctrl_cycle *c)
 /* Is a feedback message that came before now missing?  Older than three of
  * its DBC cycles and the stale window (board time: in lockstep the
  * simulated time the syncs give). */
-static int feedback_lost(const ctrl_node *n, double t)
+static int feedback_lost(ctrl_node *n, double t)
 {
 	for (size_t i = 0; i < n->n_rx; i++) {
 		const ctrl_msg *b = n->rx[i];
 		if (!b->n_rx || b->m->cycle_ms <= 0)
 			continue;
-		if (t - b->rx_s > fmax(3e-3 * b->m->cycle_ms, n->o.stale_s))
+		if (t - b->rx_s > fmax(3e-3 * b->m->cycle_ms, n->o.stale_s)) {
+			if (b->alive_same)
+				n->faults |= CTRL_FAULT_ALIVE;
 			return 1;
+		}
 	}
+	n->faults &= ~CTRL_FAULT_ALIVE;
 	return 0;
 }
 

@@ -1,6 +1,7 @@
 # The IMU's gyro frames frozen on the bus (a hung sensor task repeating its
-# last frame, alive counter and all).  The reference board does not check the
-# gyro's alive counter, so this scenario FAILS by design: it shows what a
+# last frame, alive counter and all).  The reference board checks the alive
+# counters of what it reads (manta_encoder_frozen.yaml), but its law does not
+# read the IMU, so this scenario FAILS by design: it shows what a
 # failing verdict looks like (exit status 1, the expectation that failed
 # named with its time).
 scenario:

@@ -32,6 +32,10 @@ static const hf_kind kinds[] = {
 	  P("jitter_s", "s", 0, 0, 1, "seeded extra latency, 0 .. jitter_s"),
 	  P("keep_order", "1", 1, 0, 1, "1: no frame overtakes an earlier one")},
 	 "matching frames held back and delivered later"},
+	{"bus.reorder", HF_SEAM_BUS, HF_T_MESSAGE, 2,
+	 {P("probability", "1", 1, 0, 1, "chance that a matching frame is held for the next one to overtake"),
+	  P("hold_s", "s", 0.05, 0.001, 2, "how long a held frame waits for one to overtake it (then it goes late)")},
+	 "matching frames swapped in pairs: a frame held until the next matching one has passed it"},
 	{"bus.duplicate", HF_SEAM_BUS, HF_T_MESSAGE, 1,
 	 {P("probability", "1", 1, 0, 1, "chance that a matching frame comes twice")},
 	 "matching frames delivered twice (the copy on the next tick received, the same tick sent)"},
@@ -1703,6 +1707,15 @@ static int bus_faults(hf_scenario *s, int dir, int64_t tick, can_msg *m)
 				q_push(f, m, due);
 				return 0;
 			}
+		} else if (!strcmp(k, "reorder")) {
+			if (f->q_len) {   /* one is held: this one overtakes it, and it follows */
+				f->q_tick[f->q_head] = dir ? tick : tick + 1;
+				f->reordered++;
+			} else if (rng_u(&f->rng) < f->p[0]) {
+				f->delayed++;
+				q_push(f, m, tick + (int64_t)fmax(1, llround(f->p[1] / s->dt_s)));
+				return 0;
+			}
 		} else if (!strcmp(k, "duplicate")) {
 			if (rng_u(&f->rng) < f->p[0]) {
 				f->duplicated++;
@@ -2184,11 +2197,12 @@ void hf_report(const hf_scenario *s, FILE *f)
 			;
 		else if (x->kind->seam == HF_SEAM_BUS)
 			fprintf(f, ", frames: %llu matched, %llu dropped, %llu corrupted, %llu delayed, %llu "
-				   "duplicated, %llu released, %llu added, %llu lost to a full queue",
+				   "duplicated, %llu overtook, %llu released, %llu added, %llu lost to a full queue",
 				(unsigned long long)x->hit, (unsigned long long)x->dropped,
 				(unsigned long long)x->corrupted, (unsigned long long)x->delayed,
-				(unsigned long long)x->duplicated, (unsigned long long)x->released,
-				(unsigned long long)x->added, (unsigned long long)x->queue_full);
+				(unsigned long long)x->duplicated, (unsigned long long)x->reordered,
+				(unsigned long long)x->released, (unsigned long long)x->added,
+				(unsigned long long)x->queue_full);
 		else if (x->kind->seam == HF_SEAM_PARAMS)
 			fprintf(f, ", %llu ticks active, %s from %.6g, %llu ticks held at its range's end",
 				(unsigned long long)x->ticks_active, x->param, x->p_saved,
@@ -2239,13 +2253,23 @@ void hf_json(const hf_scenario *s, const hil_stats *st, int valid, FILE *f)
 		fprintf(f, ", \"kind\": \"%s\", \"activations\": %d, \"matched\": %llu, \"dropped\": %llu, "
 			   "\"corrupted\": %llu, \"delayed\": %llu, \"duplicated\": %llu, \"released\": %llu, "
 			   "\"added\": %llu, \"queue_full\": %llu, \"ticks_active\": %llu, \"waiting_at_end\": %zu, "
-			   "\"bus_bits\": %llu, \"max_wait_ticks\": %lld}",
+			   "\"bus_bits\": %llu, \"max_wait_ticks\": %lld, \"overtook\": %llu",
 			x->kind->name, x->n_on, (unsigned long long)x->hit, (unsigned long long)x->dropped,
 			(unsigned long long)x->corrupted, (unsigned long long)x->delayed,
 			(unsigned long long)x->duplicated, (unsigned long long)x->released,
 			(unsigned long long)x->added, (unsigned long long)x->queue_full,
 			(unsigned long long)x->ticks_active, x->kind->seam == HF_SEAM_BUS ? x->q_len : 0,
-			(unsigned long long)x->bits_sent, (long long)x->max_wait_ticks);
+			(unsigned long long)x->bits_sent, (long long)x->max_wait_ticks,
+			(unsigned long long)x->reordered);
+		if (x->n_xp) {   /* the plant's fault parameters it set */
+			fprintf(f, ", \"plant_params\": [");
+			for (int j = 0; j < x->n_xp; j++) {
+				fprintf(f, "%s", j ? ", " : "");
+				hil_json_str(f, x->xp[j]);
+			}
+			fputc(']', f);
+		}
+		fputc('}', f);
 	}
 	fprintf(f, "],\n \"expectations\": [");
 	for (size_t i = 0; i < s->n_expect; i++) {

@@ -174,6 +174,7 @@ typedef struct hf_fault {
 	int64_t max_wait_ticks;
 	/* accounting */
 	uint64_t hit, dropped, corrupted, delayed, released, duplicated, added, queue_full;
+	uint64_t reordered;           /* bus.reorder: frames that overtook a held one */
 	uint64_t ticks_active;
 } hf_fault;
 

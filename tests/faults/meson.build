@@ -4,6 +4,8 @@
 # a socket pair with the reference boards (the host, ASan included).
 test('frame_bits', executable('test_bits', 'test_bits.c', dependencies: hil_faults_dep),
   suite: 'faults')
+test('plant_faults', executable('test_plant_faults', 'test_plant_faults.c', dependencies: plant_dep),
+  suite: 'faults')
 test('hil_test_scenarios', find_program('test_scenarios.sh'),
   args: [hil_exe, meson.project_source_root()],
   depends: [manta_ctrl_exe, fish_ctrl_exe],

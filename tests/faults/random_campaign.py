@@ -34,13 +34,16 @@ robots = {
               'rx': ['MotorCmd_L1', 'MotorCmd_R1', 'ServoCmd_T', 'CtrlHeartbeat'],
               'ports': ['depth', 'enc_counts.L1', 'enc_vel.R1', 'imu_w.z', 'att.pitch', 'servo_pos.T'],
               'motors': ['L1', 'L2', 'R1', 'R2'], 'servos': ['P1', 'P2', 'B1', 'B2', 'T'],
+              'sides': ['L', 'R'], 'hinges': [],
+              'only': {'plant.leak', 'plant.fin_damage', 'plant.current'},
               'params': {'body_drag.scale': (0.3, 3), 'buoyancy.excess': (-0.05, 0.05),
                          'buoyancy.cb_x_m': (-0.03, 0.03), 'torque_sat.tau_max_Nm': (0.05, 5)}},
     'fish': {'config': 'configs/fish.yaml',
              'tx': ['Encoder_Wheel', 'Imu_Gyro', 'TailGyro1'],
              'rx': ['MotorCmd_Wheel', 'CtrlHeartbeat'],
              'ports': ['gyro.body', 'enc_counts.Wheel', 'enc_vel.Wheel', 'heading', 'hinge.tail1'],
-             'motors': ['Wheel'], 'servos': [],
+             'motors': ['Wheel'], 'servos': [], 'sides': [], 'hinges': ['tail1', 'tail2'],
+             'only': {'plant.hinge_stuck', 'plant.hinge_broken', 'plant.bearing_friction'},
              'params': {'passive_tail.free': (0, 1), 'added_mass.scale': (0, 2),
                         'rotor_speed_error.frac': (-0.07, 0.01)}},
 }
@@ -65,7 +68,8 @@ def fault(i, robot, dur, used):
         used.add(k)
         if t == 'servo' and not r['servos']:
             continue
-        if k == 'plant.leak' and robot != 'manta':
+        other = [o for o in robots if o != robot][0]
+        if k in robots[other]['only']:   # a fault of the other robot's plant
             continue
         break
     lines = [f'  - name: f{i}', f'    kind: {k}']
@@ -85,6 +89,10 @@ def fault(i, robot, dur, used):
         lines.append(f'    motor: {rng.choice(r["motors"])}')
     elif t == 'servo':
         lines.append(f'    servo: {rng.choice(r["servos"])}')
+    elif t == 'side':
+        lines.append(f'    side: {rng.choice(r["sides"])}')
+    elif t == 'hinge':
+        lines.append(f'    hinge: {rng.choice(r["hinges"])}')
     elif t == '(none)':
         pass
     elif t == 'param':

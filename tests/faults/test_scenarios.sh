@@ -118,6 +118,23 @@ v = json.load(open(f'{w}/manta_command_corrupt/verdict.json'))
 assert faults('manta_command_corrupt')['bad_dlc']['corrupted'] == 200 and v['frames']['rejected'] == 200, v
 PY
 
+# bus.reorder: the depth frames' alive counters in can.log swapped in pairs
+"$HIL" test "$ROOT/tests/faults/reorder.yaml" --out "$W/reorder" --quiet > /dev/null 2>&1
+rc=$?
+python3 - "$W/reorder" <<'PY' && [ $rc = 0 ] && pass "bus.reorder: frames overtake each other in pairs, every one accounted" ||
+import json, sys
+d = sys.argv[1]
+al = [int(l.split('#')[1][12], 16) for l in open(f'{d}/can.log') if l.split()[2].startswith('150#')]
+steps = [(b - a) % 16 for a, b in zip(al, al[1:])]
+back = sum(1 for x in steps if x >= 14)
+f = json.load(open(f'{d}/verdict.json'))['faults'][0]
+assert f['matched'] == 25 and f['overtook'] == 12 and f['delayed'] == 13 and f['released'] == 13, f
+assert back == 13, (back, al)              # each held frame comes after one (the last, after two)
+assert all(x in (1, 2, 3, 14, 15) for x in steps), steps   # nothing lost, nothing doubled
+assert len(al) == 100, len(al)
+PY
+	fail "bus.reorder (exit $rc)"
+
 # on_event: a fault started by the bridge's own events (stale, reject)
 "$HIL" test "$ROOT/tests/faults/events.yaml" --out "$W/events" --quiet > /dev/null 2>&1
 rc=$?
