@@ -10,6 +10,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <net/if.h>
 #include <pthread.h>
 #include <sched.h>
 #include <signal.h>
@@ -17,6 +18,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -49,7 +51,8 @@ static const char test_help[] =
 	"HIL_IFACE (or HIL_BUS_FD, descriptor 3, on the socket pair), HIL_DBC,\n"
 	"HIL_SCHEDULE and HIL_MODE set.\n"
 	"\n"
-	"  --out DIR     recordings (default out/test): DIR/NAME/ holds can.log,\n"
+	"  --out DIR     recordings (default out/test): DIR/NAME/ (DIR itself for\n"
+	"                one scenario and --out) holds can.log,\n"
 	"                applied.csv, state.csv, events.csv (every fault activation),\n"
 	"                manifest.json, verdict.json and controller.txt\n"
 	"  --junit FILE  JUnit XML: one testsuite a scenario, one testcase an\n"
@@ -246,7 +249,48 @@ static void wait_socket(pid_t pid)
 typedef struct test_sink {
 	hf_scenario *sc;
 	hil_sink dds;
+	const char *iface;     /* bus.link_down takes it down and up (sc->link_real) */
 } test_sink;
+
+/* ip link set IF up|down, as the ioctl: 0, or -errno (EPERM without
+ * CAP_NET_ADMIN). */
+static int link_set(const char *iface, int up)
+{
+	int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	if (fd < 0)
+		return -errno;
+	struct ifreq r;
+	memset(&r, 0, sizeof r);
+	snprintf(r.ifr_name, sizeof r.ifr_name, "%s", iface);
+	int rc = ioctl(fd, SIOCGIFFLAGS, &r);
+	if (rc == 0) {
+		r.ifr_flags = (short)(up ? r.ifr_flags | IFF_UP : r.ifr_flags & ~IFF_UP);
+		rc = ioctl(fd, SIOCSIFFLAGS, &r);
+	}
+	rc = rc ? -errno : 0;
+	close(fd);
+	return rc;
+}
+
+/* A bus.link_down activation ("NAME on" / "NAME off") on a real interface. */
+static void link_event(test_sink *t, const char *what)
+{
+	const char *sp = strrchr(what, ' ');
+	if (!sp || !t->iface || !t->sc->link_real)
+		return;
+	for (size_t i = 0; i < t->sc->n_faults; i++) {
+		const hf_fault *f = &t->sc->f[i];
+		if (strcmp(f->kind->name, "bus.link_down") || strncmp(what, f->name, (size_t)(sp - what)) ||
+		    f->name[sp - what])
+			continue;
+		int up = !strcmp(sp + 1, "off"), rc = link_set(t->iface, up);
+		if (rc) {   /* from here on the fault layer loses the frames itself */
+			fprintf(stderr, "hil test: %s: ip link set %s %s: %s; the link is emulated from here on\n",
+				f->name, t->iface, up ? "up" : "down", strerror(-rc));
+			t->sc->link_real = 0;
+		}
+	}
+}
 
 static void ts_state(void *ctx, int64_t tick, double t_s, const double *y, size_t n)
 {
@@ -265,6 +309,8 @@ static void ts_stats(void *ctx, const hil_stats *st)
 static void ts_event(void *ctx, int64_t tick, int kind, const char *what)
 {
 	test_sink *t = ctx;
+	if (kind == HIL_EVK_FAULT)
+		link_event(t, what);
 	hf_on_event(t->sc, tick, kind, what);
 	if (t->dds.event)
 		t->dds.event(t->dds.ctx, tick, kind, what);
@@ -485,7 +531,11 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 	memset(&st, 0, sizeof st);
 	hil_dds *dd = NULL;
 	static test_sink tsink;
-	tsink = (test_sink){.sc = &sc};
+	tsink = (test_sink){.sc = &sc, .iface = o->iface};
+	/* bus.link_down on a real interface, as root: the interface itself */
+	sc.link_real = 0;
+	for (size_t i = 0; o->iface && !o->replay && geteuid() == 0 && i < sc.n_faults; i++)
+		sc.link_real |= !strcmp(sc.f[i].kind->name, "bus.link_down");
 	if (o->dds) {
 		hil_dds_opts dopt = {.robot = c.robot, .domain = o->domain, .out = c.ops->out,
 				     .n_out = c.ops->n_out};

@@ -56,6 +56,10 @@ static const hf_kind kinds[] = {
 	 "every frame both ways held to what one classic CAN bus carries: in arbitration order "
 	 "(lowest id first), each taking its bits (47 + 8 x bytes for an 11-bit id, 67 + 8 x bytes "
 	 "for 29, plus stuffing); frames cross in whole ticks, queueing when the bus is full"},
+	{"bus.link_down", HF_SEAM_BUS, HF_T_NONE, 0, {{0}},
+	 "the bus link down (realtime scenarios): no frame crosses either way; with hil test --iface as "
+	 "root the interface itself is taken down (ip link set IF down) and up again, else it is "
+	 "emulated"},
 	{"sensor.stuck", HF_SEAM_OUTPUTS, HF_T_PORT, 0, {{0}}, "the reading held at its value at activation"},
 	{"sensor.bias", HF_SEAM_OUTPUTS, HF_T_PORT, 1,
 	 {P("offset", "port", 0, -1e9, 1e9, "added to the reading, in the port's unit")},
@@ -975,6 +979,15 @@ static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, 
 		f->match_all = 1, f->dir = 2;
 		return 0;
 	}
+	if (!strcmp(f->kind->name, "bus.link_down")) {
+		if (ymap_get(m, "message") || ymap_get(m, "id") || ymap_get(m, "direction"))
+			return bad(d, m, fld, "bus.link_down takes the whole bus down: no message, id or direction");
+		if (s->mode == HIL_LOCKSTEP)
+			return bad(d, m, fld, "bus.link_down stops the lockstep's clock (its PlantSync frames): "
+					      "fault it in a realtime scenario (scenario.mode: realtime)");
+		f->match_all = 1, f->dir = 3;
+		return 0;
+	}
 	if (f->kind->seam == HF_SEAM_BUS) {
 		int fixed_tx = !strcmp(f->kind->name, "sensor.dropout") || !strcmp(f->kind->name, "bus.babble") ||
 			       !strcmp(f->kind->name, "bus.inject");
@@ -1647,6 +1660,15 @@ static int bus_faults(hf_scenario *s, int dir, int64_t tick, can_msg *m)
 {
 	for (size_t i = 0; i < s->n_faults && !s->replay; i++) {
 		hf_fault *f = &s->f[i];
+		if (f->dir == 3) {   /* bus.link_down */
+			if (!f->active || (m->flags & CAN_MSG_ERR))
+				continue;
+			f->hit++;
+			if (s->link_real)
+				continue;   /* the interface is down: the socket refuses it */
+			f->dropped++;
+			return 0;
+		}
 		if (f->kind->seam != HF_SEAM_BUS || (f->dir != dir && f->dir != 2) || !match(s, f, m))
 			continue;
 		const char *k = f->kind->name + 4;
@@ -1917,14 +1939,28 @@ static size_t release(hf_scenario *s, int dir, int64_t tick, can_msg *out, size_
 	return n;
 }
 
+/* The frames other faults hand in, through an emulated link that is down:
+ * lost there, and counted by it. */
+static size_t link_filter(hf_scenario *s, size_t n)
+{
+	for (size_t i = 0; i < s->n_faults && n && !s->link_real; i++) {
+		hf_fault *f = &s->f[i];
+		if (f->dir == 3 && f->active) {
+			f->hit += n, f->dropped += n;
+			return 0;
+		}
+	}
+	return n;
+}
+
 static size_t h_rx_extra(void *ctx, int64_t tick, can_msg *out, size_t max)
 {
-	return release(ctx, 0, tick, out, max);
+	return link_filter(ctx, release(ctx, 0, tick, out, max));
 }
 
 static size_t h_tx_extra(void *ctx, int64_t tick, can_msg *out, size_t max)
 {
-	return release(ctx, 1, tick, out, max);
+	return link_filter(ctx, release(ctx, 1, tick, out, max));
 }
 
 static void h_inputs(void *ctx, int64_t tick, double *u, size_t n)

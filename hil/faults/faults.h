@@ -217,6 +217,9 @@ typedef struct hf_scenario {
 	int budget_set;
 	int replay;                   /* judging a recording again: its frames hold the bus
 					 faults' work already, so those only watch */
+	int link_real;                /* bus.link_down: the caller takes the real interface
+					 down and up (the socket refuses the frames); 0: the
+					 fault layer loses every frame both ways itself */
 	size_t n_faults, n_expect;
 	hf_fault f[HF_MAX_FAULTS];
 	hf_expect e[HF_MAX_EXPECT];

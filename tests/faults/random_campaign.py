@@ -146,6 +146,8 @@ for run in range(n):
     used = set()
     for i in range(nf):
         lines += fault(i, robot, dur, used)
+    if any(l.strip() == 'kind: bus.link_down' for l in lines):   # it stops a lockstep's clock
+        lines.insert(4, '  mode: realtime')
     lines += ['expect:', '  - never: t > 1000', f'  - within_s: {round(rng.uniform(0, 0.5), 3)}',
               '    after: f0', f'    that: abs(true.{rng.choice(robots[robot]["ports"])}) >= 0']
     path = os.path.join(tmp, f'r{run}.yaml')

@@ -32,5 +32,25 @@ for n in manta_encoder_lost fish_command_delay; do
 		pass "$n on vcan0: exit $rc_v, the same frames, state and fault activations as on the pair"
 	fi
 done
+# bus.link_down on a real interface: hil test (root in the sandbox) takes
+# vcan0 itself down and up; the bridge's socket sees it go and come back,
+# the board picks up again, and the verdict is the one of the emulated link
+"$HIL" test "$ROOT/configs/scenarios/manta_link_down.yaml" --iface vcan0 --out "$W/ld" --quiet > /dev/null 2> "$W/ld.err"
+rc=$?
+# (a realtime run in a one-CPU sandbox: what holds on every run is checked:
+# the link went down and came back, and the board picked up after it)
+python3 - "$W/ld" <<'PY' && [ $rc -le 1 ] && pass "bus.link_down on vcan0: the interface down and up, the board back in RUN" ||
+import json, sys
+m = json.load(open(f'{sys.argv[1]}/manifest.json'))
+assert m['socket']['link_down'] >= 1 and m['socket']['link_up'] >= 1, m['socket']
+v = json.load(open(f'{sys.argv[1]}/verdict.json'))
+back = [e for e in v['expectations'] if e['name'].startswith('eventually: CtrlHeartbeat.Ctrl_State == RUN')]
+assert back and back[0]['ok'], v['expectations']
+ev = [l for l in open(f'{sys.argv[1]}/events.csv') if ',fault,unplugged' in l]
+assert len(ev) == 2, ev
+PY
+	fail "bus.link_down on vcan0 (exit $rc): $(head -c 600 "$W/ld.err")"
+grep -q "emulated from here on" "$W/ld.err" && fail "bus.link_down on vcan0 fell back to emulation: $(cat "$W/ld.err")"
+
 echo "hil test on vcan: $fails failure(s)"
 [ "$fails" = 0 ]
