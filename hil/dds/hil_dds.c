@@ -141,6 +141,8 @@ struct hil_dds {
 	port_map map;
 	double period_s[HIL_DDS_N_TOPICS];     /* 0: every sample */
 	int64_t next_due[HIL_DDS_N_TOPICS];    /* in periods */
+	int64_t push_due[HIL_DDS_N_TOPICS];    /* the producer's copy: it pushes only the
+						  snapshots some state topic takes */
 	uint64_t seq[HIL_DDS_N_TOPICS];
 	char frame_world[96], frame_body[96];
 
@@ -176,9 +178,33 @@ static builtin_interfaces_msg_dds__Time_ to_time(int64_t ns)
 
 /* ----------------------------------------------------------- producer */
 
+/* Does any state topic take the snapshot at t_s?  The consumer's rule
+ * (due(), below) on the producer's own counters: a topic takes the first
+ * snapshot at or past its next grid point, so the snapshots left out are
+ * ones no topic would have taken, and the consumer's choice is unchanged.
+ * The ring then holds seconds of the slower topics, not one of the loop's
+ * 1 kHz (a starved publisher thread catches up instead of losing them). */
+static int push_due(hil_dds *d, double t_s)
+{
+	static const hil_dds_topic st[] = {HIL_DDS_STATE, HIL_DDS_POSE, HIL_DDS_TWIST, HIL_DDS_IMU,
+					   HIL_DDS_JOINTS};
+	int any = 0;
+	for (size_t i = 0; i < sizeof st / sizeof st[0]; i++) {
+		double per = d->period_s[st[i]];
+		if (per <= 0)
+			return 1;
+		double k = t_s / per;
+		if (k + 1e-6 < (double)d->push_due[st[i]])
+			continue;
+		d->push_due[st[i]] = (int64_t)floor(k + 1e-6) + 1;
+		any = 1;
+	}
+	return any;
+}
+
 void hil_dds_push_state(hil_dds *d, int64_t tick, double t_s, const double *y, size_t n)
 {
-	if (!d)
+	if (!d || !push_due(d, t_s))
 		return;
 	uint64_t k;
 	state_slot *s = ring_begin(&d->state, &k);

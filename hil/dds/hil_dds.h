@@ -62,7 +62,7 @@ typedef struct hil_dds_opts {
 	/* Publication rates [Hz] by simulation time; 0 takes the default:
 	 * state 100, imu 200, joints 100 (pose, twist follow state), stats 10. */
 	double state_hz, imu_hz, joints_hz, stats_hz;
-	size_t ring_capacity;     /* state snapshots; 0: 1024 (1 s at 1 kHz) */
+	size_t ring_capacity;     /* state snapshots; 0: 1024 (5 s of 200 Hz topics) */
 } hil_dds_opts;
 
 typedef struct hil_dds_report {
