@@ -258,6 +258,11 @@ int can_sock_recv(can_sock *s, can_msg *f)
 		}
 		if (n == 0)
 			return 0;
+		if (!s->link_up) {   /* a frame came: the link is back */
+			s->link_up = 1;
+			s->st.link_up++;
+			s->state = CAN_STATE_ACTIVE;
+		}
 	}
 	struct can_rx_slot *r = &s->rx[s->rx_i++];
 	if (r->len == 0)
@@ -316,6 +321,11 @@ static int write_one(can_sock *s, const can_msg *f)
 	ssize_t n = write(s->fd, &k, mtu);
 	if (n == (ssize_t)mtu) {
 		s->st.tx_frames++;
+		if (!s->link_up) {   /* the kernel took a frame: the link is back */
+			s->link_up = 1;
+			s->st.link_up++;
+			s->state = CAN_STATE_ACTIVE;
+		}
 		return 1;
 	}
 	if (n >= 0)
