@@ -60,6 +60,12 @@ static const char test_help[] =
 	"                GitHub read it)\n"
 	"  --json        the verdicts as JSON lines on stdout (verdict.json's)\n"
 	"  --quiet       no table\n"
+	"  --set PATH=VALUE  change the scenario before it is read (repeatable; what\n"
+	"                a campaign varies): map keys by name, faults and expectations\n"
+	"                by their name or index, the list's length appending one:\n"
+	"                --set scenario.seed=3 --set faults.enc_lost.at_s=2.5\n"
+	"                --set faults.enc_lost.params.probability=0.5\n"
+	"                --set expect.3.within_s=1 --set expect.3.after=enc_lost ...\n"
 	"  --check       read and check the scenarios (their configs, every fault and\n"
 	"                expectation against the robot's ports and catalog), list what\n"
 	"                they hold, run nothing\n"
@@ -145,6 +151,8 @@ static int mkdirs(const char *p)
 typedef struct test_opts {
 	const char *iface, *ctrl, *out, *junit, *replay;
 	int json, quiet, dds, domain, check;
+	const char *sets[64];   /* --set PATH=VALUE */
+	size_t n_sets;
 } test_opts;
 
 /* Start the controller: its pid, 0 for none, -1 when it could not start. */
@@ -439,7 +447,7 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 	static hil_config c;
 	hf_diag d;
 	hil_cdiag cd;
-	int rc = hf_scenario_read(path, &sc, &d);
+	int rc = hf_scenario_read_set(path, o->sets, o->n_sets, &sc, &d);
 	if (rc) {
 		fprintf(stderr, "hil test: ");
 		hf_diag_print(&d, stderr);
@@ -665,6 +673,13 @@ int cmd_test(int argc, char **argv)
 				return HIL_EXIT_BADINPUT;
 			}
 			*dst = argv[++i];
+		} else if (!strcmp(a, "--set")) {
+			if (i + 1 >= argc || o.n_sets == sizeof o.sets / sizeof o.sets[0]) {
+				fprintf(stderr, "hil test: --set needs PATH=VALUE (at most %zu; hil test --help)\n",
+					sizeof o.sets / sizeof o.sets[0]);
+				return HIL_EXIT_BADINPUT;
+			}
+			o.sets[o.n_sets++] = argv[++i];
 		} else if (!strcmp(a, "--dds")) {
 			o.dds = 1;
 		} else if (!strcmp(a, "--domain")) {

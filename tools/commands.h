@@ -6,6 +6,7 @@
  */
 HIL_CMD("run", cmd_run, "run the bridge: a plant against a CAN bus (realtime, lockstep, replay)")
 HIL_CMD("test", cmd_test, "scripted faults against a controller board: scenarios, expectations, a verdict (JUnit)")
+HIL_CMD("campaign", cmd_campaign, "fault campaigns: a scenario over a matrix of faults, here, on Slurm or GNU parallel; the report")
 HIL_CMD("faults", cmd_faults, "the fault registry: every fault kind a scenario may name (--list)")
 HIL_CMD("dbc list", cmd_dbc_list, "list a DBC catalog: messages, signals, units, cycle times")
 HIL_CMD("dbc encode", cmd_dbc_encode, "encode physical signal values into a frame ID#HEXDATA")

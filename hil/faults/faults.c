@@ -716,7 +716,139 @@ static int read_scenario_map(hf_scenario *s, const ynode *m, hf_diag *d)
 	return 0;
 }
 
+/* ---------------------------------------------------------------- --set */
+
+static ynode *ynew(ynode_kind k, const ynode *at)
+{
+	ynode *n = calloc(1, sizeof *n);
+	if (n) {
+		n->kind = k;
+		n->line = at ? at->line : 0, n->col = at ? at->col : 0;
+	}
+	return n;
+}
+
+/* Append key: val to map m (both owned by it from here). */
+static int ymap_add(ynode *m, ynode *key, ynode *val)
+{
+	ynode **k = realloc(m->keys, (m->n + 1) * sizeof *k);
+	if (!k)
+		return -ENOMEM;
+	m->keys = k;
+	ynode **v = realloc(m->vals, (m->n + 1) * sizeof *v);
+	if (!v)
+		return -ENOMEM;
+	m->vals = v;
+	m->keys[m->n] = key, m->vals[m->n] = val, m->n++;
+	return 0;
+}
+
+/* One PATH=VALUE on the tree: map keys by name, list elements by index
+ * (the list's length appends one) or, in faults and expect, by their name;
+ * the last key's value replaced by (or added as) the scalar VALUE. */
+static int tree_set(ynode *root, const char *set, char *err, size_t errn)
+{
+	const char *eq = strchr(set, '=');
+	if (!eq || eq == set) {
+		snprintf(err, errn, "expected PATH=VALUE (scenario.seed=3, faults.NAME.params.probability=0.5)");
+		return -EINVAL;
+	}
+	char path[256];
+	if ((size_t)(eq - set) >= sizeof path) {
+		snprintf(err, errn, "the path is too long");
+		return -EINVAL;
+	}
+	snprintf(path, sizeof path, "%.*s", (int)(eq - set), set);
+	if (!root || root->kind != Y_MAP) {
+		snprintf(err, errn, "the scenario is not a map");
+		return -EINVAL;
+	}
+	ynode *cur = root;
+	char *save = NULL;
+	for (char *seg = strtok_r(path, ".", &save); seg; seg = strtok_r(NULL, ".", &save)) {
+		int last = save == NULL || *save == 0;
+		if (cur->kind == Y_SEQ) {
+			char *end;
+			long ix = strtol(seg, &end, 10);
+			ynode *hit = NULL;
+			if (*end || end == seg) {   /* a named fault or expectation */
+				for (size_t i = 0; i < cur->n && !hit; i++) {
+					const ynode *nm = cur->vals[i]->kind == Y_MAP ? ymap_get(cur->vals[i], "name") : NULL;
+					if (nm && nm->kind == Y_SCALAR && nm->value && !strcmp(nm->value, seg))
+						hit = cur->vals[i];
+				}
+				if (!hit) {
+					snprintf(err, errn, "no element named '%s'", seg);
+					return -ENOENT;
+				}
+			} else if (ix >= 0 && (size_t)ix < cur->n) {
+				hit = cur->vals[ix];
+			} else if ((size_t)ix == cur->n) {   /* one more */
+				ynode **v = realloc(cur->vals, (cur->n + 1) * sizeof *v);
+				if (!v || !(hit = ynew(Y_MAP, cur)))
+					return -ENOMEM;
+				cur->vals = v, cur->vals[cur->n++] = hit;
+			} else {
+				snprintf(err, errn, "no element %ld (the list has %zu)", ix, cur->n);
+				return -ENOENT;
+			}
+			if (last) {
+				snprintf(err, errn, "'%s' is a list element: give one of its keys", seg);
+				return -EINVAL;
+			}
+			cur = hit;
+			continue;
+		}
+		if (cur->kind != Y_MAP) {
+			snprintf(err, errn, "'%s': its parent is a value, not a map", seg);
+			return -EINVAL;
+		}
+		ynode *child = NULL;
+		size_t at = 0;
+		for (size_t i = 0; i < cur->n && !child; i++)
+			if (cur->keys[i]->value && !strcmp(cur->keys[i]->value, seg))
+				child = cur->vals[i], at = i;
+		if (last) {
+			ynode *v = ynew(Y_SCALAR, child ? child : cur);
+			if (!v || !(v->value = strdup(eq + 1))) {
+				free(v);
+				return -ENOMEM;
+			}
+			if (child) {
+				ytree_free(child);
+				cur->vals[at] = v;
+				return 0;
+			}
+			ynode *k = ynew(Y_SCALAR, cur);
+			if (!k || !(k->value = strdup(seg))) {
+				free(k);
+				ytree_free(v);
+				return -ENOMEM;
+			}
+			return ymap_add(cur, k, v);
+		}
+		if (!child) {   /* a map on the way: made */
+			int list = cur == root && (!strcmp(seg, "faults") || !strcmp(seg, "expect"));
+			ynode *k = ynew(Y_SCALAR, cur), *v = ynew(list ? Y_SEQ : Y_MAP, cur);
+			if (!k || !v || !(k->value = strdup(seg)) || ymap_add(cur, k, v)) {
+				ytree_free(k);
+				ytree_free(v);
+				return -ENOMEM;
+			}
+			child = v;
+		}
+		cur = child;
+	}
+	return 0;
+}
+
 int hf_scenario_read(const char *path, hf_scenario *s, hf_diag *d)
+{
+	return hf_scenario_read_set(path, NULL, 0, s, d);
+}
+
+int hf_scenario_read_set(const char *path, const char *const *sets, size_t n_sets, hf_scenario *s,
+			 hf_diag *d)
 {
 	memset(d, 0, sizeof *d);
 	snprintf(d->file, sizeof d->file, "%s", path);
@@ -738,6 +870,17 @@ int hf_scenario_read(const char *path, hf_scenario *s, hf_diag *d)
 		d->line = yd.line, d->col = yd.col;
 		snprintf(d->msg, sizeof d->msg, "%s", yd.msg[0] ? yd.msg : strerror(-rc));
 		return rc;
+	}
+	for (size_t i = 0; i < n_sets; i++) {
+		char err[160];
+		if (!root && !(root = ynew(Y_MAP, NULL)))
+			return -ENOMEM;
+		if ((rc = tree_set(root, sets[i], err, sizeof err))) {
+			d->line = d->col = 0;
+			snprintf(d->msg, sizeof d->msg, "--set %.80s: %s", sets[i], err);
+			ytree_free(root);
+			return rc;
+		}
 	}
 	static const char *const keys[] = {"scenario", "faults", "expect", NULL};
 	const ynode *n;

@@ -259,6 +259,12 @@ void hf_diag_print(const hf_diag *d, FILE *f);
 /* Read a scenario (its config not yet loaded): 0, or -EINVAL / -errno with
  * d naming the file, line, column and field. */
 int hf_scenario_read(const char *path, hf_scenario *s, hf_diag *d);
+/* The same with PATH=VALUE settings applied to the file's tree first
+ * (hil test --set): map keys by name, faults and expectations by their name
+ * or index (the list's length appends one), e.g. scenario.seed=3,
+ * faults.enc_lost.params.probability=0.5, expect.4.that=... */
+int hf_scenario_read_set(const char *path, const char *const *sets, size_t n_sets, hf_scenario *s,
+			 hf_diag *d);
 /* Resolve the faults and expectations against the loaded config (ports,
  * messages, signals and their value names); every error names the scenario's
  * line and column.  0 or -EINVAL. */
