@@ -298,10 +298,14 @@ done
 # DDS: every fault activation is an event on rt/ROBOT/events (domain 7,
 # loopback only: the project's local Cyclone configuration)
 export CYCLONEDDS_URI=file://$ROOT/configs/cyclonedds-local.xml
-"$HIL" monitor --robot manta --domain 7 --json --duration 8 > "$W/mon.jsonl" 2> "$W/mon.err" &
+# (the monitor runs until the test is over, however long a busy machine
+# makes it, and a moment more for the last samples to arrive)
+"$HIL" monitor --robot manta --domain 7 --json --duration 300 > "$W/mon.jsonl" 2> "$W/mon.err" &
 mon=$!
 sleep 2
 "$HIL" test "$SC/manta_supply_sag.yaml" --dds --domain 7 --out "$W/dds" --quiet > /dev/null 2>&1
+sleep 1.5
+kill -INT $mon
 wait $mon
 got=$(grep '"topic":"events"' "$W/mon.jsonl" | grep -o '"what":"sag_[lr]1 o[nf]*"' | sort | uniq -c | tr -s ' ' | tr '\n' ';')
 [ "$got" = ' 2 "what":"sag_l1 off"; 2 "what":"sag_l1 on"; 2 "what":"sag_r1 off"; 2 "what":"sag_r1 on";' ] &&
