@@ -1343,8 +1343,19 @@ int cmd_campaign(int argc, char **argv)
 		fprintf(stderr, "hil campaign: no sbatch here: submit it on the cluster with sbatch %s\n", sp);
 		return HIL_EXIT_OK;
 	}
-	char cmd[PATH_MAX + 64];
+	char cmd[PATH_MAX + 64], id[128] = "";
 	snprintf(cmd, sizeof cmd, "sbatch --parsable '%s'", sp);
-	rc = system(cmd);
-	return rc == 0 ? HIL_EXIT_OK : HIL_EXIT_RUNTIME;
+	fflush(stdout);
+	FILE *pp = popen(cmd, "r");
+	if (pp && fgets(id, sizeof id, pp))
+		id[strcspn(id, "\n;")] = 0;
+	rc = pp ? pclose(pp) : -1;
+	if (rc != 0 || !id[0]) {
+		fprintf(stderr, "hil campaign: sbatch %s failed (status %d)\n", sp, rc);
+		return HIL_EXIT_RUNTIME;
+	}
+	printf("%s\n", id);   /* the job's id, last: what a script waits on */
+	fprintf(stderr, "hil campaign: submitted job %s (squeue -j %s); when it is done: hil campaign collect %s\n", id,
+		id, abs_dir);
+	return HIL_EXIT_OK;
 }

@@ -14,6 +14,10 @@ test('hil_campaign', find_program('test_campaign.sh'),
   args: [hil_exe, meson.project_source_root()],
   depends: [manta_ctrl_exe, fish_ctrl_exe],
   suite: 'faults', timeout: 300)
+test('hil_campaign_slurm', find_program('test_slurm.sh'),
+  args: [hil_exe, meson.project_source_root()],
+  depends: [manta_ctrl_exe, fish_ctrl_exe],
+  suite: 'faults', timeout: 400)
 test('fault_campaign', find_program('random_campaign.py'),
   args: [hil_exe, meson.project_source_root(), '100', '2026'],
   depends: [manta_ctrl_exe, fish_ctrl_exe],
