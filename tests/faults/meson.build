@@ -14,10 +14,12 @@ test('hil_campaign', find_program('test_campaign.sh'),
   args: [hil_exe, meson.project_source_root()],
   depends: [manta_ctrl_exe, fish_ctrl_exe],
   suite: 'faults', timeout: 300)
+# (suite 'heavy' too: under ASan it would repeat hil_campaign's runs and
+# its collect; the sanitized build leaves it out, tools/run-tests)
 test('hil_campaign_slurm', find_program('test_slurm.sh'),
   args: [hil_exe, meson.project_source_root()],
   depends: [manta_ctrl_exe, fish_ctrl_exe],
-  suite: 'faults', timeout: 400)
+  suite: ['faults', 'heavy'], timeout: 400)
 test('fault_campaign', find_program('random_campaign.py'),
   args: [hil_exe, meson.project_source_root(), '100', '2026'],
   depends: [manta_ctrl_exe, fish_ctrl_exe],
