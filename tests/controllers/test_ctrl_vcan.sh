@@ -211,8 +211,12 @@ cd_pid=$!
 settle $cd_pid
 # the controller runs until stopped with SIGINT: once it has logged RUN -> SAFE
 # after the played plant's silence, or 20 s after the play (a fixed --duration
-# ended before a slow sandbox got there)
-"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" 2> "$W/r.err" &
+# ended before a slow sandbox got there).  Its stale window is 500 ms, not
+# the default 100: the player, a process of its own in a one-CPU sandbox, can
+# be starved for more than 100 ms by a busy host (the board then went SAFE and
+# back to RUN in the middle of the play); the silence after the play is what
+# must bring SAFE, and it still does
+"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --stale-ms 500 2> "$W/r.err" &
 ctl=$!
 settle $ctl
 "$HIL" can play vcan0 "$W/rt.log" --timing
