@@ -124,7 +124,7 @@ void hil_histo_add(hil_histo *h, int64_t ns)
 	if (ns < 0)
 		ns = 0;
 	h->n++;
-	h->sum_ns += ns;
+	h->sum_ns = h->sum_ns > INT64_MAX - ns ? INT64_MAX : h->sum_ns + ns;   /* saturates */
 	if (ns > h->max_ns)
 		h->max_ns = ns;
 	int64_t us = ns / 1000;
@@ -327,7 +327,7 @@ static void receive_some(bridge *b, int keep)
 			continue;
 		}
 		b->pend[b->n_pend++] = f;
-		if (!b->response_seen && find_rx(b, &f) >= 0) {
+		if (!b->response_seen && b->sync_sent_rt_ns > 0 && find_rx(b, &f) >= 0) {
 			b->response_seen = 1;
 			hil_histo_add(&b->st->response, f.t_ns - b->sync_sent_rt_ns);
 		}
