@@ -226,8 +226,10 @@ static int read_base(campaign *c, const ynode *at, const ynode *at_fault)
 		hil_cmd_num(d, 0, 1e9, &c->duration_s);
 	c->n_expect = es && es->kind == Y_SEQ ? es->n : 0;
 	int rc = 0;
-	if (!fs || fs->kind != Y_SEQ || !fs->n) {
-		rc = bad(c->file, at, "campaign.scenario", "%s has no faults to vary", c->base);
+	if (!fs || fs->kind != Y_SEQ || !fs->n) {   /* needed only when the matrix aims at it */
+		snprintf(c->fault_kind, sizeof c->fault_kind, "(no fault)");
+		if (c->fault[0])
+			rc = bad(c->file, at_fault ? at_fault : at, "campaign.fault", "%s has no faults", c->base);
 	} else {
 		const ynode *hit = NULL;
 		for (size_t i = 0; i < fs->n && !hit; i++) {
@@ -369,6 +371,17 @@ static int campaign_load(const char *file, campaign *c)
 		if (read_axis(c, k, mx->vals[i], mx->keys[i]))
 			goto out;
 	}
+	for (size_t i = 0; i < c->n_axes; i++)
+		if (!c->fault[0] && !strncmp(c->ax[i].path, "faults..", 8)) {
+			bad(file, mx, "matrix", "'%s' varies a fault, and %s has none", c->ax[i].key, c->base);
+			goto out;
+		}
+	if (!c->fault[0] && c->detect[0] && ymap_get(cm, "detect")) {
+		bad(file, ymap_get(cm, "detect"), "campaign.detect", "%s has no fault to detect", c->base);
+		goto out;
+	}
+	if (!c->fault[0])
+		c->detect[0] = 0;
 	for (size_t i = 0; i < c->n_axes; i++)   /* a duration the matrix sets: its longest for the estimate */
 		if (!strcmp(c->ax[i].path, "scenario.duration_s"))
 			for (size_t j = 0; j < c->ax[i].n; j++)
@@ -1182,7 +1195,7 @@ need:
 
 static void plan_print(const campaign *c)
 {
-	printf("campaign %s: %zu runs of %s (%g s each, fault %s: %s)\n", c->name, c->n_runs, c->base, c->duration_s,
+	printf("campaign %s: %zu runs of %s (%g s each; the fault it varies: %s, %s)\n", c->name, c->n_runs, c->base, c->duration_s,
 	       c->fault, c->fault_kind);
 	for (size_t i = 0; i < c->n_axes; i++) {
 		printf("  %-22s %3zu value%s:", c->ax[i].key, c->ax[i].n, c->ax[i].n == 1 ? " " : "s");
