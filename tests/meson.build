@@ -31,9 +31,11 @@ subdir('faults')
 # harness runs its regression inputs, then 12 s of exploring (built with
 # clang on its own: tests/fuzz/run).  Once, in the unsanitized build (the
 # harnesses carry ASan and UBSan themselves); `tests/fuzz/run --seconds
-# 3600` runs them long.
+# 3600` runs them long.  Its time is bounded by the clock, not by the work,
+# so it runs beside the other tests (beside one it explores fewer inputs in
+# the same seconds; alone it held a core idle for 100 s of the suite).
 if not get_option('b_sanitize').contains('address') and get_option('b_sanitize') == 'none'
   test('fuzz', find_program('fuzz/run'),
     args: ['--seconds', '12', '--out', meson.project_build_root() / 'fuzz'],
-    suite: 'fuzz', timeout: 600, is_parallel: false)
+    suite: 'fuzz', timeout: 600, priority: 5)
 endif
