@@ -415,6 +415,8 @@ static int fish_set_param(void *plant, const char *name, double value)
 	fish_params p = f->s.p;
 	if (fish_ext_set(&p, ext, dot + 1, value))
 		return -EINVAL;
+	if (f->fp && !strncmp(name, "fault.current.", 14) && value != 0)
+		return -EINVAL;   /* the panel method's free stream is still water */
 	return fish_set_params_live(&f->s, &p);
 }
 

@@ -132,8 +132,8 @@ static const hf_kind kinds[] = {
 	  P("gust_mps", "m/s", 0, 0, 2, "gusts: standard deviation of a seeded first-order (Gauss-Markov) "
 					 "variation of the north and east components"),
 	  P("gust_tau_s", "s", 2, 0.01, 100, "the gusts' correlation time")},
-	 "a water current around the manta (world frame): the fins, the body's drag and the tail see "
-	 "the flow relative to the body"},
+	 "a water current (world frame NED; the fish: horizontal, its reduced fidelity): the fluid forces "
+	 "see the flow relative to the robot (the manta's fins, body drag and tail; the fish's links)"},
 	{"plant.leak", HF_SEAM_PARAMS, HF_T_NONE, 1,
 	 {P("rate", "1/s", 0.005, 0, 0.05, "buoyancy lost a second, as a share of the weight (buoyancy.excess falls)")},
 	 "the manta's hull takes on water: net buoyancy lost at a rate, down to buoyancy.excess's range end"},

@@ -231,6 +231,9 @@ static double *ext_slot(fish_ext *e, const char *ext, const char *param)
 		{"fault", "wheel_locked", offsetof(fish_ext, wheel_locked)},
 		{"fault", "bearing.viscous_nms", offsetof(fish_ext, bearing_visc_nms)},
 		{"fault", "bearing.coulomb_nm", offsetof(fish_ext, bearing_coul_nm)},
+		{"fault", "current.n_mps", offsetof(fish_ext, current_mps[0])},
+		{"fault", "current.e_mps", offsetof(fish_ext, current_mps[1])},
+		{"fault", "current.d_mps", offsetof(fish_ext, current_mps[2])},
 	};
 	for (size_t i = 0; i < sizeof map / sizeof map[0]; i++)
 		if (!strcmp(map[i].ext, ext) && !strcmp(map[i].param, param))
@@ -260,8 +263,8 @@ int fish_ext_set(fish_params *p, const char *ext, const char *param, double v)
 		return -ERANGE;
 	if (!e && !isfinite(v))
 		return -ERANGE;
-	if (!strcmp(ext, "fault") && !(v >= 0 && v <= 1))
-		return -ERANGE;   /* flags and frictions: 0..1 */
+	if (!strcmp(ext, "fault") && !(strncmp(param, "current.", 8) ? v >= 0 && v <= 1 : v >= -5 && v <= 5))
+		return -ERANGE;   /* flags and frictions 0..1, a current to 5 m/s */
 	*d = v;
 	return 0;
 }
@@ -618,7 +621,13 @@ static int deriv(const fish_params *p, const double *y, double duty, const doubl
 	int rc = velocities(p, q, mom, L, qd);
 	if (rc)
 		return rc;
-	hydro_forces(p, L, qd, y[2 * FISH_NQ], y[2 * FISH_NQ + 1], qcirc, Q, NULL);
+	/* a current (fault.current): the fluid terms see each link's velocity
+	 * relative to the water, a uniform translation taken off (the hinge and
+	 * turn rates are the water's too) */
+	double qf[FISH_NQ];
+	memcpy(qf, qd, sizeof qf);
+	qf[QX] -= p->ext.current_mps[0], qf[QY] -= p->ext.current_mps[1];
+	hydro_forces(p, L, qf, y[2 * FISH_NQ], y[2 * FISH_NQ + 1], qcirc, Q, NULL);
 	Q[QPSI] += motor_torque(p, duty, qd[QPSI]);
 	Q[QTH] += p->ext.dist_yaw_nm;   /* a pure couple: the same about any point */
 	for (int k = 0; k < p->n_seg; k++)
@@ -659,7 +668,7 @@ static int deriv(const fish_params *p, const double *y, double duty, const doubl
 	/* wake memory: the near wake takes up a share of the TE velocity and
 	 * relaxes with tau (in the frame of the last link, as the link turns) */
 	te_kin te;
-	te_velocity(p, L, qd, &te);
+	te_velocity(p, L, qf, &te);
 	double tau = p->ext.wake_tau_s;
 	dy[2 * FISH_NQ] = tau > 1e-6 && p->fluid_on && !qcirc
 				  ? (p->ext.wake_entrain * te.w - y[2 * FISH_NQ]) / tau
@@ -839,6 +848,7 @@ static int step_held(fish_state *s, const fish_inputs *in, double dt, const doub
 	hinge_stops(s);
 	if (velocities(&s->p, s->q, s->mom, L, qd) == 0) {
 		double Q[FISH_NQ] = {0};
+		qd[QX] -= s->p.ext.current_mps[0], qd[QY] -= s->p.ext.current_mps[1];   /* relative to the water */
 		hydro_forces(&s->p, L, qd, s->wake_v, s->spin_f, qcirc, Q, &s->shed_n);
 	}
 	s->duty = duty;

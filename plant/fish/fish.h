@@ -70,6 +70,10 @@ typedef struct fish_ext {
 	double bearing_visc_nms; /* fault.bearing.viscous_nms: extra viscous friction
 				    of a damaged wheel bearing [N m s/rad] */
 	double bearing_coul_nm;  /* fault.bearing.coulomb_nm: its dry friction [N m] */
+	double current_mps[3];   /* fault.current.n_mps|e_mps|d_mps: a uniform water current
+				    (world frame; the fish is planar: the vertical one does
+				    nothing); the reduced fidelity's fluid terms see the flow
+				    relative to each link (the panel fidelity refuses it) */
 } fish_ext;
 
 /* Where a hinge whose stop broke comes to rest against the body (80 deg). */

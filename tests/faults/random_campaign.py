@@ -35,7 +35,7 @@ robots = {
               'ports': ['depth', 'enc_counts.L1', 'enc_vel.R1', 'imu_w.z', 'att.pitch', 'servo_pos.T'],
               'motors': ['L1', 'L2', 'R1', 'R2'], 'servos': ['P1', 'P2', 'B1', 'B2', 'T'],
               'sides': ['L', 'R'], 'hinges': [],
-              'only': {'plant.leak', 'plant.fin_damage', 'plant.current'},
+              'only': {'plant.leak', 'plant.fin_damage'},
               'params': {'body_drag.scale': (0.3, 3), 'buoyancy.excess': (-0.05, 0.05),
                          'buoyancy.cb_x_m': (-0.03, 0.03), 'torque_sat.tau_max_Nm': (0.05, 5)}},
     'fish': {'config': 'configs/fish.yaml',

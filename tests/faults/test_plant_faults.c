@@ -10,7 +10,8 @@
  *          flow relative to the body (Galilean: at rest in a current the
  *          body feels what it feels moving against still water) and carries
  *          a coasting robot with it;
- *   fish:  a stuck hinge keeps its angle bit for bit and, freed, starts at
+ *   fish:  a current seen as the flow relative to its links (the same
+ *          Galilean check) that carries it when it coasts; a stuck hinge keeps its angle bit for bit and, freed, starts at
  *          the rate 0 (to rounding) with the body's velocity carried on; a broken stop lets
  *          the hinge past its stop up to 80 deg; a damaged bearing's torque
  *          is its viscous and dry friction exactly; a locked wheel turns
@@ -109,8 +110,9 @@ static void test_current(void)
 {
 	manta_params p;
 	manta_params_default(&p);
-	/* Galilean: at rest in a 0.2 m/s current from the north against moving
-	 * at 0.2 m/s to the south in still water: the same fluid force */
+	/* Galilean: at rest in a 0.2 m/s current from the north (the water
+	 * going south) against moving 0.2 m/s north in still water: the same
+	 * fluid force */
 	manta_state a, b;
 	manta_init(&a, &p, 0.5);
 	manta_init(&b, &p, 0.5);
@@ -136,6 +138,33 @@ static void test_current(void)
 	double vn = a.x.v_b_mps[0] * (1 - 2 * (a.x.q_wb[2] * a.x.q_wb[2] + a.x.q_wb[3] * a.x.q_wb[3]));
 	CHECK(a.x.p_w_m[0] < -2 && vn < -0.1, "not carried by the current: %g m north, %g m/s", a.x.p_w_m[0], vn);
 	CHECK(manta_ext_set(&a.p, "fault.current.e_mps", 9) != 0, "a 9 m/s current taken");
+}
+
+static void test_fish_current(void)
+{
+	/* Galilean, as for the manta: at rest in a 0.1 m/s current from the
+	 * north (the water going south) against moving 0.1 m/s north in still
+	 * water (robot A, heading north: body x is north) */
+	fish_params p;
+	fish_params_default(&p, FISH_A);
+	fish_state a, b;
+	fish_init(&a, &p, 1);
+	fish_init(&b, &p, 1);
+	fish_ext_set(&a.p, "fault", "current.n_mps", -0.1);
+	fish_set_velocity(&b, 0.1, 0, 0);
+	fish_inputs in = {.mode = FISH_DRIVE_COAST};
+	double ma = a.mom[0], mb = b.mom[0];
+	fish_step(&a, &in, 1e-3);
+	fish_step(&b, &in, 1e-3);
+	double da = a.mom[0] - ma, db = b.mom[0] - mb;
+	CHECK(da < 0 && fabs(da - db) < 1e-9 * fabs(db), "dp %g in the current, %g in still water", da, db);
+	/* carried: coasting 60 s, it drifts south with the water */
+	for (int k = 0; k < 60000; k++)
+		fish_step(&a, &in, 1e-3);
+	double qd[FISH_NQ];
+	fish_qdot(&a, qd);
+	CHECK(a.q[0] < -2 && qd[0] < -0.07, "not carried: %g m north, %g m/s", a.q[0], qd[0]);
+	CHECK(fish_ext_set(&a.p, "fault", "current.e_mps", 7) != 0, "a 7 m/s current taken");
 }
 
 static void fish_state_at(fish_state *s, fish_robot r)
@@ -239,6 +268,7 @@ int main(void)
 	test_locked_rotor();
 	test_fin_damage();
 	test_current();
+	test_fish_current();
 	test_hinges();
 	test_wheel();
 	if (fails)
