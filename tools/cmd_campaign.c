@@ -22,9 +22,11 @@
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -80,6 +82,7 @@ static const char campaign_help[] =
 
 #define MAX_AXES 12
 #define MAX_VALS 512
+#define RUN_BUF 8192   /* a run's --set strings, all of them */
 
 typedef struct axis {
 	char key[96];      /* as in the file */
@@ -92,7 +95,8 @@ typedef struct campaign {
 	char file[PATH_MAX], base[PATH_MAX], name[128], fault[64], fault_kind[64];
 	char detect[256], ctrl[512];
 	double detect_within_s, timeout_s, duration_s;
-	size_t n_expect;   /* the base's expectations (the detection one is appended) */
+	size_t n_expect;   /* the base's expectations */
+	size_t detect_ix;  /* where the detection one goes: after those and any the matrix adds */
 	size_t n_axes;
 	axis ax[MAX_AXES];
 	size_t n_runs;
@@ -170,9 +174,11 @@ static int read_axis(campaign *c, const char *key, const ynode *v, const ynode *
 		return bad(c->file, at, "matrix", "at most %d keys", MAX_AXES);
 	axis *a = &c->ax[c->n_axes];
 	memset(a, 0, sizeof *a);
-	snprintf(a->key, sizeof a->key, "%s", key);
 	char field[128];
-	snprintf(field, sizeof field, "matrix.%s", key);
+	snprintf(field, sizeof field, "matrix.%.100s", key);
+	if (strlen(key) >= sizeof a->key || strlen(key) + strlen(c->fault) + 8 >= sizeof a->path)
+		return bad(c->file, at, field, "the key is too long");
+	snprintf(a->key, sizeof a->key, "%s", key);
 	if (!strcmp(key, "seed"))
 		snprintf(a->path, sizeof a->path, "scenario.seed");
 	else if (!strcmp(key, "ctrl"))   /* the controller under test: hil test --ctrl (default: the board) */
@@ -243,8 +249,12 @@ static int read_base(campaign *c, const ynode *at, const ynode *at_fault)
 				 c->fault);
 		} else {
 			const char *nm = scal(ymap_get(hit, "name")), *k = scal(ymap_get(hit, "kind"));
-			if (!c->fault[0])
-				snprintf(c->fault, sizeof c->fault, "%s", nm ? nm : "0");
+			if (!nm)   /* its default name follows its kind, which the matrix may vary */
+				rc = bad(c->file, at_fault ? at_fault : at, "campaign.fault",
+					 "the fault the matrix varies needs a name in %s (name: NAME at line %d)", c->base,
+					 hit->line);
+			else if (!c->fault[0])
+				snprintf(c->fault, sizeof c->fault, "%s", nm);
 			snprintf(c->fault_kind, sizeof c->fault_kind, "%s", k ? k : "?");
 		}
 	}
@@ -328,12 +338,20 @@ static int campaign_load(const char *file, campaign *c)
 		bad(file, ymap_get(cm, "name"), "campaign.name", "letters, digits, _ and -, got '%s'", c->name);
 		goto out;
 	}
-	const char *fa = scal(ymap_get(cm, "fault"));
+	const char *fa = scal(ymap_get(cm, "fault")), *de = scal(ymap_get(cm, "detect")),
+		   *ct = scal(ymap_get(cm, "ctrl"));
+	if ((fa && strlen(fa) >= sizeof c->fault) || (de && strlen(de) >= sizeof c->detect) ||
+	    (ct && strlen(ct) >= sizeof c->ctrl) || (nm && strlen(nm) >= sizeof c->name)) {
+		const char *k = fa && strlen(fa) >= sizeof c->fault ? "fault" : de && strlen(de) >= sizeof c->detect ? "detect"
+				: ct && strlen(ct) >= sizeof c->ctrl ? "ctrl" : "name";
+		char fld[32];
+		snprintf(fld, sizeof fld, "campaign.%s", k);
+		bad(file, ymap_get(cm, k), fld, "too long");
+		goto out;
+	}
 	if (fa)
 		snprintf(c->fault, sizeof c->fault, "%s", fa);
-	const char *de = scal(ymap_get(cm, "detect"));
 	snprintf(c->detect, sizeof c->detect, "%s", de ? de : "CtrlHeartbeat.Ctrl_State == SAFE");
-	const char *ct = scal(ymap_get(cm, "ctrl"));
 	if (ct)
 		snprintf(c->ctrl, sizeof c->ctrl, "%s", ct);
 	c->detect_within_s = 1, c->timeout_s = 300;
@@ -387,6 +405,25 @@ static int campaign_load(const char *file, campaign *c)
 			for (size_t j = 0; j < c->ax[i].n; j++)
 				if (j == 0 || atof(c->ax[i].v[j]) > c->duration_s)
 					c->duration_s = atof(c->ax[i].v[j]);
+	c->detect_ix = c->n_expect;
+	for (size_t i = 0; i < c->n_axes; i++) {
+		unsigned long ix;
+		char tail;
+		if (sscanf(c->ax[i].path, "expect.%lu%c", &ix, &tail) == 2 && tail == '.' && ix + 1 > c->detect_ix)
+			c->detect_ix = ix + 1;
+	}
+	size_t worst = 64 + strlen(c->detect) + strlen(c->fault);   /* the detect settings */
+	for (size_t i = 0; i < c->n_axes; i++) {
+		size_t l = 0;
+		for (size_t j = 0; j < c->ax[i].n; j++)
+			l = strlen(c->ax[i].v[j]) > l ? strlen(c->ax[i].v[j]) : l;
+		worst += strlen(c->ax[i].path) + l + 2;
+	}
+	if (worst >= RUN_BUF) {
+		bad(file, mx, "matrix", "a run's settings would take %zu bytes, more than %d: shorter values", worst,
+		    RUN_BUF);
+		goto out;
+	}
 	c->n_runs = 1;
 	for (size_t i = 0; i < c->n_axes; i++) {
 		c->n_runs *= c->ax[i].n;
@@ -450,7 +487,7 @@ static size_t run_argv(const campaign *c, size_t k, const char *hil, const char 
 		snprintf(wv, sizeof wv, "%g", c->detect_within_s);
 		const char *vals[] = {"detected", wv, c->fault, c->detect};
 		for (int j = 0; j < 4 && n + 3 < max; j++) {
-			int w = snprintf(buf + used, bufn - used, "expect.%zu.%s=%s", c->n_expect, keys[j], vals[j]);
+			int w = snprintf(buf + used, bufn - used, "expect.%zu.%s=%s", c->detect_ix, keys[j], vals[j]);
 			if (w < 0 || (size_t)w >= bufn - used)
 				break;
 			av[n++] = "--set";
@@ -474,6 +511,26 @@ static int mkdirs(const char *p)
 			*s = '/';
 		}
 	return mkdir(b, 0755) && errno != EEXIST ? -errno : 0;
+}
+
+/* s as one word of a POSIX shell: in single quotes, a quote as '\'' */
+static const char *shq(const char *s, char *b, size_t n)
+{
+	size_t o = 0;
+	if (n < 3)
+		return "''";
+	b[o++] = '\'';
+	for (; *s && o + 6 < n; s++) {
+		if (*s == '\'') {
+			memcpy(b + o, "'\\''", 4);
+			o += 4;
+		} else {
+			b[o++] = *s;
+		}
+	}
+	b[o++] = '\'';
+	b[o] = 0;
+	return b;
 }
 
 static double mono_s(void)
@@ -501,6 +558,61 @@ static void default_out(const campaign *c, const char *out, char *dir, size_t n)
 		snprintf(dir, n, "out/campaign/%s", c->name);
 }
 
+static cJSON *read_json(const char *path);
+
+/* What the runs' numbers stand for: the axes, their values, the detection,
+ * the controller and the base scenario's bytes (FNV-1a, as hex). */
+static void plan_hash(const campaign *c, char out[17])
+{
+	uint64_t h = 1469598103934665603ull;
+#define MIX(p, n)                                                   \
+	do {                                                        \
+		const unsigned char *q_ = (const unsigned char *)(p); \
+		for (size_t i_ = 0; i_ < (n); i_++)                 \
+			h = (h ^ q_[i_]) * 1099511628211ull;        \
+		h = (h ^ 0xff) * 1099511628211ull;                  \
+	} while (0)
+	MIX(c->fault, strlen(c->fault));
+	MIX(c->detect, strlen(c->detect));
+	MIX(c->ctrl, strlen(c->ctrl));
+	char w[32];
+	snprintf(w, sizeof w, "%g", c->detect_within_s);
+	MIX(w, strlen(w));
+	for (size_t i = 0; i < c->n_axes; i++) {
+		MIX(c->ax[i].path, strlen(c->ax[i].path));
+		MIX(c->ax[i].key, strlen(c->ax[i].key));
+		for (size_t j = 0; j < c->ax[i].n; j++)
+			MIX(c->ax[i].v[j], strlen(c->ax[i].v[j]));
+	}
+	FILE *f = fopen(c->base, "rb");
+	char b[4096];
+	size_t n;
+	while (f && (n = fread(b, 1, sizeof b, f)) > 0)
+		MIX(b, n);
+	if (f)
+		fclose(f);
+#undef MIX
+	snprintf(out, 17, "%016llx", (unsigned long long)h);
+}
+
+/* Runs already in DIR must be of this plan: the same numbers, the same points. */
+static int same_plan(const campaign *c, const char *dir)
+{
+	char p[PATH_MAX + 32], h[17];
+	snprintf(p, sizeof p, "%s/campaign.json", dir);
+	cJSON *j = read_json(p);
+	if (!j)
+		return 1;
+	const char *old = cJSON_GetStringValue(cJSON_GetObjectItem(j, "plan_hash"));
+	plan_hash(c, h);
+	int same = old && !strcmp(old, h);
+	cJSON_Delete(j);
+	if (!same)
+		fprintf(stderr, "hil campaign: %s holds the runs of another plan (the matrix, the detection, the controller "
+				"or the base scenario changed since): give a new --out, or remove it\n", dir);
+	return same;
+}
+
 /* The plan as the runs' engines and collect read it: DIR/campaign.json. */
 static int write_plan(const campaign *c, const char *dir)
 {
@@ -517,6 +629,9 @@ static int write_plan(const campaign *c, const char *dir)
 	cJSON_AddStringToObject(j, "detect", c->detect);
 	cJSON_AddNumberToObject(j, "detect_within_s", c->detect_within_s);
 	cJSON_AddNumberToObject(j, "runs", (double)c->n_runs);
+	char h[17];
+	plan_hash(c, h);
+	cJSON_AddStringToObject(j, "plan_hash", h);
 	cJSON *ax = cJSON_AddArrayToObject(j, "axes");
 	for (size_t i = 0; i < c->n_axes; i++) {
 		cJSON *a = cJSON_CreateObject();
@@ -545,11 +660,20 @@ static int result_path(const char *dir, size_t k, char *p, size_t n)
 	return snprintf(p, n, "%s/runs/%zu/result.json", dir, k) >= (int)n ? -ENAMETOOLONG : 0;
 }
 
+/* Done: a result.json that parses and says how the run ended. */
 static int run_done(const char *dir, size_t k)
 {
 	char p[PATH_MAX + 64];
-	struct stat st;
-	return result_path(dir, k, p, sizeof p) == 0 && stat(p, &st) == 0;
+	if (result_path(dir, k, p, sizeof p))
+		return 0;
+	cJSON *j = read_json(p);
+	const char *st = j ? cJSON_GetStringValue(cJSON_GetObjectItem(j, "status")) : NULL;
+	static const char *const fin[] = {"pass", "fail", "timeout", "crashed", "bad_input", "error"};
+	int ok = 0;
+	for (size_t i = 0; st && i < sizeof fin / sizeof fin[0]; i++)
+		ok |= !strcmp(st, fin[i]);
+	cJSON_Delete(j);
+	return ok;
 }
 
 /* A run's end, written last (a campaign killed before it reruns the run). */
@@ -581,12 +705,14 @@ static pid_t start_run(const campaign *c, const char *dir, size_t k)
 	if (mkdirs(outk))
 		return -1;
 	unlink(strcat(strcpy(err, outk), "/result.json"));
+	unlink(strcat(strcpy(err, outk), "/verdict.json"));   /* never a former attempt's */
 	snprintf(err, sizeof err, "%s/stderr.txt", outk);
-	char *av[96], buf[8192];
+	char *av[96], buf[RUN_BUF];
 	run_argv(c, k, self_exe(), outk, av, sizeof av / sizeof av[0], buf, sizeof buf);
 	pid_t pid = fork();
 	if (pid == 0) {
 		setpgid(0, 0);   /* the run and its board: one group, killed together */
+		prctl(PR_SET_PDEATHSIG, SIGKILL);   /* and with the campaign, however it ends */
 		int fd = open(err, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
 		int nul = open("/dev/null", O_RDWR | O_CLOEXEC);
 		if (fd >= 0)
@@ -619,9 +745,11 @@ static int run_range(const campaign *c, const char *dir, size_t a, size_t b, int
 	if (!quiet)
 		fprintf(stderr, "hil campaign: %s: %zu of runs %zu-%zu to run (%zu done before), %d at a time -> %s\n",
 			c->name, todo, a, b, (b - a + 1) - todo, jobs, dir);
-	struct sigaction sa = {.sa_handler = on_sig}, old_int, old_term;
+	struct sigaction sa = {.sa_handler = on_sig}, old_int, old_term, old_hup, old_quit;
 	sigaction(SIGINT, &sa, &old_int);
 	sigaction(SIGTERM, &sa, &old_term);
+	sigaction(SIGHUP, &sa, &old_hup);
+	sigaction(SIGQUIT, &sa, &old_quit);
 	double t_start = mono_s(), next_line = t_start + 2;
 	while ((next <= b || nch) && !g_stop) {
 		while (nch < jobs && next <= b && !g_stop) {
@@ -629,8 +757,8 @@ static int run_range(const campaign *c, const char *dir, size_t a, size_t b, int
 			if (run_done(dir, k))
 				continue;
 			pid_t pid = start_run(c, dir, k);
-			if (pid < 0) {
-				write_result(dir, k, "not_started", errno, 0);
+			if (pid < 0) {   /* not recorded: the next run of the campaign tries it again */
+				fprintf(stderr, "hil campaign: run %zu could not start: %s\n", k, strerror(errno));
 				notok++, finished++;
 				continue;
 			}
@@ -653,6 +781,10 @@ static int run_range(const campaign *c, const char *dir, size_t a, size_t b, int
 					code = WEXITSTATUS(st),
 					status = code == 0 ? "pass" : code == 1 ? "fail" : code == 2 ? "bad_input" : "error";
 				kill(-w, SIGKILL);   /* what it left behind (a board) */
+				if (g_stop && !ch[i].killed) {   /* ended by the campaign's own stop: not its result */
+					ch[i] = ch[--nch];
+					break;
+				}
 				write_result(dir, ch[i].k, status, code, wall);
 				notok += strcmp(status, "pass") != 0;
 				finished++;
@@ -686,6 +818,8 @@ static int run_range(const campaign *c, const char *dir, size_t a, size_t b, int
 	}
 	sigaction(SIGINT, &old_int, NULL);
 	sigaction(SIGTERM, &old_term, NULL);
+	sigaction(SIGHUP, &old_hup, NULL);
+	sigaction(SIGQUIT, &old_quit, NULL);
 	double wall = mono_s() - t_start;
 	if (!quiet && finished)
 		fprintf(stderr, "hil campaign: %zu runs in %.1f s (%.1f runs/min), %zu not passed\n", finished, wall,
@@ -866,6 +1000,47 @@ static int svg_matrix(const char *path, cJSON *axes, const int *status, size_t n
 	return fclose(f) ? -errno : 0;
 }
 
+/* campaign.json as collect needs it (another engine, or a hand, wrote it):
+ * a name, 1..1e6 runs, at most MAX_AXES axes of a string key and a
+ * non-empty list of string values whose counts multiply to the runs. */
+static int check_plan(const char *path, const cJSON *plan)
+{
+	const char *why = NULL;
+	char b[160];
+	const cJSON *runs = cJSON_GetObjectItem(plan, "runs"), *axes = cJSON_GetObjectItem(plan, "axes");
+	if (!cJSON_IsObject(plan))
+		why = "not an object";
+	else if (!cJSON_IsString(cJSON_GetObjectItem(plan, "name")))
+		why = "name: not a string";
+	else if (!cJSON_IsNumber(runs) || !(runs->valuedouble >= 1 && runs->valuedouble <= 1e6) ||
+		 runs->valuedouble != floor(runs->valuedouble))
+		why = "runs: not a whole number 1..1000000";
+	else if (!cJSON_IsArray(axes) || cJSON_GetArraySize(axes) > MAX_AXES)
+		why = "axes: not a list of at most 12";
+	double prod = 1;
+	for (int i = 0; !why && i < cJSON_GetArraySize(axes); i++) {
+		const cJSON *a = cJSON_GetArrayItem(axes, i), *v = cJSON_GetObjectItem(a, "values");
+		int nv = cJSON_IsArray(v) ? cJSON_GetArraySize(v) : 0;
+		if (!cJSON_IsString(cJSON_GetObjectItem(a, "key")) || nv < 1 || nv > MAX_VALS) {
+			snprintf(b, sizeof b, "axes[%d]: a string key and 1..%d values", i, MAX_VALS);
+			why = b;
+		}
+		for (int j = 0; !why && j < nv; j++)
+			if (!cJSON_IsString(cJSON_GetArrayItem(v, j))) {
+				snprintf(b, sizeof b, "axes[%d].values[%d]: not a string", i, j);
+				why = b;
+			}
+		prod *= nv;
+	}
+	if (!why && prod != runs->valuedouble) {
+		snprintf(b, sizeof b, "runs: %g, but the axes make %g", runs->valuedouble, prod);
+		why = b;
+	}
+	if (why)
+		fprintf(stderr, "hil campaign collect: %s: %s\n", path, why);
+	return why ? -EINVAL : 0;
+}
+
 static int collect(const char *dir, int quiet)
 {
 	char p[PATH_MAX + 64];
@@ -873,6 +1048,10 @@ static int collect(const char *dir, int quiet)
 	cJSON *plan = read_json(p);
 	if (!plan) {
 		fprintf(stderr, "hil campaign collect: %s: no campaign here (campaign.json missing or unreadable)\n", dir);
+		return HIL_EXIT_BADINPUT;
+	}
+	if (check_plan(p, plan)) {
+		cJSON_Delete(plan);
 		return HIL_EXIT_BADINPUT;
 	}
 	size_t n_runs = (size_t)cJSON_GetNumberValue(cJSON_GetObjectItem(plan, "runs"));
@@ -976,7 +1155,6 @@ static int collect(const char *dir, int quiet)
 			gi++;
 		if (gi == ng && ng < MAX_VALS) {
 			snprintf(g[ng].name, sizeof g[ng].name, "%s", kind);
-			g[ng].lat = calloc(n_runs, sizeof(double));
 			ng++;
 		}
 		if (gi < ng) {
@@ -989,8 +1167,11 @@ static int collect(const char *dir, int quiet)
 			cJSON *lat = cJSON_GetObjectItem(det, "worst_latency_s");
 			if (ok && cJSON_IsNumber(lat)) {
 				cJSON_AddNumberToObject(row, "latency_s", lat->valuedouble);
-				if (gi < ng && g[gi].lat)
-					g[gi].lat[g[gi].n_lat++] = lat->valuedouble;
+				if (gi < ng) {   /* grown as it fills */
+					double *nl = realloc(g[gi].lat, (g[gi].n_lat + 1) * sizeof *nl);
+					if (nl)
+						g[gi].lat = nl, g[gi].lat[g[gi].n_lat++] = lat->valuedouble;
+				}
 			} else {
 				cJSON_AddNullToObject(row, "latency_s");
 			}
@@ -1006,7 +1187,9 @@ static int collect(const char *dir, int quiet)
 			xml_str(jb, label);
 			fputs("\">", jb);
 			if (ci != 0) {
-				fprintf(jb, "<failure message=\"%s\">", st);
+				fputs("<failure message=\"", jb);
+				xml_str(jb, st);
+				fputs("\">", jb);
 				cJSON *why = cJSON_GetObjectItem(row, "why");
 				if (cJSON_IsString(why)) {
 					xml_str(jb, why->valuestring);
@@ -1034,7 +1217,8 @@ static int collect(const char *dir, int quiet)
 	cJSON_AddItemToObject(rep, "counts", cnt);
 	cJSON *sum = cJSON_CreateArray();
 	for (size_t i = 0; i < ng; i++) {
-		qsort(g[i].lat, g[i].n_lat, sizeof(double), dcmp);
+		if (g[i].n_lat)
+			qsort(g[i].lat, g[i].n_lat, sizeof(double), dcmp);
 		cJSON *s = cJSON_CreateObject();
 		cJSON_AddStringToObject(s, "kind", g[i].name);
 		cJSON_AddNumberToObject(s, "runs", (double)g[i].runs);
@@ -1214,7 +1398,7 @@ static void plan_print(const campaign *c)
 	       per * (double)c->n_runs / (double)sysconf(_SC_NPROCESSORS_ONLN),
 	       60.0 * (double)sysconf(_SC_NPROCESSORS_ONLN) / per);
 	size_t show = c->n_runs < 5 ? c->n_runs : 5;
-	char *av[96], buf[8192];
+	char *av[96], buf[RUN_BUF];
 	for (size_t k = 0; k < show; k++) {
 		run_argv(c, k, "hil", "DIR/runs/K", av, sizeof av / sizeof av[0], buf, sizeof buf);
 		printf("  run %zu:", k);
@@ -1261,6 +1445,10 @@ int cmd_campaign(int argc, char **argv)
 		campaign_free(&c);
 		return HIL_EXIT_OK;
 	}
+	if (!same_plan(&c, dir)) {
+		campaign_free(&c);
+		return HIL_EXIT_BADINPUT;
+	}
 	if (mkdirs(dir) || write_plan(&c, dir)) {
 		fprintf(stderr, "hil campaign: --out %s: %s\n", dir, strerror(errno));
 		campaign_free(&c);
@@ -1305,10 +1493,17 @@ int cmd_campaign(int argc, char **argv)
 		return collect(dir, 0);
 	}
 	if (!strcmp(sub, "parallel")) {
-		printf("seq 0 %zu | parallel --will-cite --sshlogin '%s' --jobs %d --halt never "
-		       "'%s' campaign one '%s' --out '%s' --run {}\n",
-		       c.n_runs - 1, o.sshlogin ? o.sshlogin : ":", jobs, self_exe(), abs_file, abs_dir);
-		printf("%s campaign collect '%s'\n", self_exe(), abs_dir);
+		char q1[PATH_MAX * 2], q2[PATH_MAX * 2], q3[PATH_MAX * 2], q4[1024];
+		/* parallel runs its command through a shell again: the words quoted
+		 * twice, once for this shell and once for that one */
+		char e1[PATH_MAX * 4], e2[PATH_MAX * 4], e3[PATH_MAX * 4];
+		shq(shq(self_exe(), q1, sizeof q1), e1, sizeof e1);
+		shq(shq(abs_file, q2, sizeof q2), e2, sizeof e2);
+		shq(shq(abs_dir, q3, sizeof q3), e3, sizeof e3);
+		printf("seq 0 %zu | parallel --will-cite --sshlogin %s --jobs %d --halt never %s campaign one %s --out %s "
+		       "--run {}\n",
+		       c.n_runs - 1, shq(o.sshlogin ? o.sshlogin : ":", q4, sizeof q4), jobs, e1, e2, e3);
+		printf("%s campaign collect %s\n", shq(self_exe(), q1, sizeof q1), shq(abs_dir, q3, sizeof q3));
 		fprintf(stderr, "hil campaign: the lines above run the %zu runs with GNU parallel (each machine of "
 				"--sshlogin sees this program, the campaign and the directory at the same paths: a "
 				"shared file system) and collect them\n",
@@ -1341,9 +1536,10 @@ int cmd_campaign(int argc, char **argv)
 		fprintf(f, "#SBATCH --time=%s\n", o.time);
 	fprintf(f, "set -u\nfirst=$((SLURM_ARRAY_TASK_ID * %d))\nlast=$((first + %d))\n", chunk, chunk - 1);
 	fprintf(f, "[ $last -gt %zu ] && last=%zu\n", c.n_runs - 1, c.n_runs - 1);
-	fprintf(f, "exec '%s' campaign run '%s' --out '%s' --jobs \"${SLURM_CPUS_PER_TASK:-%d}\" --only \"$first-$last\" "
-		   "--no-report\n",
-		self_exe(), abs_file, abs_dir, tj);
+	char q1[PATH_MAX * 2], q2[PATH_MAX * 2], q3[PATH_MAX * 2];
+	fprintf(f, "jobs=${SLURM_CPUS_PER_TASK:-%d}\n[ \"$jobs\" -gt 64 ] && jobs=64\n", tj);
+	fprintf(f, "exec %s campaign run %s --out %s --jobs \"$jobs\" --only \"$first-$last\" --no-report\n",
+		shq(self_exe(), q1, sizeof q1), shq(abs_file, q2, sizeof q2), shq(abs_dir, q3, sizeof q3));
 	fclose(f);
 	chmod(sp, 0755);
 	printf("%s\n", sp);
@@ -1356,8 +1552,8 @@ int cmd_campaign(int argc, char **argv)
 		fprintf(stderr, "hil campaign: no sbatch here: submit it on the cluster with sbatch %s\n", sp);
 		return HIL_EXIT_OK;
 	}
-	char cmd[PATH_MAX + 64], id[128] = "";
-	snprintf(cmd, sizeof cmd, "sbatch --parsable '%s'", sp);
+	char cmd[PATH_MAX * 2 + 64], id[128] = "", qs[PATH_MAX * 2];
+	snprintf(cmd, sizeof cmd, "sbatch --parsable %s", shq(sp, qs, sizeof qs));
 	fflush(stdout);
 	FILE *pp = popen(cmd, "r");
 	if (pp && fgets(id, sizeof id, pp))

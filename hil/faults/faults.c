@@ -759,6 +759,10 @@ static int tree_set(ynode *root, const char *set, char *err, size_t errn)
 		return -EINVAL;
 	}
 	snprintf(path, sizeof path, "%.*s", (int)(eq - set), set);
+	if (path[0] == '.' || path[strlen(path) - 1] == '.' || strstr(path, "..")) {
+		snprintf(err, errn, "an empty key in the path (a leading, trailing or doubled '.')");
+		return -EINVAL;
+	}
 	if (!root || root->kind != Y_MAP) {
 		snprintf(err, errn, "the scenario is not a map");
 		return -EINVAL;
@@ -768,10 +772,9 @@ static int tree_set(ynode *root, const char *set, char *err, size_t errn)
 	for (char *seg = strtok_r(path, ".", &save); seg; seg = strtok_r(NULL, ".", &save)) {
 		int last = save == NULL || *save == 0;
 		if (cur->kind == Y_SEQ) {
-			char *end;
-			long ix = strtol(seg, &end, 10);
+			long ix = strspn(seg, "0123456789") == strlen(seg) && strlen(seg) < 7 ? atol(seg) : -1;
 			ynode *hit = NULL;
-			if (*end || end == seg) {   /* a named fault or expectation */
+			if (ix < 0) {   /* a named fault or expectation */
 				for (size_t i = 0; i < cur->n && !hit; i++) {
 					const ynode *nm = cur->vals[i]->kind == Y_MAP ? ymap_get(cur->vals[i], "name") : NULL;
 					if (nm && nm->kind == Y_SCALAR && nm->value && !strcmp(nm->value, seg))

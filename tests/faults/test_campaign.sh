@@ -100,6 +100,13 @@ assert res['status'] == 'timeout' and 5.5 < res['wall_s'] < 30, res
 PY
 	fail "broken controllers (exit $rc): $(tail -6 "$W/x.txt")"
 
+# a directory that holds another plan's runs is not resumed with this one
+sed "s#scenario: base.yaml#scenario: $C/base.yaml#; s/step: 0.2/step: 0.4/" "$C/c20.yaml" > "$W/other.yaml"
+"$HIL" campaign run "$W/other.yaml" --out "$W/a" > "$W/other.txt" 2>&1
+rc=$?
+[ $rc = 2 ] && grep -q "holds the runs of another plan" "$W/other.txt" &&
+	pass "another plan's directory refused (exit 2)" || fail "another plan over a campaign's runs: exit $rc $(cat "$W/other.txt")"
+
 # bad campaign files: the file, line and column
 printf 'campaign:\n  scenario: %s/base.yaml\n  fault: nope\n' "$C" > "$W/bad2.yaml"
 printf 'campaign:\n  scenario: %s/base.yaml\nmatrix:\n  at_s: {from: 3, to: 1}\n' "$C" > "$W/bad3.yaml"
