@@ -85,6 +85,7 @@ static const char campaign_help[] =
 #define RUN_BUF 8192   /* a run's --set strings, all of them */
 
 typedef struct axis {
+	int line, col;     /* in the campaign file */
 	char key[96];      /* as in the file */
 	char path[192];    /* the hil test --set path */
 	size_t n;
@@ -179,6 +180,7 @@ static int read_axis(campaign *c, const char *key, const ynode *v, const ynode *
 	if (strlen(key) >= sizeof a->key || strlen(key) + strlen(c->fault) + 8 >= sizeof a->path)
 		return bad(c->file, at, field, "the key is too long");
 	snprintf(a->key, sizeof a->key, "%s", key);
+	a->line = at ? at->line : 0, a->col = at ? at->col : 0;
 	if (!strcmp(key, "seed"))
 		snprintf(a->path, sizeof a->path, "scenario.seed");
 	else if (!strcmp(key, "ctrl"))   /* the controller under test: hil test --ctrl (default: the board) */
@@ -497,6 +499,62 @@ static size_t run_argv(const campaign *c, size_t k, const char *hil, const char 
 	}
 	av[n] = NULL;
 	return n;
+}
+
+static const char *self_exe(void);
+
+/* Every value of every axis, the others at their first, read and bound
+ * against the robot as hil test --check does: a campaign whose matrix names
+ * a fault kind, a message or a parameter the scenario cannot take is refused
+ * here, at its line, not in each of its runs on a cluster. */
+static int check_matrix(const campaign *c)
+{
+	int bad_n = 0;
+	for (size_t i = 0; i < c->n_axes; i++)
+		for (size_t j = 0; j < c->ax[i].n && bad_n < 5; j++) {
+			/* the run whose axis i is at value j, the others at 0 */
+			size_t k = 0;
+			for (size_t a = 0; a < c->n_axes; a++)
+				k = k * c->ax[a].n + (a == i ? j : 0);
+			char *av[100], buf[RUN_BUF];
+			size_t n = run_argv(c, k, self_exe(), "/nonexistent", av, 96, buf, sizeof buf);
+			av[n++] = "--check", av[n] = NULL;
+			int pfd[2];
+			if (pipe(pfd))
+				return -errno;
+			pid_t pid = fork();
+			if (pid == 0) {
+				int nul = open("/dev/null", O_RDWR);
+				dup2(nul, 0), dup2(nul, 1), dup2(pfd[1], 2);
+				close(pfd[0]);
+				execv(av[0], av);
+				_exit(127);
+			}
+			close(pfd[1]);
+			char msg[2048];
+			size_t m = 0;
+			ssize_t r;
+			while (pid > 0 && (r = read(pfd[0], msg + m, sizeof msg - 1 - m)) > 0)
+				m += (size_t)r;
+			close(pfd[0]);
+			msg[m] = 0;
+			int st = 0;
+			if (pid < 0 || waitpid(pid, &st, 0) < 0)
+				return -errno;
+			if (WIFEXITED(st) && WEXITSTATUS(st) == 0)
+				continue;
+			char *e = strstr(msg, "error: ");
+			char *nl = e ? strchr(e, '\n') : NULL;
+			if (nl)
+				*nl = 0;
+			static char last[2048];
+			if (!bad_n || strcmp(last, e ? e + 7 : msg))   /* one line a cause */
+				fprintf(stderr, "hil campaign: %s:%d:%d: error: matrix.%s: %s: %s\n", c->file, c->ax[i].line,
+					c->ax[i].col, c->ax[i].key, c->ax[i].v[j], e ? e + 7 : msg);
+			snprintf(last, sizeof last, "%s", e ? e + 7 : msg);
+			bad_n++;
+		}
+	return bad_n ? -EINVAL : 0;
 }
 
 static int mkdirs(const char *p)
@@ -1440,6 +1498,10 @@ int cmd_campaign(int argc, char **argv)
 	default_out(&c, o.out, dir, sizeof dir);
 	long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
 	int jobs = o.jobs ? o.jobs : (int)(ncpu > 0 ? (ncpu < 64 ? ncpu : 64) : 1);
+	if (strcmp(sub, "one") && check_matrix(&c)) {
+		campaign_free(&c);
+		return HIL_EXIT_BADINPUT;
+	}
 	if (!strcmp(sub, "plan")) {
 		plan_print(&c);
 		campaign_free(&c);

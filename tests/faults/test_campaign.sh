@@ -10,7 +10,10 @@
 #   - GNU parallel through the printed command line (local ':' sshlogin):
 #     the same report;
 #   - broken.yaml: a controller that crashes and one that hangs are reported
-#     as not valid and timed out, and the campaign completes.
+#     as not valid and timed out, and the campaign completes;
+#   - a directory of another plan's runs is refused; bad campaign files, and a
+#     matrix value the scenario cannot take, at their line and column, before
+#     any run.
 #
 # usage: test_campaign.sh HIL SOURCE_ROOT
 set -u
@@ -110,13 +113,17 @@ rc=$?
 # bad campaign files: the file, line and column
 printf 'campaign:\n  scenario: %s/base.yaml\n  fault: nope\n' "$C" > "$W/bad2.yaml"
 printf 'campaign:\n  scenario: %s/base.yaml\nmatrix:\n  at_s: {from: 3, to: 1}\n' "$C" > "$W/bad3.yaml"
+printf 'campaign:\n  scenario: %s/base.yaml\nmatrix:\n  message: [Encoder_L1]\n  kind: [bus.drop, bus.nope]\n' "$C" > "$W/bad4.yaml"
 "$HIL" campaign plan "$W/bad2.yaml" > /dev/null 2> "$W/bad2.txt"; r2=$?
 "$HIL" campaign plan "$W/bad3.yaml" > /dev/null 2> "$W/bad3.txt"; r3=$?
+"$HIL" campaign run "$W/bad4.yaml" --out "$W/bad4" > /dev/null 2> "$W/bad4.txt"; r4=$?
 if [ $r2 = 2 ] && grep -q "bad2.yaml:3:10: error: campaign.fault: .*no fault named 'nope'" "$W/bad2.txt" &&
-	[ $r3 = 2 ] && grep -q "bad3.yaml:4:9: error: matrix.at_s: from 3 does not reach to 1" "$W/bad3.txt"; then
+	[ $r3 = 2 ] && grep -q "bad3.yaml:4:9: error: matrix.at_s: from 3 does not reach to 1" "$W/bad3.txt" &&
+	[ $r4 = 2 ] && grep -q "bad4.yaml:5:3: error: matrix.kind: bus.nope: .*no fault kind 'bus.nope'" "$W/bad4.txt" &&
+	[ ! -e "$W/bad4/runs" ]; then
 	pass "bad campaign files refused at their line and column"
 else
-	fail "bad campaign files: $r2 $(cat "$W/bad2.txt"); $r3 $(cat "$W/bad3.txt")"
+	fail "bad campaign files: $r2 $(cat "$W/bad2.txt"); $r3 $(cat "$W/bad3.txt"); $r4 $(cat "$W/bad4.txt")"
 fi
 
 echo "hil campaign: $fails failure(s)"
