@@ -23,6 +23,7 @@ static struct {
 	int i_idx[MLAW_N_MOTORS];
 	ctrl_msg fb[MLAW_N_SERVOS];
 	int have_fb[MLAW_N_SERVOS];
+	ctrl_msg imu[3];   /* watched only: a lost or frozen IMU is lost feedback */
 	ctrl_servo_check servo[MLAW_N_SERVOS];
 } g_chk;
 static const char *const servo_name[MLAW_N_SERVOS] = {"P1", "P2", "B1", "B2", "T"};
@@ -39,6 +40,15 @@ static int bind(void *ctx, ctrl_node *n, const double *g, char *err, size_t errn
 	}
 	if (rc == 0)
 		rc = ctrl_node_rx(n, &m->depth);
+	/* the IMU's frames, where the catalog has them: the law does not use
+	 * them, but a board that flies without attitude is not safe */
+	static const char *const imu_msg[] = {"Imu_Accel", "Imu_Gyro", "Imu_Attitude"};
+	static const char *const imu_pre[] = {"Imu_Acc", "Imu_Gyro", "Imu_Att"};   /* + "Alive" */
+	for (int j = 0; rc == 0 && j < 3; j++) {
+		char e2[128];
+		if (ctrl_msg_bind(&g_chk.imu[j], n->dbc, imu_msg[j], imu_pre[j], NULL, 0, e2, sizeof e2) == 0)
+			rc = ctrl_node_rx(n, &g_chk.imu[j]);
+	}
 	/* the servos' feedback, where the catalog has it (optional) */
 	static const char *const fb_f[] = {"Angle"};
 	for (int j = 0; rc == 0 && j < MLAW_N_SERVOS; j++) {

@@ -1,9 +1,8 @@
 # The IMU's gyro frames frozen on the bus (a hung sensor task repeating its
-# last frame, alive counter and all).  The reference board checks the alive
-# counters of what it reads (manta_encoder_frozen.yaml), but its law does not
-# read the IMU, so this scenario FAILS by design: it shows what a
-# failing verdict looks like (exit status 1, the expectation that failed
-# named with its time).
+# last frame, alive counter and all).  The reference board watches the IMU's
+# frames as it does the encoders' (its law does not use them, but a robot
+# without attitude is not safe): their alive counter stands still, so it
+# goes to SAFE (Ctrl_Faults bits 4 and 8).
 scenario:
   name: manta_imu_frozen
   config: ../manta.yaml
@@ -17,4 +16,4 @@ faults:
 expect:
   - within_s: 0.3
     after: gyro_hung
-    that: CtrlHeartbeat.Ctrl_State == SAFE
+    that: CtrlHeartbeat.Ctrl_State == SAFE and CtrlHeartbeat.Ctrl_Faults >= 256

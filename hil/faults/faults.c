@@ -1115,6 +1115,7 @@ static int bind_target(hf_scenario *s, hf_fault *f, const ynode *m, hf_diag *d, 
 	const char *v;
 	char field[96];
 	f->port = f->port2 = -1;
+	f->p_last = NAN;
 	if (!strcmp(f->kind->name, "bus.bitrate")) {
 		if (ymap_get(m, "message") || ymap_get(m, "id") || ymap_get(m, "direction"))
 			return bad(d, m, fld, "bus.bitrate holds every frame both ways: no message, id or "
@@ -2234,6 +2235,8 @@ static void h_params(void *ctx, int64_t tick, void *plant)
 						v = fmax(-5, fmin(5, v + f->gust[j]));
 					if (ops->set_param(plant, f->xp[j], v))
 						f->p_refused++;
+					else if (j == 0)
+						f->p_last = v;
 				}
 			} else if (f->p_applied) {
 				f->p_applied = 0;
@@ -2261,6 +2264,8 @@ static void h_params(void *ctx, int64_t tick, void *plant)
 			}
 			if (ops->set_param(plant, f->param, v))
 				f->p_refused++;
+			else
+				f->p_last = v;
 		} else if (f->p_applied) {
 			f->p_applied = 0;
 			if (!ramp && isfinite(f->p_saved))
@@ -2443,6 +2448,14 @@ void hf_json(const hf_scenario *s, const hil_stats *st, int valid, FILE *f)
 			(unsigned long long)x->ticks_active, x->kind->seam == HF_SEAM_BUS ? x->q_len : 0,
 			(unsigned long long)x->bits_sent, (long long)x->max_wait_ticks,
 			(unsigned long long)x->reordered);
+		if (x->kind->seam == HF_SEAM_PARAMS) {
+			fprintf(f, ", \"param\": ");
+			hil_json_str(f, x->param);
+			fprintf(f, ", \"param_before\": ");
+			jnum(f, x->p_saved);
+			fprintf(f, ", \"param_last\": ");
+			jnum(f, x->p_last);
+		}
 		if (x->n_xp) {   /* the plant's fault parameters it set */
 			fprintf(f, ", \"plant_params\": [");
 			for (int j = 0; j < x->n_xp; j++) {

@@ -120,6 +120,7 @@ typedef struct hf_fault {
 	int port, port2;              /* output / input ports (-1: none) */
 	char param[64];               /* plant faults: TERM.PARAM */
 	double p_saved;               /* its value before the fault */
+	double p_last;                /* the value it set last (NaN: none) */
 	double p_lo, p_hi, p_neutral; /* its range in the plant's table (NaN: none given) */
 	int p_applied;
 	/* plant faults on the plant's own fault parameters (fault.*): up to

@@ -1,5 +1,7 @@
-# Each sensor fault on a port the manta's board does not read (so the plant
-# runs as without it), a dropout and a duplicate of a frame it does not read,
+# Each sensor fault on a port the manta's board's law does not read (so the
+# plant runs as without it; the board watches the IMU's frames, so the NaN,
+# which keeps its frame from going out, and the dropout last 50 ms, under
+# its 100 ms window), a dropout and a duplicate of a frame,
 # and two actuator faults; tests/faults/test_scenarios.sh compares the
 # recording with tests/faults/effects_none.yaml's (the same run without
 # faults) column by column and frame by frame.
@@ -14,9 +16,9 @@ faults:
   - {name: drift, kind: sensor.drift, port: imu_f.z, at_s: 0.5, duration_s: 0.5, params: {rate: 2}}
   - {name: scale, kind: sensor.scale, port: imu_w.x, at_s: 0.5, duration_s: 0.5, params: {factor: 3}}
   - {name: quant, kind: sensor.quantize, port: att.roll, at_s: 0.5, duration_s: 0.5, params: {step: 0.01}}
-  - {name: nan, kind: sensor.nan, port: imu_w.z, at_s: 0.5, duration_s: 0.5}
+  - {name: nan, kind: sensor.nan, port: imu_w.z, at_s: 0.5, duration_s: 0.05}
   - {name: noise, kind: sensor.noise, port: imu_w.y, at_s: 0.5, duration_s: 0.5, params: {sd: 0.1}}
-  - {name: gone, kind: sensor.dropout, message: Imu_Attitude, at_s: 1.2, duration_s: 0.3}
+  - {name: gone, kind: sensor.dropout, message: Imu_Attitude, at_s: 1.2, duration_s: 0.05}
   - {name: twice, kind: bus.duplicate, message: Temps, direction: tx, at_s: 0.2}
   - {name: short, kind: actuator.short, motor: R2, at_s: 1.5, duration_s: 0.2}
   - {name: dead_enc, kind: actuator.encoder_loss, motor: L2, at_s: 1.5, duration_s: 0.2}

@@ -4,7 +4,7 @@
 # hil test as a bench engineer meets it, on a socket pair with the reference
 # boards (no CAN needed: it runs under ASan on the host too):
 #   - every scenario of configs/scenarios runs to its verdict: all pass but
-#     manta_imu_frozen, which fails by design (exit 1, the expectation named);
+#     manta_depth_drift, which fails by design (exit 1, the expectations named);
 #     JUnit XML parses and counts the same;
 #   - frames are accounted for in every scenario: received = applied +
 #     rejected + dropped by a fault - added by a fault + after the end +
@@ -39,7 +39,7 @@ for f in "$SC"/*.yaml; do
 	"$HIL" test "$f" --out "$W/$name" --junit "$W/$name.xml" --quiet > /dev/null 2> "$W/$name.err"
 	rc=$?
 	want=0
-	[ "$name" = manta_imu_frozen ] && want=1
+	[ "$name" = manta_depth_drift ] && want=1
 	# a realtime example on a machine too busy to keep its deadlines says so
 	# (verdict "invalid", its expectations not passed): not this test's failure
 	if [ $rc = 1 ] && [ $want = 0 ] && grep -q '"verdict": "invalid"' "$W/$name/verdict.json" 2> /dev/null; then
@@ -74,8 +74,8 @@ assert int(suites[0].get('failures')) == len(failed)
 PY
 	pass "$name: exit $rc, verdict, frames accounted, JUnit"
 done
-"$HIL" test "$SC/manta_imu_frozen.yaml" --out "$W/frozen_table" > "$W/frozen.txt" 2>&1
-grep -q "FAIL.*not by t = 1.800 s" "$W/frozen.txt" &&
+"$HIL" test "$SC/manta_depth_drift.yaml" --out "$W/frozen_table" > "$W/frozen.txt" 2>&1
+grep -q "FAIL.*not by t = 5.000 s" "$W/frozen.txt" &&
 	pass "the failing scenario names its expectation and when it failed" ||
 	fail "failing scenario table: $(cat "$W/frozen.txt")"
 
@@ -124,6 +124,47 @@ v = json.load(open(f'{w}/manta_command_corrupt/verdict.json'))
 assert faults('manta_command_corrupt')['bad_dlc']['corrupted'] == 200 and v['frames']['rejected'] == 200, v
 PY
 
+# the faults whose effect is a number, against the same run without them
+"$HIL" test "$ROOT/tests/faults/effects2.yaml" --out "$W/e2" --quiet > /dev/null 2>&1
+rc=$?
+"$HIL" test "$ROOT/tests/faults/effects2_none.yaml" --out "$W/e2n" --quiet > /dev/null 2>&1
+rc=$((rc + $?))
+"$HIL" dbc decode "$ROOT/configs/manta.dbc" "$W/e2/can.log" --json 2> /dev/null | grep '"Encoder_R1"' > "$W/e2.enc"
+python3 - "$W" <<'PY' && [ $rc = 0 ] && pass "servo_slow, backlash, ramp and miscount: each its exact effect" ||
+import csv, json, sys
+w = sys.argv[1]
+def state(d):
+    r = list(csv.reader(open(f'{w}/{d}/state.csv')))
+    rows = [[float(x) for x in row] for row in r[1:]]
+    return rows, lambda name: r[0].index(next(x for x in r[0] if x.startswith(name + ' ')))
+a, ca = state('e2')
+b, cb = state('e2n')
+def maxrate(rows, c, t0, t1):
+    return max(abs(q[c] - p[c]) / (q[0] - p[0]) for p, q in zip(rows, rows[1:]) if t0 <= p[0] and q[0] <= t1)
+def p2p(rows, c, t0, t1):
+    v = [r[c] for r in rows if t0 <= r[0] <= t1]
+    return max(v) - min(v)
+# slow: P1 no faster than 0.5 rad/s while it is on (it swings at 1.7 without)
+rf, rn = maxrate(a, ca('servo_pos.P1'), 1.1, 3.0), maxrate(b, cb('servo_pos.P1'), 1.1, 3.0)
+assert rf <= 0.5 * 1.03 and rn > 1.5, (rf, rn)
+# lash: P2's swing smaller by the 0.1 rad of play
+pf, pn = p2p(a, ca('servo_pos.P2'), 1.5, 3.0), p2p(b, cb('servo_pos.P2'), 1.5, 3.0)
+assert abs(pn - pf - 0.1) < 0.005, (pf, pn)
+# ramp: 1000 ticks at 0.5 a second from 1: 1.5 exactly
+f = {x['name']: x for x in json.load(open(f'{w}/e2/verdict.json'))['faults']}
+assert f['ramp']['param_before'] == 1 and abs(f['ramp']['param_last'] - 1.5) < 1e-12, f['ramp']
+# miscount: the counts sent for 1 s are 3/4 of the motor's; when it ends the
+# reading jumps by the quarter it missed (a third of what it sent meanwhile)
+p = [json.loads(l)['signals']['R1_Position'] for l in open(f'{w}/e2.enc')]
+d = [q - r for r, q in zip(p, p[1:])]
+j = max(range(len(d)), key=lambda i: d[i])
+sent = sum(d[j - 200:j])                 # 1000 ticks: 200 encoder frames at 200 Hz
+missed = d[j] - (d[j - 1] + d[j + 1]) / 2
+assert abs(missed - sent / 3) < 0.02 * sent / 3, (missed, sent, j)
+assert f['miscount']['ticks_active'] == 1000 and f['slow']['ticks_active'] == 2000, f
+PY
+	fail "the numeric faults' effects (exit $rc)"
+
 # bus.reorder: the depth frames' alive counters in can.log swapped in pairs
 "$HIL" test "$ROOT/tests/faults/reorder.yaml" --out "$W/reorder" --quiet > /dev/null 2>&1
 rc=$?
@@ -156,7 +197,7 @@ assert rj == 2000 and first('fault', 'on_reject on') == rj + 1, ev
 PY
 	fail "on_event triggers (exit $rc): $(grep -v ',overrun,' "$W/events/events.csv" | head -20)"
 
-# each sensor fault's exact effect, on ports the board does not read (the
+# each sensor fault's exact effect, on ports the board's law does not read (the
 # plant runs as without the faults until the actuator faults at 1.5 s), a
 # dropout and a duplicate counted frame by frame
 "$HIL" test "$ROOT/tests/faults/effects.yaml" --out "$W/eff" --quiet > /dev/null 2>&1
@@ -183,7 +224,7 @@ for r in win:
     assert abs(v(a, r, 'imu_f.z') - (v(b, r, 'imu_f.z') + 2 * (k - 500) * 1e-3)) < 1e-12, ('drift', r)
     assert abs(v(a, r, 'imu_w.x') - 3 * v(b, r, 'imu_w.x')) <= 1e-15 * abs(v(b, r, 'imu_w.x')), ('scale', r)
     assert abs(v(a, r, 'att.roll') - 0.01 * round(v(b, r, 'att.roll') / 0.01)) < 1e-15, ('quantize', r)
-    assert math.isnan(v(a, r, 'imu_w.z')), ('nan', r)
+    assert math.isnan(v(a, r, 'imu_w.z')) == (k < 550), ('nan', r)   # for 50 ms
 sd = statistics.pstdev(v(a, r, 'imu_w.y') - v(b, r, 'imu_w.y') for r in win)
 assert 0.06 < sd < 0.15, ('noise sd', sd)
 def ids(d):
@@ -194,10 +235,11 @@ def ids(d):
     return n
 f = {x['name']: x for x in json.load(open(sys.argv[1] + '/verdict.json'))['faults']}
 na, nb = ids(sys.argv[1]), ids(sys.argv[2])
-assert f['gone']['dropped'] == 30 and na['142'] == nb['142'] - 30, (f['gone'], na['142'], nb['142'])
+assert f['gone']['dropped'] == 5 and na['142'] == nb['142'] - 5, (f['gone'], na['142'], nb['142'])
 assert f['twice']['duplicated'] == f['twice']['released'] > 0 and na['160'] == nb['160'] + f['twice']['duplicated'], f['twice']
-# NaN on imu_w.z: its frame (Imu_Gyro, 10 ms) not encoded for 0.5 s
-assert json.load(open(sys.argv[1] + '/verdict.json'))['frames']['tx_encode_errors'] == 50 and na['141'] == nb['141'] - 50
+# NaN on imu_w.z: its frame (Imu_Gyro, 10 ms) not encoded for 50 ms (the
+# board watches the IMU: a longer gap would be lost feedback, and SAFE)
+assert json.load(open(sys.argv[1] + '/verdict.json'))['frames']['tx_encode_errors'] == 5 and na['141'] == nb['141'] - 5
 PY
 	fail "sensor fault effects (exit $rc)"
 

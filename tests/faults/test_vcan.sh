@@ -21,7 +21,7 @@ for n in manta_encoder_lost fish_command_delay; do
 	"$HIL" test "$ROOT/configs/scenarios/$n.yaml" --out "$W/$n-pair" --quiet > /dev/null 2>> "$W/$n.err"
 	rc_p=$?
 	want=0
-	[ $n = manta_imu_frozen ] && want=1
+	[ $n = manta_depth_drift ] && want=1
 	if [ $rc_v != $want ] || [ $rc_p != $want ]; then
 		fail "$n: exit $rc_v on vcan0, $rc_p on the pair, want $want: $(head -c 400 "$W/$n.err")"
 	elif ! cmp -s "$W/$n-vcan/state.csv" "$W/$n-pair/state.csv" ||
