@@ -54,6 +54,8 @@ static const char campaign_help[] =
 	"    ctrl: CMD                      # hil test --ctrl CMD (default: the reference board)\n"
 	"  matrix:                          # every combination, the last key fastest\n"
 	"    kind: [bus.drop, bus.freeze]   # the fault's kind, target and trigger keys\n"
+	"    # a value as a map brings settings of its own with it:\n"
+	"    #   kind: [bus.drop, {kind: bus.delay, params.delay_s: 0.15}]\n"
 	"    message: [Encoder_L1, Encoder_R2]\n"
 	"    at_s: {from: 1, to: 3, step: 1}    # a list, or a range\n"
 	"    params.probability: [0.5, 1]   # its parameters (severities)\n"
@@ -90,6 +92,7 @@ typedef struct axis {
 	char path[192];    /* the hil test --set path */
 	size_t n;
 	char *v[MAX_VALS];
+	char *extra[MAX_VALS];   /* a value given as a map: its other settings, "PATH=VALUE\n"... */
 } axis;
 
 typedef struct campaign {
@@ -169,6 +172,54 @@ static int range_vals(const char *file, const ynode *m, const char *field, axis 
 	return 0;
 }
 
+/* The hil test --set path of a matrix key ("" for ctrl, the controller). */
+static void key_path(const campaign *c, const char *key, char *path, size_t n)
+{
+	if (!strcmp(key, "seed"))
+		snprintf(path, n, "scenario.seed");
+	else if (!strcmp(key, "ctrl"))   /* the controller under test: hil test --ctrl (default: the board) */
+		path[0] = 0;
+	else if (!strncmp(key, "set.", 4) && key[4])
+		snprintf(path, n, "%s", key + 4);
+	else if (!strncmp(key, "scenario.", 9))
+		snprintf(path, n, "%s", key);
+	else
+		snprintf(path, n, "faults.%s.%s", c->fault, key);
+}
+
+/* A value given as a map (kind: [bus.drop, {kind: bus.delay, params.delay_s:
+ * 0.15}]): the axis's own key is its value, the others are settings of
+ * their own that come with it. */
+static int map_value(campaign *c, axis *a, const ynode *m, const char *field)
+{
+	const char *self = scal(ymap_get(m, a->key));
+	if (!self)
+		return bad(c->file, m, field, "a value given as a map names its %s: (%s: VALUE, and what comes with it)",
+			   a->key, a->key);
+	char *ex = NULL;
+	size_t len = 0;
+	FILE *f = open_memstream(&ex, &len);
+	for (size_t i = 0; f && i < m->n; i++) {
+		const char *k = scal(m->keys[i]), *v = scal(m->vals[i]);
+		if (!k || !strcmp(k, a->key))
+			continue;
+		char path[192];
+		key_path(c, k, path, sizeof path);
+		if (!v || !path[0]) {
+			fclose(f);
+			free(ex);
+			return bad(c->file, m->keys[i], field, "'%s': a value (a number or a name) of a --set path", k);
+		}
+		fprintf(f, "%s=%s\n", path, v);
+	}
+	if (!f || fclose(f) || add_val(a, self)) {
+		free(ex);
+		return bad(c->file, m, field, "out of memory, or at most %d values", MAX_VALS);
+	}
+	a->extra[a->n - 1] = ex;
+	return 0;
+}
+
 static int read_axis(campaign *c, const char *key, const ynode *v, const ynode *at)
 {
 	if (c->n_axes == MAX_AXES)
@@ -181,16 +232,7 @@ static int read_axis(campaign *c, const char *key, const ynode *v, const ynode *
 		return bad(c->file, at, field, "the key is too long");
 	snprintf(a->key, sizeof a->key, "%s", key);
 	a->line = at ? at->line : 0, a->col = at ? at->col : 0;
-	if (!strcmp(key, "seed"))
-		snprintf(a->path, sizeof a->path, "scenario.seed");
-	else if (!strcmp(key, "ctrl"))   /* the controller under test: hil test --ctrl (default: the board) */
-		a->path[0] = 0;
-	else if (!strncmp(key, "set.", 4) && key[4])
-		snprintf(a->path, sizeof a->path, "%s", key + 4);
-	else if (!strncmp(key, "scenario.", 9))
-		snprintf(a->path, sizeof a->path, "%s", key);
-	else
-		snprintf(a->path, sizeof a->path, "faults.%s.%s", c->fault, key);
+	key_path(c, key, a->path, sizeof a->path);
 	if (v->kind == Y_SCALAR) {
 		if (add_val(a, v->value ? v->value : ""))
 			return -ENOMEM;
@@ -199,8 +241,13 @@ static int read_axis(campaign *c, const char *key, const ynode *v, const ynode *
 			return bad(c->file, v, field, "an empty list: no run would have a value");
 		for (size_t i = 0; i < v->n; i++) {
 			const char *s = scal(v->vals[i]);
+			if (!s && v->vals[i]->kind == Y_MAP && a->path[0]) {
+				if (map_value(c, a, v->vals[i], field))
+					return -EINVAL;
+				continue;
+			}
 			if (!s)
-				return bad(c->file, v->vals[i], field, "expected values (numbers, names)");
+				return bad(c->file, v->vals[i], field, "expected values (numbers, names, or maps)");
 			if (add_val(a, s))
 				return bad(c->file, v->vals[i], field, "at most %d values", MAX_VALS);
 		}
@@ -215,7 +262,7 @@ static void campaign_free(campaign *c)
 {
 	for (size_t i = 0; i < c->n_axes; i++)
 		for (size_t j = 0; j < c->ax[i].n; j++)
-			free(c->ax[i].v[j]);
+			free(c->ax[i].v[j]), free(c->ax[i].extra[j]);
 	c->n_axes = 0;
 }
 
@@ -417,8 +464,10 @@ static int campaign_load(const char *file, campaign *c)
 	size_t worst = 64 + strlen(c->detect) + strlen(c->fault);   /* the detect settings */
 	for (size_t i = 0; i < c->n_axes; i++) {
 		size_t l = 0;
-		for (size_t j = 0; j < c->ax[i].n; j++)
-			l = strlen(c->ax[i].v[j]) > l ? strlen(c->ax[i].v[j]) : l;
+		for (size_t j = 0; j < c->ax[i].n; j++) {
+			size_t lj = strlen(c->ax[i].v[j]) + (c->ax[i].extra[j] ? strlen(c->ax[i].extra[j]) + 8 : 0);
+			l = lj > l ? lj : l;
+		}
 		worst += strlen(c->ax[i].path) + l + 2;
 	}
 	if (worst >= RUN_BUF) {
@@ -482,6 +531,17 @@ static size_t run_argv(const campaign *c, size_t k, const char *hil, const char 
 		av[n++] = "--set";
 		av[n++] = buf + used;
 		used += (size_t)w + 1;
+		for (const char *e = c->ax[i].extra[ix[i]]; e && *e && n + 3 < max;) {   /* what comes with it */
+			size_t l = strcspn(e, "\n");
+			if (l + 1 >= bufn - used)
+				break;
+			memcpy(buf + used, e, l);
+			buf[used + l] = 0;
+			av[n++] = "--set";
+			av[n++] = buf + used;
+			used += l + 1;
+			e += l + (e[l] == '\n');
+		}
 	}
 	if (c->detect[0]) {
 		const char *keys[] = {"name", "within_s", "after", "that"};
@@ -639,8 +699,11 @@ static void plan_hash(const campaign *c, char out[17])
 	for (size_t i = 0; i < c->n_axes; i++) {
 		MIX(c->ax[i].path, strlen(c->ax[i].path));
 		MIX(c->ax[i].key, strlen(c->ax[i].key));
-		for (size_t j = 0; j < c->ax[i].n; j++)
+		for (size_t j = 0; j < c->ax[i].n; j++) {
 			MIX(c->ax[i].v[j], strlen(c->ax[i].v[j]));
+			if (c->ax[i].extra[j])
+				MIX(c->ax[i].extra[j], strlen(c->ax[i].extra[j]));
+		}
 	}
 	FILE *f = fopen(c->base, "rb");
 	char b[4096];

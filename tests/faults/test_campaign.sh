@@ -28,6 +28,12 @@ C=$ROOT/tests/faults/campaign
 
 n=$("$HIL" campaign plan "$C/c20.yaml" | head -1 | grep -o '[0-9]* runs' | cut -d' ' -f1)
 [ "$n" = 20 ] && pass "plan: 20 runs" || fail "plan: '$n' runs, want 20"
+# a value given as a map brings its own settings
+printf 'campaign:\n  scenario: %s/base.yaml\nmatrix:\n  kind: [bus.drop, {kind: bus.delay, params.delay_s: 0.15}]\n' "$C" > "$W/map.yaml"
+"$HIL" campaign plan "$W/map.yaml" > "$W/map.txt" 2>&1
+grep -q "run 0: .*kind=bus.drop --set expect" "$W/map.txt" &&
+	grep -q "run 1: .*faults.enc_lost.kind=bus.delay --set faults.enc_lost.params.delay_s=0.15 " "$W/map.txt" &&
+	pass "a matrix value given as a map: its settings with it, in its run only" || fail "map values: $(cat "$W/map.txt")"
 
 "$HIL" campaign run "$C/c20.yaml" --jobs 2 --out "$W/a" > "$W/a.txt" 2>&1
 rc=$?
