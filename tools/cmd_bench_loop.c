@@ -14,6 +14,7 @@
 #include "hil_dds.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <sched.h>
 #include <math.h>
 #include <pthread.h>
@@ -26,17 +27,24 @@
 #include <unistd.h>
 
 static const char help[] =
-	"usage: hil bench loop [--seconds S] [--configs A.yaml,B.yaml] [--no-cyclictest] [--dds]\n"
-	"                      [--rounds N] [--isolate] [--json]\n"
+	"usage: hil bench loop [--seconds S] [--rate HZ] [--rounds N] [--configs A.yaml,B.yaml]\n"
+	"                      [--no-cyclictest] [--dds] [--isolate] [--json]\n"
 	"\n"
-	"Runs the bridge in realtime mode at its configured rate (1 kHz) for S\n"
-	"seconds (default 30) on the first config (default configs/manta.yaml),\n"
-	"with a responder thread answering each PlantSync with the command frames\n"
-	"(over a socket pair: no CAN needed), while cyclictest -m -p80 -i1000 runs\n"
-	"over the same period.  Prints wake-up latency p50, p99 and max of both,\n"
-	"compute time per tick, and for each config (default manta and fish) the\n"
-	"lockstep real-time factor: simulated over wall time, as fast as the\n"
-	"responder allows.  Run as root for SCHED_FIFO and mlockall.\n"
+	"Runs the bridge in realtime mode on the first config (default\n"
+	"configs/manta.yaml) at its loop rate, or at --rate HZ (a copy of the config\n"
+	"with that loop.rate_hz: 1000, 10000), with a responder thread answering\n"
+	"each PlantSync with the command frames (over a socket pair: no CAN needed),\n"
+	"and cyclictest -m -p80 at the same interval, each alone, in N alternating\n"
+	"rounds (--rounds, default 10: bridge, cyclictest, cyclictest, bridge, ...) of\n"
+	"S/N seconds (S default 30): run together, both SCHED_FIFO on the same cores,\n"
+	"each would disturb the other.  Prints both wake-up latency distributions\n"
+	"pooled (p50, p99, max), their p99 ratio and the median and range of the\n"
+	"rounds' own ratios, the compute time per tick (p99, and as a share of the\n"
+	"tick), every figure labelled with the rate it ran at; then for each config\n"
+	"(default manta and fish) the lockstep real-time factor: simulated over wall\n"
+	"time, as fast as the responder allows.  --json: one JSON object (null where\n"
+	"a figure is missing, e.g. without cyclictest).  Run as root for SCHED_FIFO\n"
+	"and mlockall.\n"
 	"\n"
 	"  --dds   then run the realtime case in N rounds (--rounds, default 10) of\n"
 	"          S/N seconds without and with DDS (state, IMU and joints published\n"
@@ -223,15 +231,17 @@ typedef struct cyc {
 	int ok;
 } cyc;
 
-static void cyc_start(cyc *c, double seconds)
+static void cyc_start(cyc *c, double seconds, double rate_hz)
 {
-	char cmd[160];
-	snprintf(cmd, sizeof cmd, "cyclictest -m -p80 -i1000 -D%d -q -h 2000 2>/dev/null", (int)ceil(seconds));
+	char cmd[200];
+	snprintf(cmd, sizeof cmd, "cyclictest -m -p80 -i%d -D%d -q -h 2000 2>/dev/null",
+		 (int)lround(1e6 / rate_hz), (int)ceil(seconds));
 	memset(c, 0, sizeof *c);
 	c->p = popen(cmd, "r");
 }
 
-static void cyc_finish(cyc *c, double *p50, double *p99)
+/* Its percentiles; its histogram added to pool[2001] when given. */
+static void cyc_finish_h(cyc *c, double *p50, double *p99, uint64_t *pool)
 {
 	char line[512];
 	uint64_t hist[2001] = {0}, n = 0;
@@ -251,6 +261,8 @@ static void cyc_finish(cyc *c, double *p50, double *p99)
 	}
 	pclose(c->p);
 	uint64_t acc = 0;
+	for (unsigned i = 0; pool && i <= 2000; i++)
+		pool[i] += hist[i];
 	for (unsigned i = 0; i <= 2000 && n; i++) {
 		acc += hist[i];
 		if (isnan(*p50) && acc * 2 >= n)
@@ -258,6 +270,68 @@ static void cyc_finish(cyc *c, double *p50, double *p99)
 		if (isnan(*p99) && acc * 100 >= n * 99)
 			*p99 = i;
 	}
+}
+
+/* p of a histogram of 1 us buckets */
+static double hist_pct(const uint64_t *h, size_t nb, double p)
+{
+	uint64_t n = 0, acc = 0;
+	for (size_t i = 0; i < nb; i++)
+		n += h[i];
+	for (size_t i = 0; i < nb && n; i++) {
+		acc += h[i];
+		if ((double)acc >= p * (double)n)
+			return (double)i;
+	}
+	return NAN;
+}
+
+/* A number for JSON: null when there is none. */
+static void jnum(double v, const char *fmt)
+{
+	if (isfinite(v))
+		printf(fmt, v);
+	else
+		printf("null");
+}
+
+/* The config at another loop rate: a copy with loop.rate_hz replaced and
+ * its catalog's path made absolute, in dir. */
+static int config_at_rate(const char *cfg, double hz, const char *dir, char *out, size_t n)
+{
+	FILE *in = fopen(cfg, "r");
+	if (!in)
+		return -errno;
+	char src[4096];
+	if (!realpath(cfg, src)) {
+		fclose(in);
+		return -errno;
+	}
+	char *sl = strrchr(src, '/');
+	if (sl)
+		*sl = 0;
+	snprintf(out, n, "%s/at_rate.yaml", dir);
+	FILE *o = fopen(out, "w");
+	if (!o) {
+		fclose(in);
+		return -errno;
+	}
+	char line[1024], path[900];
+	int seen = 0;
+	while (fgets(line, sizeof line, in)) {
+		if (sscanf(line, "  dbc: %899s", path) == 1 && path[0] != '/') {
+			fprintf(o, "  dbc: %s/%s\n", src, path);
+		} else if (!strncmp(line, "  rate_hz:", 10)) {
+			fprintf(o, "  rate_hz: %g\n", hz);
+			seen = 1;
+		} else {
+			fputs(line, o);
+		}
+	}
+	fclose(in);
+	if (fclose(o))
+		return -EIO;
+	return seen ? 0 : -ENOENT;
 }
 
 static void histo_merge(hil_histo *to, const hil_histo *from)
@@ -276,6 +350,7 @@ int cmd_bench_loop(int argc, char **argv)
 	double seconds = 30;
 	const char *configs = "configs/manta.yaml,configs/fish.yaml";
 	int use_cyc = 1, json = 0, dds = 0, isolate = 0, rounds = 10;
+	double rate = 0;
 	for (int i = 1; i < argc; i++) {
 		if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
 			fputs(help, stdout);
@@ -292,6 +367,11 @@ int cmd_bench_loop(int argc, char **argv)
 			dds = 1;
 		} else if (!strcmp(argv[i], "--isolate")) {
 			isolate = 1;
+		} else if (!strcmp(argv[i], "--rate") && i + 1 < argc) {
+			if (hil_cmd_num(argv[++i], 10, 20000, &rate)) {
+				fprintf(stderr, "%s: --rate '%s': a loop rate in Hz, 10..20000\n", argv[0], argv[i]);
+				return HIL_EXIT_BADINPUT;
+			}
 		} else if (!strcmp(argv[i], "--rounds") && i + 1 < argc) {
 			double v;
 			if (hil_cmd_num(argv[++i], 1, 1000, &v) || v != floor(v)) {
@@ -308,30 +388,125 @@ int cmd_bench_loop(int argc, char **argv)
 	char list[512], *save = NULL;
 	snprintf(list, sizeof list, "%s", configs);
 	char *first = strtok_r(list, ",", &save);
-	static bench_run rt;
-	cyc cy;
-	if (use_cyc)
-		cyc_start(&cy, seconds);
-	if (run_once(first, HIL_REALTIME, seconds, 0, isolate, &rt))
-		return HIL_EXIT_RUNTIME;
-	double cp50 = NAN, cp99 = NAN;
-	if (use_cyc)
-		cyc_finish(&cy, &cp50, &cp99);
-	const hil_stats *s = &rt.st;
-	double w50 = hil_histo_pct(&s->wake, 0.5) / 1e3, w99 = hil_histo_pct(&s->wake, 0.99) / 1e3;
-	double wmax = s->wake.max_ns / 1e3, c99 = hil_histo_pct(&s->compute, 0.99) / 1e3;
-	if (json)
-		printf("{\"config\":\"%s\",\"seconds\":%.1f,\"ticks\":%llu,\"wake_p50_us\":%.1f,"
-		       "\"wake_p99_us\":%.1f,\"wake_max_us\":%.1f,\"compute_p99_us\":%.1f,\"overruns\":%llu,"
-		       "\"cyclictest_p50_us\":%.0f,\"cyclictest_p99_us\":%.0f,\"cyclictest_max_us\":%.0f",
-		       first, seconds, (unsigned long long)s->ticks, w50, w99, wmax, c99,
-		       (unsigned long long)s->overruns, cp50, cp99, use_cyc && cy.ok ? cy.max_us : NAN);
-	else
-		printf("realtime %s, %.0f s at 1 kHz: wake-up p50 %.1f us, p99 %.1f us, max %.1f us; "
-		       "compute p99 %.1f us; overruns %llu; responder answered %llu syncs\n"
-		       "cyclictest -m -p80 -i1000, same period: p50 %.0f us, p99 %.0f us, max %.0f us\n",
-		       first, seconds, w50, w99, wmax, c99, (unsigned long long)s->overruns,
-		       (unsigned long long)rt.answered, cp50, cp99, use_cyc && cy.ok ? cy.max_us : NAN);
+	/* at another rate: a copy of the config with its loop.rate_hz */
+	char tmpd[] = "/tmp/hil-bench-cfg-XXXXXX", cfg_rate[PATH_MAX];
+	const char *rcfg = first;
+	double hz = rate;
+	if (rate > 0) {
+		int rc2 = mkdtemp(tmpd) ? config_at_rate(first, rate, tmpd, cfg_rate, sizeof cfg_rate) : -errno;
+		if (rc2) {
+			fprintf(stderr, "%s: --rate: cannot make %s at %g Hz (%s)\n", argv[0], first, rate,
+				rc2 == -ENOENT ? "it has no loop.rate_hz line" : strerror(-rc2));
+			return HIL_EXIT_RUNTIME;
+		}
+		rcfg = cfg_rate;
+	} else {
+		static hil_config c0;
+		hil_cdiag d0;
+		if (hil_config_load(first, &c0, &d0)) {
+			fprintf(stderr, "%s:%d:%d: error: %s\n", d0.file, d0.line, d0.col, d0.msg);
+			return HIL_EXIT_BADINPUT;
+		}
+		hz = c0.rate_hz;
+		hil_config_free(&c0);
+	}
+	/* The bridge and cyclictest each alone, in alternating rounds (bridge,
+	 * cyclictest, cyclictest, bridge, ...): both SCHED_FIFO on the same
+	 * cores would disturb each other, and a shared host's slow drifts fall
+	 * on both alike.  Pooled p50/p99/max, and each round's own ratio. */
+	static bench_run rr;
+	static hil_histo wake, comp;
+	memset(&wake, 0, sizeof wake);
+	memset(&comp, 0, sizeof comp);
+	static uint64_t cpool[2001];
+	double cmax = 0, ratio[1000];
+	int n_ratio = 0, cyc_ok = use_cyc;
+	uint64_t ticks = 0, overruns = 0, answered = 0;
+	double per = seconds / rounds;
+	for (int round = 0; round < rounds; round++) {
+		int cyc_first = round % 4 == 1 || round % 4 == 2;
+		double b99 = NAN, c99r = NAN, c50r;
+		for (int k = 0; k < 2; k++) {
+			if ((k == 0) == !cyc_first) {
+				if (run_once(rcfg, HIL_REALTIME, per, 0, isolate, &rr))
+					return HIL_EXIT_RUNTIME;
+				histo_merge(&wake, &rr.st.wake);
+				histo_merge(&comp, &rr.st.compute);
+				ticks += rr.st.ticks, overruns += rr.st.overruns, answered += rr.answered;
+				b99 = hil_histo_pct(&rr.st.wake, 0.99) / 1e3;
+			} else if (use_cyc) {
+				cyc cy;
+				cyc_start(&cy, per, hz);
+				cyc_finish_h(&cy, &c50r, &c99r, cpool);
+				if (!cy.ok)
+					cyc_ok = 0;
+				cmax = fmax(cmax, cy.max_us);
+			}
+		}
+		if (isfinite(b99) && isfinite(c99r) && c99r > 0)
+			ratio[n_ratio++] = b99 / c99r;
+		if (!json)
+			fprintf(stderr, "hil bench loop: round %d of %d at %g Hz: wake-up p99 %.1f us, cyclictest p99 %.0f "
+				"us\n", round + 1, rounds, hz, b99, c99r);
+	}
+	for (int a = 1; a < n_ratio; a++)
+		for (int b = a; b > 0 && ratio[b] < ratio[b - 1]; b--) {
+			double t = ratio[b];
+			ratio[b] = ratio[b - 1], ratio[b - 1] = t;
+		}
+	double med = !n_ratio ? NAN : n_ratio % 2 ? ratio[n_ratio / 2] : 0.5 * (ratio[n_ratio / 2 - 1] + ratio[n_ratio / 2]);
+	double w50 = hil_histo_pct(&wake, 0.5) / 1e3, w99 = hil_histo_pct(&wake, 0.99) / 1e3;
+	double wmax = wake.max_ns / 1e3, c99 = hil_histo_pct(&comp, 0.99) / 1e3;
+	double cp50 = cyc_ok ? hist_pct(cpool, 2001, 0.5) : NAN, cp99 = cyc_ok ? hist_pct(cpool, 2001, 0.99) : NAN;
+	if (!cyc_ok)
+		cmax = NAN;
+	double tick_us = 1e6 / hz;
+	if (json) {
+		printf("{\"config\":\"%s\",\"rate_hz\":%g,\"rounds\":%d,\"seconds\":%.1f,\"ticks\":%llu,"
+		       "\"overruns\":%llu,\"wake_p50_us\":", first, hz, rounds, seconds, (unsigned long long)ticks,
+		       (unsigned long long)overruns);
+		jnum(w50, "%.1f");
+		printf(",\"wake_p99_us\":");
+		jnum(w99, "%.1f");
+		printf(",\"wake_max_us\":");
+		jnum(wmax, "%.1f");
+		printf(",\"compute_p99_us\":");
+		jnum(c99, "%.1f");
+		printf(",\"compute_p99_of_tick\":");
+		jnum(c99 / tick_us, "%.3f");
+		printf(",\"cyclictest_p50_us\":");
+		jnum(cp50, "%.0f");
+		printf(",\"cyclictest_p99_us\":");
+		jnum(cp99, "%.0f");
+		printf(",\"cyclictest_max_us\":");
+		jnum(cmax, "%.0f");
+		printf(",\"ratio_p99\":");
+		jnum(w99 / cp99, "%.3f");
+		printf(",\"round_ratio_median\":");
+		jnum(med, "%.3f");
+		printf(",\"round_ratio_min\":");
+		jnum(n_ratio ? ratio[0] : NAN, "%.3f");
+		printf(",\"round_ratio_max\":");
+		jnum(n_ratio ? ratio[n_ratio - 1] : NAN, "%.3f");
+	} else {
+		printf("realtime %s at %g Hz, %d alternating rounds of %.1f s (the bridge and cyclictest each alone):\n"
+		       "  bridge:     wake-up p50 %.1f us, p99 %.1f us, max %.1f us; compute p99 %.1f us (%.0f %% of the "
+		       "%.0f us tick); overruns %llu of %llu ticks; responder answered %llu syncs\n",
+		       first, hz, rounds, per, w50, w99, wmax, c99, 100 * c99 / tick_us, tick_us,
+		       (unsigned long long)overruns, (unsigned long long)ticks, (unsigned long long)answered);
+		if (cyc_ok)
+			printf("  cyclictest -m -p80 -i%d: p50 %.0f us, p99 %.0f us, max %.0f us\n"
+			       "  p99 ratio bridge / cyclictest %.2f (pooled); the rounds' own ratios: median %.2f, %.2f-%.2f\n",
+			       (int)lround(1e6 / hz), cp50, cp99, cmax, w99 / cp99, med, ratio[0], ratio[n_ratio - 1]);
+		else
+			printf("  cyclictest: not run%s\n", use_cyc ? " (not installed, or no summary: apt-get install rt-tests)" : "");
+	}
+	if (rate > 0) {
+		char cmd[128];
+		snprintf(cmd, sizeof cmd, "rm -rf %s", tmpd);
+		if (system(cmd) != 0)
+			fprintf(stderr, "hil bench loop: could not remove %s\n", tmpd);
+	}
 	if (dds) {
 		/* without and with DDS in alternating rounds, so that the machine's
 		 * slow drifts (a shared VM's) fall on both alike */
@@ -339,46 +514,46 @@ int cmd_bench_loop(int argc, char **argv)
 		static hil_histo h0, h1;
 		uint64_t pub = 0, drop = 0;
 		long long recv = 0;
-		double ratio[1000];
-		double per = seconds / rounds;
+		double dratio[1000];
+		double dper = seconds / rounds;
 		for (int round = 0; round < rounds; round++) {
 			int with_first = (round % 4 == 1 || round % 4 == 2);   /* A B B A ... */
 			for (int k = 0; k < 2; k++) {
 				int with = k ? !with_first : with_first;
-				if (run_once(first, HIL_REALTIME, per, with, isolate, with ? &r1 : &r0))
+				if (run_once(first, HIL_REALTIME, dper, with, isolate, with ? &r1 : &r0))
 					return HIL_EXIT_RUNTIME;
 			}
 			histo_merge(&h0, &r0.st.wake);
 			histo_merge(&h1, &r1.st.wake);
-			ratio[round] = (double)hil_histo_pct(&r1.st.wake, 0.99) / (double)hil_histo_pct(&r0.st.wake, 0.99);
+			dratio[round] = (double)hil_histo_pct(&r1.st.wake, 0.99) / (double)hil_histo_pct(&r0.st.wake, 0.99);
 			pub += r1.dds_published;
 			drop += r1.dds_dropped;
 			recv += r1.dds_received;
 			if (!json)
 				fprintf(stderr, "hil bench loop: round %d of %d: wake-up p99 %.1f us without, %.1f us with "
 					"DDS (%.2f)\n", round + 1, rounds, hil_histo_pct(&r0.st.wake, 0.99) / 1e3,
-					hil_histo_pct(&r1.st.wake, 0.99) / 1e3, ratio[round]);
+					hil_histo_pct(&r1.st.wake, 0.99) / 1e3, dratio[round]);
 		}
 		for (int a = 1; a < rounds; a++)   /* sort the rounds' ratios */
-			for (int b = a; b > 0 && ratio[b] < ratio[b - 1]; b--) {
-				double t = ratio[b];
-				ratio[b] = ratio[b - 1], ratio[b - 1] = t;
+			for (int b = a; b > 0 && dratio[b] < dratio[b - 1]; b--) {
+				double t = dratio[b];
+				dratio[b] = dratio[b - 1], dratio[b - 1] = t;
 			}
-		double med = rounds % 2 ? ratio[rounds / 2] : 0.5 * (ratio[rounds / 2 - 1] + ratio[rounds / 2]);
+		double dmed = rounds % 2 ? dratio[rounds / 2] : 0.5 * (dratio[rounds / 2 - 1] + dratio[rounds / 2]);
 		double a99 = hil_histo_pct(&h0, 0.99) / 1e3, d99 = hil_histo_pct(&h1, 0.99) / 1e3;
 		if (json)
 			printf(",\"dds\":{\"rounds\":%d,\"wake_p99_without_us\":%.1f,\"wake_p99_with_us\":%.1f,"
 			       "\"ratio\":%.3f,\"round_ratio_median\":%.3f,\"round_ratio_min\":%.3f,"
 			       "\"round_ratio_max\":%.3f,\"published\":%llu,\"received\":%lld,\"dropped\":%llu}",
-			       rounds, a99, d99, d99 / a99, med, ratio[0], ratio[rounds - 1],
+			       rounds, a99, d99, d99 / a99, dmed, dratio[0], dratio[rounds - 1],
 			       (unsigned long long)pub, recv, (unsigned long long)drop);
 		else
 			printf("realtime, %d alternating rounds of %.1f s without and with DDS (hil monitor "
 			       "subscribed): wake-up p50 %.1f / %.1f us, p99 %.1f / %.1f us (ratio %.3f; the rounds' "
 			       "own ratios: median %.3f, %.2f-%.2f), max %.1f / %.1f us; state samples published "
 			       "%llu, received %lld, ring drops %llu\n",
-			       rounds, per, hil_histo_pct(&h0, 0.5) / 1e3, hil_histo_pct(&h1, 0.5) / 1e3, a99, d99,
-			       d99 / a99, med, ratio[0], ratio[rounds - 1], h0.max_ns / 1e3, h1.max_ns / 1e3,
+			       rounds, dper, hil_histo_pct(&h0, 0.5) / 1e3, hil_histo_pct(&h1, 0.5) / 1e3, a99, d99,
+			       d99 / a99, dmed, dratio[0], dratio[rounds - 1], h0.max_ns / 1e3, h1.max_ns / 1e3,
 			       (unsigned long long)pub, recv, (unsigned long long)drop);
 	}
 	int n = 0;

@@ -29,3 +29,6 @@ test('bad_files', find_program('test_bad_files.sh'), args: [hil_exe, meson.proje
   suite: 'hil', timeout: 60)
 test('motor_modes', executable('test_motor_modes', 'test_motor_modes.c', dependencies: hil_dep),
   args: files('../../configs/manta.yaml', '../../configs/fish.yaml'), suite: 'hil')
+# hil bench loop's output (labels, alternating rounds, valid JSON), not its figures
+test('bench_loop_output', find_program('test_bench_loop.sh'), args: [hil_exe, meson.project_source_root()],
+  suite: 'hil', timeout: 120)
