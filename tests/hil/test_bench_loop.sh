@@ -6,7 +6,7 @@
 # figure is missing (no cyclictest), never a bare nan.
 # usage: test_bench_loop.sh HIL SOURCE_ROOT
 set -u
-HIL=$1
+HIL=$(realpath "$1")
 ROOT=$2
 fails=0
 cd "$ROOT"
