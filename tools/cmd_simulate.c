@@ -19,6 +19,8 @@
 #include "hil_cmd.h"
 
 #include <errno.h>
+#include <limits.h>
+#include <unistd.h>
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
@@ -45,7 +47,11 @@ static const char help_text[] =
 	"  --set TERM.PARAM=VALUE  set an extension parameter (as plant.params in the\n"
 	"                       config; `hil run --params PLANT` lists them); repeatable,\n"
 	"                       overrides the config's value; a value outside the\n"
-	"                       term's range (other than its neutral) is refused\n"
+	"                       term's range (other than its neutral) is refused, and\n"
+	"                       so is a term that cannot act in this config (the record\n"
+	"                       the same bit for bit even at its range's end: exit 2,\n"
+	"                       no truth.json); a value past what the run reaches is\n"
+	"                       said\n"
 	"  --seed N             the plant's seed (default: the config's loop.seed)\n"
 	"  --duration S         simulated seconds (default: the config's loop.duration_s)\n"
 	"  --schedule FILE      the controller's setpoints (controllers/README.md);\n"
@@ -334,6 +340,8 @@ static const can_msgdef *fastest_command(const hil_config *c)
  * record.state_rate_hz, shortened to that cycle (and said so); with it, the
  * rate must give a whole number of ticks, and one that loses commands is
  * warned about.  *lost: 1 when the rows hold only some of the commands. */
+static int g_dry;   /* the comparison run: its notes were said by the real one */
+
 static int data_every(const sim_opts *o, const hil_config *c, int64_t *every, int *lost)
 {
 	double ticks;
@@ -352,6 +360,7 @@ static int data_every(const sim_opts *o, const hil_config *c, int64_t *every, in
 		return 0;
 	if (o->state_rate_hz > 0) {
 		*lost = 1;
+		if (!g_dry)
 		fprintf(stderr, "hil simulate: warning: --state-rate %g: %s comes every %d ms and a row every "
 				"%g ms holds only some of them; a replay of data.csv (hil explain) holds each "
 				"kept command for the whole row, which no model fits to the noise (--state-rate "
@@ -359,6 +368,7 @@ static int data_every(const sim_opts *o, const hil_config *c, int64_t *every, in
 			m->cycle_ms, 1e3 * (double)*every / c->rate_hz, 1e3 / m->cycle_ms);
 		return 0;
 	}
+	if (!g_dry)
 	fprintf(stderr, "hil simulate: data.csv at %g Hz, not record.state_rate_hz's %g: %s comes every %d ms, "
 			"and every command is kept\n", c->rate_hz / (double)cyc, c->state_rate_hz, m->name,
 		m->cycle_ms);
@@ -393,8 +403,11 @@ static int mkdirs(const char *dir)
 	return 0;
 }
 
-static int run(const sim_opts *o, hil_config *c)
+/* The run: its files, or (dry) only a digest of the plant's outputs at every
+ * tick, to compare with another run. */
+static int run_digest(const sim_opts *o, hil_config *c, int dry, uint64_t *digest)
 {
+	uint64_t h = 1469598103934665603ull;
 	const hil_plant_ops *ops = c->ops;
 	hil_cl *k = NULL;
 	void *plant = NULL;
@@ -435,14 +448,14 @@ static int run(const sim_opts *o, hil_config *c)
 	if ((rc = data_every(o, c, &every, &cmd_lost)))
 		goto out;
 	rc = HIL_EXIT_RUNTIME;
-	if (mkdirs(o->out)) {
+	if (!dry && mkdirs(o->out)) {
 		fprintf(stderr, "hil simulate: %s: %s\n", o->out, strerror(errno));
 		goto out;
 	}
-	if (o->form == 'b' && !(data = open_out(o->out, "data.csv")))
+	if (!dry && o->form == 'b' && !(data = open_out(o->out, "data.csv")))
 		goto out;
-	if (o->form == 'a' && (!(can = open_out(o->out, "can.log")) ||
-			       !(track = open_out(o->out, "tracking.csv"))))
+	if (!dry && o->form == 'a' && (!(can = open_out(o->out, "can.log")) ||
+				       !(track = open_out(o->out, "tracking.csv"))))
 		goto out;
 	hil_cl_log(k, can);
 	double dur = o->duration_s > 0 ? o->duration_s : c->duration_s;
@@ -473,10 +486,18 @@ static int run(const sim_opts *o, hil_config *c)
 			goto out;
 		}
 		ops->outputs(plant, y);
-		if (tick + 1 >= next_progress) {
+		const unsigned char *b = (const unsigned char *)y;
+		for (size_t i = 0; i < ops->n_out * sizeof *y; i++)
+			h = (h ^ b[i]) * 1099511628211ull;
+		if (!dry && tick + 1 >= next_progress) {
 			fprintf(stderr, "hil simulate: %.0f of %.0f s\n", (double)(tick + 1) * dt, dur);
 			next_progress += (int64_t)llround(10 * c->rate_hz);
 		}
+	}
+	*digest = h;
+	if (dry) {
+		rc = 0;
+		goto out;
 	}
 	uint64_t clamped, not_encoded;
 	hil_cl_feedback_losses(k, &clamped, &not_encoded);
@@ -527,8 +548,77 @@ int cmd_simulate(int argc, char **argv)
 	if (o->seed_set)
 		c->seed = o->seed;
 	rc = apply_sets(c, o);
+	uint64_t with = 0, without = 1;
 	if (rc == 0)
-		rc = run(o, c);
+		rc = run_digest(o, c, 0, &with);
+	if (rc == 0 && o->n_set) {
+		/* a known answer that is no answer: the same record without the
+		 * settings.  Refused when the terms cannot act in this config at
+		 * all (each at its range's end farthest from neutral changes
+		 * nothing either: the fish's wheel speed error under a voltage
+		 * drive); said when only this value is past what the run reaches */
+		int same = 0, any_acts = 0;
+		for (int pass = 0; pass <= (int)o->n_set && rc == 0; pass++) {
+			hil_config *c0 = calloc(1, sizeof *c0);
+			if (!c0 || hil_config_load(o->config, c0, &d)) {
+				free(c0);
+				break;
+			}
+			if (o->seed_set)
+				c0->seed = o->seed;
+			if (pass > 0) {   /* set pass-1 alone, at its far end */
+				sim_opts one = *o;
+				const plant_ext_param *ep = ext_param(c0->ops, o->set_name[pass - 1]);
+				one.n_set = 1;
+				snprintf(one.set_name[0], sizeof one.set_name[0], "%s", o->set_name[pass - 1]);
+				one.set_value[0] = !ep ? o->set_value[pass - 1]
+					: fabs(ep->hi - ep->neutral) >= fabs(ep->lo - ep->neutral) ? ep->hi : ep->lo;
+				if (apply_sets(c0, &one)) {
+					hil_config_free(c0);
+					free(c0);
+					continue;
+				}
+			}
+			g_dry = 1;
+			int drc = run_digest(o, c0, 1, &without);
+			g_dry = 0;
+			hil_config_free(c0);
+			free(c0);
+			if (drc)
+				break;
+			if (pass == 0) {
+				same = with == without;
+				if (!same)
+					break;
+				without = 1;
+				continue;
+			}
+			any_acts |= without != with;
+			if (any_acts)
+				break;
+		}
+		if (same) {
+			fprintf(stderr, "hil simulate: --set");
+			for (size_t i = 0; i < o->n_set; i++)
+				fprintf(stderr, " %s=%g", o->set_name[i], o->set_value[i]);
+			if (any_acts) {
+				fprintf(stderr, ": warning: the record is the same, bit for bit, as without: the value is past "
+						"anything this run reaches (the record is its answer: no effect)\n");
+			} else {
+				char tp[PATH_MAX];
+				snprintf(tp, sizeof tp, "%s/truth.json", o->out);
+				unlink(tp);   /* no known answer */
+				fprintf(stderr, ": %s cannot act in %s as it is configured (%s): the record is the same, bit "
+						"for bit, as without, even at the end of %s range; a known answer it is not "
+						"(%s/truth.json removed)\n",
+					o->n_set == 1 ? "this term" : "these terms", o->config,
+					c->ops && !strcmp(c->ops->name, "fish") ? "e.g. a speed error of a wheel driven by voltage"
+										 : "e.g. a width of a loss whose gain is 0",
+					o->n_set == 1 ? "its" : "their", o->out);
+				rc = HIL_EXIT_BADINPUT;
+			}
+		}
+	}
 	hil_config_free(c);
 out:
 	free(o);

@@ -31,3 +31,7 @@ foreach part : ['1', '2', '3']
     args: [hil_exe, meson.project_source_root(), part],
     suite: part == '1' ? ['explain'] : ['explain', 'heavy'], timeout: 300, priority: 10)
 endforeach
+# every extension term changes its robot's record, or hil simulate refuses it
+# (suite 'heavy' too: under ASan it would only repeat simulations)
+test('terms_act', find_program('test_terms_act.sh'), args: [hil_exe, meson.project_source_root()],
+  suite: ['explain', 'heavy'], timeout: 300)
