@@ -10,8 +10,8 @@
  * run writes DIR/runs/K/ and its result.json last; collect merges whatever
  * engine wrote them into the report (JSON, a table, SVG plots, JUnit).
  */
+#include "campaign.h"
 #include "hil_cmd.h"
-#include "svg.h"
 #include "yaml_tree.h"
 
 #include <cjson/cJSON.h>
@@ -1439,6 +1439,21 @@ static int collect(const char *dir, int quiet)
 		fprintf(stderr, "hil campaign: report in %s/report.txt, report.json, junit.xml, latency.svg, matrix.svg\n",
 			dir);
 	return counts[0] == n_runs ? HIL_EXIT_OK : HIL_EXIT_RUNTIME;
+}
+
+/* The two readers of outside input, alone (tests/fuzz/fuzz_campaign.c). */
+int hil_campaign_read(const char *file)
+{
+	static campaign c;
+	int rc = campaign_load(file, &c);
+	if (rc == 0)
+		campaign_free(&c);
+	return rc;
+}
+
+int hil_campaign_collect(const char *dir, int quiet)
+{
+	return collect(dir, quiet);
 }
 
 /* ------------------------------------------------------------- the face */
