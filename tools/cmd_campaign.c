@@ -220,7 +220,22 @@ static int map_value(campaign *c, axis *a, const ynode *m, const char *field)
 	return 0;
 }
 
+static int read_axis_in(campaign *c, const char *key, const ynode *v, const ynode *at);
+
+/* One matrix key; an axis that fails half way leaves nothing behind. */
 static int read_axis(campaign *c, const char *key, const ynode *v, const ynode *at)
+{
+	int rc = read_axis_in(c, key, v, at);
+	if (rc && c->n_axes < MAX_AXES) {
+		axis *a = &c->ax[c->n_axes];
+		for (size_t j = 0; j < a->n; j++)
+			free(a->v[j]), free(a->extra[j]);
+		a->n = 0;
+	}
+	return rc;
+}
+
+static int read_axis_in(campaign *c, const char *key, const ynode *v, const ynode *at)
 {
 	if (c->n_axes == MAX_AXES)
 		return bad(c->file, at, "matrix", "at most %d keys", MAX_AXES);
