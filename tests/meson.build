@@ -26,6 +26,7 @@ endif
 subdir('dds')
 subdir('explain')
 subdir('faults')
+subdir('docs')
 
 # libFuzzer on every parser and on the bridge's receive path, bounded: each
 # harness runs its regression inputs, then 12 s of exploring (built with

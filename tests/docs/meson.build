@@ -1,0 +1,7 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Every command README.md shows still runs (or, where it needs root, vcan, a
+# terminal or minutes, names a subcommand and flags that exist): suite 'docs'.
+test('readme', find_program('test_readme.sh'),
+  args: [hil_exe, meson.project_source_root()],
+  depends: [manta_ctrl_exe, fish_ctrl_exe],
+  suite: 'docs', timeout: 120)
