@@ -215,8 +215,12 @@ settle $cd_pid
 # the default 100: the player, a process of its own in a one-CPU sandbox, can
 # be starved for more than 100 ms by a busy host (the board then went SAFE and
 # back to RUN in the middle of the play); the silence after the play is what
-# must bring SAFE, and it still does
-"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --stale-ms 500 2> "$W/r.err" &
+# must bring SAFE, and it still does.  The played cranks stand still while
+# the board drives them: its stall check (250 ms) would go SAFE first, a
+# right detection but not this test's, and RUN would last too short for a
+# starved board to send a heartbeat in it: --stall-v 0, and the SAFE
+# heartbeat must say lost feedback (Ctrl_Faults bit 4), not a stall (bit 5)
+"$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --stale-ms 500 --stall-v 0 2> "$W/r.err" &
 ctl=$!
 settle $ctl
 "$HIL" can play vcan0 "$W/rt.log" --timing
@@ -231,11 +235,12 @@ kill $cd_pid; wait $cd_pid 2>/dev/null
 states=$(awk 'BEGIN { prev = "none" } $1 == "CtrlHeartbeat" { split($2, a, "="); s = a[2]; if (s != prev) printf "%s ", s; prev = s }' "$W/r.txt")
 last=$(grep '^MotorCmd_L1' "$W/r.txt" | tail -1)
 ticks=$(awk '$1 == "MotorCmd_L1" { for (i = 2; i <= NF; i++) if ($i ~ /_Tick=/) { split($i, a, "="); if (a[2] >= 500) n++ } } END { print n + 0 }' "$W/r.txt")
+faults=$(grep '^CtrlHeartbeat' "$W/r.txt" | tail -1 | grep -o 'Ctrl_Faults=[0-9]*' | cut -d= -f2)
 if [ $rc = 0 ] && [ "$states" = "0 1 2 " ] && echo "$last" | grep -q 'L1_Mode=0 ' && [ "$ticks" -gt 5 ] &&
-   grep -q 'RUN -> SAFE' "$W/r.err"; then
-	pass "realtime: heartbeat INIT -> RUN -> SAFE when the plant fell silent, motors COAST, $ticks commands echoing Sync_Tick"
+   grep -q 'RUN -> SAFE' "$W/r.err" && [ $(( ${faults:-0} & 48 )) = 16 ]; then
+	pass "realtime: heartbeat INIT -> RUN -> SAFE when the plant fell silent (Ctrl_Faults $faults: lost feedback), motors COAST, $ticks commands echoing Sync_Tick"
 else
-	fail "realtime (exit $rc): states '$states', last '$last', ticks $ticks"; cat "$W/r.err"
+	fail "realtime (exit $rc): states '$states', last '$last', ticks $ticks, Ctrl_Faults '$faults'"; cat "$W/r.err"
 fi
 
 echo "controllers on vcan: $fails failure(s)"
