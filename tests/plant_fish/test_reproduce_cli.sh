@@ -37,6 +37,22 @@ b=$(pick "$T/base.json" rest.C.dtheta) s=$(pick "$T/set.json" rest.C.dtheta)
 python3 -c "import sys; sys.exit(0 if float(sys.argv[2]) < float(sys.argv[1]) - 1 else 1)" "$b" "$s" &&
 	ok "--set cd_normal_tail=3: C from rest $b -> $s deg" || fail "--set had no effect: $b -> $s"
 
+# the whole report, byte for byte: `hil reproduce fish --json` against the
+# sha256 of its output when the plant, its defaults or the checks last changed
+# on purpose.  After such a change, read the report's diff against the one
+# before, then take the new sum from
+#   build/tools/hil reproduce fish --json | sha256sum
+# Another architecture or libm may round differently: x86-64 only.
+JSON_SHA256=c9702eb492538b0e2309d2b742c33bb75d0c4c928b32f05198b26d12a978aeab
+if [ "$(uname -m)" = x86_64 ]; then
+	"$HIL" reproduce fish --json >"$T/full.json" || fail "reproduce fish --json"
+	got=$(sha256sum "$T/full.json" | cut -d' ' -f1)
+	[ "$got" = "$JSON_SHA256" ] && ok "reproduce fish --json: the report unchanged (sha256)" ||
+		fail "reproduce fish --json: sha256 $got, want $JSON_SHA256 (rest.D.dtheta $(pick "$T/full.json" rest.D.dtheta); see the comment above it)"
+else
+	echo "skip reproduce fish --json sha256 (not x86-64)"
+fi
+
 # --panel: the four robots with the panel fidelity, every figure finite, the
 # paper's order of the turn from rest
 python3 - "$T/panel.json" <<'PY' && ok "--panel: 12 turns and 3 tail phases, finite, D > C > B > A from rest" || fail "--panel JSON"
