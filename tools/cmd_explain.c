@@ -23,6 +23,7 @@
 static const char usage[] =
 	"usage: hil explain --config CONFIG --data PATH [--tracking FILE] [--json]\n"
 	"                   [--report DIR] [--out-config FILE] [--duration S]\n"
+	"                   [--screen S]\n"
 	"                   [--rate HZ] [--blocks N] [--alpha A] [--limit X]\n"
 	"                   [--threads N] [--shuffle SEED] [--no-initial-state]\n"
 	"                   [--schedule FILE] [--open-loop] [--restart S] [--quiet]\n";
@@ -76,6 +77,13 @@ static const char help_opts[] =
 	"  --out-config FILE   write the extended robot config here (the base config\n"
 	"                      with the fitted terms under plant.params)\n"
 	"  --duration S        analyse only the first S seconds\n"
+	"  --screen S          a record longer than 2 S is screened first: the whole\n"
+	"                      analysis on its first S seconds, then each term that\n"
+	"                      accepted fitted again from there on the whole record\n"
+	"                      and tested on all its blocks before anything is scored\n"
+	"                      there; where the confirmed terms leave a channel off\n"
+	"                      its noise the whole record is searched as without it\n"
+	"                      (default 10; 0: always the whole record at once)\n"
 	"  --rate HZ           thin the measured samples to at most HZ (default 100)\n"
 	"  --blocks N          cross-validation blocks, even, 4..20 (default 16)\n"
 	"  --alpha A           significance of a held-out gain (default 0.01)\n"
@@ -175,6 +183,9 @@ static int parse(int argc, char **argv, ex_opts *o)
 		else if (!strcmp(a, "--duration")) {
 			if (hil_cmd_num(v, 1e-3, 1e6, &o->e.duration_s))
 				return bad(a, v, "expected seconds > 0");
+		} else if (!strcmp(a, "--screen")) {
+			if (hil_cmd_num(v, 0, 1e6, &o->e.screen_s))
+				return bad(a, v, "expected seconds >= 0 (0: off)");
 		} else if (!strcmp(a, "--rate")) {
 			if (hil_cmd_num(v, 1, 1e6, &o->e.analysis_hz))
 				return bad(a, v, "expected a rate in Hz >= 1");
@@ -522,6 +533,15 @@ static void print_json(FILE *f, const hil_explain_result *r, const hil_data_repo
 	jnum(f, r->rms_base);
 	fputs(", \"rms_final\": ", f);
 	jnum(f, r->rms_final);
+	if (r->screen_s > 0) {   /* a long record, screened (only then: the answer's shape otherwise as ever) */
+		fprintf(f, ",\n \"screen\": {\"s\": %.6g, \"simulations\": %zu, \"seconds\": %.3f, \"accepted\": [",
+			r->screen_s, r->screen_sims, r->screen_seconds);
+		for (size_t i = 0; i < r->n_screened; i++) {
+			fputs(i ? ", " : "", f);
+			jstr(f, r->screened[i]);
+		}
+		fprintf(f, "], \"confirmed\": %zu}", r->n_confirmed);
+	}
 	const hil_explain_cand *big = big_unaccepted(r);
 	fputs(",\n \"largest_gain_not_accepted\": ", f);
 	if (big) {
@@ -729,7 +749,16 @@ static void print_summary(FILE *f, const hil_config *c, const hil_explain_result
 		fprintf(f, "    held-out RMS %.3f -> %.3f x noise (%.1f %% of the error removed), p = %.2g\n",
 			e->rms_before, e->rms_after, e->gain_pct, e->p_value);
 	}
-	fprintf(f, "%zu simulations in %.1f s\n", r->n_sims, r->seconds);
+	if (r->screen_s > 0) {
+		fprintf(f, "screened on the first %g s (%zu simulations in %.1f s): ", r->screen_s, r->screen_sims,
+			r->screen_seconds);
+		for (size_t i = 0; i < r->n_screened; i++)
+			fprintf(f, "%s%s", i ? ", " : "", r->screened[i]);
+		fprintf(f, "%s; %zu confirmed on the whole record\n", r->n_screened ? "" : "no term",
+			r->n_confirmed);
+	}
+	fprintf(f, "%zu simulations in %.1f s%s\n", r->n_sims, r->seconds,
+		r->screen_s > 0 ? " on the whole record" : "");
 }
 
 /* ------------------------------------------------- extended config */

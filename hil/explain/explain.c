@@ -66,6 +66,8 @@ typedef struct ctx {
 	int threads;
 	size_t n_sims;
 	pthread_mutex_t mu;
+	pthread_cond_t slot_cv;  /* at most threads simulations at once, whichever */
+	int slots_free;          /* thread asks (a batch, fits side by side) */
 	void *plant0;            /* the config's plant as created: its parameter values */
 	size_t n_init;           /* the measured initial state, applied to every run */
 	uint32_t init_port[HIL_EXPLAIN_MAX_INIT];
@@ -106,8 +108,28 @@ static int simulate(ctx *x, const model *m, double *pred)
 	return simulate_u(x, m, pred, NULL);
 }
 
-/* As simulate; u_applied (n_ticks x n_in, or NULL) gets the inputs applied. */
+static int simulate_slot(ctx *x, const model *m, double *pred, double *u_applied);
+
+/* As simulate; u_applied (n_ticks x n_in, or NULL) gets the inputs applied.
+ * It waits for one of the context's slots: however many threads ask (the
+ * workers of a batch, candidates fitted side by side), at most x->threads
+ * simulations run at once. */
 static int simulate_u(ctx *x, const model *m, double *pred, double *u_applied)
+{
+	pthread_mutex_lock(&x->mu);
+	while (x->slots_free <= 0)
+		pthread_cond_wait(&x->slot_cv, &x->mu);
+	x->slots_free--;
+	pthread_mutex_unlock(&x->mu);
+	int rc = simulate_slot(x, m, pred, u_applied);
+	pthread_mutex_lock(&x->mu);
+	x->slots_free++;
+	pthread_cond_signal(&x->slot_cv);
+	pthread_mutex_unlock(&x->mu);
+	return rc;
+}
+
+static int simulate_slot(ctx *x, const model *m, double *pred, double *u_applied)
 {
 	const hil_config *c = x->c;
 	const char *names[MAX_SET + HIL_MAX_PARAMS];
@@ -258,7 +280,7 @@ static void run_batch(ctx *x, const model *m, size_t n, double **pred, int *rc)
 	batch b = {.x = x, .m = m, .pred = pred, .rc = rc, .n = n};
 	pthread_mutex_init(&b.mu, NULL);
 	pthread_t th[8];
-	int nt = x->threads < 1 ? 1 : x->threads > 8 ? 8 : x->threads, started = 0;
+	int nt = 8, started = 0;   /* the slots bound how many simulate at once */
 	if ((size_t)nt > n)
 		nt = (int)n;
 	for (int i = 1; i < nt; i++)
@@ -309,6 +331,7 @@ typedef struct term {
 	 * per-block errors: the grid fit starts from them */
 	size_t ng;
 	double gv[RG_MAX], gbs[RG_MAX][MAX_BLOCKS];
+	int confirm;   /* start is a screen's fit: a local search about it */
 } term;
 
 static void pname(const plant_ext_desc *d, size_t k, char *buf, size_t n)
@@ -688,6 +711,7 @@ void hil_explain_opts_default(hil_explain_opts *o)
 		.restart_s = -1,
 		.max_effects = 3,
 		.threads = 2,
+		.screen_s = 10,
 	};
 }
 
@@ -1338,8 +1362,19 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 	int rc[8];
 	for (int i = 0; i < 8; i++)
 		pred[i] = malloc(x->n_obs * sizeof(double));
-	/* the coarse grid, when the score left none */
-	if (!n) {
+	/* the coarse grid, when the score left none; a screen's value
+	 * confirmed: that point and its neighbours (10 and 25 % either side),
+	 * refined once (a delay: its lattice alone, below) */
+	if (t->confirm) {
+		static const double f[4] = {0.75, 0.9, 1.1, 1.25};
+		v[n++] = t->start[0];
+		for (int i = 0; p->smooth != PLANT_EXT_DELAY && i < 4; i++) {
+			double vv = fmin(p->hi, fmax(p->lo, t->start[0] * f[i]));
+			if (vv != t->start[0])
+				v[n++] = vv;
+		}
+		passes = p->smooth == PLANT_EXT_DELAY ? 0 : 1;
+	} else if (!n) {
 		n = grid(p, v);
 		v[n++] = t->start[0];
 	}
@@ -1383,6 +1418,10 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 		int n_off[2] = {24, 4};
 		for (int j = 0; j < 12; j++)
 			off[0][j] = (j - 12) / 4.0, off[0][12 + j] = (j + 1) / 4.0;
+		if (t->confirm) {   /* a screen's delay: half a tick either side */
+			off[0][0] = -0.5, off[0][1] = -0.25, off[0][2] = 0.25, off[0][3] = 0.5;
+			n_off[0] = 4;
+		}
 		off[1][0] = -0.125, off[1][1] = -0.0625, off[1][2] = 0.0625, off[1][3] = 0.125;
 		for (int pass = 0; pass < 2; pass++) {
 			double c = v[best_point(bs, n, nb)];
@@ -1444,6 +1483,22 @@ static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double 
 	free(ms);
 }
 
+/* A fold's fit on a thread of its own. */
+typedef struct foldjob {
+	ctx *x;
+	const model *cur;
+	const term *t;
+	const unsigned char *mask;
+	double *z;
+} foldjob;
+
+static void *fold_thread(void *arg)
+{
+	foldjob *j = arg;
+	fit(j->x, j->cur, j->t, j->mask, j->z, 5, NULL, 1);
+	return NULL;
+}
+
 /* Fit t on all data and by fold; held-out per-block SSE of the extended model.
  * z gets the all-data fit, sdz its standard errors. */
 static void cross_validate(ctx *x, const model *cur, const term *t, double *z, double *sdz,
@@ -1471,7 +1526,7 @@ static void cross_validate(ctx *x, const model *cur, const term *t, double *z, d
 	int ns = 0;
 	for (size_t k = 0; k < t->np; k++)
 		ns |= t->d->params[t->pi[k]].smooth != PLANT_EXT_SMOOTH;
-	if (ns && t->np > 1) {
+	if (ns && t->np > 1 && !t->confirm) {   /* a screen's fit made that choice */
 		double z2[HIL_EXPLAIN_MAX_PARAMS], sd2[HIL_EXPLAIN_MAX_PARAMS];
 		for (size_t k = 0; k < t->np; k++)
 			z2[k] = to_unit(&t->d->params[t->pi[k]], t->value0[k]);
@@ -1493,8 +1548,15 @@ static void cross_validate(ctx *x, const model *cur, const term *t, double *z, d
 	double za[HIL_EXPLAIN_MAX_PARAMS], zb[HIL_EXPLAIN_MAX_PARAMS];
 	memcpy(za, z, t->np * sizeof *z);
 	memcpy(zb, z, t->np * sizeof *z);
+	/* the two folds' fits side by side (each its own alone) */
+	foldjob fj = {.x = x, .cur = cur, .t = t, .mask = odd, .z = zb};
+	pthread_t fth;
+	int fon = !pthread_create(&fth, NULL, fold_thread, &fj);
 	fit(x, cur, t, even, za, 5, NULL, 1);
-	fit(x, cur, t, odd, zb, 5, NULL, 1);
+	if (fon)
+		pthread_join(fth, NULL);
+	else
+		fold_thread(&fj);
 	model m[2];
 	fitp f = {.x = x, .base = cur, .t = t};
 	term_model(&f, za, &m[0]);
@@ -1769,6 +1831,106 @@ static int replay_setup(ctx *x, const hil_data *d, const hil_explain_opts *o, hi
 	return 0;
 }
 
+/* Fit candidate t (cross-validated) and fill cd: its held-out error against
+ * the current model's per-block error bse_base, the sign-flip p-value, the
+ * fitted values (z, sdz: unit scale). */
+static void fit_candidate(ctx *x, const model *cur, const term *t, double infl, const double *bse_base,
+			  int round, const hil_explain_opts *o, hil_explain_cand *cd, double *z, double *sdz)
+{
+	double sse_ext[MAX_BLOCKS];
+	double tf0 = now_s();
+	size_t nf0 = x->n_sims;
+	snprintf(cd->term, sizeof cd->term, "%s", t->d->name);
+	cd->round = round, cd->score = t->score, cd->p_value = 1;
+	cross_validate(x, cur, t, z, sdz, sse_ext, infl);
+	if (o->progress)
+		fprintf(o->progress, "explain: round %d: fitted %s: %zu simulations in %.1f s\n", round,
+			t->d->name, x->n_sims - nf0, now_s() - tf0);
+	double dlt[MAX_BLOCKS], sb = 0, se = 0;
+	for (size_t b = 0; b < x->n_blocks; b++)
+		dlt[b] = bse_base[b] - sse_ext[b], sb += bse_base[b], se += sse_ext[b];
+	cd->fitted = 1;
+	cd->sse_base = sb, cd->sse_ext = se;
+	cd->gain = sb > 0 ? 1 - se / sb : 0;
+	cd->p_value = signflip_p(dlt, x->n_blocks);
+	cd->n_params = t->np;
+	for (size_t k = 0; k < t->np; k++) {
+		const plant_ext_param *p = &t->d->params[t->pi[k]];
+		pname(t->d, (size_t)t->pi[k], cd->p[k].name, sizeof cd->p[k].name);
+		snprintf(cd->p[k].unit, sizeof cd->p[k].unit, "%s", p->unit);
+		cd->p[k].value = from_unit(p, z[k]);
+		cd->p[k].sd = sdz[k] * (p->hi - p->lo);
+	}
+}
+
+/* One candidate's fit, run on a thread of its own. */
+typedef struct fitjob {
+	ctx *x;
+	const model *cur;
+	const term *t;
+	double infl;
+	const double *bse_base;
+	int round;
+	const hil_explain_opts *o;
+	hil_explain_cand *cd;
+	size_t term_i, cand_i;
+	double z[HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_PARAMS];
+} fitjob;
+
+static void *fit_thread(void *arg)
+{
+	fitjob *j = arg;
+	fit_candidate(j->x, j->cur, j->t, j->infl, j->bse_base, j->round, j->o, j->cd, j->z, j->sdz);
+	return NULL;
+}
+
+/* The jobs side by side; each one's answer is its own alone. */
+static void run_fits(fitjob *jobs, size_t n)
+{
+	pthread_t th[HIL_EXPLAIN_MAX_CANDS];
+	int on[HIL_EXPLAIN_MAX_CANDS] = {0};
+	for (size_t j = 1; j < n; j++)
+		on[j] = !pthread_create(&th[j], NULL, fit_thread, &jobs[j]);
+	if (n)
+		fit_thread(&jobs[0]);
+	for (size_t j = 1; j < n; j++) {
+		if (on[j])
+			pthread_join(th[j], NULL);
+		else
+			fit_thread(&jobs[j]);   /* no thread to be had: here, after the others */
+	}
+}
+
+/* The screen of a long record: the whole analysis on its first screen_s
+ * seconds (NULL when it failed); r notes the window and its cost. */
+static hil_explain_result *screen(const hil_config *c, const hil_data *d, const hil_explain_opts *o,
+				  hil_explain_result *r)
+{
+	hil_explain_opts so = *o;
+	so.screen_s = 0, so.duration_s = o->screen_s, so.progress = NULL;
+	hil_explain_result *pre = calloc(1, sizeof *pre);
+	char err[256];
+	if (o->progress)
+		fprintf(o->progress, "explain: screening the first %g s of %.1f s\n", o->screen_s, r->span_s);
+	if (!pre || hil_explain_run(c, d, &so, pre, err, sizeof err)) {
+		free(pre);
+		if (o->progress)
+			fprintf(o->progress, "explain: the screen failed: the record is searched whole\n");
+		return NULL;
+	}
+	r->screen_s = o->screen_s, r->screen_sims = pre->n_sims, r->screen_seconds = pre->seconds;
+	for (size_t i = 0; i < pre->n_eff && r->n_screened < HIL_EXPLAIN_MAX_EFFECTS; i++)
+		snprintf(r->screened[r->n_screened++], sizeof r->screened[0], "%s", pre->eff[i].term);
+	if (o->progress) {
+		fprintf(o->progress, "explain: the first %g s: %s", o->screen_s,
+			pre->n_eff ? "" : "no term accepted");
+		for (size_t i = 0; i < pre->n_eff; i++)
+			fprintf(o->progress, "%s%s", i ? ", " : "", pre->eff[i].term);
+		fprintf(o->progress, " (%zu simulations in %.1f s)\n", pre->n_sims, pre->seconds);
+	}
+	return pre;
+}
+
 int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *oin,
 		    hil_explain_result *r, char *err, size_t errn)
 {
@@ -1789,10 +1951,14 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		return -EINVAL;
 	}
 	ctx x = {.c = c, .ops = c->ops, .dt = 1.0 / c->rate_hz, .n_in = c->ops->n_in,
-		 .n_blocks = (size_t)o.n_blocks, .threads = o.threads};
+		 .n_blocks = (size_t)o.n_blocks, .threads = o.threads < 1 ? 1 : o.threads,
+		 .slots_free = o.threads < 1 ? 1 : o.threads};
 	pthread_mutex_init(&x.mu, NULL);
+	pthread_cond_init(&x.slot_cv, NULL);
 	int rc = replay_setup(&x, d, &o, r, err, errn);
 	double *pred0 = NULL, *predc = NULL, *r0 = NULL;
+	hil_explain_result *pre = NULL;   /* a long record's screen */
+	size_t n_conf = 0;                /* its effects tried here */
 	if (rc)
 		goto out;
 	r->t0_s = x.t0, r->dt_s = x.dt, r->n_ticks = x.n_ticks, r->span_s = (double)x.n_ticks * x.dt;
@@ -1855,10 +2021,68 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 				break;
 			}
 		}
+		int best = -1;
+		double best_gain = 0, best_z[HIL_EXPLAIN_MAX_PARAMS], best_sd[HIL_EXPLAIN_MAX_PARAMS];
+		size_t best_cand = 0;
+		/* a long record: its first screen_s seconds analysed first, and what
+		 * that accepted confirmed here, one term a round, before any term is
+		 * scored on the whole record */
+		if (round == 1 && o.screen_s > 0 && r->span_s > 2 * o.screen_s)
+			pre = screen(c, d, &o, r);
+		while (best < 0 && pre && n_conf < pre->n_eff && r->n_cand < HIL_EXPLAIN_MAX_CANDS) {
+			const hil_explain_effect *se = &pre->eff[n_conf++];
+			size_t i = 0;
+			while (i < nt && (used[i] || strcmp(tab[i]->name, se->term)))
+				i++;
+			if (i == nt)
+				continue;
+			term *t = &terms[i];
+			memset(t, 0, sizeof *t);
+			t->d = tab[i], t->confirm = 1;
+			for (size_t k = 0; k < se->n_params && t->np < HIL_EXPLAIN_MAX_PARAMS; k++)
+				for (size_t q = 0; q < tab[i]->n_params; q++) {
+					char nb[96];
+					pname(tab[i], q, nb, sizeof nb);
+					if (strcmp(nb, se->p[k].name))
+						continue;
+					t->pi[t->np] = (int)q;
+					t->value0[t->np] = current(&x, &cur, nb, tab[i]->params[q].neutral);
+					t->start[t->np++] = se->p[k].value;
+				}
+			for (size_t a = 0; a < pre->n_cand; a++)
+				if (pre->cand[a].accepted && !strcmp(pre->cand[a].term, se->term))
+					t->score = pre->cand[a].score;
+			if (!t->np)
+				continue;
+			if (o.progress)
+				fprintf(o.progress, "explain: round %d: confirming %s (the first %g s' fit) on the "
+						    "whole record\n", round, se->term, o.screen_s);
+			hil_explain_cand *cd = &r->cand[r->n_cand++];
+			double z[HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_PARAMS];
+			fit_candidate(&x, &cur, t, infl, bse_base, round, &o, cd, z, sdz);
+			if (cd->p_value < o.alpha && cd->gain > o.min_gain) {
+				best = (int)i, best_gain = cd->gain, best_cand = r->n_cand - 1;
+				memcpy(best_z, z, sizeof z);
+				memcpy(best_sd, sdz, sizeof sdz);
+				r->n_confirmed++;
+			} else {
+				n_conf = pre->n_eff;   /* the record is searched whole from here */
+				if (o.progress)
+					fprintf(o.progress, "explain: round %d: %s not confirmed (held-out gain %.1f %%, "
+							    "p = %.2g): the whole record is searched\n",
+						round, se->term, 100 * cd->gain, cd->p_value);
+			}
+		}
+		if (best < 0) {
 		if (o.progress)
 			fprintf(o.progress, "explain: round %d: residual RMS %.3f x noise; scoring %zu terms\n",
 				round, sqrt(ss_cur / (double)x.n_obs), nt);
+		double ts0 = now_s();
+		size_t ns0 = x.n_sims;
 		score_all(&x, &cur, r0, tab, nt, used, terms, o.min_score / 4);
+		if (o.progress)
+			fprintf(o.progress, "explain: round %d: scored: %zu simulations in %.1f s\n", round,
+				x.n_sims - ns0, now_s() - ts0);
 		/* rank: score, then name (so the table's order never decides a tie) */
 		size_t idx[HIL_EXPLAIN_MAX_CANDS], ni = 0;
 		for (size_t i = 0; i < nt; i++)
@@ -1872,9 +2096,11 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 					idx[b] = idx[b - 1], idx[b - 1] = s;
 				}
 			}
-		int best = -1;
-		double best_gain = 0, best_z[HIL_EXPLAIN_MAX_PARAMS], best_sd[HIL_EXPLAIN_MAX_PARAMS];
-		size_t best_cand = 0;
+		/* the top candidates' fits are independent of one another: they run
+		 * side by side (their simulations share the context's slots), and
+		 * are then compared in the ranking's order */
+		fitjob jobs[HIL_EXPLAIN_MAX_CANDS];
+		size_t nj = 0;
 		for (size_t a = 0; a < ni && r->n_cand < HIL_EXPLAIN_MAX_CANDS; a++) {
 			term *t = &terms[idx[a]];
 			hil_explain_cand *cd = &r->cand[r->n_cand++];
@@ -1885,28 +2111,19 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 			if (o.progress)
 				fprintf(o.progress, "explain: round %d: fitting %s (score %.0f)\n", round, t->d->name,
 					t->score);
-			double z[HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_PARAMS], sse_ext[MAX_BLOCKS];
-			cross_validate(&x, &cur, t, z, sdz, sse_ext, infl);
-			double dlt[MAX_BLOCKS], sb = 0, se = 0;
-			for (size_t b = 0; b < x.n_blocks; b++)
-				dlt[b] = bse_base[b] - sse_ext[b], sb += bse_base[b], se += sse_ext[b];
-			cd->fitted = 1;
-			cd->sse_base = sb, cd->sse_ext = se;
-			cd->gain = sb > 0 ? 1 - se / sb : 0;
-			cd->p_value = signflip_p(dlt, x.n_blocks);
-			cd->n_params = t->np;
-			for (size_t k = 0; k < t->np; k++) {
-				const plant_ext_param *p = &t->d->params[t->pi[k]];
-				pname(t->d, (size_t)t->pi[k], cd->p[k].name, sizeof cd->p[k].name);
-				snprintf(cd->p[k].unit, sizeof cd->p[k].unit, "%s", p->unit);
-				cd->p[k].value = from_unit(p, z[k]);
-				cd->p[k].sd = sdz[k] * (p->hi - p->lo);
-			}
+			jobs[nj++] = (fitjob){.x = &x, .cur = &cur, .t = t, .infl = infl, .bse_base = bse_base,
+					      .round = round, .o = &o, .cd = cd, .term_i = idx[a],
+					      .cand_i = r->n_cand - 1};
+		}
+		run_fits(jobs, nj);
+		for (size_t j = 0; j < nj; j++) {
+			const hil_explain_cand *cd = jobs[j].cd;
 			if (cd->p_value < o.alpha && cd->gain > o.min_gain && cd->gain > best_gain) {
-				best = (int)idx[a], best_gain = cd->gain, best_cand = r->n_cand - 1;
-				memcpy(best_z, z, sizeof z);
-				memcpy(best_sd, sdz, sizeof sdz);
+				best = (int)jobs[j].term_i, best_gain = cd->gain, best_cand = jobs[j].cand_i;
+				memcpy(best_z, jobs[j].z, sizeof best_z);
+				memcpy(best_sd, jobs[j].sdz, sizeof best_sd);
 			}
+		}
 		}
 		if (best < 0)
 			break;
@@ -1991,11 +2208,16 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 out:
 	r->n_sims = x.n_sims;
 	r->seconds = now_s() - t_start;
+	if (pre) {
+		hil_explain_free(pre);
+		free(pre);
+	}
 	free(pred0), free(predc), free(r0);
 	free(x.u), free(x.ub), free(x.rev_tick), free(x.rev_i), free(x.rev_v), free(x.tick), free(x.port), free(x.chan), free(x.block), free(x.y), free(x.w);
 	if (x.plant0)
 		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);
+	pthread_cond_destroy(&x.slot_cv);
 	if (rc)
 		hil_explain_free(r);
 	return rc;
@@ -2018,8 +2240,10 @@ int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_exp
 		return -EINVAL;
 	}
 	ctx x = {.c = c, .ops = c->ops, .dt = 1.0 / c->rate_hz, .n_in = c->ops->n_in,
-		 .n_blocks = (size_t)o.n_blocks, .threads = o.threads};
+		 .n_blocks = (size_t)o.n_blocks, .threads = o.threads < 1 ? 1 : o.threads,
+		 .slots_free = o.threads < 1 ? 1 : o.threads};
 	pthread_mutex_init(&x.mu, NULL);
+	pthread_cond_init(&x.slot_cv, NULL);
 	double *pred[2] = {NULL, NULL};
 	int rc = replay_setup(&x, d, &o, &r, err, errn);
 	if (!rc)
@@ -2058,6 +2282,7 @@ int hil_explain_visibility(const hil_config *c, const hil_data *d, const hil_exp
 	if (x.plant0)
 		x.ops->destroy(x.plant0);
 	pthread_mutex_destroy(&x.mu);
+	pthread_cond_destroy(&x.slot_cv);
 	free(r.ch);
 	return rc;
 }

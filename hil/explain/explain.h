@@ -107,6 +107,13 @@ typedef struct hil_explain_opts {
 	int bridge_stale;      /* the record is the bridge's own (its syncs are in it): a
 				  command the bridge found stale drives its ports as the
 				  config's stale response did (hil_replay_in_opts) */
+	double screen_s;       /* > 0 (10, default): a record longer than twice this is
+				  screened first: the whole analysis runs on its first
+				  screen_s seconds, and what it accepts is confirmed on
+				  the whole record (a fit from the screen's values, the
+				  held-out test on every block) before any term is scored
+				  there; a record the confirmed terms leave off its noise
+				  is then searched whole, as without screening.  0: off */
 	FILE *progress;        /* one line per stage, or NULL */
 } hil_explain_opts;
 
@@ -206,6 +213,14 @@ typedef struct hil_explain_result {
 	char ctrl_name[256];
 	size_t n_sims;
 	double seconds;
+	/* screening (opts.screen_s): the window, what it accepted and what the
+	 * whole record confirmed of it; its simulations (each screen_s long)
+	 * are not in n_sims */
+	double screen_s;                /* 0: the record was analysed whole */
+	size_t n_screened, n_confirmed;
+	char screened[HIL_EXPLAIN_MAX_EFFECTS][64];
+	size_t screen_sims;
+	double screen_seconds;
 } hil_explain_result;
 
 /* Analyse d against c's plant.  0, or <0 with err naming why. */

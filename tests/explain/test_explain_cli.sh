@@ -325,6 +325,30 @@ d=$(delay_of "$W/piv.json")
 awk -v r="$yr" -v d="$d" 'BEGIN { exit !(r > 0 && r < 5 && d > 0.0038 && d < 0.0042) }' \
 	&& pass "pivot through +-180 deg: att.yaw base residual $yr x noise, delay $d s" \
 	|| fail "pivot through +-180 deg: att.yaw base residual '$yr' x noise, delay '$d' s"
+# screening (a record longer than twice --screen, 10 s by default): the same
+# record analysed on its first 2 s, the delay that accepted there confirmed
+# on the whole record (a local fit, the held-out test on every block); the
+# answer as the whole record's own
+"$HIL" explain --config "$W/base.yaml" --data "$W/piv" --json --quiet --screen 2 > "$W/pivs.json" 2>/dev/null
+ds=$(delay_of "$W/pivs.json")
+scr=$(grep -o '"screen": {[^}]*}' "$W/pivs.json")
+echo "$scr" | grep -q '"accepted": \["delay"\], "confirmed": 1' && [ "$(first_effect "$W/pivs.json")" = delay ] &&
+	grep -q '"verdict": "effect"' "$W/pivs.json" && ! grep -q '"screen"' "$W/piv.json" &&
+	awk -v d="$ds" -v w="$d" 'BEGIN { exit !(d > 0.0038 && d < 0.0042 && (d - w) ^ 2 < (0.02 * w) ^ 2) }' \
+	&& pass "screened on its first 2 s: delay confirmed on the whole record, $ds s (whole: $d s)" \
+	|| fail "screened: '$scr', delay '$ds' s (whole: '$d' s), $(grep -o '"verdict": "[a-z]*"' "$W/pivs.json")"
+# a screen that sees nothing (the fins still for the first 2.5 s, so the
+# delay acts on nothing there): the whole record is searched as without it
+printf '0 f=0 beta_l=0 beta_r=0\n2.5 f=1 beta_l=60 beta_r=-60\n' > "$W/late.sched"
+"$HIL" simulate "$W/base.yaml" --schedule "$W/late.sched" --set delay.delay_s=0.004 --seed 5 \
+	--duration 5 --state-rate 1000 --out "$W/late" 2>/dev/null || fail "simulate late start"
+"$HIL" explain --config "$W/base.yaml" --data "$W/late" --json --quiet --screen 2 > "$W/late.json" 2>/dev/null
+dl=$(delay_of "$W/late.json")
+scr=$(grep -o '"screen": {[^}]*}' "$W/late.json")
+echo "$scr" | grep -q '"accepted": \[\], "confirmed": 0' && [ "$(first_effect "$W/late.json")" = delay ] &&
+	awk -v d="$dl" 'BEGIN { exit !(d > 0.0038 && d < 0.0042) }' \
+	&& pass "a screen that accepts nothing (fins still in it): the whole record searched, delay $dl s" \
+	|| fail "screen of the late start: '$scr', delay '$dl' s, $(grep -o '"verdict": "[a-z]*"' "$W/late.json")"
 fi
 
 if want 3; then
