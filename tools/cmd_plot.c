@@ -20,10 +20,14 @@ static const char help[] =
 	"Plots the columns of a state CSV as `hil run` writes it (a header of\n"
 	"\"name [unit]\" columns, time first) into SVG files in DIR (default: the\n"
 	"CSV's folder), one per group.  Without --group the standard groups are\n"
-	"drawn for whichever of their columns the file has: speed (vel.*), depth,\n"
-	"attitude (att.*, heading; in degrees), rates (rate.*), cranks (crank.*),\n"
-	"servos (servo_pos.*), tail (hinge.*), motors (motor_i.*), encoders (enc_vel.*).\n"
-	"Angles in rad are drawn in degrees.\n"
+	"drawn for whichever of their columns the file has: the track seen from\n"
+	"above (north up, east right, one scale both ways: pos.n/pos.e or the fish's\n"
+	"pos.x/pos.y) and the depth profile along it (depth downwards against the\n"
+	"distance travelled), heading (unwrapped), speed (vel.*), depth, attitude\n"
+	"(att.*), rates (rate.*), cranks (crank.*), servos (servo_pos.*), tail\n"
+	"(hinge.*), motors (motor_i.*), encoders (enc_vel.*); position (pos.*)\n"
+	"against time only where there is no track.  Angles in rad are drawn in\n"
+	"degrees.\n"
 	"\n"
 	"example:  hil plot out/demo/run/state.csv --group yaw:att.yaw,rate.r\n";
 
@@ -125,6 +129,20 @@ static int group_cols(const table *t, const char *spec, int *cols)
 	return n;
 }
 
+/* Write one plot of the series; says where. */
+static int write_plot(const char *dir, const char *name, const svg_plot *pl, const svg_series *s, int ns,
+		      int flags)
+{
+	char path[600];
+	snprintf(path, sizeof path, "%s/%s.svg", dir, name);
+	int rc = svg_write_flags(path, pl, s, ns, flags);
+	if (rc == 0)
+		printf("hil plot: %s\n", path);
+	else
+		fprintf(stderr, "hil plot: cannot write %s: %s\n", path, strerror(-rc));
+	return rc;
+}
+
 static int plot_group(const table *t, const char *dir, const char *name, const char *spec)
 {
 	int cols[16];
@@ -153,27 +171,98 @@ static int plot_group(const table *t, const char *dir, const char *name, const c
 		s[i] = (svg_series){.label = t->name[cols[i]], .x = x,
 				    .y = ys + (size_t)i * (size_t)t->n_rows, .n = t->n_rows};
 	}
-	char path[600], ylabel[64];
-	snprintf(path, sizeof path, "%s/%s.svg", dir, name);
+	char ylabel[64];
 	snprintf(ylabel, sizeof ylabel, "%s [%s]", name, unit);
 	svg_plot pl = {.title = name, .xlabel = "t [s]", .ylabel = ylabel};
-	int rc = svg_write(path, &pl, s, n);
-	if (rc == 0)
-		printf("hil plot: %s\n", path);
-	else
-		fprintf(stderr, "hil plot: cannot write %s: %s\n", path, strerror(-rc));
+	int rc = write_plot(dir, name, &pl, s, n, 0);
 	free(x);
 	free(ys);
+	return rc;
+}
+
+/* The horizontal track seen from above (north up, east to the right, one
+ * scale both ways; NED: pos.n/pos.e, the fish's pos.x/pos.y) and, where the
+ * file has a depth, the depth profile along it (depth downwards against
+ * the distance travelled).  0 also when the file has no position. */
+static int plot_track(const table *t, const char *dir, int *drawn)
+{
+	int cn = col_of(t, "pos.n"), ce = col_of(t, "pos.e");
+	if (cn < 0 || ce < 0)
+		cn = col_of(t, "pos.x"), ce = col_of(t, "pos.y");
+	int cd = col_of(t, "pos.d");   /* the state's own, else the sensor's */
+	if (cd < 0)
+		cd = col_of(t, "depth");
+	*drawn = 0;
+	if (cn < 0 || ce < 0 || t->n_rows < 1)
+		return 0;
+	size_t nr = (size_t)t->n_rows, nc = (size_t)t->n_cols;
+	double *n = malloc(nr * sizeof *n), *e = malloc(nr * sizeof *e);
+	double *dist = malloc(nr * sizeof *dist), *dep = malloc(nr * sizeof *dep);
+	int rc = -ENOMEM;
+	if (!n || !e || !dist || !dep)
+		goto out;
+	for (size_t r = 0; r < nr; r++) {
+		n[r] = t->v[r * nc + (size_t)cn], e[r] = t->v[r * nc + (size_t)ce];
+		dep[r] = cd >= 0 ? t->v[r * nc + (size_t)cd] : NAN;
+		double step = r ? hypot(n[r] - n[r - 1], e[r] - e[r - 1]) : 0;
+		dist[r] = (r ? dist[r - 1] : 0) + (isfinite(step) ? step : 0);
+	}
+	svg_series s[3] = {
+		{.label = "track", .x = e, .y = n, .n = (int)nr},
+		{.label = "start", .x = e, .y = n, .n = 1, .markers = 1},
+		{.label = "end", .x = e + nr - 1, .y = n + nr - 1, .n = 1, .markers = 1},
+	};
+	svg_plot pl = {.title = "track, seen from above", .xlabel = "east [m]", .ylabel = "north [m]"};
+	if ((rc = write_plot(dir, "track", &pl, s, 3, SVG_EQUAL)))
+		goto out;
+	*drawn = 1;
+	if (cd >= 0) {
+		svg_series p[1] = {{.label = t->name[cd], .x = dist, .y = dep, .n = (int)nr}};
+		svg_plot pp = {.title = "depth profile along the track", .xlabel = "distance travelled [m]",
+			       .ylabel = "depth [m]"};
+		rc = write_plot(dir, "profile", &pp, p, 1, SVG_Y_DOWN);
+	}
+out:
+	free(n), free(e), free(dist), free(dep);
+	return rc;
+}
+
+/* The heading in degrees, unwrapped (a turn of more than 180 degrees reads
+ * as one), against time.  0 also when the file has none. */
+static int plot_heading(const table *t, const char *dir)
+{
+	int ch = col_of(t, "heading");
+	if (ch < 0 || t->n_rows < 1)
+		return 0;
+	size_t nr = (size_t)t->n_rows, nc = (size_t)t->n_cols;
+	double *x = malloc(nr * sizeof *x), *h = malloc(nr * sizeof *h);
+	int rc = -ENOMEM;
+	if (x && h) {
+		double prev = NAN, turns = 0;
+		for (size_t r = 0; r < nr; r++) {
+			double v = t->v[r * nc + (size_t)ch];
+			if (isfinite(prev) && isfinite(v))
+				turns -= 2 * M_PI * round((v + turns - prev) / (2 * M_PI));
+			h[r] = (v + turns) * 57.29577951308232;
+			if (isfinite(v))
+				prev = v + turns;
+			x[r] = t->v[r * nc];
+		}
+		svg_series s[1] = {{.label = "heading", .x = x, .y = h, .n = (int)nr}};
+		svg_plot pl = {.title = "heading (unwrapped)", .xlabel = "t [s]", .ylabel = "heading [deg]"};
+		rc = write_plot(dir, "heading", &pl, s, 1, 0);
+	}
+	free(x), free(h);
 	return rc;
 }
 
 int cmd_plot(int argc, char **argv)
 {
 	static const char *const std_groups[][2] = {
-		{"speed", "vel.*"}, {"depth", "depth"}, {"attitude", "att.*,heading"},
+		{"speed", "vel.*"}, {"depth", "depth"}, {"attitude", "att.*"},
 		{"rates", "rate.*"}, {"cranks", "crank.*"}, {"servos", "servo_pos.*"},
 		{"tail", "hinge.*"}, {"motors", "motor_i.*"}, {"encoders", "enc_vel.*"},
-		{"position", "pos.*"},
+		{"position", "pos.*"},   /* only where no track can be drawn */
 	};
 	const char *csv = NULL, *out = NULL;
 	const char *groups[MAX_GROUPS];
@@ -230,8 +319,12 @@ int cmd_plot(int argc, char **argv)
 		snprintf(name, sizeof name, "%.*s", (int)(colon - groups[g]), groups[g]);
 		rc = plot_group(&t, dir, name, colon + 1) ? HIL_EXIT_RUNTIME : 0;
 	}
+	int track = 0;
+	if (!n_groups && !rc)
+		rc = plot_track(&t, dir, &track) || plot_heading(&t, dir) ? HIL_EXIT_RUNTIME : 0;
 	for (size_t g = 0; !n_groups && g < sizeof std_groups / sizeof std_groups[0] && !rc; g++)
-		rc = plot_group(&t, dir, std_groups[g][0], std_groups[g][1]) ? HIL_EXIT_RUNTIME : 0;
+		if (!track || strcmp(std_groups[g][0], "position"))
+			rc = plot_group(&t, dir, std_groups[g][0], std_groups[g][1]) ? HIL_EXIT_RUNTIME : 0;
 	free(t.v);
 	return rc;
 }

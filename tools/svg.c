@@ -39,6 +39,7 @@ static void data_range(const svg_series *s, int ns, int ydim, double *lo, double
 
 typedef struct frame {
 	double x0, x1, y0, y1;
+	int down;   /* y grows downwards */
 } frame;
 
 static double px(const frame *f, double x)
@@ -48,7 +49,8 @@ static double px(const frame *f, double x)
 
 static double py(const frame *f, double y)
 {
-	return H - MB - (y - f->y0) / (f->y1 - f->y0) * (H - MT - MB);
+	double a = (y - f->y0) / (f->y1 - f->y0) * (H - MT - MB);
+	return f->down ? MT + a : H - MB - a;
 }
 
 static void axes(FILE *o, const frame *f, const svg_plot *pl)
@@ -95,10 +97,15 @@ static void series(FILE *o, const frame *f, const svg_series *s, int i)
 
 int svg_write(const char *path, const svg_plot *pl, const svg_series *s, int ns)
 {
+	return svg_write_flags(path, pl, s, ns, 0);
+}
+
+int svg_write_flags(const char *path, const svg_plot *pl, const svg_series *s, int ns, int flags)
+{
 	FILE *o = fopen(path, "w");
 	if (!o)
 		return -errno;
-	frame f;
+	frame f = {0};
 	data_range(s, ns, 0, &f.x0, &f.x1);
 	data_range(s, ns, 1, &f.y0, &f.y1);
 	if (pl->ymin != 0 || pl->ymax != 0)
@@ -107,6 +114,15 @@ int svg_write(const char *path, const svg_plot *pl, const svg_series *s, int ns)
 		double pad = 0.05 * (f.y1 - f.y0);
 		f.y0 -= pad, f.y1 += pad;
 	}
+	if (flags & SVG_EQUAL) {   /* the same metres a pixel both ways, each axis about its centre */
+		double pad = 0.05 * (f.x1 - f.x0);
+		f.x0 -= pad, f.x1 += pad;
+		double u = fmax((f.x1 - f.x0) / (W - ML - MR), (f.y1 - f.y0) / (H - MT - MB));
+		double cx = 0.5 * (f.x0 + f.x1), cy = 0.5 * (f.y0 + f.y1);
+		f.x0 = cx - 0.5 * u * (W - ML - MR), f.x1 = cx + 0.5 * u * (W - ML - MR);
+		f.y0 = cy - 0.5 * u * (H - MT - MB), f.y1 = cy + 0.5 * u * (H - MT - MB);
+	}
+	f.down = !!(flags & SVG_Y_DOWN);
 	fprintf(o, "<?xml version='1.0' encoding='UTF-8'?>\n"
 		   "<svg xmlns='http://www.w3.org/2000/svg' width='%d' height='%d' "
 		   "font-family='sans-serif'>\n<rect width='100%%' height='100%%' fill='#fff'/>\n", W, H);

@@ -19,4 +19,10 @@ typedef struct svg_plot {
 /* Write the plot; 0, or a negative errno (the file could not be written). */
 int svg_write(const char *path, const svg_plot *pl, const svg_series *s, int ns);
 
+#define SVG_EQUAL 1    /* one scale on both axes (a track seen from above) */
+#define SVG_Y_DOWN 2   /* y grows downwards (a depth) */
+
+/* As svg_write, with SVG_* flags. */
+int svg_write_flags(const char *path, const svg_plot *pl, const svg_series *s, int ns, int flags);
+
 #endif

@@ -25,6 +25,9 @@ if in_sandbox_ok
     workdir: meson.project_source_root(),
     suite: 'vcan', timeout: 300, is_parallel: false)
 endif
+# hil plot: the track seen from above on one scale, the depth profile, the
+# heading unwrapped, from a state CSV whose path is known
+test('plot', find_program('test_plot.sh'), args: [hil_exe], suite: 'hil', timeout: 60)
 test('bad_files', find_program('test_bad_files.sh'), args: [hil_exe, meson.project_source_root()],
   suite: 'hil', timeout: 60)
 test('motor_modes', executable('test_motor_modes', 'test_motor_modes.c', dependencies: hil_dep),
