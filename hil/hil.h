@@ -79,6 +79,11 @@ typedef struct hil_plant_ops {
 	 * a leak, a changed drag), from the next step on.  0, or -EINVAL for a
 	 * name it does not take or a value outside its range. */
 	int (*set_param)(void *plant, const char *name, double v);
+	/* For output port k, a motor's current: the torque it makes at its
+	 * joint per ampere [N m/A] (the torque constant, the gear ratio and
+	 * the gearbox's efficiency), the effort of a ROS joint_states message;
+	 * 0 for any other port.  NULL: no port has one. */
+	double (*effort)(const void *plant, size_t k);
 	/* How many times so far the plant's state has jumped (the fish's hinges
 	 * arriving at their stops: the rates jump within a step).  A reading
 	 * sampled next to such a jump is known only to within the tick the jump

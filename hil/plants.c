@@ -277,6 +277,12 @@ static int manta_get_param(const void *plant, const char *name, double *v)
 	return manta_ext_get(&((const manta_state *)plant)->p, name, v);
 }
 
+static double manta_effort(const void *plant, size_t k)
+{
+	const manta_motor_params *m = &((const manta_state *)plant)->p.motor;
+	return k >= MO_CUR && k < MO_CUR + MANTA_N_MOTORS ? m->eta * m->gear_ratio * m->kt_nm_per_a : 0;
+}
+
 static const hil_plant_ops manta_ops = {
 	.name = "manta",
 	.n_in = sizeof manta_in / sizeof manta_in[0],
@@ -293,6 +299,7 @@ static const hil_plant_ops manta_ops = {
 	.inputs0 = manta_inputs0,
 	.noise_sd = manta_noise_sd,
 	.get_param = manta_get_param,
+	.effort = manta_effort,
 	.set_param = manta_set_param,
 	.set_output = manta_set_output,
 	.noise_off = manta_noise_off,
@@ -632,6 +639,12 @@ static unsigned long fish_events(const void *plant)
 	return ((const fish_plant *)plant)->s.impacts;
 }
 
+/* The wheel's motor: its back-EMF constant at the wheel is its torque constant there. */
+static double fish_effort(const void *plant, size_t k)
+{
+	return k == FO_CUR ? ((const fish_plant *)plant)->s.p.motor_ke_vs : 0;
+}
+
 static const hil_plant_ops fish_ops = {
 	.name = "fish",
 	.n_in = sizeof fish_in / sizeof fish_in[0],
@@ -647,6 +660,7 @@ static const hil_plant_ops fish_ops = {
 	.inputs0 = fish_inputs0,
 	.noise_sd = fish_noise_sd,
 	.get_param = fish_get_param,
+	.effort = fish_effort,
 	.set_param = fish_set_param,
 	.set_output = fish_set_output,
 	.restart_port = fish_restart_port,

@@ -60,6 +60,12 @@ typedef struct mon {
 	geometry_msgs_msg_dds__PoseStamped_ pose;
 	geometry_msgs_msg_dds__TwistStamped_ twist;
 	char joints[512];
+	/* every joint's latest values: joint_states comes in groups (one message
+	 * per set of known fields), so the view joins them by name */
+	unsigned n_j;
+	char j_name[16][32];
+	double j_v[16][3];
+	unsigned char j_has[16][3];
 	hil_msg_dds__LoopStats_ loop;
 	hil_msg_dds__CanStats_ can;
 	char can_rejects[256];
@@ -312,10 +318,17 @@ static void print_sample(mon *m, hil_dds_topic t, const void *s, double recv_s)
 		} else {
 			csv_head(m, t, "name=position/velocity/effort...");
 			printf("joint_states,%.6f,%.6f", recv_s, time_s(x->header.stamp));
-			for (uint32_t i = 0; i < x->name._length && i < x->position._length; i++)
-				printf(",%s=%.6g/%.6g/%.6g", x->name._buffer[i], x->position._buffer[i],
-				       i < x->velocity._length ? x->velocity._buffer[i] : 0.0,
-				       i < x->effort._length ? x->effort._buffer[i] : 0.0);
+			/* a value the message leaves out (an empty array) is "-", not 0 */
+			for (uint32_t i = 0; i < x->name._length; i++) {
+				printf(",%s=", x->name._buffer[i]);
+				const dds_sequence_double *f[3] = {&x->position, &x->velocity, &x->effort};
+				for (int q = 0; q < 3; q++) {
+					if (i < f[q]->_length)
+						printf("%s%.6g", q ? "/" : "", f[q]->_buffer[i]);
+					else
+						printf("%s-", q ? "/" : "");
+				}
+			}
 			printf("\n");
 		}
 		break;
@@ -462,11 +475,27 @@ static void keep_latest(mon *m, hil_dds_topic t, const void *s)
 	case HIL_DDS_TWIST: m->twist = *(const geometry_msgs_msg_dds__TwistStamped_ *)s; m->twist.header.frame_id = NULL; break;
 	case HIL_DDS_JOINTS: {
 		const sensor_msgs_msg_dds__JointState_ *x = s;
+		for (uint32_t i = 0; i < x->name._length; i++) {
+			unsigned j = 0;
+			while (j < m->n_j && strcmp(m->j_name[j], x->name._buffer[i]))
+				j++;
+			if (j == m->n_j) {
+				if (m->n_j == 16)
+					continue;
+				snprintf(m->j_name[m->n_j++], sizeof m->j_name[0], "%s", x->name._buffer[i]);
+			}
+			const dds_sequence_double *f[3] = {&x->position, &x->velocity, &x->effort};
+			for (int q = 0; q < 3; q++)
+				if (i < f[q]->_length)
+					m->j_v[j][q] = f[q]->_buffer[i], m->j_has[j][q] = 1;
+		}
+		/* the position where there is one, else the velocity (a wheel) */
 		size_t w = 0;
 		m->joints[0] = '\0';
-		for (uint32_t i = 0; i < x->name._length && i < x->position._length && w < sizeof m->joints; i++) {
-			int k = snprintf(m->joints + w, sizeof m->joints - w, "%s%s %+.3f", i % 4 ? "  " : (i ? "\n  " : "  "),
-					 x->name._buffer[i], x->position._buffer[i]);
+		for (unsigned j = 0; j < m->n_j && w < sizeof m->joints; j++) {
+			int q = m->j_has[j][0] ? 0 : 1;
+			int k = snprintf(m->joints + w, sizeof m->joints - w, "%s%s %+.3f%s", j % 4 ? "  " : (j ? "\n  " : "  "),
+					 m->j_name[j], m->j_v[j][q], q ? " rad/s" : "");
 			if (k < 0)
 				break;
 			w += (size_t)k;

@@ -14,7 +14,8 @@ static const char run_help[] =
 	"usage: hil run CONFIG [--mode realtime|lockstep|replay] [--duration S]\n"
 	"               [--iface IF] [--variant V] [--fidelity F] [--out DIR] [--replay DIR]\n"
 	"               [--progress] [--check]\n"
-	"               [--dds [--domain N] [--partition P] [--dds-rate HZ]]\n"
+	"               [--dds [--domain N] [--partition P] [--dds-rate HZ]\n"
+	"                      [--dds-stamps sim|wall] [--dds-frames ned|rep103]]\n"
 	"       hil run --ports PLANT | --params PLANT\n"
 	"\n"
 	"Runs the plant of the robot config CONFIG (e.g. configs/manta.yaml) against\n"
@@ -49,8 +50,21 @@ static const char run_help[] =
 	"                joint_states 100 Hz, loop_stats and can_stats 10 Hz; events\n"
 	"                as they happen and the manifest once (both transient-local:\n"
 	"                a late subscriber gets the last 256 events and the manifest)\n"
+	"  --dds-stamps sim|wall  the stamps: simulated time (t = tick / rate from the\n"
+	"                run's start), with the simulated time on rt/clock for ROS 2\n"
+	"                nodes with use_sim_time; or the host's clock and no rt/clock.\n"
+	"                Default: sim in lockstep and replay, wall in realtime\n"
+	"  --dds-frames ned|rep103  the ROS topics (imu, pose, twist) in the plant's\n"
+	"                NED world and FRD body (default: frames world_ned,\n"
+	"                ROBOT/base_link_frd) or REP 103's ENU and FLU (world,\n"
+	"                ROBOT/base_link); the accelerometer reads the specific force\n"
+	"                (level at rest: z = -9.81 m/s^2 in FRD, +9.81 in FLU);\n"
+	"                joint_states' effort is the joint torque in N m\n"
 	"  --ports PLANT list a plant's input and output ports with units\n"
-	"  --params PLANT list a plant's extension terms and their parameters\n"
+	"  --params PLANT list a plant's extension terms and their parameters\n";
+
+/* the rest of --help (C17's 4095 characters a literal) */
+static const char run_help_more[] =
 	"\n"
 	"Rejected frames are counted by reason (unknown id, wrong length, out of\n"
 	"range, NaN, not a command, error frame); a command frame missing past its\n"
@@ -82,13 +96,20 @@ typedef struct dds_args {
 	int on, domain;
 	const char *partition;
 	double rate_hz;
+	int stamps;    /* -1: by the mode (simulated time unless realtime), 0 wall, 1 simulated */
+	int rep103;
 } dds_args;
 
 static int dds_open(const dds_args *a, const hil_config *c, hil_run_opts *o, hil_dds **d)
 {
 	char man[1024];
+	hil_mode mode = o->mode_set ? o->mode : c->mode;
+	static double eff[HIL_DDS_MAX_PORTS];
+	hil_dds_efforts(c, eff);
 	hil_dds_opts dopt = {.robot = c->robot, .domain = a->domain, .partition = a->partition,
-			     .out = c->ops->out, .n_out = c->ops->n_out, .state_hz = a->rate_hz};
+			     .out = c->ops->out, .n_out = c->ops->n_out, .state_hz = a->rate_hz,
+			     .sim_time = a->stamps < 0 ? mode != HIL_REALTIME : a->stamps,
+			     .rate_hz = c->rate_hz, .rep103 = a->rep103, .effort_per_unit = eff};
 	if (hil_dds_start(d, &dopt) < 0)
 		return -1;
 	snprintf(man, sizeof man,
@@ -260,11 +281,12 @@ int cmd_run(int argc, char **argv)
 	hil_run_opts o = {.out_dir = "out/run"};
 	const char *cfg = NULL, *variant = NULL, *fidelity = NULL;
 	int check = 0;
-	dds_args dds = {.domain = -1};
+	dds_args dds = {.domain = -1, .stamps = -1};
 	for (int i = 1; i < argc; i++) {
 		const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
 		if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
 			fputs(run_help, stdout);
+			fputs(run_help_more, stdout);
 			return HIL_EXIT_OK;
 		} else if (!strcmp(a, "--ports") && v) {
 			return list_ports(v);
@@ -320,6 +342,20 @@ int cmd_run(int argc, char **argv)
 			i++;
 		} else if (!strcmp(a, "--partition") && v) {
 			dds.partition = v;
+			i++;
+		} else if (!strcmp(a, "--dds-stamps") && v) {
+			if (strcmp(v, "sim") && strcmp(v, "wall")) {
+				fprintf(stderr, "%s: --dds-stamps: sim or wall, not '%s'\n", argv[0], v);
+				return HIL_EXIT_BADINPUT;
+			}
+			dds.stamps = !strcmp(v, "sim");
+			i++;
+		} else if (!strcmp(a, "--dds-frames") && v) {
+			if (strcmp(v, "ned") && strcmp(v, "rep103")) {
+				fprintf(stderr, "%s: --dds-frames: ned or rep103, not '%s'\n", argv[0], v);
+				return HIL_EXIT_BADINPUT;
+			}
+			dds.rep103 = !strcmp(v, "rep103");
 			i++;
 		} else if (!strcmp(a, "--dds-rate") && v) {
 			if (hil_cmd_num(v, 0.1, 20000, &dds.rate_hz)) {

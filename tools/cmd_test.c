@@ -545,8 +545,12 @@ static int run_one(const test_opts *o, const char *path, FILE *junit, int multi)
 	for (size_t i = 0; o->iface && !o->replay && geteuid() == 0 && i < sc.n_faults; i++)
 		sc.link_real |= !strcmp(sc.f[i].kind->name, "bus.link_down");
 	if (o->dds) {
+		static double eff[HIL_DDS_MAX_PORTS];
+		hil_dds_efforts(&c, eff);
+		/* stamps in simulated time unless realtime (rt/clock then), as hil run's default */
 		hil_dds_opts dopt = {.robot = c.robot, .domain = o->domain, .out = c.ops->out,
-				     .n_out = c.ops->n_out};
+				     .n_out = c.ops->n_out, .sim_time = c.mode != HIL_REALTIME,
+				     .rate_hz = c.rate_hz, .effort_per_unit = eff};
 		if (hil_dds_start(&dd, &dopt) == 0) {
 			char man[1200];
 			snprintf(man, sizeof man, "{\"robot\":\"%s\",\"plant\":\"%s\",\"config\":\"%.500s\","

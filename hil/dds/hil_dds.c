@@ -132,6 +132,12 @@ typedef struct port_map {
 	int j_pos[MAX_JOINTS], j_vel[MAX_JOINTS], j_eff[MAX_JOINTS];
 	char j_name[MAX_JOINTS][32];
 	char *j_name_p[MAX_JOINTS];
+	/* the joints by which of position, velocity and effort they have
+	 * (bits 1, 2, 4): one message per group, its arrays full or empty */
+	size_t n_groups, g_n[8];
+	unsigned g_has[8];
+	size_t g_joint[8][MAX_JOINTS];
+	char *g_name[8][MAX_JOINTS];
 } port_map;
 
 struct hil_dds {
@@ -145,6 +151,12 @@ struct hil_dds {
 						  snapshots some state topic takes */
 	uint64_t seq[HIL_DDS_N_TOPICS];
 	char frame_world[96], frame_body[96];
+	int sim_time, rep103;
+	double dt_s;                           /* a tick [s]: an event's and stats' time */
+	double eff_scale[HIL_DDS_MAX_PORTS];   /* N m per unit of a motor's current port */
+	dds_entity_t clock_topic, clock_writer;
+	int64_t clock_next;                    /* in state periods */
+	uint64_t clock_published;
 
 	dds_entity_t participant, publisher;
 	dds_entity_t topic[HIL_DDS_N_TOPICS], writer[HIL_DDS_N_TOPICS];
@@ -174,6 +186,12 @@ static builtin_interfaces_msg_dds__Time_ to_time(int64_t ns)
 	builtin_interfaces_msg_dds__Time_ t = {.sec = (int32_t)(ns / 1000000000),
 					       .nanosec = (uint32_t)(ns % 1000000000)};
 	return t;
+}
+
+/* Simulated seconds as a stamp (never before 0). */
+static builtin_interfaces_msg_dds__Time_ sim_time(double t_s)
+{
+	return to_time(t_s > 0 ? (int64_t)llround(t_s * 1e9) : 0);
 }
 
 /* ----------------------------------------------------------- producer */
@@ -372,20 +390,67 @@ static void write_one(hil_dds *d, hil_dds_topic t, const void *msg)
 		d->published[t]++;
 }
 
-static std_msgs_msg_dds__Header_ header(const state_slot *s, char *frame)
+/* A state sample's stamp: simulated or the host's time (hil_dds_opts.sim_time). */
+static builtin_interfaces_msg_dds__Time_ stamp_of(const hil_dds *d, const state_slot *s)
 {
-	std_msgs_msg_dds__Header_ h = {.stamp = to_time(s->stamp_ns), .frame_id = frame};
+	return d->sim_time ? sim_time(s->t_s) : to_time(s->stamp_ns);
+}
+
+static std_msgs_msg_dds__Header_ header(const hil_dds *d, const state_slot *s, char *frame)
+{
+	std_msgs_msg_dds__Header_ h = {.stamp = stamp_of(d, s), .frame_id = frame};
 	return h;
+}
+
+/* REP 103 (hil_dds_opts.rep103): a body vector FRD -> FLU, a world vector
+ * NED -> ENU, an attitude q_ned_frd -> q_enu_flu = q(NED->ENU) q q(FRD->FLU)
+ * (NED->ENU: half a turn about (1, 1, 0)/sqrt 2; FRD->FLU: about x). */
+static geometry_msgs_msg_dds__Vector3_ body_vec(const hil_dds *d, geometry_msgs_msg_dds__Vector3_ v)
+{
+	if (d->rep103)
+		v.y = -v.y, v.z = -v.z;
+	return v;
+}
+
+static geometry_msgs_msg_dds__Vector3_ world_vec(const hil_dds *d, geometry_msgs_msg_dds__Vector3_ v)
+{
+	if (d->rep103) {
+		double n = v.x;
+		v.x = v.y, v.y = n, v.z = -v.z;
+	}
+	return v;
+}
+
+static geometry_msgs_msg_dds__Quaternion_ qmul(geometry_msgs_msg_dds__Quaternion_ a,
+					       geometry_msgs_msg_dds__Quaternion_ b)
+{
+	geometry_msgs_msg_dds__Quaternion_ q = {
+		.w = a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+		.x = a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+		.y = a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+		.z = a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+	};
+	return q;
+}
+
+static geometry_msgs_msg_dds__Quaternion_ attitude(const hil_dds *d, geometry_msgs_msg_dds__Quaternion_ q)
+{
+	if (!d->rep103)
+		return q;
+	const double h = 0.70710678118654752440;
+	geometry_msgs_msg_dds__Quaternion_ ned2enu = {.x = h, .y = h, .z = 0, .w = 0},
+					   frd2flu = {.x = 1, .y = 0, .z = 0, .w = 0};
+	return qmul(qmul(ned2enu, q), frd2flu);
 }
 
 static void write_imu(hil_dds *d, const state_slot *s)
 {
 	sensor_msgs_msg_dds__Imu_ m;
 	memset(&m, 0, sizeof m);
-	m.header = header(s, d->frame_body);
-	m.orientation = quat(s, d->map.rpy);
-	m.angular_velocity = vec3(s, d->map.imu_w);
-	m.linear_acceleration = vec3(s, d->map.imu_f);
+	m.header = header(d, s, d->frame_body);
+	m.orientation = attitude(d, quat(s, d->map.rpy));
+	m.angular_velocity = body_vec(d, vec3(s, d->map.imu_w));
+	m.linear_acceleration = body_vec(d, vec3(s, d->map.imu_f));
 	/* ROS convention: covariance[0] = -1 marks an absent estimate. */
 	if (d->map.rpy[0] < 0 && d->map.rpy[2] < 0)
 		m.orientation_covariance[0] = -1;
@@ -398,12 +463,12 @@ static void write_pose(hil_dds *d, const state_slot *s)
 {
 	geometry_msgs_msg_dds__PoseStamped_ m;
 	memset(&m, 0, sizeof m);
-	m.header = header(s, d->frame_world);
-	geometry_msgs_msg_dds__Vector3_ p = vec3(s, d->map.pos);
+	m.header = header(d, s, d->frame_world);
+	geometry_msgs_msg_dds__Vector3_ p = world_vec(d, vec3(s, d->map.pos));
 	m.pose.position.x = p.x;
 	m.pose.position.y = p.y;
 	m.pose.position.z = p.z;
-	m.pose.orientation = quat(s, d->map.rpy);
+	m.pose.orientation = attitude(d, quat(s, d->map.rpy));
 	write_one(d, HIL_DDS_POSE, &m);
 }
 
@@ -411,33 +476,55 @@ static void write_twist(hil_dds *d, const state_slot *s)
 {
 	geometry_msgs_msg_dds__TwistStamped_ m;
 	memset(&m, 0, sizeof m);
-	m.header = header(s, d->frame_body);
-	m.twist.linear = vec3(s, d->map.vel);
-	m.twist.angular = vec3(s, d->map.rate);
+	m.header = header(d, s, d->frame_body);
+	m.twist.linear = body_vec(d, vec3(s, d->map.vel));
+	m.twist.angular = body_vec(d, vec3(s, d->map.rate));
 	write_one(d, HIL_DDS_TWIST, &m);
 }
 
+/* One message per group of joints that know the same of position,
+ * velocity and effort: an array is full or empty, never zeros standing in
+ * for a value no port gives (ROS: "all arrays the same size, or empty"). */
 static void write_joints(hil_dds *d, const state_slot *s)
 {
-	double pos[MAX_JOINTS], vel[MAX_JOINTS], eff[MAX_JOINTS];
-	uint32_t n = (uint32_t)d->map.n_joints;
-	for (uint32_t j = 0; j < n; j++) {
-		pos[j] = val(s, d->map.j_pos[j]);
-		vel[j] = val(s, d->map.j_vel[j]);
-		eff[j] = val(s, d->map.j_eff[j]);
+	const port_map *pm = &d->map;
+	for (size_t g = 0; g < pm->n_groups; g++) {
+		double pos[MAX_JOINTS], vel[MAX_JOINTS], eff[MAX_JOINTS];
+		uint32_t n = (uint32_t)pm->g_n[g];
+		unsigned has = pm->g_has[g];
+		for (uint32_t i = 0; i < n; i++) {
+			size_t j = pm->g_joint[g][i];
+			pos[i] = val(s, pm->j_pos[j]);
+			vel[i] = val(s, pm->j_vel[j]);
+			eff[i] = pm->j_eff[j] >= 0 ? val(s, pm->j_eff[j]) * d->eff_scale[pm->j_eff[j]] : 0;
+		}
+		sensor_msgs_msg_dds__JointState_ m;
+		memset(&m, 0, sizeof m);
+		m.header = header(d, s, d->frame_body);
+		m.name._length = m.name._maximum = n;
+		m.name._buffer = (char **)pm->g_name[g];
+		if (has & 1)
+			m.position._length = m.position._maximum = n, m.position._buffer = pos;
+		if (has & 2)
+			m.velocity._length = m.velocity._maximum = n, m.velocity._buffer = vel;
+		if (has & 4)
+			m.effort._length = m.effort._maximum = n, m.effort._buffer = eff;
+		write_one(d, HIL_DDS_JOINTS, &m);
 	}
-	sensor_msgs_msg_dds__JointState_ m;
-	memset(&m, 0, sizeof m);
-	m.header = header(s, d->frame_body);
-	m.name._length = m.name._maximum = n;
-	m.name._buffer = d->map.j_name_p;
-	m.position._length = m.position._maximum = n;
-	m.position._buffer = pos;
-	m.velocity._length = m.velocity._maximum = n;
-	m.velocity._buffer = vel;
-	m.effort._length = m.effort._maximum = n;
-	m.effort._buffer = eff;
-	write_one(d, HIL_DDS_JOINTS, &m);
+}
+
+/* The simulated time on rt/clock, at the state topic's rate. */
+static void write_clock(hil_dds *d, const state_slot *s)
+{
+	double per = d->period_s[HIL_DDS_STATE], k = per > 0 ? s->t_s / per : 0;
+	if (per > 0 && k + 1e-6 < (double)d->clock_next)
+		return;
+	d->clock_next = (int64_t)floor(k + 1e-6) + 1;
+	rosgraph_msgs_msg_dds__Clock_ m = {.clock = sim_time(s->t_s)};
+	if (dds_write(d->clock_writer, &m) < 0)
+		d->write_errors++;
+	else
+		d->clock_published++;
 }
 
 static void write_state(hil_dds *d, state_slot *s)
@@ -448,7 +535,7 @@ static void write_state(hil_dds *d, state_slot *s)
 	m.seq = ++d->seq[HIL_DDS_STATE];
 	m.tick = s->tick;
 	m.t_s = s->t_s;
-	m.stamp = to_time(s->stamp_ns);
+	m.stamp = stamp_of(d, s);
 	m.accel_linear = vec3(s, d->map.imu_f);
 	m.accel_angular = vec3(s, none);
 	m.ring_dropped = hil_dds_dropped(d);
@@ -473,6 +560,8 @@ static int due(hil_dds *d, hil_dds_topic t, double t_s)
 
 static void handle_state(hil_dds *d, state_slot *s)
 {
+	if (d->sim_time)
+		write_clock(d, s);
 	if (due(d, HIL_DDS_STATE, s->t_s))
 		write_state(d, s);
 	if (due(d, HIL_DDS_POSE, s->t_s))
@@ -492,7 +581,7 @@ static void write_loop_stats(hil_dds *d, const stats_slot *s)
 	memset(&m, 0, sizeof m);
 	m.seq = ++d->seq[HIL_DDS_LOOP_STATS];
 	m.tick = (int64_t)st->ticks;
-	m.stamp = to_time(s->stamp_ns);
+	m.stamp = d->sim_time ? sim_time((double)st->ticks * d->dt_s) : to_time(s->stamp_ns);
 	m.ticks = st->ticks;
 	m.overruns = st->overruns;
 	m.skipped_ticks = st->skipped_ticks;
@@ -519,7 +608,7 @@ static void write_can_stats(hil_dds *d, const stats_slot *s)
 	memset(&m, 0, sizeof m);
 	m.seq = ++d->seq[HIL_DDS_CAN_STATS];
 	m.tick = (int64_t)st->ticks;
-	m.stamp = to_time(s->stamp_ns);
+	m.stamp = d->sim_time ? sim_time((double)st->ticks * d->dt_s) : to_time(s->stamp_ns);
 	m.rx_frames = st->rx_frames;
 	m.rx_applied = st->rx_applied;
 	m.tx_frames = st->tx_frames;
@@ -579,7 +668,7 @@ static void handle_event(hil_dds *d, const event_slot *s)
 	memset(&m, 0, sizeof m);
 	m.seq = ++d->seq[HIL_DDS_EVENTS];
 	m.tick = s->tick;
-	m.stamp = to_time(s->stamp_ns);
+	m.stamp = d->sim_time ? sim_time((double)s->tick * d->dt_s) : to_time(s->stamp_ns);
 	m.kind = s->kind;
 	memcpy(m.what, s->what, sizeof m.what);
 	write_one(d, HIL_DDS_EVENTS, &m);
@@ -673,6 +762,22 @@ static int create_entities(hil_dds *d, const hil_dds_opts *o)
 			return -EIO;
 		}
 	}
+	if (d->sim_time) {   /* rt/clock: reliable, the last one kept (ROS's ClockQoS reader matches) */
+		dds_qos_t *q = dds_create_qos();
+		dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(10));
+		dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+		dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+		d->clock_topic = dds_create_topic(d->participant, &rosgraph_msgs_msg_dds__Clock__desc,
+						  HIL_DDS_CLOCK_TOPIC, NULL, NULL);
+		d->clock_writer = d->clock_topic < 0 ? d->clock_topic
+						     : dds_create_writer(d->publisher, d->clock_topic, q, NULL);
+		dds_delete_qos(q);
+		if (d->clock_writer < 0) {
+			fprintf(stderr, "hil dds: writer for %s: %s\n", HIL_DDS_CLOCK_TOPIC,
+				dds_strretcode(d->clock_writer));
+			return -EIO;
+		}
+	}
 	return 0;
 }
 
@@ -686,6 +791,19 @@ static int copy_ports(hil_dds *d, const hil_dds_opts *o)
 			return -ENOMEM;
 	}
 	map_ports(&d->map, o->out, o->n_out);
+	port_map *m = &d->map;   /* the joints' groups, by what they know */
+	for (size_t j = 0; j < m->n_joints; j++) {
+		if (m->j_eff[j] >= 0 && !(d->eff_scale[m->j_eff[j]] != 0))
+			m->j_eff[j] = -1;   /* a current with no torque constant: no effort */
+		unsigned has = (m->j_pos[j] >= 0) | (m->j_vel[j] >= 0) << 1 | (m->j_eff[j] >= 0) << 2;
+		size_t g = 0;
+		while (g < m->n_groups && m->g_has[g] != has)
+			g++;
+		if (g == m->n_groups)
+			m->g_has[m->n_groups++] = has;
+		m->g_name[g][m->g_n[g]] = m->j_name[j];
+		m->g_joint[g][m->g_n[g]++] = j;
+	}
 	return 0;
 }
 
@@ -717,8 +835,12 @@ int hil_dds_start(hil_dds **out, const hil_dds_opts *o)
 	if (!d)
 		return -ENOMEM;
 	snprintf(d->robot, sizeof d->robot, "%s", o->robot);
-	snprintf(d->frame_world, sizeof d->frame_world, "world_ned");
-	snprintf(d->frame_body, sizeof d->frame_body, "%s/base_link_frd", o->robot);
+	d->sim_time = o->sim_time, d->rep103 = o->rep103;
+	d->dt_s = o->rate_hz > 0 ? 1 / o->rate_hz : 1e-3;
+	snprintf(d->frame_world, sizeof d->frame_world, "%s", d->rep103 ? "world" : "world_ned");
+	snprintf(d->frame_body, sizeof d->frame_body, "%s/%s", o->robot, d->rep103 ? "base_link" : "base_link_frd");
+	for (size_t i = 0; o->effort_per_unit && i < o->n_out; i++)
+		d->eff_scale[i] = isfinite(o->effort_per_unit[i]) ? o->effort_per_unit[i] : 0;
 	double state_hz = rate_or(o->state_hz, 100);
 	d->period_s[HIL_DDS_STATE] = d->period_s[HIL_DDS_POSE] = d->period_s[HIL_DDS_TWIST] = 1 / state_hz;
 	d->period_s[HIL_DDS_IMU] = 1 / rate_or(o->imu_hz, 200);
@@ -788,9 +910,29 @@ void hil_dds_stop(hil_dds *d, hil_dds_report *r)
 		r->events_pushed = atomic_load(&d->events.head);
 		r->events_dropped = atomic_load(&d->events.dropped);
 		memcpy(r->published, d->published, sizeof r->published);
+		r->clock_published = d->clock_published;
 		r->write_errors = d->write_errors;
 	}
 	destroy(d);
+}
+
+void hil_dds_efforts(const hil_config *c, double eff[HIL_DDS_MAX_PORTS])
+{
+	for (size_t k = 0; k < HIL_DDS_MAX_PORTS; k++)
+		eff[k] = 0;
+	const hil_plant_ops *ops = c->ops;
+	void *plant = NULL;
+	char err[256];
+	const char *names[HIL_MAX_PARAMS];
+	for (size_t i = 0; i < c->n_params && i < HIL_MAX_PARAMS; i++)
+		names[i] = c->param_name[i];
+	if (!ops || !ops->effort ||
+	    ops->create(&plant, c->variant[0] ? c->variant : NULL, c->seed, c->n_params, names, c->param_value,
+			err, sizeof err))
+		return;
+	for (size_t k = 0; k < ops->n_out && k < HIL_DDS_MAX_PORTS; k++)
+		eff[k] = ops->effort(plant, k);
+	ops->destroy(plant);
 }
 
 static void sink_state(void *ctx, int64_t tick, double t_s, const double *y, size_t n)

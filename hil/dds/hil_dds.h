@@ -18,6 +18,25 @@
  *   rt/<robot>/can_stats     hil::msg::dds_::CanStats_
  *   rt/<robot>/events        hil::msg::dds_::Event_
  *   rt/<robot>/manifest      hil::msg::dds_::Manifest_
+ *   rt/clock                 rosgraph_msgs::msg::dds_::Clock_ (simulated time only)
+ *
+ * ROS 2 conventions (hil/dds/README.md, "ROS 2 conventions"):
+ *   - stamps: the header stamps, and every other stamp, in simulated time
+ *     (t = tick / rate from the run's start) when sim_time is set, with the
+ *     simulated time on rt/clock, so that use_sim_time nodes follow a
+ *     lockstep or replayed run at its own pace; else the host's clock
+ *     (CLOCK_REALTIME) and no rt/clock;
+ *   - frames: the plant's own by default, world NED ("world_ned") and body
+ *     FRD ("<robot>/base_link_frd"); with rep103 the ROS topics (imu, pose,
+ *     twist) in REP 103's ENU ("world") and FLU ("<robot>/base_link"); the
+ *     hil state topic keeps the plant's;
+ *   - the accelerometer is the specific force (what it reads: at rest and
+ *     level +9.81 m/s^2 along the body's up axis: z = -9.81 in FRD, +9.81
+ *     in FLU);
+ *   - joint_states: position [rad], velocity [rad/s], effort [N m] at the
+ *     joint (a motor's current x its effort_per_unit); a value no port
+ *     gives is not zero but absent: the joints are sent in groups, one
+ *     message each, whose arrays are either full or empty.
  */
 #ifndef HIL_DDS_H
 #define HIL_DDS_H
@@ -63,6 +82,13 @@ typedef struct hil_dds_opts {
 	 * state 100, imu 200, joints 100 (pose, twist follow state), stats 10. */
 	double state_hz, imu_hz, joints_hz, stats_hz;
 	size_t ring_capacity;     /* state snapshots; 0: 1024 (5 s of 200 Hz topics) */
+	int sim_time;             /* stamps in simulated time, and rt/clock (see above) */
+	double rate_hz;           /* the loop's rate: an event's or stats' tick to time */
+	int rep103;               /* ROS topics in ENU/FLU (see above) */
+	/* Per output port (n_out, or NULL): the joint torque per unit of the
+	 * port [N m per A] where it is a motor's current, else 0 (the plant's
+	 * hil_plant_ops.effort). */
+	const double *effort_per_unit;
 } hil_dds_opts;
 
 typedef struct hil_dds_report {
@@ -71,6 +97,7 @@ typedef struct hil_dds_report {
 	uint64_t stats_pushed, stats_dropped;
 	uint64_t events_pushed, events_dropped;
 	uint64_t published[HIL_DDS_N_TOPICS];     /* samples written, per topic */
+	uint64_t clock_published;                 /* rt/clock samples */
 	uint64_t write_errors;
 } hil_dds_report;
 
@@ -98,6 +125,11 @@ void hil_dds_test_stall(hil_dds *d, double s);
 
 /* Cumulative drop count so far (any thread). */
 uint64_t hil_dds_dropped(const hil_dds *d);
+
+/* Setup time: eff[k] for each of c's plant's output ports, its joint torque
+ * per unit (hil_plant_ops.effort, on an instance made from c's parameters
+ * and destroyed again; all 0 when the plant has none). */
+void hil_dds_efforts(const hil_config *c, double eff[HIL_DDS_MAX_PORTS]);
 
 /* The loop's sink (hil_run_opts.sink) onto this publisher's rings. */
 hil_sink hil_dds_sink(hil_dds *d);

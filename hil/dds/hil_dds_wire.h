@@ -26,6 +26,7 @@ dds_qos_t *hil_dds_topic_qos(hil_dds_topic t, int reader);
 /* High-rate state topics (best-effort, deadline monitored). */
 int hil_dds_topic_is_state(hil_dds_topic t);
 
+#define HIL_DDS_CLOCK_TOPIC "rt/clock"  /* ROS 2's /clock: simulated time */
 #define HIL_DDS_WRITER_DEADLINE_MS 500  /* writers promise a sample at least this often */
 #define HIL_DDS_READER_DEADLINE_MS 1000 /* a monitor calls a topic late past this */
 #define HIL_DDS_LIVELINESS_MS 1000

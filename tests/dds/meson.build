@@ -22,3 +22,8 @@ foreach t : [['roundtrip', [], 30], ['late', [], 30], ['rate_' + rate_s + 's', [
     args: [dds_monitor_exe, dds_xml] + (t[1].length() > 0 ? t[1] : [t[0]]),
     suite: 'dds', timeout: t[2], is_parallel: false)
 endforeach
+# ROS 2 conventions: simulated time on rt/clock and in the stamps, REP 103
+# frames, joint efforts in N m and absent values absent
+test_ros_exe = executable('test_ros', files('test_ros.c'),
+  link_with: dds_harness, dependencies: [hil_dds_dep, thread_dep, m_dep])
+test('dds_ros', test_ros_exe, args: [dds_xml], suite: 'dds', timeout: 60, is_parallel: false)
