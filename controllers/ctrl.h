@@ -210,6 +210,10 @@ typedef struct ctrl_opts {
 typedef struct ctrl_cycle {
 	double t_s;             /* schedule time: realtime since start, lockstep tick x tick duration */
 	double dt_s;            /* since the previous cycle (0 on the first) */
+	double plant_dt_s;      /* the plant's time since the previous cycle: in lockstep
+				   dt_s; in realtime by the plant's syncs, so that a plant
+				   fallen behind the board's clock (a starved host) is not
+				   taken for a motor that does not turn */
 	uint32_t tick;          /* the plant tick the commands answer */
 	ctrl_state state;
 	const ctrl_sched_line *sp;  /* setpoint in force, NULL before the first line */
@@ -253,6 +257,12 @@ struct ctrl_node {
 	uint64_t tx_err;
 	double last_plant_s;    /* controller time of the last plant frame, or -inf */
 	double t_now_s;
+	/* realtime: the plant's own time by its PlantSync frames (tick x its
+	 * duration: Sync_Period over the ticks between syncs), or -1 */
+	double plant_s;
+	uint32_t sync_prev;
+	uint64_t sync_spacing;
+	int sync_have;
 	/* a cycle's frames, sent together at its end (one system call) */
 	int corked;
 	size_t n_out;

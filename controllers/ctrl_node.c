@@ -211,6 +211,8 @@ static void usage(const ctrl_robot *r, FILE *f)
 		"                      (lockstep: simulated time), heartbeat fault bit 4\n"
 		"  --stall-v V         a motor commanded |V| >= this that turns slower than\n"
 		"                      --stall-radps (default 0.3) for --stall-ms (default 250)\n"
+		"                      of the plant's time (realtime: by its PlantSync ticks,\n"
+		"                      so a plant fallen behind the board's clock is no stall)\n"
 		"                      -> SAFE, latched, heartbeat fault bit 5 (default 3 V; 0 off)\n"
 		"  --i-trip A          a motor's current above this for --i-trip-ms (default\n"
 		"                      100) -> SAFE, latched, bit 6 (default %g A; 0 off)\n"
@@ -437,6 +439,7 @@ typedef struct loop {
 	uint64_t cycles;
 	ctrl_state last_state;
 	double next_progress_s;
+	double plant_prev_s;  /* the plant's time at the previous cycle (realtime), or -1 */
 } loop;
 
 static const char *state_name(ctrl_state s)
@@ -501,6 +504,10 @@ static void run_cycle(loop *L, double t, double dt_s, uint32_t tick, ctrl_state 
 		L->next_progress_s = t + 1;
 	}
 	c.dt_s = !L->have_prev ? 0 : dt_s >= 0 ? dt_s : fmax(0, t - L->t_prev_s);
+	/* lockstep: the cycle's time is the plant's; realtime: the plant's by its syncs */
+	double pt = dt_s >= 0 ? -1 : n->plant_s;
+	c.plant_dt_s = !(pt >= 0) ? c.dt_s : L->plant_prev_s >= 0 ? fmax(0, pt - L->plant_prev_s) : 0;
+	L->plant_prev_s = pt;
 	L->elapsed_s += c.dt_s;
 	L->have_prev = 1;
 	L->t_prev_s = t;
@@ -533,9 +540,22 @@ static int drain(ctrl_node *n, double now, int *got_sync)
 {
 	can_msg f;
 	int rc;
-	while ((rc = can_sock_recv(&n->sock, &f)) == 1)
-		if (dispatch(n, &f, now) == 2)
-			*got_sync = 1;
+	while ((rc = can_sock_recv(&n->sock, &f)) == 1) {
+		if (dispatch(n, &f, now) != 2)
+			continue;
+		*got_sync = 1;
+		/* the plant's clock: its tick, times Sync_Period over the ticks
+		 * between syncs (the smallest spacing seen; a lost sync doubles one) */
+		uint32_t tick = (uint32_t)ctrl_msg_get(&n->sync, 0);
+		double per = ctrl_msg_get(&n->sync, 1) * 1e-6;
+		uint64_t d = n->sync_have && tick > n->sync_prev ? tick - n->sync_prev : 0;
+		if (d && (!n->sync_spacing || d < n->sync_spacing))
+			n->sync_spacing = d;
+		n->sync_prev = tick, n->sync_have = 1;
+		double tick_s = n->o.tick_s > 0 ? n->o.tick_s : per / (double)(n->sync_spacing ? n->sync_spacing : 1);
+		if (tick_s > 0)
+			n->plant_s = (double)tick * tick_s;
+	}
 	return rc;
 }
 
@@ -678,9 +698,10 @@ int ctrl_main(int argc, char **argv, ctrl_robot *r)
 		return rc == 1 ? 0 : rc;
 	memset(&n, 0, sizeof n);
 	memset(&s, 0, sizeof s);
-	L = (loop){.n = &n, .r = r, .s = &s, .last_state = CTRL_ST_INIT};
+	L = (loop){.n = &n, .r = r, .s = &s, .last_state = CTRL_ST_INIT, .plant_prev_s = -1};
 	n.o = a.o;
 	n.last_plant_s = -INFINITY;
+	n.plant_s = -1;
 	if ((rc = setup(r, &a, &n, &s, g)))
 		goto out;
 	if (a.check) {

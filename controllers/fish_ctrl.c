@@ -43,7 +43,7 @@ static void step(void *ctx, ctrl_node *n, const ctrl_cycle *c)
 	if (!on || !(c->dt_s > 0))
 		return;
 	double i = g_i_idx >= 0 ? b->enc.phys[g_i_idx] : NAN;
-	unsigned f = ctrl_motor_check_step(&g_motor, &n->o.checks, b->v, b->w_meas, i, c->dt_s);
+	unsigned f = ctrl_motor_check_step(&g_motor, &n->o.checks, b->v, b->w_meas, i, c->plant_dt_s);
 	if (f & ~n->faults)
 		fprintf(stderr, "fish-ctrl: t=%.3f s: wheel fault%s%s: SAFE until restarted\n", c->t_s,
 			f & CTRL_FAULT_STALL ? " stall" : "", f & CTRL_FAULT_OVERCURRENT ? " over-current" : "");

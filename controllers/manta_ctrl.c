@@ -83,12 +83,12 @@ static void step(void *ctx, ctrl_node *n, const ctrl_cycle *c)
 	for (int j = 0; j < MLAW_N_MOTORS; j++) {
 		double i = g_chk.i_idx[j] >= 0 ? m->enc[j].phys[g_chk.i_idx[j]] : NAN;
 		f |= ctrl_motor_check_step(&g_chk.motor[j], &n->o.checks, m->out.v[j], ctrl_msg_get(&m->enc[j], 1),
-					   i, c->dt_s);
+					   i, c->plant_dt_s);
 	}
 	for (int j = 0; j < MLAW_N_SERVOS; j++)
 		if (g_chk.have_fb[j] && g_chk.fb[j].n_rx)
 			f |= ctrl_servo_check_step(&g_chk.servo[j], &n->o.checks, m->out.servo_rad[j],
-						   ctrl_msg_get(&g_chk.fb[j], 0) * CTRL_DEG, c->dt_s);
+						   ctrl_msg_get(&g_chk.fb[j], 0) * CTRL_DEG, c->plant_dt_s);
 	if (f & ~n->faults)
 		fprintf(stderr, "manta-ctrl: t=%.3f s: actuator fault%s%s%s: SAFE until restarted\n", c->t_s,
 			f & CTRL_FAULT_STALL ? " stall" : "", f & CTRL_FAULT_OVERCURRENT ? " over-current" : "",

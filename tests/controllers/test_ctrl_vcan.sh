@@ -243,5 +243,45 @@ else
 	fail "realtime (exit $rc): states '$states', last '$last', ticks $ticks, Ctrl_Faults '$faults'"; cat "$W/r.err"
 fi
 
+# ------------------------------- 4. fish realtime: the stall check on the plant's clock
+# A still wheel the board drives: 1.2 s of feedback, a frame pair every 10 ms.
+# At the plant's own pace (its syncs say 10 ms pass between frames) that is a
+# stall (250 ms); from a plant fallen behind the board's clock (a starved
+# host: 1 ms of the plant's time between frames, 120 ms in all) it is not:
+# the check counts the plant's time, not the board's.
+printf '0 mode=spin omega=825\n' > "$W/fs.sched"
+rt_stall() {   # NAME MS_PER_FRAME: the board's stderr in $W/NAME.err, its last heartbeat's faults echoed
+	{
+		for k in $(seq 0 119); do
+			t=$(awk -v k=$k 'BEGIN { printf "%.3f", k * 0.01 }')
+			echo "$t Encoder_Wheel Wheel_Position=0 Wheel_Velocity=0 Wheel_Current=0 Wheel_Alive=$((k % 16))"
+			echo "$t PlantSync Sync_Tick=$((1000 + k * $2)) Sync_Period=$((1000 * $2)) Sync_Alive=$((k % 16))"
+		done
+	} > "$W/$1.txt"
+	"$HIL" dbc encode "$FDBC" --batch < "$W/$1.txt" > "$W/$1.log" || echo "FAIL building $1.log"
+	candump -L vcan0 > "$W/$1.cap" &
+	local cdp=$!
+	settle $cdp
+	"$FISH" --iface vcan0 --dbc "$FDBC" --schedule "$W/fs.sched" --mode realtime --stale-ms 500 2> "$W/$1.err" &
+	local b=$!
+	settle $b
+	"$HIL" can play vcan0 "$W/$1.log" --timing
+	for _ in $(seq 100); do grep -q 'RUN -> SAFE' "$W/$1.err" && break; sleep 0.1; done
+	sleep 0.2
+	kill -INT $b
+	wait_pid $b 10 > /dev/null
+	kill $cdp; wait $cdp 2>/dev/null
+	"$HIL" dbc decode "$FDBC" "$W/$1.cap" --json 2>/dev/null | flatten | grep '^CtrlHeartbeat' | tail -1 |
+		grep -o 'Ctrl_Faults=[0-9]*' | cut -d= -f2
+}
+fa=$(rt_stall own 10)
+fb=$(rt_stall starved 1)
+if grep -q 'wheel fault stall' "$W/own.err" && [ $(( ${fa:-0} & 32 )) = 32 ] &&
+   ! grep -q 'wheel fault' "$W/starved.err" && grep -q 'RUN -> SAFE' "$W/starved.err" && [ $(( ${fb:-32} & 33 )) = 1 ]; then
+	pass "stall by the plant's clock: a still wheel over 1.2 s of the plant's time latched (Ctrl_Faults $fa), over 120 ms of it (a plant behind the board's clock) not: SAFE by the silence after (Ctrl_Faults $fb)"
+else
+	fail "stall by the plant's clock: own pace Ctrl_Faults '$fa', starved '$fb'"; cat "$W/own.err" "$W/starved.err"
+fi
+
 echo "controllers on vcan: $fails failure(s)"
 [ "$fails" = 0 ]
