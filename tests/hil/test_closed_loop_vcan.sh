@@ -144,7 +144,7 @@ fi
 sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01}|; s|^  variant:.*|  variant: D|" \
 	-e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/fish.yaml" > "$W/fishD.yaml"
 sed "s|^  params: {|  params: {added_mass.scale: 0.95, |" "$W/fishD.yaml" > "$W/fishDam.yaml"
-"${RT[@]}" "$FCTRL" --iface vcan0 --dbc "$FDBC" --schedule "$SCHED/fish_swim.sched" --mode realtime 2> /dev/null &
+"${RT[@]}" "$FCTRL" --iface vcan0 --dbc "$FDBC" --schedule "$SCHED/fish_swim.sched" --mode realtime 2> "$W/am.ctrl" &
 ctrl=$!
 wait_sock $ctrl
 "$HIL" run "$W/fishDam.yaml" --duration 5 --out "$W/am" > "$W/am.txt" 2>&1 || fail "fish D bench run exited $?"
@@ -159,7 +159,7 @@ else
 	fail "fish D bench recording ($overruns overruns, $(grep -o 'stale events [0-9]*' "$W/am.txt")): added mass '${am:-none}', $(grep -o '"verdict": "[a-z]*"' "$W/am.json"); $(grep stamps "$W/am.err")"
 	# kept for a look: the record, the configs and what explain said
 	keep=$PWD/closed_loop_vcan-failed
-	rm -rf "$keep" && mkdir -p "$keep" && cp -r "$W/am" "$W/am.json" "$W/am.err" "$W/am.txt" "$W/fishD.yaml" \
+	rm -rf "$keep" && mkdir -p "$keep" && cp -r "$W/am" "$W/am.json" "$W/am.err" "$W/am.txt" "$W/am.ctrl" "$W/fishD.yaml" \
 		"$W/fishDam.yaml" "$keep/" && echo "     (kept in $keep)"
 fi
 
