@@ -1,0 +1,389 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/*
+ * explain_run.c - acceptance and the verdict (explain.h: hil_explain_run).
+ * Takes a config and a record; runs the stages (the replay and the
+ * observations, the base model and its diagnosis, then rounds of scoring,
+ * fitting and the block sign-flip null: a term joins the model only when
+ * its held-out gain is significant; a long record screened on its first
+ * seconds and what the screen accepted confirmed on the whole first); gives
+ * the effects, the candidates, each channel's final ratio and the verdict.
+ */
+#include "explain_internal.h"
+
+#include <errno.h>
+#include <gsl/gsl_errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* One-sided p-value of sum d_b under the sign-flip null, exactly. */
+double ex_signflip_p(const double *d, size_t nb)
+{
+	double obs = 0;
+	for (size_t b = 0; b < nb; b++)
+		obs += d[b];
+	size_t ge = 0, total = (size_t)1 << nb;
+	for (size_t s = 0; s < total; s++) {
+		double v = 0;
+		for (size_t b = 0; b < nb; b++)
+			v += (s >> b & 1) ? -d[b] : d[b];
+		ge += v >= obs - 1e-12 * fabs(obs);
+	}
+	return (double)ge / (double)total;
+}
+
+/* ------------------------------------------------------------ engine */
+
+const char *hil_explain_verdict_name(hil_explain_verdict v)
+{
+	return v == HIL_EXPLAIN_EFFECT ? "effect" : v == HIL_EXPLAIN_UNEXPLAINED ? "unexplained" : "none";
+}
+
+void hil_explain_opts_default(hil_explain_opts *o)
+{
+	*o = (hil_explain_opts){
+		.analysis_hz = 100,
+		.n_blocks = 16,
+		.alpha = 0.01,
+		.min_gain = 0.005,
+		.unexplained = 0,
+		.settled = 1.2,
+		.min_score = 40,
+		.top_k = 3,
+		.initial_state = 1,
+		.restart_s = -1,
+		.max_effects = 3,
+		.threads = 2,
+		.screen_s = 10,
+	};
+}
+
+static void progress(const hil_explain_opts *o, const char *fmt, const char *a, double v)
+{
+	if (o->progress) {
+		fprintf(o->progress, fmt, a, v);
+		fflush(o->progress);
+	}
+}
+
+/* The screen of a long record: the whole analysis on its first screen_s
+ * seconds (NULL when it failed); r notes the window and its cost. */
+static hil_explain_result *screen(const hil_config *c, const hil_data *d, const hil_explain_opts *o,
+				  hil_explain_result *r)
+{
+	hil_explain_opts so = *o;
+	so.screen_s = 0, so.duration_s = o->screen_s, so.progress = NULL;
+	hil_explain_result *pre = calloc(1, sizeof *pre);
+	char err[256];
+	if (o->progress)
+		fprintf(o->progress, "explain: screening the first %g s of %.1f s\n", o->screen_s, r->span_s);
+	if (!pre || hil_explain_run(c, d, &so, pre, err, sizeof err)) {
+		free(pre);
+		if (o->progress)
+			fprintf(o->progress, "explain: the screen failed: the record is searched whole\n");
+		return NULL;
+	}
+	r->screen_s = o->screen_s, r->screen_sims = pre->n_sims, r->screen_seconds = pre->seconds;
+	for (size_t i = 0; i < pre->n_eff && r->n_screened < HIL_EXPLAIN_MAX_EFFECTS; i++)
+		snprintf(r->screened[r->n_screened++], sizeof r->screened[0], "%s", pre->eff[i].term);
+	if (o->progress) {
+		fprintf(o->progress, "explain: the first %g s: %s", o->screen_s,
+			pre->n_eff ? "" : "no term accepted");
+		for (size_t i = 0; i < pre->n_eff; i++)
+			fprintf(o->progress, "%s%s", i ? ", " : "", pre->eff[i].term);
+		fprintf(o->progress, " (%zu simulations in %.1f s)\n", pre->n_sims, pre->seconds);
+	}
+	return pre;
+}
+
+int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *oin,
+		    hil_explain_result *r, char *err, size_t errn)
+{
+	hil_explain_opts o;
+	if (oin)
+		o = *oin;
+	else
+		hil_explain_opts_default(&o);
+	double t_start = ex_now_s();
+	memset(r, 0, sizeof *r);
+	gsl_set_error_handler_off();   /* every GSL status is checked here: never abort */
+	if (o.n_blocks < 4 || o.n_blocks > MAX_BLOCKS || o.n_blocks % 2) {
+		snprintf(err, errn, "blocks: %d: expected an even number from 4 to %d", o.n_blocks, MAX_BLOCKS);
+		return -EINVAL;
+	}
+	if (!c->ops->noise_sd || c->ops->n_out > 128 || c->ops->n_in > 128) {
+		snprintf(err, errn, "plant %s declares no measurement noise", c->ops->name);
+		return -EINVAL;
+	}
+	ctx x;
+	ex_ctx_init(&x, c, &o);
+	int rc = ex_replay_setup(&x, d, &o, r, err, errn);
+	double *pred0 = NULL, *predc = NULL, *r0 = NULL;
+	hil_explain_result *pre = NULL;   /* a long record's screen */
+	size_t n_conf = 0;                /* its effects tried here */
+	if (rc)
+		goto out;
+	r->t0_s = x.t0, r->dt_s = x.dt, r->n_ticks = x.n_ticks, r->span_s = (double)x.n_ticks * x.dt;
+	if ((rc = ex_observe(&x, d, &o, r, err, errn)))
+		goto out;
+	{
+		model base = {0};
+		ex_leave_out_impacts(&x, &base, 1, r, NULL);   /* a failing base model is reported below */
+	}
+	r->n_obs = x.n_obs;
+	progress(&o, "explain: %s", "", 0);
+	if (o.progress)
+		fprintf(o.progress, "%zu samples on %zu channels, %.1f s at %.0f Hz\n", x.n_obs, r->n_ch,
+			r->span_s, c->rate_hz);
+	rc = -ENOMEM;
+	pred0 = malloc(x.n_obs * sizeof *pred0), predc = malloc(x.n_obs * sizeof *predc);
+	r0 = malloc(x.n_obs * sizeof *r0);
+	if (!pred0 || !predc || !r0)
+		goto out;
+	model cur = {0};
+	if (x.closed && o.progress)
+		fprintf(o.progress, "explain: commands missing on %zu input ports (%zu port-ticks): "
+			"the loop closed through %s\n", r->n_ports_filled, r->n_missing, r->ctrl_name);
+	if (x.closed && ex_loop_floor(&x, r)) {
+		snprintf(err, errn, "the base model failed in closed loop with the plant's noise on");
+		rc = -EINVAL;
+		goto out;
+	}
+	if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
+		ex_fit_hidden(&x, &cur, r, &o, 0);
+	if (ex_simulate_u(&x, &cur, pred0, x.ub)) {
+		snprintf(err, errn, "the base model failed on the recorded commands");
+		rc = -EINVAL;
+		goto out;
+	}
+	memcpy(predc, pred0, x.n_obs * sizeof *predc);
+	ex_diagnose(&x, r, pred0);
+	const plant_ext_desc *tab[HIL_EXPLAIN_MAX_CANDS];
+	size_t nt = ex_table(&x, &o, tab);
+	int used[HIL_EXPLAIN_MAX_CANDS] = {0};
+	term terms[HIL_EXPLAIN_MAX_CANDS];
+	for (int round = 1; round <= o.max_effects && r->n_eff < HIL_EXPLAIN_MAX_EFFECTS; round++) {
+		double ss_cur = ex_resid(&x, predc, r0, NULL);
+		double bse_base[MAX_BLOCKS];
+		ex_block_sse(&x, predc, bse_base);
+		double rho = ex_lag1(r0, x.n_obs);
+		double infl = rho > 0 ? (1 + rho) / (1 - rho) : 1;
+		{   /* every channel at its noise: nothing (left) to explain; in round 1
+		     * the base model already fits, and a term that would still pass
+		     * the null there is the null's own alpha, not an effect */
+			double rat[128], lim[128];
+			ex_channel_limits(&x, predc, r->n_ch, o.unexplained, rat, lim);
+			int settled = 1;
+			for (size_t ch = 0; ch < r->n_ch; ch++)
+				settled &= rat[ch] <= fmin(lim[ch], o.settled);
+			if (settled) {
+				if (o.progress)
+					fprintf(o.progress, "explain: round %d: every channel at its noise%s: done\n", round,
+						round == 1 ? " under the base model" : "");
+				break;
+			}
+		}
+		int best = -1;
+		double best_gain = 0, best_z[HIL_EXPLAIN_MAX_PARAMS], best_sd[HIL_EXPLAIN_MAX_PARAMS];
+		size_t best_cand = 0;
+		/* a long record: its first screen_s seconds analysed first, and what
+		 * that accepted confirmed here, one term a round, before any term is
+		 * scored on the whole record */
+		if (round == 1 && o.screen_s > 0 && r->span_s > 2 * o.screen_s)
+			pre = screen(c, d, &o, r);
+		while (best < 0 && pre && n_conf < pre->n_eff && r->n_cand < HIL_EXPLAIN_MAX_CANDS) {
+			const hil_explain_effect *se = &pre->eff[n_conf++];
+			size_t i = 0;
+			while (i < nt && (used[i] || strcmp(tab[i]->name, se->term)))
+				i++;
+			if (i == nt)
+				continue;
+			term *t = &terms[i];
+			memset(t, 0, sizeof *t);
+			t->d = tab[i], t->confirm = 1;
+			for (size_t k = 0; k < se->n_params && t->np < HIL_EXPLAIN_MAX_PARAMS; k++)
+				for (size_t q = 0; q < tab[i]->n_params; q++) {
+					char nb[96];
+					ex_pname(tab[i], q, nb, sizeof nb);
+					if (strcmp(nb, se->p[k].name))
+						continue;
+					t->pi[t->np] = (int)q;
+					t->value0[t->np] = ex_current(&x, &cur, nb, tab[i]->params[q].neutral);
+					t->start[t->np++] = se->p[k].value;
+				}
+			for (size_t a = 0; a < pre->n_cand; a++)
+				if (pre->cand[a].accepted && !strcmp(pre->cand[a].term, se->term))
+					t->score = pre->cand[a].score;
+			if (!t->np)
+				continue;
+			if (o.progress)
+				fprintf(o.progress, "explain: round %d: confirming %s (the first %g s' fit) on the "
+						    "whole record\n", round, se->term, o.screen_s);
+			hil_explain_cand *cd = &r->cand[r->n_cand++];
+			double z[HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_PARAMS];
+			ex_fit_candidate(&x, &cur, t, infl, bse_base, round, &o, cd, z, sdz);
+			if (cd->p_value < o.alpha && cd->gain > o.min_gain) {
+				best = (int)i, best_gain = cd->gain, best_cand = r->n_cand - 1;
+				memcpy(best_z, z, sizeof z);
+				memcpy(best_sd, sdz, sizeof sdz);
+				r->n_confirmed++;
+			} else {
+				n_conf = pre->n_eff;   /* the record is searched whole from here */
+				if (o.progress)
+					fprintf(o.progress, "explain: round %d: %s not confirmed (held-out gain %.1f %%, "
+							    "p = %.2g): the whole record is searched\n",
+						round, se->term, 100 * cd->gain, cd->p_value);
+			}
+		}
+		if (best < 0) {
+		if (o.progress)
+			fprintf(o.progress, "explain: round %d: residual RMS %.3f x noise; scoring %zu terms\n",
+				round, sqrt(ss_cur / (double)x.n_obs), nt);
+		double ts0 = ex_now_s();
+		size_t ns0 = x.n_sims;
+		ex_score_all(&x, &cur, r0, tab, nt, used, terms, o.min_score / 4);
+		if (o.progress)
+			fprintf(o.progress, "explain: round %d: scored: %zu simulations in %.1f s\n", round,
+				x.n_sims - ns0, ex_now_s() - ts0);
+		/* rank: score, then name (so the table's order never decides a tie) */
+		size_t idx[HIL_EXPLAIN_MAX_CANDS], ni = 0;
+		for (size_t i = 0; i < nt; i++)
+			if (!used[i])
+				idx[ni++] = i;
+		for (size_t a = 1; a < ni; a++)
+			for (size_t b = a; b > 0; b--) {
+				const term *p = &terms[idx[b - 1]], *q = &terms[idx[b]];
+				if (q->score > p->score || (q->score == p->score && strcmp(q->d->name, p->d->name) < 0)) {
+					size_t s = idx[b];
+					idx[b] = idx[b - 1], idx[b - 1] = s;
+				}
+			}
+		/* the top candidates' fits are independent of one another: they run
+		 * side by side (their simulations share the context's slots), and
+		 * are then compared in the ranking's order */
+		fitjob jobs[HIL_EXPLAIN_MAX_CANDS];
+		size_t nj = 0;
+		for (size_t a = 0; a < ni && r->n_cand < HIL_EXPLAIN_MAX_CANDS; a++) {
+			term *t = &terms[idx[a]];
+			hil_explain_cand *cd = &r->cand[r->n_cand++];
+			snprintf(cd->term, sizeof cd->term, "%s", t->d->name);
+			cd->round = round, cd->score = t->score, cd->p_value = 1;
+			if ((int)a >= o.top_k || t->score < o.min_score || !t->np)
+				continue;
+			if (o.progress)
+				fprintf(o.progress, "explain: round %d: fitting %s (score %.0f)\n", round, t->d->name,
+					t->score);
+			jobs[nj++] = (fitjob){.x = &x, .cur = &cur, .t = t, .infl = infl, .bse_base = bse_base,
+					      .round = round, .o = &o, .cd = cd, .term_i = idx[a],
+					      .cand_i = r->n_cand - 1};
+		}
+		ex_run_fits(jobs, nj);
+		for (size_t j = 0; j < nj; j++) {
+			const hil_explain_cand *cd = jobs[j].cd;
+			if (cd->p_value < o.alpha && cd->gain > o.min_gain && cd->gain > best_gain) {
+				best = (int)jobs[j].term_i, best_gain = cd->gain, best_cand = jobs[j].cand_i;
+				memcpy(best_z, jobs[j].z, sizeof best_z);
+				memcpy(best_sd, jobs[j].sdz, sizeof best_sd);
+			}
+		}
+		}
+		if (best < 0)
+			break;
+		hil_explain_cand *cd = &r->cand[best_cand];
+		cd->accepted = 1;
+		used[best] = 1;
+		hil_explain_effect *e = &r->eff[r->n_eff++];
+		memcpy(e->term, cd->term, sizeof e->term);
+		snprintf(e->doc, sizeof e->doc, "%s", terms[best].d->doc);
+		e->n_params = cd->n_params;
+		memcpy(e->p, cd->p, sizeof e->p);
+		e->rms_before = sqrt(cd->sse_base / (double)x.n_obs);
+		e->rms_after = sqrt(cd->sse_ext / (double)x.n_obs);
+		e->gain_pct = 100 * cd->gain;
+		e->p_value = cd->p_value;
+		for (size_t k = 0; k < e->n_params; k++)
+			ex_model_set(&cur, e->p[k].name, e->p[k].value);
+		if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
+			ex_fit_hidden(&x, &cur, r, &o, 1);
+		/* the new model's own impacts: compared from here on without them */
+		ex_leave_out_impacts(&x, &cur, 1, r, pred0);
+		r->n_obs = x.n_obs;
+		if (ex_simulate(&x, &cur, predc))
+			break;
+		if (o.progress)
+			fprintf(o.progress, "explain: round %d: accepted %s (held-out error -%.1f %%, p = %.2g)\n",
+				round, e->term, e->gain_pct, e->p_value);
+	}
+	/* the verdict: is every channel back at its noise? */
+	double ssb[128], ssf[128];
+	size_t cnt[128];
+	ex_per_channel(&x, pred0, ssb, cnt, r->n_ch);
+	ex_per_channel(&x, predc, ssf, cnt, r->n_ch);
+	double worst = 0, allb = 0, allf = 0, rat[128], lim[128];
+	size_t worst_c = 0;
+	ex_channel_limits(&x, predc, r->n_ch, o.unexplained, rat, lim);
+	for (size_t ch = 0; ch < r->n_ch; ch++) {
+		hil_explain_chan *h = &r->ch[ch];
+		h->ratio_base = cnt[ch] ? sqrt(ssb[ch] / (double)cnt[ch]) : 0;
+		h->ratio_final = cnt[ch] ? sqrt(ssf[ch] / (double)cnt[ch]) : 0;
+		h->limit = lim[ch];
+		h->rms_base = h->ratio_base * h->sigma, h->rms_final = h->ratio_final * h->sigma;
+		allb += ssb[ch], allf += ssf[ch];
+		if (h->ratio_final / h->limit > worst)
+			worst = h->ratio_final / h->limit, worst_c = ch;
+	}
+	r->rms_base = sqrt(allb / (double)x.n_obs), r->rms_final = sqrt(allf / (double)x.n_obs);
+	if (worst > 1) {
+		const hil_explain_chan *h = &r->ch[worst_c];
+		r->verdict = HIL_EXPLAIN_UNEXPLAINED;
+		snprintf(r->reason, sizeof r->reason,
+			 "%s stays at %.2f x its noise after %s (its limit %.2f)", h->port, h->ratio_final,
+			 r->n_eff ? "the accepted terms" : "the base model (no term of the library fits)",
+			 h->limit);
+	} else if (r->n_eff) {
+		r->verdict = HIL_EXPLAIN_EFFECT;
+		snprintf(r->reason, sizeof r->reason, "every channel back within its noise limit with %zu term(s)",
+			 r->n_eff);
+	} else {
+		r->verdict = HIL_EXPLAIN_NONE;
+		snprintf(r->reason, sizeof r->reason, "%s",
+			 r->n_cand ? "no term's held-out gain is significant and every channel is within its noise limit"
+				   : "the base model leaves every channel at its noise: nothing to explain");
+	}
+	/* the series for plots */
+	r->t_s = malloc(x.n_obs * sizeof *r->t_s), r->meas = malloc(x.n_obs * sizeof *r->meas);
+	r->base = malloc(x.n_obs * sizeof *r->base), r->final = malloc(x.n_obs * sizeof *r->final);
+	if (!r->t_s || !r->meas || !r->base || !r->final)
+		goto out;
+	size_t off = 0;
+	for (size_t ch = 0; ch < r->n_ch; ch++) {
+		r->ch[ch].off = off;
+		for (size_t i = 0; i < x.n_obs; i++) {
+			if (x.chan[i] != ch)
+				continue;
+			r->t_s[off] = x.t0 + x.tick[i] * x.dt, r->meas[off] = x.y[i];
+			r->base[off] = pred0[i], r->final[off] = predc[i];
+			off++;
+		}
+	}
+	rc = 0;
+out:
+	r->n_sims = x.n_sims;
+	r->seconds = ex_now_s() - t_start;
+	if (pre) {
+		hil_explain_free(pre);
+		free(pre);
+	}
+	free(pred0), free(predc), free(r0);
+	ex_ctx_free(&x);
+	if (rc)
+		hil_explain_free(r);
+	return rc;
+}
+
+void hil_explain_free(hil_explain_result *r)
+{
+	free(r->ch), free(r->t_s), free(r->meas), free(r->base), free(r->final);
+	r->ch = NULL, r->t_s = r->meas = r->base = r->final = NULL;
+	r->n_ch = 0;
+}
