@@ -458,13 +458,13 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 {
 	double sse_ext[MAX_BLOCKS];
 	double tf0 = ex_now_s();
-	size_t nf0 = x->n_sims;
 	snprintf(cd->term, sizeof cd->term, "%s", t->d->name);
 	cd->round = round, cd->score = t->score, cd->p_value = 1;
 	cross_validate(x, cur, t, z, sdz, sse_ext, infl);
+	/* its time alone: the simulations of fits side by side share one count (below) */
 	if (o->progress)
-		fprintf(o->progress, "explain: round %d: fitted %s: %zu simulations in %.1f s\n", round,
-			t->d->name, x->n_sims - nf0, ex_now_s() - tf0);
+		fprintf(o->progress, "explain: round %d: fitted %s in %.1f s\n", round, t->d->name,
+			ex_now_s() - tf0);
 	double dlt[MAX_BLOCKS], sb = 0, se = 0;
 	for (size_t b = 0; b < x->n_blocks; b++)
 		dlt[b] = bse_base[b] - sse_ext[b], sb += bse_base[b], se += sse_ext[b];

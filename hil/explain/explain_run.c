@@ -277,7 +277,12 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 					      .round = round, .o = &o, .cd = cd, .term_i = idx[a],
 					      .cand_i = r->n_cand - 1};
 		}
+		double tj0 = ex_now_s();
+		size_t nj0 = x.n_sims;
 		ex_run_fits(jobs, nj);
+		if (o.progress && nj)
+			fprintf(o.progress, "explain: round %d: %zu candidate(s) fitted side by side: %zu simulations in "
+					    "%.1f s\n", round, nj, x.n_sims - nj0, ex_now_s() - tj0);
 		for (size_t j = 0; j < nj; j++) {
 			const hil_explain_cand *cd = jobs[j].cd;
 			if (cd->p_value < o.alpha && cd->gain > o.min_gain && cd->gain > best_gain) {
