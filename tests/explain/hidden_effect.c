@@ -25,8 +25,8 @@
  * With --no-commands the engine gets the record without its command columns
  * and the schedule the controller ran (--schedule): it must close the loop
  * through the reference controller to replay it.
- * A case answered right keeps its base config and schedule but not its data
- * (--keep keeps all).  It prints one line per case, the confusion matrix and the per-class
+ * A case answered right keeps its base config, schedule and the engine's
+ * answer (answer.json) but not its data (--keep keeps all).  It prints one line per case, the confusion matrix and the per-class
  * figures, and exits 1 when a class's accuracy is below 90 %, false alarms
  * exceed 10 %, fewer than 90 % of the fitted parameters are within 20 %,
  * or a shuffled answer differs.
@@ -466,6 +466,13 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 	snprintf(cmd, sizeof cmd, "'%s' explain --config '%s' --data '%s' %s --json --quiet --threads 1 2>/dev/null",
 		 o->hil, base, data, extra);
 	int rc = run(cmd, js, sizeof js);
+	char ap[1200];   /* the engine's whole answer, kept beside the case */
+	snprintf(ap, sizeof ap, "%s/answer.json", dir);
+	FILE *af = fopen(ap, "w");
+	if (af) {
+		fputs(js, af);
+		fclose(af);
+	}
 	double fitted;
 	parse_answer(js, param, r->verdict, r->answer, &fitted);
 	if (rc || !r->verdict[0]) {
