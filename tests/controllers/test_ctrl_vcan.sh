@@ -248,7 +248,10 @@ fi
 # At the plant's own pace (its syncs say 10 ms pass between frames) that is a
 # stall (250 ms); from a plant fallen behind the board's clock (a starved
 # host: 1 ms of the plant's time between frames, 120 ms in all) it is not:
-# the check counts the plant's time, not the board's.
+# the check counts the plant's time, not the board's.  The silence after the
+# play brings SAFE either as stale plant frames (Ctrl_Faults bit 0) or as the
+# encoder's feedback lost (bit 4, which then stands alone), whichever the
+# board's cycle sees first: a busy host decides that, so either is right.
 printf '0 mode=spin omega=825\n' > "$W/fs.sched"
 rt_stall() {   # NAME MS_PER_FRAME: the board's stderr in $W/NAME.err, its last heartbeat's faults echoed
 	{
@@ -277,8 +280,9 @@ rt_stall() {   # NAME MS_PER_FRAME: the board's stderr in $W/NAME.err, its last 
 fa=$(rt_stall own 10)
 fb=$(rt_stall starved 1)
 if grep -q 'wheel fault stall' "$W/own.err" && [ $(( ${fa:-0} & 32 )) = 32 ] &&
-   ! grep -q 'wheel fault' "$W/starved.err" && grep -q 'RUN -> SAFE' "$W/starved.err" && [ $(( ${fb:-32} & 33 )) = 1 ]; then
-	pass "stall by the plant's clock: a still wheel over 1.2 s of the plant's time latched (Ctrl_Faults $fa), over 120 ms of it (a plant behind the board's clock) not: SAFE by the silence after (Ctrl_Faults $fb)"
+   ! grep -q 'wheel fault' "$W/starved.err" && grep -q 'RUN -> SAFE' "$W/starved.err" &&
+   [ $(( ${fb:-32} & 32 )) = 0 ] && [ $(( ${fb:-0} & 17 )) != 0 ]; then
+	pass "stall by the plant's clock: a still wheel over 1.2 s of the plant's time latched (Ctrl_Faults $fa), over 120 ms of it (a plant behind the board's clock) not: SAFE by the silence after (Ctrl_Faults $fb: stale or feedback lost)"
 else
 	fail "stall by the plant's clock: own pace Ctrl_Faults '$fa', starved '$fb'"; cat "$W/own.err" "$W/starved.err"
 fi
