@@ -602,8 +602,8 @@ static int fish_restart_port(const void *plant, size_t k, const unsigned char *a
  * trailing edge (wake memory) and the yaw rate of the fluid the body has
  * entrained: the fluid's share of the momentum. */
 static const plant_ext_param fish_hidden_p[] = {
-	{"wake_v_mps", "m/s", 0.0, -0.3, 0.3, 1},
-	{"spin_f_radps", "rad/s", 0.0, -3, 3, 1},
+	{"wake_v_mps", "m/s", 0.0, -0.3, 0.3, 1, 0, 0},
+	{"spin_f_radps", "rad/s", 0.0, -3, 3, 1, 0, 0},
 };
 static const plant_ext_desc fish_hidden = {
 	"initial", "the states no port measures at the record's start: the near wake's velocity "

@@ -23,8 +23,13 @@ typedef struct plant_ext_param {
 	const char *name;     /* e.g. "tau_s" */
 	const char *unit;     /* e.g. "s", "kg", "1" */
 	double neutral;       /* the value at which the term has no effect */
-	double lo, hi;        /* the physically meaningful range, for fitting */
+	double lo, hi;        /* the range a fit searches */
 	int smooth;           /* PLANT_EXT_SMOOTH, PLANT_EXT_GRID or PLANT_EXT_DELAY */
+	/* the values the physics allows as an explanation, where narrower than
+	 * lo..hi (both 0: lo..hi): a fit past them explains nothing (a wake
+	 * whose memory lasts 5 ms is no wake), and one at their edge is shown
+	 * as such */
+	double plaus_lo, plaus_hi;
 } plant_ext_param;
 
 /* One named extension term: base model + this term = extended model. */

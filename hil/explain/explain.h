@@ -34,9 +34,14 @@
  *    the rest.  A term is accepted only when its held-out gain over the
  *    current model is significant under the block sign-flip permutation null
  *    (the base and extended labels exchanged per held-out block, every one
- *    of the 2^B assignments enumerated), p < alpha.  The best significant term
- *    is added and the search repeats, so several effects are found one
- *    after another.
+ *    of the 2^B assignments enumerated), p < alpha.  A significant term is
+ *    refused when it takes some channel past its noise limit (it trades
+ *    one channel for another) or a fitted value past its plausible range.
+ *    The best significant term is added and the search repeats, so several
+ *    effects are found one after another; an accepted term is scored again
+ *    on the parameters it left at their defaults and, where one now
+ *    matters, fitted again jointly.  Where the residual is far above the
+ *    noise the scores also scan each smooth parameter's range coarsely.
  * 5. Verdict.  "effect" when terms were accepted and every channel's
  *    residual is back at its noise; "unexplained" when a channel's residual
  *    RMS stays above its noise by more than its limit (1 + max(0.15, 5 SE),
@@ -58,8 +63,9 @@
 
 #define HIL_EXPLAIN_MAX_PARAMS 8
 #define HIL_EXPLAIN_MAX_EFFECTS 4
-#define HIL_EXPLAIN_MAX_CANDS 24
+#define HIL_EXPLAIN_MAX_CANDS 40
 #define HIL_EXPLAIN_MAX_INIT 48
+#define HIL_EXPLAIN_MAX_CH 128
 
 /* A reference controller that closes the loop where the record holds no
  * command (hil_replay_inputs_mask: an input port the config binds to a
@@ -137,7 +143,25 @@ typedef struct hil_explain_cand {
 	double gain;           /* 1 - sse_ext / sse_base, held out */
 	double p_value;
 	int accepted;
+	int revisit;           /* an accepted term fitted again, jointly with parameters it had
+				  left at their defaults: accepted, it updates that effect */
+	/* A significant candidate judged channel by channel, on all the data:
+	 * each channel's RMS in noise units (r->ch's order) under the current
+	 * model and at the candidate's fit.  It trades when it takes a channel
+	 * past its noise limit by more than the limit's own margin (worse_ch:
+	 * the one it worsens most; better_ch: the one it helps most); it is
+	 * implausible when a fitted value lies past its term's plausible range
+	 * (plant_ext_param.plaus_lo/hi: implausible_k).  Either is refused:
+	 * not accepted, whatever its gain.  edge_k: a value at the edge of its
+	 * plausible range (or of the range searched), shown, not refused. */
+	size_t n_ch;           /* 0: not judged (not significant) */
+	double ch_before[HIL_EXPLAIN_MAX_CH], ch_after[HIL_EXPLAIN_MAX_CH];
+	int refused;           /* HIL_EXPLAIN_REFUSED_* */
+	int worse_ch, better_ch, implausible_k, edge_k;
 } hil_explain_cand;
+
+enum { HIL_EXPLAIN_REFUSED_NO = 0, HIL_EXPLAIN_REFUSED_TRADES = 1, HIL_EXPLAIN_REFUSED_IMPLAUSIBLE = 2 };
+const char *hil_explain_refused_name(int refused);
 
 typedef struct hil_explain_effect {
 	char term[64];
@@ -147,6 +171,11 @@ typedef struct hil_explain_effect {
 	double rms_before, rms_after;   /* held-out residual RMS, noise units */
 	double gain_pct;                /* held-out error removed [%] */
 	double p_value;
+	size_t n_ch;                    /* each channel before and after it (as its candidate's) */
+	double ch_before[HIL_EXPLAIN_MAX_CH], ch_after[HIL_EXPLAIN_MAX_CH];
+	int edge_k;                     /* a value at the edge of its range (-1: none) */
+	int refit_round;                /* > 0: fitted again there with more of its parameters */
+	double refit_gain_pct;          /* the held-out error that removed [%] */
 } hil_explain_effect;
 
 /* One weighed channel: diagnosis of the base and of the final model. */

@@ -450,11 +450,69 @@ void ex_fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_explain_
 	}
 }
 
+/* A significant candidate channel by channel: the current model's RMS and
+ * the candidate's at its all-data fit z (one simulation), and the channel
+ * it takes past its noise limit by more than the limit's margin, if any. */
+static void judge_channels(ctx *x, const model *cur, const term *t, const double *z, const chref *cr,
+			   hil_explain_cand *cd)
+{
+	double *pred = malloc(x->n_obs * sizeof *pred);
+	model m;
+	fitp f = {.x = x, .base = cur, .t = t};
+	term_model(&f, z, &m);
+	if (!pred || ex_simulate(x, &m, pred)) {
+		free(pred);
+		return;
+	}
+	double ss[HIL_EXPLAIN_MAX_CH];
+	size_t cnt[HIL_EXPLAIN_MAX_CH];
+	ex_per_channel(x, pred, ss, cnt, cr->n_ch);
+	free(pred);
+	double worst = 0, best = 0;
+	cd->n_ch = cr->n_ch;
+	for (size_t ch = 0; ch < cr->n_ch; ch++) {
+		double b = cr->cnt[ch] ? sqrt(cr->ss[ch] / (double)cr->cnt[ch]) : 0;
+		double a = cnt[ch] ? sqrt(ss[ch] / (double)cnt[ch]) : 0;
+		cd->ch_before[ch] = b, cd->ch_after[ch] = a;
+		/* past its limit, and by more than the noise lets a right model
+		 * wander: the term does not explain this channel, it trades it */
+		if (a > cr->lim[ch] && a - b > cr->lim[ch] - 1 && a - b > worst)
+			worst = a - b, cd->worse_ch = (int)ch;
+		if (b - a > best)
+			best = b - a, cd->better_ch = (int)ch;
+	}
+	if (cd->worse_ch >= 0 && !cd->refused)
+		cd->refused = HIL_EXPLAIN_REFUSED_TRADES;
+}
+
+/* The fitted values against their plausible ranges: past one refuses the
+ * candidate; at an edge (of the plausible range, or of the range searched
+ * where none narrower is given, and not at the neutral) is shown. */
+static void judge_values(const term *t, hil_explain_cand *cd)
+{
+	for (size_t k = 0; k < t->np; k++) {
+		const plant_ext_param *p = &t->d->params[t->pi[k]];
+		int narrow = p->plaus_lo < p->plaus_hi;
+		double lo = narrow ? p->plaus_lo : p->lo, hi = narrow ? p->plaus_hi : p->hi;
+		double v = cd->p[k].value, tol = 1e-3 * (hi - lo);
+		if (narrow && (v < lo - tol || v > hi + tol)) {
+			if (cd->implausible_k < 0)
+				cd->implausible_k = (int)k;
+			cd->refused = HIL_EXPLAIN_REFUSED_IMPLAUSIBLE;
+		} else if (cd->edge_k < 0 && ((fabs(v - lo) <= tol && lo != p->neutral) ||
+					      (fabs(v - hi) <= tol && hi != p->neutral))) {
+			cd->edge_k = (int)k;
+		}
+	}
+}
+
 /* Fit candidate t (cross-validated) and fill cd: its held-out error against
  * the current model's per-block error bse_base, the sign-flip p-value, the
- * fitted values (z, sdz: unit scale). */
+ * fitted values (z, sdz: unit scale); a significant one is judged channel
+ * by channel against cr and for the plausibility of its values. */
 void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, const double *bse_base,
-		      int round, const hil_explain_opts *o, hil_explain_cand *cd, double *z, double *sdz)
+		      const chref *cr, int round, const hil_explain_opts *o, hil_explain_cand *cd, double *z,
+		      double *sdz)
 {
 	double sse_ext[MAX_BLOCKS];
 	double tf0 = ex_now_s();
@@ -480,12 +538,19 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 		cd->p[k].value = from_unit(p, z[k]);
 		cd->p[k].sd = sdz[k] * (p->hi - p->lo);
 	}
+	cd->worse_ch = cd->better_ch = cd->implausible_k = cd->edge_k = -1;
+	cd->refused = HIL_EXPLAIN_REFUSED_NO;
+	if (cd->p_value < o->alpha && cd->gain > o->min_gain) {
+		judge_values(t, cd);
+		if (cr)
+			judge_channels(x, cur, t, z, cr, cd);
+	}
 }
 
 static void *fit_thread(void *arg)
 {
 	fitjob *j = arg;
-	ex_fit_candidate(j->x, j->cur, j->t, j->infl, j->bse_base, j->round, j->o, j->cd, j->z, j->sdz);
+	ex_fit_candidate(j->x, j->cur, j->t, j->infl, j->bse_base, j->cr, j->round, j->o, j->cd, j->z, j->sdz);
 	return NULL;
 }
 

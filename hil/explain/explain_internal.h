@@ -88,7 +88,15 @@ typedef struct term {
 	size_t ng;
 	double gv[RG_MAX], gbs[RG_MAX][MAX_BLOCKS];
 	int confirm;   /* start is a screen's fit: a local search about it */
+	int revisit;   /* an accepted term: new parameters and its fitted ones, jointly */
 } term;
+
+/* The current model's channels, for judging a candidate channel by channel. */
+typedef struct chref {
+	size_t n_ch;
+	double ss[HIL_EXPLAIN_MAX_CH], lim[HIL_EXPLAIN_MAX_CH];
+	size_t cnt[HIL_EXPLAIN_MAX_CH];
+} chref;
 
 /* One candidate's fit, run on a thread of its own. */
 typedef struct fitjob {
@@ -97,6 +105,7 @@ typedef struct fitjob {
 	const term *t;
 	double infl;
 	const double *bse_base;
+	const chref *cr;
 	int round;
 	const hil_explain_opts *o;
 	hil_explain_cand *cd;
@@ -158,9 +167,10 @@ void ex_pname(const plant_ext_desc *d, size_t k, char *buf, size_t n);
 size_t ex_grid(const plant_ext_param *p, double *g);
 /* The plant's table, in its order or shuffled by o->order_seed. */
 size_t ex_table(const ctx *x, const hil_explain_opts *o, const plant_ext_desc **t);
-/* Score every candidate against the residual r0 of the current model. */
+/* Score every candidate against the residual r0 of the current model
+ * (coarse: each smooth parameter also at four points across its range). */
 void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_desc **tab, size_t nt,
-		  const int *used, term *out, double min_col);
+		  const int *used, term *out, double min_col, int coarse);
 
 /* ------------------------------------------- fitting (explain_fit.c) */
 
@@ -168,9 +178,11 @@ void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_de
  * state (again: fitted anew after a term was accepted). */
 void ex_fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_explain_opts *o, int again);
 /* Fit candidate t (cross-validated) and fill cd: held-out error, p-value,
- * the fitted values (z, sdz: unit scale). */
+ * the fitted values (z, sdz: unit scale); a significant one judged channel
+ * by channel against cr (the current model's) and for plausibility. */
 void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, const double *bse_base,
-		      int round, const hil_explain_opts *o, hil_explain_cand *cd, double *z, double *sdz);
+		      const chref *cr, int round, const hil_explain_opts *o, hil_explain_cand *cd, double *z,
+		      double *sdz);
 /* The jobs side by side; each one's answer is its own alone. */
 void ex_run_fits(fitjob *jobs, size_t n);
 

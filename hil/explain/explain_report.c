@@ -57,6 +57,36 @@ static const char *unit_str(const char *u)
 	return !strcmp(u, "1") ? "" : u;
 }
 
+const char *hil_explain_refused_name(int refused)
+{
+	return refused == HIL_EXPLAIN_REFUSED_TRADES	   ? "trades one channel for another"
+	       : refused == HIL_EXPLAIN_REFUSED_IMPLAUSIBLE ? "a fitted value past its plausible range"
+							   : "";
+}
+
+/* Why a candidate was refused, or that a value sits at an edge, in words
+ * (empty when neither). */
+static void cand_note(const hil_explain_result *r, const hil_explain_cand *cd, char *buf, size_t n)
+{
+	buf[0] = 0;
+	if (cd->refused == HIL_EXPLAIN_REFUSED_TRADES && cd->worse_ch >= 0 && (size_t)cd->worse_ch < r->n_ch) {
+		int w = cd->worse_ch, b = cd->better_ch;
+		if (b >= 0 && (size_t)b < r->n_ch)
+			snprintf(buf, n, "refused: it helps %s (%.2f -> %.2f x noise) but takes %s from %.2f to %.2f "
+					 "(its limit %.2f)", r->ch[b].port, cd->ch_before[b], cd->ch_after[b],
+				 r->ch[w].port, cd->ch_before[w], cd->ch_after[w], r->ch[w].limit);
+		else
+			snprintf(buf, n, "refused: it takes %s from %.2f to %.2f x noise (its limit %.2f)",
+				 r->ch[w].port, cd->ch_before[w], cd->ch_after[w], r->ch[w].limit);
+	} else if (cd->refused == HIL_EXPLAIN_REFUSED_IMPLAUSIBLE && cd->implausible_k >= 0) {
+		snprintf(buf, n, "refused: %s = %.4g %s lies past its plausible range", cd->p[cd->implausible_k].name,
+			 cd->p[cd->implausible_k].value, unit_str(cd->p[cd->implausible_k].unit));
+	} else if (cd->edge_k >= 0) {
+		snprintf(buf, n, "%s = %.4g %s sits at the edge of its range", cd->p[cd->edge_k].name,
+			 cd->p[cd->edge_k].value, unit_str(cd->p[cd->edge_k].unit));
+	}
+}
+
 /* --------------------------------------------------- sparse commands */
 
 static int cmp_dbl(const void *a, const void *b)
@@ -154,6 +184,23 @@ static void jparams(FILE *f, const hil_explain_param *p, size_t n)
 	fputs("}", f);
 }
 
+/* "channels": [{"port", "before", "after"}...] of a judged candidate or an effect. */
+static void jchannels(FILE *f, const hil_explain_result *r, size_t n_ch, const double *before,
+		      const double *after)
+{
+	fputs(", \"channels\": [", f);
+	for (size_t ch = 0; ch < n_ch && ch < r->n_ch; ch++) {
+		fputs(ch ? ", {\"port\": " : "{\"port\": ", f);
+		jstr(f, r->ch[ch].port);
+		fputs(", \"before\": ", f);
+		jnum(f, before[ch]);
+		fputs(", \"after\": ", f);
+		jnum(f, after[ch]);
+		fputs("}", f);
+	}
+	fputs("]", f);
+}
+
 void hil_explain_print_json(FILE *f, const hil_explain_result *r, const hil_data_report *rep,
 			    const hil_explain_sparse *sp, size_t n_sp, const hil_explain_stamps *sn)
 {
@@ -231,6 +278,16 @@ void hil_explain_print_json(FILE *f, const hil_explain_result *r, const hil_data
 		jnum(f, e->gain_pct);
 		fputs(", \"p_value\": ", f);
 		jnum(f, e->p_value);
+		if (e->n_ch)
+			jchannels(f, r, e->n_ch, e->ch_before, e->ch_after);
+		if (e->refit_round > 0) {
+			fprintf(f, ", \"refit_round\": %d, \"refit_gain_pct\": ", e->refit_round);
+			jnum(f, e->refit_gain_pct);
+		}
+		if (e->edge_k >= 0) {
+			fputs(", \"at_edge\": ", f);
+			jstr(f, e->p[e->edge_k].name);
+		}
 		fputs("}", f);
 	}
 	fputs("],\n \"candidates\": [", f);
@@ -248,8 +305,21 @@ void hil_explain_print_json(FILE *f, const hil_explain_result *r, const hil_data
 			jnum(f, c->gain);
 			fputs(", \"p_value\": ", f);
 			jnum(f, c->p_value);
+			if (c->n_ch)
+				jchannels(f, r, c->n_ch, c->ch_before, c->ch_after);
+			if (c->refused) {
+				char note[400];
+				cand_note(r, c, note, sizeof note);
+				fprintf(f, ", \"refused\": \"%s\", \"note\": ",
+					c->refused == HIL_EXPLAIN_REFUSED_TRADES ? "trades" : "implausible");
+				jstr(f, note);
+			} else if (c->edge_k >= 0) {
+				fputs(", \"at_edge\": ", f);
+				jstr(f, c->p[c->edge_k].name);
+			}
 		}
-		fprintf(f, ", \"accepted\": %s}", c->accepted ? "true" : "false");
+		fprintf(f, ", \"accepted\": %s%s}", c->accepted ? "true" : "false",
+			c->revisit ? ", \"revisit\": true" : "");
 	}
 	fputs("],\n \"channels\": [", f);
 	for (size_t i = 0; i < r->n_ch; i++) {
@@ -365,6 +435,10 @@ void hil_explain_print_summary(FILE *f, const hil_config *c, const hil_explain_r
 				cd->accepted ? "  accepted" : "");
 			for (size_t k = 0; k < cd->n_params; k++)
 				fprintf(f, "  %s = %.4g", cd->p[k].name, cd->p[k].value);
+			char note[400];
+			cand_note(r, cd, note, sizeof note);
+			if (note[0])
+				fprintf(f, "\n           %s", note);
 		}
 		fputc('\n', f);
 	}
@@ -379,6 +453,18 @@ void hil_explain_print_summary(FILE *f, const hil_config *c, const hil_explain_r
 				*unit_str(e->p[k].unit) ? " " : "", unit_str(e->p[k].unit));
 		fprintf(f, "    held-out RMS %.3f -> %.3f x noise (%.1f %% of the error removed), p = %.2g\n",
 			e->rms_before, e->rms_after, e->gain_pct, e->p_value);
+		if (e->refit_round > 0)
+			fprintf(f, "    fitted again in round %d with more of its parameters (held-out error -%.1f %%)\n",
+				e->refit_round, e->refit_gain_pct);
+		if (e->edge_k >= 0)
+			fprintf(f, "    note: %s sits at the edge of its range\n", e->p[e->edge_k].name);
+		if (e->n_ch) {   /* what it did to each channel (all the data, x noise) */
+			fputs("    channels (x noise, before -> after):", f);
+			for (size_t ch = 0; ch < e->n_ch && ch < r->n_ch; ch++)
+				fprintf(f, "%s %s %.2f -> %.2f", ch && ch % 4 == 0 ? "\n     " : "", r->ch[ch].port,
+					e->ch_before[ch], e->ch_after[ch]);
+			fputc('\n', f);
+		}
 	}
 	if (r->screen_s > 0) {
 		fprintf(f, "screened on the first %g s (%zu simulations in %.1f s): ", r->screen_s, r->screen_sims,
@@ -541,15 +627,31 @@ int hil_explain_write_report(const char *dir, const hil_config *c, const char *d
 		fputs("\nRMS in units of the sensor noise, on the blocks each fit did not see.\n"
 		      "The extended config is `extended.yaml`.\n\n", f);
 	}
-	fputs("## Candidates\n\n| round | term | score | fitted | held-out gain | p | accepted |\n"
-	      "|---|---|---|---|---|---|---|\n", f);
+	fputs("## Candidates\n\n| round | term | score | fitted | held-out gain | p | accepted | note |\n"
+	      "|---|---|---|---|---|---|---|---|\n", f);
 	for (size_t i = 0; i < r->n_cand; i++) {
 		const hil_explain_cand *cd = &r->cand[i];
+		char note[400] = "";
 		if (cd->fitted)
-			fprintf(f, "| %d | %s | %.1f | yes | %.1f %% | %.2g | %s |\n", cd->round, cd->term, cd->score,
-				100 * cd->gain, cd->p_value, cd->accepted ? "yes" : "no");
+			cand_note(r, cd, note, sizeof note);
+		if (cd->fitted)
+			fprintf(f, "| %d | %s | %.1f | yes | %.1f %% | %.2g | %s | %s |\n", cd->round, cd->term,
+				cd->score, 100 * cd->gain, cd->p_value, cd->accepted ? "yes" : "no", note);
 		else
-			fprintf(f, "| %d | %s | %.1f | no | | | |\n", cd->round, cd->term, cd->score);
+			fprintf(f, "| %d | %s | %.1f | no | | | | |\n", cd->round, cd->term, cd->score);
+	}
+	/* each accepted term channel by channel: where it helps, where it costs */
+	for (size_t i = 0; i < r->n_eff; i++) {
+		const hil_explain_effect *e = &r->eff[i];
+		if (!e->n_ch)
+			continue;
+		fprintf(f, "\n### %s channel by channel\n\n| channel | before | after | limit |\n|---|---|---|---|\n",
+			e->term);
+		for (size_t ch = 0; ch < e->n_ch && ch < r->n_ch; ch++)
+			fprintf(f, "| %s | %.2f | %.2f | %.2f |\n", r->ch[ch].port, e->ch_before[ch], e->ch_after[ch],
+				r->ch[ch].limit);
+		fputs("\nRMS in units of the sensor noise on all the data, under the model before the term "
+		      "and with it; the limit is the final model's.\n", f);
 	}
 	fputs("\n## Channels\n\n| channel | noise | RMS base | RMS final | / noise base | / noise final | "
 	      "worst window | lag-1 | dominant | xcorr |\n|---|---|---|---|---|---|---|---|---|---|\n", f);

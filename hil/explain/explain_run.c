@@ -161,17 +161,23 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 	const plant_ext_desc *tab[HIL_EXPLAIN_MAX_CANDS];
 	size_t nt = ex_table(&x, &o, tab);
 	int used[HIL_EXPLAIN_MAX_CANDS] = {0};
+	int n_refit = 0;   /* accepted terms fitted again (a round each, at most two) */
 	term terms[HIL_EXPLAIN_MAX_CANDS];
-	for (int round = 1; round <= o.max_effects && r->n_eff < HIL_EXPLAIN_MAX_EFFECTS; round++) {
+	for (int round = 1; round <= o.max_effects + n_refit && r->n_eff < HIL_EXPLAIN_MAX_EFFECTS; round++) {
 		double ss_cur = ex_resid(&x, predc, r0, NULL);
 		double bse_base[MAX_BLOCKS];
 		ex_block_sse(&x, predc, bse_base);
 		double rho = ex_lag1(r0, x.n_obs);
 		double infl = rho > 0 ? (1 + rho) / (1 - rho) : 1;
+		/* the current model's channels: each significant candidate is
+		 * judged against them channel by channel */
+		chref cr;
+		cr.n_ch = r->n_ch;
+		ex_per_channel(&x, predc, cr.ss, cr.cnt, r->n_ch);
 		{   /* every channel at its noise: nothing (left) to explain; in round 1
 		     * the base model already fits, and a term that would still pass
 		     * the null there is the null's own alpha, not an effect */
-			double rat[128], lim[128];
+			double rat[128], *lim = cr.lim;
 			ex_channel_limits(&x, predc, r->n_ch, o.unexplained, rat, lim);
 			int settled = 1;
 			for (size_t ch = 0; ch < r->n_ch; ch++)
@@ -221,8 +227,8 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 						    "whole record\n", round, se->term, o.screen_s);
 			hil_explain_cand *cd = &r->cand[r->n_cand++];
 			double z[HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_PARAMS];
-			ex_fit_candidate(&x, &cur, t, infl, bse_base, round, &o, cd, z, sdz);
-			if (cd->p_value < o.alpha && cd->gain > o.min_gain) {
+			ex_fit_candidate(&x, &cur, t, infl, bse_base, &cr, round, &o, cd, z, sdz);
+			if (cd->p_value < o.alpha && cd->gain > o.min_gain && !cd->refused) {
 				best = (int)i, best_gain = cd->gain, best_cand = r->n_cand - 1;
 				memcpy(best_z, z, sizeof z);
 				memcpy(best_sd, sdz, sizeof sdz);
@@ -231,24 +237,30 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 				n_conf = pre->n_eff;   /* the record is searched whole from here */
 				if (o.progress)
 					fprintf(o.progress, "explain: round %d: %s not confirmed (held-out gain %.1f %%, "
-							    "p = %.2g): the whole record is searched\n",
-						round, se->term, 100 * cd->gain, cd->p_value);
+							    "p = %.2g%s%s): the whole record is searched\n",
+						round, se->term, 100 * cd->gain, cd->p_value, cd->refused ? ", " : "",
+						cd->refused ? hil_explain_refused_name(cd->refused) : "");
 			}
 		}
 		if (best < 0) {
+		/* a residual far above the noise: an effect that large may have
+		 * changed the motion itself, beyond what the slopes at the model
+		 * see; the scores scan each range coarsely too */
+		int coarse = ss_cur > 9.0 * (double)x.n_obs;
 		if (o.progress)
-			fprintf(o.progress, "explain: round %d: residual RMS %.3f x noise; scoring %zu terms\n",
-				round, sqrt(ss_cur / (double)x.n_obs), nt);
+			fprintf(o.progress, "explain: round %d: residual RMS %.3f x noise; scoring %zu terms%s\n",
+				round, sqrt(ss_cur / (double)x.n_obs), nt,
+				coarse ? " (and each range coarsely: the residual is far above the noise)" : "");
 		double ts0 = ex_now_s();
 		size_t ns0 = x.n_sims;
-		ex_score_all(&x, &cur, r0, tab, nt, used, terms, o.min_score / 4);
+		ex_score_all(&x, &cur, r0, tab, nt, used, terms, o.min_score / 4, coarse);
 		if (o.progress)
 			fprintf(o.progress, "explain: round %d: scored: %zu simulations in %.1f s\n", round,
 				x.n_sims - ns0, ex_now_s() - ts0);
 		/* rank: score, then name (so the table's order never decides a tie) */
 		size_t idx[HIL_EXPLAIN_MAX_CANDS], ni = 0;
 		for (size_t i = 0; i < nt; i++)
-			if (!used[i])
+			if (!used[i] || (terms[i].revisit && n_refit < 2))
 				idx[ni++] = i;
 		for (size_t a = 1; a < ni; a++)
 			for (size_t b = a; b > 0; b--) {
@@ -267,14 +279,14 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 			term *t = &terms[idx[a]];
 			hil_explain_cand *cd = &r->cand[r->n_cand++];
 			snprintf(cd->term, sizeof cd->term, "%s", t->d->name);
-			cd->round = round, cd->score = t->score, cd->p_value = 1;
+			cd->round = round, cd->score = t->score, cd->p_value = 1, cd->revisit = used[idx[a]];
 			if ((int)a >= o.top_k || t->score < o.min_score || !t->np)
 				continue;
 			if (o.progress)
 				fprintf(o.progress, "explain: round %d: fitting %s (score %.0f)\n", round, t->d->name,
 					t->score);
 			jobs[nj++] = (fitjob){.x = &x, .cur = &cur, .t = t, .infl = infl, .bse_base = bse_base,
-					      .round = round, .o = &o, .cd = cd, .term_i = idx[a],
+					      .cr = &cr, .round = round, .o = &o, .cd = cd, .term_i = idx[a],
 					      .cand_i = r->n_cand - 1};
 		}
 		double tj0 = ex_now_s();
@@ -285,7 +297,11 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 					    "%.1f s\n", round, nj, x.n_sims - nj0, ex_now_s() - tj0);
 		for (size_t j = 0; j < nj; j++) {
 			const hil_explain_cand *cd = jobs[j].cd;
-			if (cd->p_value < o.alpha && cd->gain > o.min_gain && cd->gain > best_gain) {
+			if (cd->refused && o.progress)
+				fprintf(o.progress, "explain: round %d: %s refused: %s (held-out gain %.1f %%, p = %.2g)\n",
+					round, cd->term, hil_explain_refused_name(cd->refused), 100 * cd->gain,
+					cd->p_value);
+			if (cd->p_value < o.alpha && cd->gain > o.min_gain && cd->gain > best_gain && !cd->refused) {
 				best = (int)jobs[j].term_i, best_gain = cd->gain, best_cand = jobs[j].cand_i;
 				memcpy(best_z, jobs[j].z, sizeof best_z);
 				memcpy(best_sd, jobs[j].sdz, sizeof best_sd);
@@ -296,6 +312,43 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 			break;
 		hil_explain_cand *cd = &r->cand[best_cand];
 		cd->accepted = 1;
+		if (used[best]) {
+			/* an accepted term fitted again with more of its parameters: its
+			 * effect takes the joint fit's values (its held-out figures stay
+			 * those of its acceptance; the refit's gain is noted) */
+			hil_explain_effect *e = NULL;
+			for (size_t i = 0; i < r->n_eff; i++)
+				if (!strcmp(r->eff[i].term, cd->term))
+					e = &r->eff[i];
+			n_refit++;
+			if (e) {
+				for (size_t k = 0; k < cd->n_params; k++) {
+					size_t q = 0;
+					while (q < e->n_params && strcmp(e->p[q].name, cd->p[k].name))
+						q++;
+					if (q == e->n_params && e->n_params < HIL_EXPLAIN_MAX_PARAMS)
+						e->n_params++;
+					if (q < e->n_params)
+						e->p[q] = cd->p[k];
+				}
+				e->refit_round = round, e->refit_gain_pct = 100 * cd->gain;
+				if (cd->n_ch && e->n_ch == cd->n_ch)   /* each channel after it, as it now stands */
+					memcpy(e->ch_after, cd->ch_after, sizeof e->ch_after);
+			}
+			for (size_t k = 0; k < cd->n_params; k++)
+				ex_model_set(&cur, cd->p[k].name, cd->p[k].value);
+			if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
+				ex_fit_hidden(&x, &cur, r, &o, 1);
+			ex_leave_out_impacts(&x, &cur, 1, r, pred0);
+			r->n_obs = x.n_obs;
+			if (ex_simulate(&x, &cur, predc))
+				break;
+			if (o.progress)
+				fprintf(o.progress, "explain: round %d: %s fitted again with more of its parameters "
+						    "(held-out error -%.1f %%, p = %.2g)\n",
+					round, cd->term, 100 * cd->gain, cd->p_value);
+			continue;
+		}
 		used[best] = 1;
 		hil_explain_effect *e = &r->eff[r->n_eff++];
 		memcpy(e->term, cd->term, sizeof e->term);
@@ -306,6 +359,10 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		e->rms_after = sqrt(cd->sse_ext / (double)x.n_obs);
 		e->gain_pct = 100 * cd->gain;
 		e->p_value = cd->p_value;
+		e->n_ch = cd->n_ch;
+		memcpy(e->ch_before, cd->ch_before, sizeof e->ch_before);
+		memcpy(e->ch_after, cd->ch_after, sizeof e->ch_after);
+		e->edge_k = cd->edge_k;
 		for (size_t k = 0; k < e->n_params; k++)
 			ex_model_set(&cur, e->p[k].name, e->p[k].value);
 		if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
@@ -341,10 +398,22 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 	if (worst > 1) {
 		const hil_explain_chan *h = &r->ch[worst_c];
 		r->verdict = HIL_EXPLAIN_UNEXPLAINED;
+		/* the refused candidate that would have removed most: said, so that
+		 * "unexplained" is not read as "nothing came near" */
+		const hil_explain_cand *rf = NULL;
+		for (size_t i = 0; i < r->n_cand; i++)
+			if (r->cand[i].refused && (!rf || r->cand[i].gain > rf->gain))
+				rf = &r->cand[i];
+		char why[160] = "";
+		if (rf)
+			snprintf(why, sizeof why, "; %s would remove %.0f %% of the error but was refused: %s", rf->term,
+				 100 * rf->gain, hil_explain_refused_name(rf->refused));
 		snprintf(r->reason, sizeof r->reason,
-			 "%s stays at %.2f x its noise after %s (its limit %.2f)", h->port, h->ratio_final,
-			 r->n_eff ? "the accepted terms" : "the base model (no term of the library fits)",
-			 h->limit);
+			 "%s stays at %.2f x its noise after %s (its limit %.2f)%s", h->port, h->ratio_final,
+			 r->n_eff ? "the accepted terms"
+				  : rf ? "the base model (no term of the library fits within its limits)"
+				       : "the base model (no term of the library fits)",
+			 h->limit, why);
 	} else if (r->n_eff) {
 		r->verdict = HIL_EXPLAIN_EFFECT;
 		snprintf(r->reason, sizeof r->reason, "every channel back within its noise limit with %zu term(s)",

@@ -237,32 +237,60 @@ static void refine(ctx *x, const model *cur, const double *r0, double ss0, const
 		free(pred[q]);
 }
 
+/* Does m set name (a term's parameter fitted and accepted)? */
+static int in_model(const model *m, const char *name)
+{
+	for (size_t i = 0; i < m->n; i++)
+		if (!strcmp(m->name[i], name))
+			return 1;
+	return 0;
+}
+
 /* Score every candidate against the residual r0 of the current model. */
 void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_desc **tab, size_t nt,
-		  const int *used, term *out, double min_col)
+		  const int *used, term *out, double min_col, int coarse)
 {
 	size_t per = HIL_EXPLAIN_MAX_PARAMS * GRID_T;
 	model *ms = calloc((size_t)nt * per, sizeof *ms);
 	size_t *owner = calloc((size_t)nt * per, sizeof *owner);
 	size_t *par = calloc((size_t)nt * per, sizeof *par);
 	double *val = calloc((size_t)nt * per, sizeof *val);
-	if (!ms || !owner || !par || !val)
+	unsigned char *isc = calloc((size_t)nt * per, 1);   /* a coarse point, not a sensitivity */
+	if (!ms || !owner || !par || !val || !isc)
 		goto out;
 	size_t nm = 0;
 	for (size_t i = 0; i < nt; i++) {
 		out[i] = (term){.d = tab[i]};
-		if (used[i])
-			continue;
 		for (size_t k = 0; k < tab[i]->n_params; k++) {
 			const plant_ext_param *p = &tab[i]->params[k];
 			char nmb[96];
 			ex_pname(tab[i], k, nmb, sizeof nmb);
+			/* an accepted term is scored again on the parameters it has not
+			 * fitted, smooth ones, at the model as it now stands: one that
+			 * did nothing at the term's neutral (a film's slack width while
+			 * its gain was 0) may matter now */
+			if (used[i] && (in_model(cur, nmb) || p->smooth != PLANT_EXT_SMOOTH))
+				continue;
 			if (p->smooth == PLANT_EXT_SMOOTH) {
 				ms[nm] = *cur;
 				double v0 = ex_current(x, cur, nmb, p->neutral);
 				ex_model_set(&ms[nm], nmb, v0 + fd_step(p, v0));
 				owner[nm] = i, par[nm] = k, val[nm] = fd_step(p, v0);
 				nm++;
+				/* a coarse scan of the range, halfway and all the way to each
+				 * end: an effect large enough to change the motion's shape (a
+				 * centre of buoyancy that turns the robot over) is not where
+				 * the slope at the neutral points */
+				static const double cf[4] = {-1, -0.5, 0.5, 1};
+				for (int q = 0; coarse && q < 4; q++) {
+					double v = cf[q] < 0 ? v0 + -cf[q] * (p->lo - v0) : v0 + cf[q] * (p->hi - v0);
+					if (!(fabs(v - v0) > 0.05 * (p->hi - p->lo)))
+						continue;
+					ms[nm] = *cur;
+					ex_model_set(&ms[nm], nmb, v);
+					owner[nm] = i, par[nm] = k, val[nm] = v, isc[nm] = 1;
+					nm++;
+				}
 			} else {
 				double g[GRID_T];
 				size_t ng = grid_about(p, ex_current(x, cur, nmb, p->neutral), g);
@@ -287,8 +315,6 @@ void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_de
 		ss0 += r0[i] * r0[i];
 	double *rtmp = malloc(x->n_obs * sizeof *rtmp);
 	for (size_t i = 0; i < nt; i++) {
-		if (used[i])
-			continue;
 		term *t = &out[i];
 		double *J[HIL_EXPLAIN_MAX_PARAMS] = {0};
 		int cand[HIL_EXPLAIN_MAX_PARAMS];
@@ -299,11 +325,17 @@ void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_de
 		double gv[GRID_T + 24], gr[GRID_T + 24];
 		int gm[GRID_T + 24];
 		size_t ng = 0;
+		double best_coarse = 0, coarse_val = 0;
+		int coarse_par = -1;
 		for (size_t j = 0; j < nm; j++) {
 			if (owner[j] != i)
 				continue;
 			const plant_ext_param *p = &tab[i]->params[par[j]];
-			if (p->smooth == PLANT_EXT_SMOOTH) {
+			if (isc[j]) {
+				double rc2 = rc[j] || !rtmp ? -1 : ss0 - ex_resid(x, pred[j], rtmp, NULL);
+				if (rc2 > best_coarse)
+					best_coarse = rc2, coarse_par = (int)par[j], coarse_val = val[j];
+			} else if (p->smooth == PLANT_EXT_SMOOTH) {
 				double *col = malloc(x->n_obs * sizeof *col), nrm = 0;
 				for (size_t q = 0; q < x->n_obs; q++) {
 					double v = rc[j] ? 0 : -(pred[j][q] - (x->y[q] - r0[q] / x->w[q])) * x->w[q] / val[j];
@@ -383,6 +415,19 @@ void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_de
 			t->start[t->np] = isfinite(st) ? fmin(p->hi, fmax(p->lo, st)) : t->value0[t->np];
 			t->np++;
 		}
+		/* a coarse point that removes far more than the slope promises: the
+		 * fit starts there, on that parameter (the others join it when the
+		 * term is revisited) */
+		if (coarse_par >= 0 && best_coarse > 1.5 * red && best_coarse > min_col) {
+			char nb2[96];
+			ex_pname(tab[i], (size_t)coarse_par, nb2, sizeof nb2);
+			t->np = 0;
+			t->pi[0] = coarse_par;
+			t->value0[0] = ex_current(x, cur, nb2, tab[i]->params[coarse_par].neutral);
+			t->start[0] = coarse_val;
+			t->np = 1;
+			red = best_coarse;
+		}
 		if (grid_par >= 0) {
 			char nb2[96];
 			ex_pname(tab[i], (size_t)grid_par, nb2, sizeof nb2);
@@ -391,6 +436,20 @@ void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_de
 			t->start[t->np++] = grid_val;
 		}
 		t->score = red + best_grid;
+		/* an accepted term revisited: its fitted parameters join the new
+		 * ones, from where they are, so that the fit is joint */
+		if (used[i] && t->np) {
+			t->revisit = 1;
+			for (size_t k = 0; k < tab[i]->n_params && t->np < HIL_EXPLAIN_MAX_PARAMS; k++) {
+				char nb2[96];
+				ex_pname(tab[i], k, nb2, sizeof nb2);
+				if (!in_model(cur, nb2))
+					continue;
+				t->pi[t->np] = (int)k;
+				t->value0[t->np] = t->start[t->np] = ex_current(x, cur, nb2, tab[i]->params[k].neutral);
+				t->np++;
+			}
+		}
 		for (size_t k = 0; k < HIL_EXPLAIN_MAX_PARAMS; k++)
 			free(J[k]);
 	}
@@ -400,5 +459,5 @@ out2:
 		free(pred[j]);
 	free(pred), free(rc);
 out:
-	free(ms), free(owner), free(par), free(val);
+	free(ms), free(owner), free(par), free(val), free(isc);
 }

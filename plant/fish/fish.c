@@ -167,24 +167,26 @@ int fish_robot_from_name(const char *s)
 /* ------------------------------------------------------------ extensions */
 
 static const plant_ext_param ext_tail[] = {
-	{"free", "1", 0, 0, 1, 0},
+	{"free", "1", 0, 0, 1, 0, 0, 0},
 };
 static const plant_ext_param ext_wake[] = {
-	{"tau_s", "s", 0, 0, 10, 0},   /* not smooth at 0: off there, instantaneous just above */
-	{"entrain", "1", 0, 0, 1, 1},
+	/* not smooth at 0: off there, instantaneous just above; a near wake
+	 * relaxes over seconds (the plant's own 3.2 s), never within 0.1 s */
+	{"tau_s", "s", 0, 0, 10, 0, 0.1, 10},
+	{"entrain", "1", 0, 0, 1, 1, 0, 0},
 };
 static const plant_ext_param ext_am[] = {
-	{"scale", "1", 0, 0, 2, 1},
+	{"scale", "1", 0, 0, 2, 1, 0, 0},
 };
 static const plant_ext_param ext_rotor[] = {
-	{"frac", "1", 0, -0.07, 0.01, 1},
+	{"frac", "1", 0, -0.07, 0.01, 1, 0, 0},
 };
 static const plant_ext_param ext_gyro[] = {
-	{"body_radps", "rad/s", 0, -0.05, 0.05, 1},
-	{"tail_radps", "rad/s", 0, -0.05, 0.05, 1},
+	{"body_radps", "rad/s", 0, -0.05, 0.05, 1, 0, 0},
+	{"tail_radps", "rad/s", 0, -0.05, 0.05, 1, 0, 0},
 };
 static const plant_ext_param ext_noise[] = {
-	{"sd_radps", "rad/s", 0, 0, 0.05, 1},
+	{"sd_radps", "rad/s", 0, 0, 0.05, 1, 0, 0},
 };
 
 static const plant_ext_desc fish_ext_table[] = {

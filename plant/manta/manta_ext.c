@@ -11,41 +11,41 @@
 #include <string.h>
 
 static const plant_ext_param added_mass_p[] = {
-	{"X_udot_kg", "kg", 0, 0, 5, 1},
-	{"Y_vdot_kg", "kg", 0, 0, 10, 1},
-	{"Z_wdot_kg", "kg", 0, 0, 20, 1},
-	{"K_pdot_kgm2", "kg m^2", 0, 0, 0.1, 1},
-	{"M_qdot_kgm2", "kg m^2", 0, 0, 0.1, 1},
-	{"N_rdot_kgm2", "kg m^2", 0, 0, 0.1, 1},
+	{"X_udot_kg", "kg", 0, 0, 5, 1, 0, 0},
+	{"Y_vdot_kg", "kg", 0, 0, 10, 1, 0, 0},
+	{"Z_wdot_kg", "kg", 0, 0, 20, 1, 0, 0},
+	{"K_pdot_kgm2", "kg m^2", 0, 0, 0.1, 1, 0, 0},
+	{"M_qdot_kgm2", "kg m^2", 0, 0, 0.1, 1, 0, 0},
+	{"N_rdot_kgm2", "kg m^2", 0, 0, 0.1, 1, 0, 0},
 };
 static const plant_ext_param buoyancy_p[] = {
-	{"cb_x_m", "m", 0, -0.03, 0.03, 1},
-	{"cb_y_m", "m", 0, -0.03, 0.03, 1},
-	{"cb_z_m", "m", 0, -0.03, 0.03, 1},
-	{"excess", "1", 0, -0.05, 0.05, 1},
+	{"cb_x_m", "m", 0, -0.03, 0.03, 1, 0, 0},
+	{"cb_y_m", "m", 0, -0.03, 0.03, 1, 0, 0},
+	{"cb_z_m", "m", 0, -0.03, 0.03, 1, 0, 0},
+	{"excess", "1", 0, -0.05, 0.05, 1, 0, 0},
 };
 static const plant_ext_param delay_p[] = {
-	{"delay_s", "s", 0, 0, 0.2, PLANT_EXT_DELAY},
+	{"delay_s", "s", 0, 0, 0.2, PLANT_EXT_DELAY, 0, 0},
 };
 static const plant_ext_param torque_sat_p[] = {
-	{"tau_max_Nm", "N m", 1e3, 0.05, 5, 0},
+	{"tau_max_Nm", "N m", 1e3, 0.05, 5, 0, 0, 0},
 };
 static const plant_ext_param slack_p[] = {
-	{"gain", "1", 0, 0, 1, 1},
-	{"beta_rad", "rad", 0.26, 0.05, 1.0, 1},
+	{"gain", "1", 0, 0, 1, 1, 0, 0},
+	{"beta_rad", "rad", 0.26, 0.05, 1.0, 1, 0, 0},
 };
 
 static const plant_ext_param drag_p[] = {
-	{"scale", "1", 1, 0.3, 3, 1},
+	{"scale", "1", 1, 0.3, 3, 1, 0, 0},
 };
 static const plant_ext_param bias_p[] = {
-	{"acc_x_mps2", "m/s^2", 0, -0.5, 0.5, 1},
-	{"acc_y_mps2", "m/s^2", 0, -0.5, 0.5, 1},
-	{"acc_z_mps2", "m/s^2", 0, -0.5, 0.5, 1},
-	{"gyro_x_radps", "rad/s", 0, -0.05, 0.05, 1},
-	{"gyro_y_radps", "rad/s", 0, -0.05, 0.05, 1},
-	{"gyro_z_radps", "rad/s", 0, -0.05, 0.05, 1},
-	{"depth_m", "m", 0, -0.2, 0.2, 1},
+	{"acc_x_mps2", "m/s^2", 0, -0.5, 0.5, 1, 0, 0},
+	{"acc_y_mps2", "m/s^2", 0, -0.5, 0.5, 1, 0, 0},
+	{"acc_z_mps2", "m/s^2", 0, -0.5, 0.5, 1, 0, 0},
+	{"gyro_x_radps", "rad/s", 0, -0.05, 0.05, 1, 0, 0},
+	{"gyro_y_radps", "rad/s", 0, -0.05, 0.05, 1, 0, 0},
+	{"gyro_z_radps", "rad/s", 0, -0.05, 0.05, 1, 0, 0},
+	{"depth_m", "m", 0, -0.2, 0.2, 1, 0, 0},
 };
 
 static const plant_ext_desc table[] = {

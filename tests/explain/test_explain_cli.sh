@@ -21,16 +21,21 @@
 #     and its 5 % lighter added mass is fitted; robot C's CAN log, whose
 #     hinges hit their stops a tick from the model's, has its added mass
 #     named once the samples next to the impacts are left out;
+#   - a film's slack width off its default is fitted when the term is
+#     revisited, a candidate that trades one channel for another is refused
+#     and says which, a fit past its plausible range is refused (unexplained,
+#     the reason naming it), and a centre of buoyancy far off (hundreds of times the
+#     noise) is reached by the coarse scan;
 #   - bad input is refused with exit status 2 and a message naming the file
 #     and line (a bad number), the option (a missing one), or why (no
 #     channel with a known noise level).
 #
 # usage: test_explain_cli.sh HIL_EXECUTABLE SOURCE_ROOT [PART]
 # PART 1 (the manta record and its forms, mid-run start, bad input), 2 (the
-# shuffled library, closed-loop replay, the fish, the pivot) or 3 (robot D:
+# shuffled library, closed-loop replay, the fish, the pivot), 3 (robot D:
 # the passive tail both ways, its CAN log, sparse rows, the panel-fidelity
-# record) runs a third of it, so that the parts run side by side; none runs
-# all.
+# record) or 4 (a term revisited, a trade refused, a large effect reached)
+# runs a part of it, so that the parts run side by side; none runs all.
 set -u
 HIL=$1
 ROOT=$2
@@ -47,7 +52,7 @@ first_effect() { sed -n '/"effects"/,/"candidates"/p' "$1" | grep -o '"name": "[
 sed -e "s|^  params:.*|  params: {sensor.acc_bias_sd_mps2: 0, sensor.gyro_bias_sd_radps: 0}|" \
     -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/manta.yaml" > "$W/base.yaml"
 SCHED=$ROOT/controllers/schedules/manta_forward.sched
-if [ "$part" != 3 ]; then   # part 3 needs no manta record
+if [ "$part" != 3 ] && [ "$part" != 4 ]; then   # parts 3 and 4 need no such manta record
 "$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
 	--state-rate 1000 --out "$W/b" 2>/dev/null || fail "simulate form b"
 "$HIL" simulate "$W/base.yaml" --schedule "$SCHED" --set delay.delay_s=0.004 --seed 3 --duration 6 \
@@ -402,6 +407,65 @@ printf 't [s],imu_f.x [m/s^2],motor_v.L1 [V]\n0,0,0\n1e9,0,0\n2e9,0,0\n' > "$W/l
 rc=$?
 [ $rc -eq 2 ] && grep -q "the record spans 2e+09 s .* more than a replay takes" "$W/long.err" &&
 	pass "a record of 2e9 s: exit 2, its span named" || fail "a record of 2e9 s: exit $rc, '$(cat "$W/long.err")'"
+fi
+
+if want 4; then
+# what a term may not do, and what it must reach (hil/explain/README.md, steps 4, 7, 8)
+pv() { tr -d '\n' < "$1" | grep -o "\"$2\": [0-9.e+-]*" | head -1 | sed 's/.*: //'; }
+# a film's slack width off its default: the width does nothing while the gain
+# is 0, so the first fit takes the gain alone; revisited, the term is fitted
+# again with the width, and both come within 10 %.  Round 1's buoyancy helps
+# the total but takes another channel past its noise: refused as a trade.
+printf '0 f=1.15 beta_l=6 beta_r=6\n2.00 beta_l=21 beta_r=-9\n' > "$W/slack.sched"
+"$HIL" simulate "$W/base.yaml" --schedule "$W/slack.sched" --seed 1007 --duration 4 \
+	--set film_slack.gain=0.3 --set film_slack.beta_rad=0.6 --out "$W/slack" 2>/dev/null || fail "simulate slack"
+"$HIL" explain --config "$W/base.yaml" --data "$W/slack" --json --quiet > "$W/slack.json" 2>/dev/null
+g=$(pv "$W/slack.json" film_slack.gain)
+bw=$(pv "$W/slack.json" film_slack.beta_rad)
+grep -q '"verdict": "effect"' "$W/slack.json" && [ "$(first_effect "$W/slack.json")" = film_slack ] &&
+	grep -q '"refit_round": 2' "$W/slack.json" &&
+	awk -v g="$g" -v b="$bw" 'BEGIN { exit !(g > 0.27 && g < 0.33 && b > 0.54 && b < 0.66) }' \
+	&& pass "film slack, width 0.6 rad: revisited in round 2, gain $g (0.3), width $bw rad (0.6)" \
+	|| fail "film slack width: gain '$g', width '$bw', $(grep -o '"verdict": "[a-z]*"' "$W/slack.json") $(grep -o '"refit_round": [0-9]*' "$W/slack.json")"
+tr=$(python3 - "$W/slack.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+c = [c for c in d['candidates'] if c['round'] == 1 and c['name'] == 'buoyancy'][0]
+e = d['effects'][0]
+ok = (c.get('refused') == 'trades' and not c['accepted'] and c['note'].startswith('refused: it helps ')
+      and ' but takes ' in c['note'] and len(e['channels']) == d['channels_weighed']
+      and all(ch['after'] < 1.2 for ch in e['channels']))
+print(('ok ' if ok else 'bad ') + c.get('note', 'no note'))
+PY
+)
+[ "${tr%% *}" = ok ] \
+	&& pass "a term that trades one channel for another is refused and says which (round 1's buoyancy: ${tr#ok refused: }); the effect lists every channel before and after" \
+	|| fail "trade: $tr"
+# a fish whose wake relaxes in 50 ms: inside the range a fit searches, but no
+# wake's (the plant's own takes 3.2 s; plausible from 0.1 s): the fit that
+# explained it with 0.0497 s is refused, and the verdict says so
+sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.005, sensor.i_noise_a: 0.01}|" -e "s|^  variant:.*|  variant: A|" \
+    -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/fish.yaml" > "$W/fishW.yaml"
+printf '0 mode=sine amp=777 nu=7.851\n2.00 mode=burst omega=666 t_on=0.86 t_off=0.51\n' > "$W/wk.sched"
+"$HIL" simulate "$W/fishW.yaml" --schedule "$W/wk.sched" --seed 1010 --duration 4 \
+	--set wake_memory.tau_s=0.05 --set wake_memory.entrain=0.5 --out "$W/wk" 2>/dev/null || fail "simulate wake"
+"$HIL" explain --config "$W/fishW.yaml" --data "$W/wk" --json --quiet > "$W/wk.json" 2>/dev/null
+grep -q '"verdict": "unexplained"' "$W/wk.json" && grep -q '"refused": "implausible"' "$W/wk.json" &&
+	grep -q '"reason": "[^"]*wake_memory would remove [0-9]* % of the error but was refused: a fitted value past its plausible range' "$W/wk.json" \
+	&& pass "a fit past its plausible range (a wake memory of 0.05 s) is refused: unexplained, and the reason names it" \
+	|| fail "implausible wake: $(grep -o '"verdict": "[a-z]*", "reason": "[^"]*"' "$W/wk.json")"
+# a centre of buoyancy 25 mm aft (in the +-30 mm range, 200+ x the noise):
+# from the neutral the fit stopped at a fifth of it; the coarse scan of the
+# range starts it where it is
+printf '0 f=1.08 beta_l=59 beta_r=59\n2.00 beta_l=70 beta_r=48\n' > "$W/cb.sched"
+"$HIL" simulate "$W/base.yaml" --schedule "$W/cb.sched" --seed 1002 --duration 4 \
+	--set buoyancy.cb_x_m=0.025 --out "$W/cb" 2>/dev/null || fail "simulate cb"
+"$HIL" explain --config "$W/base.yaml" --data "$W/cb" --json --quiet > "$W/cb.json" 2>/dev/null
+x=$(pv "$W/cb.json" buoyancy.cb_x_m)
+grep -q '"verdict": "effect"' "$W/cb.json" && [ "$(first_effect "$W/cb.json")" = buoyancy ] &&
+	awk -v x="$x" 'BEGIN { exit !(x > 0.0225 && x < 0.0275) }' \
+	&& pass "a large effect (cb_x 25 mm, far above the noise): reached by the coarse scan, $x m" \
+	|| fail "large cb_x: '$x', $(grep -o '"verdict": "[a-z]*"' "$W/cb.json") $(grep -o '"reason": "[^"]*"' "$W/cb.json")"
 fi
 
 [ $fails -eq 0 ] && { echo "all passed"; exit 0; }
