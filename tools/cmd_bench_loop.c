@@ -54,7 +54,8 @@ static const char help[] =
 	"          both wake-up p99s pooled and their ratio, and the median and range\n"
 	"          of the rounds' own ratios\n"
 	"  --isolate  the loop alone on CPU 1, everything else (DDS threads, the\n"
-	"          monitor, the responder) on CPU 0, as a real-time bench is set up\n";
+	"          recorder, the monitor, the responder) on CPU 0, as a real-time\n"
+	"          bench is set up; cyclictest then runs on CPU 1 too (-a 1)\n";
 
 typedef struct responder {
 	int fd;
@@ -231,11 +232,12 @@ typedef struct cyc {
 	int ok;
 } cyc;
 
-static void cyc_start(cyc *c, double seconds, double rate_hz)
+static void cyc_start(cyc *c, double seconds, double rate_hz, int isolate)
 {
 	char cmd[200];
-	snprintf(cmd, sizeof cmd, "cyclictest -m -p80 -i%d -D%d -q -h 2000 2>/dev/null",
-		 (int)lround(1e6 / rate_hz), (int)ceil(seconds));
+	/* isolated, on the loop's own CPU: the same core the bridge had */
+	snprintf(cmd, sizeof cmd, "cyclictest -m -p80 -i%d -D%d -q -h 2000%s 2>/dev/null",
+		 (int)lround(1e6 / rate_hz), (int)ceil(seconds), isolate ? " -a 1" : "");
 	memset(c, 0, sizeof *c);
 	c->p = popen(cmd, "r");
 }
@@ -436,7 +438,7 @@ int cmd_bench_loop(int argc, char **argv)
 				b99 = hil_histo_pct(&rr.st.wake, 0.99) / 1e3;
 			} else if (use_cyc) {
 				cyc cy;
-				cyc_start(&cy, per, hz);
+				cyc_start(&cy, per, hz, isolate);
 				cyc_finish_h(&cy, &c50r, &c99r, cpool);
 				if (!cy.ok)
 					cyc_ok = 0;
