@@ -21,6 +21,18 @@ if get_option('b_sanitize') == 'none'
            '--work', meson.current_build_dir() / 'hidden_tails', '--seeds', '6', '--jobs', '2',
            '--duration', '4', '--class', 'fish', '--fish-variant', 'B,C,D', '--shuffle-every', '10'],
     suite: 'explain', timeout: 600, is_parallel: false)
+  # the classes of --classes new, a table of their own with seeds of their
+  # own (the two tests above draw exactly what they drew before): two terms
+  # at once, a term's other parameters, values near the ends of its range,
+  # and sensor faults no term models, which must come out unexplained.  The
+  # engine misses some of them today (hil/explain/README.md, "The
+  # hidden-effect tests"); the test is still an ordinary one, since a class
+  # it misses is the engine's to learn, not the test's to expect.
+  test('hidden_effect_more', hidden_effect,
+    args: ['--hil', hil_exe, '--configs', meson.project_source_root() / 'configs',
+           '--work', meson.current_build_dir() / 'hidden_more', '--seeds', '10', '--jobs', '2', '--duration', '4',
+           '--classes', 'new', '--shuffle-every', '10'],
+    suite: 'explain', timeout: 3600, is_parallel: false, should_fail: false)
 endif
 # in three parts that run side by side (under ASan the whole took 260 s).
 # Parts 2 and 3 are the engine's answers on more records (the same code
