@@ -475,8 +475,11 @@ static void judge_channels(ctx *x, const model *cur, const term *t, const double
 		double a = cnt[ch] ? sqrt(ss[ch] / (double)cnt[ch]) : 0;
 		cd->ch_before[ch] = b, cd->ch_after[ch] = a;
 		/* past its limit, and by more than the noise lets a right model
-		 * wander: the term does not explain this channel, it trades it */
-		if (a > cr->lim[ch] && a - b > cr->lim[ch] - 1 && a - b > worst)
+		 * wander (a channel at its noise before: by the limit's margin; one
+		 * already off it: by the limit's ratio): the term does not explain
+		 * this channel, it trades it */
+		int worse = b <= cr->lim[ch] ? a - b > cr->lim[ch] - 1 : a > b * cr->lim[ch];
+		if (a > cr->lim[ch] && worse && a - b > worst)
 			worst = a - b, cd->worse_ch = (int)ch;
 		if (b - a > best)
 			best = b - a, cd->better_ch = (int)ch;
@@ -519,6 +522,41 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 	snprintf(cd->term, sizeof cd->term, "%s", t->d->name);
 	cd->round = round, cd->score = t->score, cd->p_value = 1;
 	cross_validate(x, cur, t, z, sdz, sse_ext, infl);
+	/* parameters that did nothing where the term was scored may matter at
+	 * its fit (a film's slack width once its gain is off 0): the term is
+	 * fitted again with them, from the fit, and kept if it does better on
+	 * the blocks it did not see */
+	if (t->dead && t->np < HIL_EXPLAIN_MAX_PARAMS) {
+		term t2 = *t;
+		for (size_t k = 0; k < t->np; k++)
+			t2.start[k] = from_unit(&t->d->params[t->pi[k]], z[k]);
+		for (size_t k = 0; k < t->d->n_params && k < 32 && t2.np < HIL_EXPLAIN_MAX_PARAMS; k++) {
+			if (!(t->dead & (1u << k)))
+				continue;
+			char nb[96];
+			ex_pname(t->d, k, nb, sizeof nb);
+			t2.pi[t2.np] = (int)k;
+			t2.value0[t2.np] = t2.start[t2.np] = ex_current(x, cur, nb, t->d->params[k].neutral);
+			t2.np++;
+		}
+		t2.dead = 0;
+		if (t2.np > t->np) {
+			double z2[HIL_EXPLAIN_MAX_PARAMS], sd2[HIL_EXPLAIN_MAX_PARAMS], sse2[MAX_BLOCKS], s1 = 0, s2 = 0;
+			cross_validate(x, cur, &t2, z2, sd2, sse2, infl);
+			for (size_t b = 0; b < x->n_blocks; b++)
+				s1 += sse_ext[b], s2 += sse2[b];
+			if (s2 < s1) {
+				*(term *)t = t2;   /* the job's own copy: its parameters are now these */
+				memcpy(z, z2, sizeof z2);
+				memcpy(sdz, sd2, sizeof sd2);
+				memcpy(sse_ext, sse2, sizeof sse2);
+				if (o->progress)
+					fprintf(o->progress, "explain: round %d: %s fitted again with the parameters it "
+							    "did not move at first (held-out error %.4g -> %.4g)\n",
+						round, t->d->name, s1, s2);
+			}
+		}
+	}
 	/* its time alone: the simulations of fits side by side share one count (below) */
 	if (o->progress)
 		fprintf(o->progress, "explain: round %d: fitted %s in %.1f s\n", round, t->d->name,

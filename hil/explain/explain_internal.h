@@ -89,6 +89,8 @@ typedef struct term {
 	double gv[RG_MAX], gbs[RG_MAX][MAX_BLOCKS];
 	int confirm;   /* start is a screen's fit: a local search about it */
 	int revisit;   /* an accepted term: new parameters and its fitted ones, jointly */
+	unsigned dead; /* smooth parameters (bit k: d->params[k]) that did nothing where
+			  the term was scored (a film's slack width while its gain is 0) */
 } term;
 
 /* The current model's channels, for judging a candidate channel by channel. */

@@ -280,7 +280,10 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 			hil_explain_cand *cd = &r->cand[r->n_cand++];
 			snprintf(cd->term, sizeof cd->term, "%s", t->d->name);
 			cd->round = round, cd->score = t->score, cd->p_value = 1, cd->revisit = used[idx[a]];
-			if ((int)a >= o.top_k || t->score < o.min_score || !t->np)
+			/* an accepted term revisited is fitted beside the top ones: its
+			 * score is what is left of its own misfit, small beside a new
+			 * term's, and a joint fit may still take it to the noise */
+			if (((int)a >= o.top_k && !(used[idx[a]] && t->revisit)) || t->score < o.min_score || !t->np)
 				continue;
 			if (o.progress)
 				fprintf(o.progress, "explain: round %d: fitting %s (score %.0f)\n", round, t->d->name,

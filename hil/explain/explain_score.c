@@ -277,11 +277,13 @@ void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_de
 				ex_model_set(&ms[nm], nmb, v0 + fd_step(p, v0));
 				owner[nm] = i, par[nm] = k, val[nm] = fd_step(p, v0);
 				nm++;
-				/* a coarse scan of the range, halfway and all the way to each
-				 * end: an effect large enough to change the motion's shape (a
+				/* a coarse scan of the range, halfway and nearly all the way
+				 * to each end: an effect large enough to change the motion's shape (a
 				 * centre of buoyancy that turns the robot over) is not where
 				 * the slope at the neutral points */
-				static const double cf[4] = {-1, -0.5, 0.5, 1};
+				/* (short of the ends: a fit started on a bound has no
+				 * slope to leave it by) */
+				static const double cf[4] = {-0.9, -0.45, 0.45, 0.9};
 				for (int q = 0; coarse && q < 4; q++) {
 					double v = cf[q] < 0 ? v0 + -cf[q] * (p->lo - v0) : v0 + cf[q] * (p->hi - v0);
 					if (!(fabs(v - v0) > 0.05 * (p->hi - p->lo)))
@@ -347,6 +349,8 @@ void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_de
 					cand[nc++] = (int)par[j];
 				} else {
 					free(col);
+					if (par[j] < 32)
+						t->dead |= 1u << par[j];
 				}
 			} else if (!rc[j] && rtmp) {
 				double red = ss0 - ex_resid(x, pred[j], rtmp, NULL);

@@ -49,13 +49,15 @@
  * Their seeds are first + 100000 + class + n_new * i, so that the old
  * table's classes draw exactly what they drew before; the sensor faults
  * are left out under --can-log (they change a data.csv).  --class
- * ROBOT/NAME runs a class of either table.
+ * ROBOT/NAME runs a class of either table; --except ROBOT/NAME,... leaves
+ * classes out (the ones the engine is known to miss, named in the meson
+ * test that runs the rest).
  *
  * usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N]
  *                      [--first S] [--duration S] [--jobs J] [--json FILE]
  *                      [--class ROBOT[/NAME]] [--shuffle-every K] [--fish-variant V[,V...]]
  *                      [--no-commands] [--can-log] [--restart S] [--keep]
- *                      [--classes old|new|all] [-v]
+ *                      [--classes old|new|all] [--except ROBOT/CLASS,...] [-v]
  * N seeds per class (default 10), seed = first + class + n_classes * i; the fish
  * robot (default A) is the seed's turn through the --fish-variant list.
  */
@@ -239,6 +241,20 @@ static const char *class_name(int ci)
 	return more_of(ci)->label ? more_of(ci)->label : class_at(ci)->name;
 }
 
+/* Is name one of list's comma-separated entries? */
+static int listed(const char *list, const char *name)
+{
+	size_t n = strlen(name);
+	for (const char *p = list; p && *p;) {
+		const char *e = strchr(p, ',');
+		size_t k = e ? (size_t)(e - p) : strlen(p);
+		if (k == n && !strncmp(p, name, n))
+			return 1;
+		p = e ? e + 1 : NULL;
+	}
+	return 0;
+}
+
 /* A class right when the engine calls its record unexplained: the decoy,
  * and a sensor fault no term models */
 static int wants_unexplained(const hclass *h)
@@ -248,6 +264,7 @@ static int wants_unexplained(const hclass *h)
 
 typedef struct opts {
 	const char *hil, *configs, *work, *json, *only;
+	const char *except;     /* --except: ROBOT/CLASS names, comma-separated, not run */
 	int seeds, first, jobs, shuffle_every, verbose, keep, no_commands, can_log;
 	int tables;             /* --classes: 1 old, 2 new, 3 all */
 	double duration;
@@ -1148,6 +1165,8 @@ static int parse_opts(int argc, char **argv, opts *o)
 			o->json = v;
 		else if (!strcmp(a, "--class"))
 			o->only = v;
+		else if (!strcmp(a, "--except"))
+			o->except = v;
 		else if (!strcmp(a, "--fish-variant"))
 			fish_variant = v;
 		else if (!strcmp(a, "--seeds"))
@@ -1177,7 +1196,7 @@ static int parse_opts(int argc, char **argv, opts *o)
 		fprintf(stderr, "usage: hidden_effect --hil HIL --configs DIR --work DIR [--seeds N] "
 				"[--first S] [--duration S] [--jobs J] [--json FILE] [--class ROBOT/NAME] "
 				"[--shuffle-every K] [--fish-variant A|B|C|D] [--no-commands] [--can-log] [--restart S] [--keep] "
-				"[--classes old|new|all] [-v]\n");
+				"[--classes old|new|all] [--except ROBOT/CLASS,...] [-v]\n");
 		return -1;
 	}
 	return 0;
@@ -1209,6 +1228,8 @@ int main(int argc, char **argv)
 			/* a class --class names runs whichever table it is in */
 			int named = o.only && !strcmp(o.only, full);
 			if (!named && (!(o.tables & (c < N_CLASSES ? 1 : 2)) || (o.only && strcmp(o.only, h->robot))))
+				continue;
+			if (listed(o.except, full))
 				continue;
 			if (more_of((int)c)->mode == HC_SENSOR && o.can_log) {   /* its fault is made in a data.csv */
 				skipped++;
