@@ -120,12 +120,15 @@ finish $run_pid "frozen run"
 first=$(awk -F, '$3 == "applied" { print $2; exit }' "$W/frozen/applied.csv")
 fz=$(awk -F, -v a="$first" '$3 == "stale" && $4 == "MotorCmd_L1" && $2 > a { print $2; exit }' "$W/frozen/events.csv")
 n_app=$(grep -c ',applied$' "$W/frozen/applied.csv")
-# the 6th frame with the same counter (its 5th repeat) makes it stale
+# the 6th frame with the same counter (its 5th repeat) makes it stale: before
+# the stale tick fewer than 6 had come, by its end 6 or more (a starved
+# player hands several over in one tick, and the check runs once a tick)
 upto=$(awk -F, -v s="${fz:-0}" '$3 == "applied" && $2 <= s { n++ } END { print n + 0 }' "$W/frozen/applied.csv")
-if [ -n "$fz" ] && [ "$upto" -ge 6 ] && [ "$upto" -le 7 ] && [ "$n_app" -ge 90 ]; then
-	pass "alive counter frozen at 7: stale at the ${upto}th frame (tick $fz), while $n_app frames kept coming"
+before=$(awk -F, -v s="${fz:-0}" '$3 == "applied" && $2 < s { n++ } END { print n + 0 }' "$W/frozen/applied.csv")
+if [ -n "$fz" ] && [ "$before" -le 5 ] && [ "$upto" -ge 6 ] && [ "$n_app" -ge 90 ]; then
+	pass "alive counter frozen at 7: stale at tick $fz, when the 6th frame had come ($before before it, $upto by its end), while $n_app frames kept coming"
 else
-	fail "frozen alive: first $first, stale ${fz:-none}, applied $n_app"
+	fail "frozen alive: first $first, stale ${fz:-none}, $before frames before it and $upto by its end, applied $n_app"
 fi
 [ -f "$W/frozen/latency.csv" ] && head -1 "$W/frozen/latency.csv" | grep -q '^us,wake,compute,response$' &&
 	pass "latency.csv holds the wake-up, compute and response histograms" || fail "no latency.csv"
