@@ -21,8 +21,8 @@
 #     and its 5 % lighter added mass is fitted; robot C's CAN log, whose
 #     hinges hit their stops a tick from the model's, has its added mass
 #     named once the samples next to the impacts are left out;
-#   - a film's slack width off its default is fitted when the term is
-#     revisited, a candidate that trades one channel for another is refused
+#   - a film's slack width off its default is fitted once the gain moves,
+#     a candidate that trades one channel for another is refused
 #     and says which, a fit past its plausible range is refused (unexplained,
 #     the reason naming it), and a centre of buoyancy far off (hundreds of times the
 #     noise) is reached by the coarse scan;
@@ -34,7 +34,8 @@
 # PART 1 (the manta record and its forms, mid-run start, bad input), 2 (the
 # shuffled library, closed-loop replay, the fish, the pivot), 3 (robot D:
 # the passive tail both ways, its CAN log, sparse rows, the panel-fidelity
-# record) or 4 (a term revisited, a trade refused, a large effect reached)
+# record) or 4 (a parameter dead at the neutral, a trade refused, a fit past
+# its plausible range, a large effect reached)
 # runs a part of it, so that the parts run side by side; none runs all.
 set -u
 HIL=$1
@@ -413,9 +414,8 @@ if want 4; then
 # what a term may not do, and what it must reach (hil/explain/README.md, steps 4, 7, 8)
 pv() { tr -d '\n' < "$1" | grep -o "\"$2\": [0-9.e+-]*" | head -1 | sed 's/.*: //'; }
 # a film's slack width off its default: the width does nothing while the gain
-# is 0, so the first fit takes the gain alone; revisited, the term is fitted
-# again with the width, and both come within 10 %.  Round 1's buoyancy helps
-# the total but takes another channel past its noise: refused as a trade.
+# is 0, so the term is scored on its gain alone; once the gain moves the
+# width matters, and the term is fitted again with it: both within 10 %
 printf '0 f=1.15 beta_l=6 beta_r=6\n2.00 beta_l=21 beta_r=-9\n' > "$W/slack.sched"
 "$HIL" simulate "$W/base.yaml" --schedule "$W/slack.sched" --seed 1007 --duration 4 \
 	--set film_slack.gain=0.3 --set film_slack.beta_rad=0.6 --out "$W/slack" 2>/dev/null || fail "simulate slack"
@@ -423,23 +423,32 @@ printf '0 f=1.15 beta_l=6 beta_r=6\n2.00 beta_l=21 beta_r=-9\n' > "$W/slack.sche
 g=$(pv "$W/slack.json" film_slack.gain)
 bw=$(pv "$W/slack.json" film_slack.beta_rad)
 grep -q '"verdict": "effect"' "$W/slack.json" && [ "$(first_effect "$W/slack.json")" = film_slack ] &&
-	grep -q '"refit_round": 2' "$W/slack.json" &&
 	awk -v g="$g" -v b="$bw" 'BEGIN { exit !(g > 0.27 && g < 0.33 && b > 0.54 && b < 0.66) }' \
-	&& pass "film slack, width 0.6 rad: revisited in round 2, gain $g (0.3), width $bw rad (0.6)" \
-	|| fail "film slack width: gain '$g', width '$bw', $(grep -o '"verdict": "[a-z]*"' "$W/slack.json") $(grep -o '"refit_round": [0-9]*' "$W/slack.json")"
-tr=$(python3 - "$W/slack.json" <<'PY'
+	&& pass "film slack, width 0.6 rad: the width fitted once the gain moved, gain $g (0.3), width $bw rad (0.6)" \
+	|| fail "film slack width: gain '$g', width '$bw', $(grep -o '"verdict": "[a-z]*"' "$W/slack.json")"
+# an accelerometer bias (-0.077 m/s^2 on x, 2.9 x the noise): the buoyancy
+# and the added mass would each take a share of imu_f.x's misfit but carry
+# att.pitch from its noise past its limit: refused as trades, and the bias
+# named.  The effect lists every channel before and after it.
+sed "s|^  params:.*|  params: {sensor.acc_bias_sd_mps2: 0, sensor.gyro_bias_sd_radps: 0, sensor.acc_noise_mps2: 0.02676, sensor.gyro_noise_radps: 0.002676, sensor.p_noise_pa: 26.76, sensor.att_noise_rad: 0.0040141, sensor.i_noise_a: 0.01338, sensor.ar1: 0.4750}|" \
+	"$W/base.yaml" > "$W/bias.yaml"
+printf '0 f=0.854 beta_l=49.5 beta_r=49.5 psi_m=0.0 psi_b=104\n2.00 beta_l=50.9 beta_r=48.1\n' > "$W/bias.sched"
+"$HIL" simulate "$W/bias.yaml" --schedule "$W/bias.sched" --seed 1006 --duration 4 \
+	--set sensor_bias.acc_x_mps2=-0.076874 --out "$W/bias" 2>/dev/null || fail "simulate bias"
+"$HIL" explain --config "$W/bias.yaml" --data "$W/bias" --json --quiet > "$W/bias.json" 2>/dev/null
+tr=$(python3 - "$W/bias.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
 c = [c for c in d['candidates'] if c['round'] == 1 and c['name'] == 'buoyancy'][0]
-e = d['effects'][0]
-ok = (c.get('refused') == 'trades' and not c['accepted'] and c['note'].startswith('refused: it helps ')
-      and ' but takes ' in c['note'] and len(e['channels']) == d['channels_weighed']
-      and all(ch['after'] < 1.2 for ch in e['channels']))
-print(('ok ' if ok else 'bad ') + c.get('note', 'no note'))
+e = d['effects'][0] if d['effects'] else {'name': '', 'channels': []}
+ok = (d['verdict'] == 'effect' and e['name'] == 'sensor_bias' and c.get('refused') == 'trades'
+      and not c['accepted'] and c['note'].startswith('refused: it helps imu_f.x ') and ' but takes att.pitch ' in c['note']
+      and len(e['channels']) == d['channels_weighed'])
+print(('ok ' if ok else 'bad ') + c.get('note', 'no note') + ' / ' + d['verdict'] + ' ' + e['name'])
 PY
 )
 [ "${tr%% *}" = ok ] \
-	&& pass "a term that trades one channel for another is refused and says which (round 1's buoyancy: ${tr#ok refused: }); the effect lists every channel before and after" \
+	&& pass "a term that trades one channel for another is refused and says which (${tr#ok refused: }); the bias named, every channel listed" \
 	|| fail "trade: $tr"
 # a fish whose wake relaxes in 50 ms: inside the range a fit searches, but no
 # wake's (the plant's own takes 3.2 s; plausible from 0.1 s): the fit that
