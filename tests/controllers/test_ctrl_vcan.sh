@@ -219,7 +219,9 @@ settle $cd_pid
 # the board drives them: its stall check (250 ms) would go SAFE first, a
 # right detection but not this test's, and RUN would last too short for a
 # starved board to send a heartbeat in it: --stall-v 0, and the SAFE
-# heartbeat must say stale plant frames (Ctrl_Faults bit 0), not a stall (bit 5)
+# heartbeat must say the silence, not a stall (bit 5): stale plant frames
+# (Ctrl_Faults bit 0) or the feedback lost (bit 4, which then stands alone),
+# whichever the board's cycle sees first on a busy host
 "$MANTA" --iface vcan0 --dbc "$MDBC" --schedule "$W/m.sched" --stale-ms 500 --stall-v 0 2> "$W/r.err" &
 ctl=$!
 settle $ctl
@@ -237,8 +239,8 @@ last=$(grep '^MotorCmd_L1' "$W/r.txt" | tail -1)
 ticks=$(awk '$1 == "MotorCmd_L1" { for (i = 2; i <= NF; i++) if ($i ~ /_Tick=/) { split($i, a, "="); if (a[2] >= 500) n++ } } END { print n + 0 }' "$W/r.txt")
 faults=$(grep '^CtrlHeartbeat' "$W/r.txt" | tail -1 | grep -o 'Ctrl_Faults=[0-9]*' | cut -d= -f2)
 if [ $rc = 0 ] && [ "$states" = "0 1 2 " ] && echo "$last" | grep -q 'L1_Mode=0 ' && [ "$ticks" -gt 5 ] &&
-   grep -q 'RUN -> SAFE' "$W/r.err" && [ $(( ${faults:-0} & 33 )) = 1 ]; then
-	pass "realtime: heartbeat INIT -> RUN -> SAFE when the plant fell silent (Ctrl_Faults $faults: stale plant frames), motors COAST, $ticks commands echoing Sync_Tick"
+   grep -q 'RUN -> SAFE' "$W/r.err" && [ $(( ${faults:-32} & 32 )) = 0 ] && [ $(( ${faults:-0} & 17 )) != 0 ]; then
+	pass "realtime: heartbeat INIT -> RUN -> SAFE when the plant fell silent (Ctrl_Faults $faults: stale plant frames or feedback lost), motors COAST, $ticks commands echoing Sync_Tick"
 else
 	fail "realtime (exit $rc): states '$states', last '$last', ticks $ticks, Ctrl_Faults '$faults'"; cat "$W/r.err"
 fi
