@@ -281,6 +281,11 @@ int can_sock_check_link(can_sock *s);
 /* Poll for readability up to timeout_ms (-1: forever).  1 ready (a frame
  * already taken from the kernel counts), 0 timeout. */
 int can_sock_wait(const can_sock *s, int timeout_ms);
+/* As can_sock_wait, but first polls without sleeping for up to spin_ns
+ * (0: not at all): a reply that comes within it is taken without the
+ * scheduler's sleep and wake-up, at the price of a busy CPU meanwhile
+ * (lockstep with each side on a core of its own). */
+int can_sock_wait_spin(const can_sock *s, int timeout_ms, long spin_ns);
 
 const char *can_bus_state_name(can_bus_state st);
 /* A short description of error frame f ("bus-off", "controller: rx-passive"). */

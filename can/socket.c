@@ -488,6 +488,37 @@ int can_sock_wait(const can_sock *s, int timeout_ms)
 	return rc > 0;
 }
 
+static long mono_ns(void)
+{
+	struct timespec t;
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (long)t.tv_sec * 1000000000L + t.tv_nsec;
+}
+
+int can_sock_wait_spin(const can_sock *s, int timeout_ms, long spin_ns)
+{
+	if (s->rx_i < s->rx_n)
+		return 1;
+	if (spin_ns > 0) {
+		struct pollfd p = {.fd = s->fd, .events = POLLIN};
+		long t0 = mono_ns(), t;
+		do {
+			int rc = poll(&p, 1, 0);
+			if (rc)
+				return rc > 0 ? 1 : errno == EINTR ? 0 : -errno;
+#if defined(__x86_64__) || defined(__i386__)
+			__builtin_ia32_pause();
+#endif
+			t = mono_ns();
+		} while (t - t0 < spin_ns);
+		if (timeout_ms >= 0) {   /* what the spin took off the wait */
+			long left = timeout_ms - (t - t0) / 1000000;
+			timeout_ms = left > 0 ? (int)left : 0;
+		}
+	}
+	return can_sock_wait(s, timeout_ms);
+}
+
 const char *can_bus_state_name(can_bus_state st)
 {
 	switch (st) {

@@ -200,7 +200,10 @@ static void usage(const ctrl_robot *r, FILE *f)
 		"  --duration S        stop after S seconds (lockstep: simulated) (default: run\n"
 		"                      until SIGINT/SIGTERM)\n"
 		"  --tick-us US        lockstep: duration of one plant tick (default: Sync_Period\n"
-		"                      over the tick spacing of consecutive syncs)\n"
+		"                      over the tick spacing of consecutive syncs)\n"		"  --spin-us US        lockstep: poll for the next PlantSync without sleeping\n"
+		"                      for up to US first (default 0: sleep at once); saves\n"
+		"                      the wake-up when the board has a CPU of its own, and\n"
+		"                      keeps that CPU busy meanwhile\n"
 		"  --log FILE          CSV, one row per cycle (references, measurements, outputs)\n"
 		"  --cpr N             encoder counts per revolution (default %g)\n"
 		"  --gain KEY=VALUE    override a gain (repeatable; also settable by a\n"
@@ -265,7 +268,7 @@ static int parse_args(int argc, char **argv, const ctrl_robot *r, args *a)
 		{"stall-v", required_argument, 0, 1},   {"stall-radps", required_argument, 0, 2},
 		{"stall-ms", required_argument, 0, 3},  {"i-trip", required_argument, 0, 4},
 		{"i-trip-ms", required_argument, 0, 5}, {"servo-err-deg", required_argument, 0, 6},
-		{"servo-ms", required_argument, 0, 7},
+		{"servo-ms", required_argument, 0, 7},  {"spin-us", required_argument, 0, 8},
 		{"help", no_argument, 0, 'h'},          {0, 0, 0, 0},
 	};
 	double v;
@@ -326,6 +329,11 @@ static int parse_args(int argc, char **argv, const ctrl_robot *r, args *a)
 			if ((rc = num_opt(r, "--stale-ms", optarg, 1, 1e6, &v, "milliseconds >= 1")))
 				return rc;
 			a->o.stale_s = v * 1e-3;
+			break;
+		case 8:
+			if ((rc = num_opt(r, "--spin-us", optarg, 0, 1e5, &v, "microseconds from 0 to 100000")))
+				return rc;
+			a->o.spin_s = v * 1e-6;
 			break;
 		case 1: case 2: case 3: case 4: case 5: case 6: case 7: {
 			static const char *const nm[] = {"", "--stall-v", "--stall-radps", "--stall-ms", "--i-trip",
@@ -615,7 +623,7 @@ static int lockstep(loop *L)
 	uint64_t prev_tick = 0, spacing = 0;
 	int have_tick = 0;
 	while (!g_stop) {
-		int rc = can_sock_wait(&n->sock, 200);
+		int rc = can_sock_wait_spin(&n->sock, 200, (long)(n->o.spin_s * 1e9));
 		if (rc < 0 && rc != -EINTR) {
 			fprintf(stderr, "%s: poll on %s: %s\n", L->r->prog, n->o.iface, strerror(-rc));
 			return 1;

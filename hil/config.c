@@ -198,7 +198,7 @@ static int load_bus(cctx *x, const ynode *root, const char *dir)
 static int load_loop(cctx *x, const ynode *root)
 {
 	static const char *const keys[] = {"mode", "rate_hz", "overrun", "cpu", "seed", "duration_s",
-					   "lockstep_timeout_s", "miss_budget", NULL};
+					   "lockstep_timeout_s", "lockstep_spin_us", "miss_budget", NULL};
 	static const char *const modes[] = {"realtime", "lockstep", "replay", NULL};
 	static const char *const overruns[] = {"skip", "catch_up", NULL};
 	const ynode *l = ymap_get(root, "loop");
@@ -221,6 +221,8 @@ static int load_loop(cctx *x, const ynode *root)
 	if (!rc)
 		rc = get_num(x, l, "lockstep_timeout_s", "loop.lockstep_timeout_s",
 			     &c->lockstep_timeout_s, 0.001, 3600);
+	if (!rc)
+		rc = get_num(x, l, "lockstep_spin_us", "loop.lockstep_spin_us", &c->lockstep_spin_us, 0, 100000);
 	if (!rc)
 		rc = get_num(x, l, "miss_budget", "loop.miss_budget", &c->miss_budget, 0, 1);
 	c->mode = (hil_mode)mode;

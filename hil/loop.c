@@ -488,6 +488,10 @@ static int commands_in(const bridge *b, int64_t tick)
 static void wait_lockstep(bridge *b, int64_t tick)
 {
 	int64_t deadline = now_ns(CLOCK_MONOTONIC) + (int64_t)(b->c->lockstep_timeout_s * 1e9);
+	/* the board's answer comes within microseconds when it has a CPU of its
+	 * own: polled for without sleeping first (loop.lockstep_spin_us), each
+	 * wake-up of the wait saved */
+	long spin = (long)(b->c->lockstep_spin_us * 1e3);
 	receive(b);
 	while (!commands_in(b, tick) && !g_stop) {
 		int64_t left = deadline - now_ns(CLOCK_MONOTONIC);
@@ -496,7 +500,7 @@ static void wait_lockstep(bridge *b, int64_t tick)
 			event(b, tick, EV_LOCKSTEP_TIMEOUT, 0);
 			return;
 		}
-		can_sock_wait(&b->sock, (int)(left / 1000000) + 1);
+		can_sock_wait_spin(&b->sock, (int)(left / 1000000) + 1, spin);
 		receive(b);
 	}
 }

@@ -49,7 +49,8 @@ static const char test_help[] =
 	"host); with --iface IF they meet on that bus (vcan0, or can0 with a real\n"
 	"board: --ctrl none).  --ctrl CMD runs CMD through the shell instead, with\n"
 	"HIL_IFACE (or HIL_BUS_FD, descriptor 3, on the socket pair), HIL_DBC,\n"
-	"HIL_SCHEDULE and HIL_MODE set.\n"
+	"HIL_SCHEDULE, HIL_MODE and HIL_SPIN_US (loop.lockstep_spin_us in lockstep,\n"
+	"else 0: how long to poll for the next sync before sleeping) set.\n"
 	"\n"
 	"  --out DIR     recordings (default out/test): DIR/NAME/ (DIR itself for\n"
 	"                one scenario and --out) holds can.log,\n"
@@ -195,14 +196,20 @@ static pid_t start_ctrl(const test_opts *o, const hil_config *c, const hf_scenar
 			setenv("HIL_BUS_FD", "3", 1);
 		else
 			setenv("HIL_IFACE", o->iface, 1);
+		/* lockstep: the board polls for the next sync as the bridge polls
+		 * for its answer (loop.lockstep_spin_us) */
+		char spin[32] = "0";
+		if (c->mode == HIL_LOCKSTEP && c->lockstep_spin_us > 0)
+			snprintf(spin, sizeof spin, "%.17g", c->lockstep_spin_us);
+		setenv("HIL_SPIN_US", spin, 1);
 		if (o->ctrl) {
 			execl("/bin/sh", "sh", "-c", o->ctrl, (char *)NULL);
 		} else if (fd >= 0) {
 			execlp(board, board, "--bus-fd", "3", "--dbc", c->dbc_path, "--schedule", s->schedule_path,
-			       "--mode", mode, (char *)NULL);
+			       "--mode", mode, "--spin-us", spin, (char *)NULL);
 		} else {
 			execlp(board, board, "--iface", o->iface, "--dbc", c->dbc_path, "--schedule",
-			       s->schedule_path, "--mode", mode, (char *)NULL);
+			       s->schedule_path, "--mode", mode, "--spin-us", spin, (char *)NULL);
 		}
 		fprintf(stderr, "hil test: cannot start %s: %s\n", o->ctrl ? o->ctrl : board, strerror(errno));
 		_exit(127);

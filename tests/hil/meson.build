@@ -35,3 +35,7 @@ test('motor_modes', executable('test_motor_modes', 'test_motor_modes.c', depende
 # hil bench loop's output (labels, alternating rounds, valid JSON), not its figures
 test('bench_loop_output', find_program('test_bench_loop.sh'), args: [hil_exe, meson.project_source_root()],
   suite: 'hil', timeout: 120)
+# lockstep with each side polling for the other before it sleeps
+# (loop.lockstep_spin_us): the same run, line for line; bad values refused
+test('lockstep_spin', find_program('test_lockstep_spin.sh'), args: [hil_exe, meson.project_source_root()],
+  suite: 'hil', timeout: 120)
