@@ -16,6 +16,7 @@
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
+#include <stdint.h>
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
@@ -488,20 +489,22 @@ int can_sock_wait(const can_sock *s, int timeout_ms)
 	return rc > 0;
 }
 
-static long mono_ns(void)
+static int64_t mono_ns(void)
 {
 	struct timespec t;
 	clock_gettime(CLOCK_MONOTONIC, &t);
-	return (long)t.tv_sec * 1000000000L + t.tv_nsec;
+	return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
 }
 
 int can_sock_wait_spin(const can_sock *s, int timeout_ms, long spin_ns)
 {
 	if (s->rx_i < s->rx_n)
 		return 1;
+	if (timeout_ms >= 0 && spin_ns > (int64_t)timeout_ms * 1000000)
+		spin_ns = (long)((int64_t)timeout_ms * 1000000);   /* never past the wait's own end */
 	if (spin_ns > 0) {
 		struct pollfd p = {.fd = s->fd, .events = POLLIN};
-		long t0 = mono_ns(), t;
+		int64_t t0 = mono_ns(), t;
 		do {
 			int rc = poll(&p, 1, 0);
 			if (rc)
@@ -512,7 +515,7 @@ int can_sock_wait_spin(const can_sock *s, int timeout_ms, long spin_ns)
 			t = mono_ns();
 		} while (t - t0 < spin_ns);
 		if (timeout_ms >= 0) {   /* what the spin took off the wait */
-			long left = timeout_ms - (t - t0) / 1000000;
+			int64_t left = timeout_ms - (t - t0) / 1000000;
 			timeout_ms = left > 0 ? (int)left : 0;
 		}
 	}

@@ -202,7 +202,7 @@ typedef struct ctrl_opts {
 	double duration_s;      /* 0: until signalled */
 	double cpr;             /* encoder counts per revolution */
 	double stale_s;         /* realtime: plant frames older than this -> SAFE */
-	double spin_s;          /* lockstep: poll for the next sync without sleeping this long
+	long spin_ns;           /* lockstep: poll for the next sync without sleeping this long
 				   first (0: off) */
 	ctrl_checks checks;     /* the actuators' plausibility checks */
 	int verbose;

@@ -200,10 +200,12 @@ static void usage(const ctrl_robot *r, FILE *f)
 		"  --duration S        stop after S seconds (lockstep: simulated) (default: run\n"
 		"                      until SIGINT/SIGTERM)\n"
 		"  --tick-us US        lockstep: duration of one plant tick (default: Sync_Period\n"
-		"                      over the tick spacing of consecutive syncs)\n"		"  --spin-us US        lockstep: poll for the next PlantSync without sleeping\n"
-		"                      for up to US first (default 0: sleep at once); saves\n"
-		"                      the wake-up when the board has a CPU of its own, and\n"
-		"                      keeps that CPU busy meanwhile\n"
+		"                      over the tick spacing of consecutive syncs)\n"
+		"  --spin-us US        lockstep: poll for the next PlantSync without sleeping\n"
+		"                      for up to US first (0 to 100000; default 0: sleep at\n"
+		"                      once); saves the wake-up when the board has a CPU of\n"
+		"                      its own, keeps that CPU busy meanwhile, and delays\n"
+		"                      each round trip where the two share one CPU\n"
 		"  --log FILE          CSV, one row per cycle (references, measurements, outputs)\n"
 		"  --cpr N             encoder counts per revolution (default %g)\n"
 		"  --gain KEY=VALUE    override a gain (repeatable; also settable by a\n"
@@ -333,7 +335,7 @@ static int parse_args(int argc, char **argv, const ctrl_robot *r, args *a)
 		case 8:
 			if ((rc = num_opt(r, "--spin-us", optarg, 0, 1e5, &v, "microseconds from 0 to 100000")))
 				return rc;
-			a->o.spin_s = v * 1e-6;
+			a->o.spin_ns = lround(v * 1e3);
 			break;
 		case 1: case 2: case 3: case 4: case 5: case 6: case 7: {
 			static const char *const nm[] = {"", "--stall-v", "--stall-radps", "--stall-ms", "--i-trip",
@@ -622,8 +624,11 @@ static int lockstep(loop *L)
 	ctrl_node *n = L->n;
 	uint64_t prev_tick = 0, spacing = 0;
 	int have_tick = 0;
+	if (n->o.spin_ns > 0)   /* said once: what a run with it was given */
+		fprintf(stderr, "%s: lockstep: polling %ld us for each sync before sleeping\n", L->r->prog,
+			n->o.spin_ns / 1000);
 	while (!g_stop) {
-		int rc = can_sock_wait_spin(&n->sock, 200, (long)(n->o.spin_s * 1e9));
+		int rc = can_sock_wait_spin(&n->sock, 200, n->o.spin_ns);
 		if (rc < 0 && rc != -EINTR) {
 			fprintf(stderr, "%s: poll on %s: %s\n", L->r->prog, n->o.iface, strerror(-rc));
 			return 1;

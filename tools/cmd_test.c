@@ -199,17 +199,20 @@ static pid_t start_ctrl(const test_opts *o, const hil_config *c, const hf_scenar
 		/* lockstep: the board polls for the next sync as the bridge polls
 		 * for its answer (loop.lockstep_spin_us) */
 		char spin[32] = "0";
-		if (c->mode == HIL_LOCKSTEP && c->lockstep_spin_us > 0)
-			snprintf(spin, sizeof spin, "%.17g", c->lockstep_spin_us);
+		int spins = c->mode == HIL_LOCKSTEP && c->lockstep_spin_us > 0;
+		if (spins)
+			snprintf(spin, sizeof spin, "%g", c->lockstep_spin_us);
 		setenv("HIL_SPIN_US", spin, 1);
+		/* the option only when it spins: a board that predates it runs as before */
+		const char *so = spins ? "--spin-us" : NULL;
 		if (o->ctrl) {
 			execl("/bin/sh", "sh", "-c", o->ctrl, (char *)NULL);
 		} else if (fd >= 0) {
 			execlp(board, board, "--bus-fd", "3", "--dbc", c->dbc_path, "--schedule", s->schedule_path,
-			       "--mode", mode, "--spin-us", spin, (char *)NULL);
+			       "--mode", mode, so, spin, (char *)NULL);
 		} else {
 			execlp(board, board, "--iface", o->iface, "--dbc", c->dbc_path, "--schedule",
-			       s->schedule_path, "--mode", mode, "--spin-us", spin, (char *)NULL);
+			       s->schedule_path, "--mode", mode, so, spin, (char *)NULL);
 		}
 		fprintf(stderr, "hil test: cannot start %s: %s\n", o->ctrl ? o->ctrl : board, strerror(errno));
 		_exit(127);

@@ -6,9 +6,9 @@
 # default): the same run either way.  state.csv, applied.csv and events.csv
 # byte for byte, can.log line for line but its wall-clock stamps, on a
 # fault-free manta swim and a fish whose wheel commands the fault layer
-# delays; the board told to spin (its --spin-us, from HIL_SPIN_US).  Bad
-# values are refused: the config's naming the key and its line, the board's
-# naming the option.
+# delays; the built-in board told to spin (its --spin-us, which it says it
+# took), a --ctrl command told by HIL_SPIN_US.  Bad values are refused: the
+# config's naming the key and its line, the board's naming the option.
 #
 # usage: test_lockstep_spin.sh HIL SOURCE_ROOT
 set -u
@@ -46,6 +46,10 @@ for s in swim delay; do
 	lines=$(wc -l < "$b/can.log")
 	[ $same = 1 ] && [ "$lines" -gt 1000 ] && pass "$s: polled for 50 us before sleeping, the same run ($lines can.log lines, state, applied, events)" ||
 		fail "$s: $([ $same = 1 ] && echo same || echo differ), $lines can.log lines"
+	# the board was given it (and not without it)
+	grep -q "lockstep: polling 50 us for each sync" "$b/controller.txt" && ! grep -q "polling" "$a/controller.txt" &&
+		pass "$s: the board polled 50 us with it, not at all without" ||
+		fail "$s: the board's word: '$(grep polling "$b/controller.txt")' / without: '$(grep polling "$a/controller.txt")'"
 done
 # the board was told: a --ctrl command sees HIL_SPIN_US
 cat > "$W/50/env.yaml" <<EOS
@@ -61,12 +65,20 @@ rc=$?
 line=$(grep -n "lockstep_spin_us" "$W/50/bad.yaml" | cut -d: -f1)
 [ $rc = 2 ] && grep -q "bad.yaml:$line:.*loop.lockstep_spin_us" "$W/bad.txt" && pass "loop.lockstep_spin_us: -3 refused, naming bad.yaml:$line" ||
 	fail "bad spin: exit $rc, '$(head -2 "$W/bad.txt")'"
+sed 's/lockstep_spin_us: 50/lockstep_spin_us: 100001/' "$W/50/manta.yaml" > "$W/50/big.yaml"
+"$HIL" run "$W/50/big.yaml" --duration 0.1 --out "$W/bigrun" > "$W/big.txt" 2>&1
+rc=$?
+[ $rc = 2 ] && grep -q "big.yaml:$line:.*loop.lockstep_spin_us" "$W/big.txt" && pass "loop.lockstep_spin_us: 100001 refused (past 100000)" ||
+	fail "spin 100001: exit $rc, '$(head -2 "$W/big.txt")'"
 board=$(dirname "$HIL")/../controllers/manta-ctrl
 [ -x "$board" ] || board=$(dirname "$HIL")/manta-ctrl
-"$board" --spin-us abc --check > "$W/bb.txt" 2>&1
-rc=$?
-[ $rc = 2 ] && grep -q -- "--spin-us: expected microseconds" "$W/bb.txt" && pass "the board refuses --spin-us abc (exit 2, naming the option)" ||
-	fail "board --spin-us abc: exit $rc, '$(cat "$W/bb.txt")'"
+for v in abc -1 100001; do
+	"$board" --spin-us "$v" --check > "$W/bb.txt" 2>&1
+	rc=$?
+	[ $rc = 2 ] && grep -q -- "--spin-us: expected microseconds from 0 to 100000, got '$v'" "$W/bb.txt" &&
+		pass "the board refuses --spin-us $v (exit 2, naming the option)" ||
+		fail "board --spin-us $v: exit $rc, '$(cat "$W/bb.txt")'"
+done
 [ $fails = 0 ] && { echo "all passed"; exit 0; }
 echo "$fails failed"
 exit 1
