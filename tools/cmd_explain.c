@@ -31,7 +31,8 @@ static const char usage[] =
 	"                   [--screen S]\n"
 	"                   [--rate HZ] [--blocks N] [--alpha A] [--limit X]\n"
 	"                   [--threads N] [--shuffle SEED] [--no-initial-state]\n"
-	"                   [--schedule FILE] [--open-loop] [--restart S] [--quiet]\n";
+	"                   [--schedule FILE] [--open-loop] [--restart S] [--no-pairs]\n"
+	"                   [--quiet]\n";
 
 static const char help_text[] =
 	"\n"
@@ -54,7 +55,9 @@ static const char help_text[] =
 	"A parameter that did nothing where its term was scored is fitted with it\n"
 	"once the term has moved; accepted terms are revisited as the model grows;\n"
 	"a residual far above the noise scans each range coarsely first.  Accepted\n"
-	"terms join the model and the search repeats.  A residual that stays above\n"
+	"terms join the model and the search repeats; where it ends unexplained it\n"
+	"is run again with each round's best paired and fitted jointly (two effects\n"
+	"on one channel), and kept if that explains the record.  A residual that stays above\n"
 	"the noise is reported unexplained, never forced onto the nearest term; the\n"
 	"candidate that came closest (the largest gain not accepted) is named beside\n"
 	"it.  Command channels sampled less often than their message comes (a\n"
@@ -121,6 +124,11 @@ static const char help_opts[] =
 /* the rest of the help (one literal would pass the 4095 characters C17
  * compilers must take) */
 static const char help_opts2[] =
+	"  --no-pairs          no second search with pairs (by default, a record the\n"
+	"                      search term by term leaves unexplained is searched\n"
+	"                      again: where no term alone is significant or the best\n"
+	"                      leaves a channel off its noise, the round's best are\n"
+	"                      paired and each pair fitted as one candidate)\n"
 	"  --schedule FILE     the setpoints the robot's controller ran (default\n"
 	"                      controllers/schedules/manta_forward.sched or\n"
 	"                      fish_swim.sched beside the config's folder): where the\n"
@@ -174,6 +182,9 @@ static int parse(int argc, char **argv, ex_opts *o)
 			continue;
 		} else if (!strcmp(a, "--open-loop")) {
 			o->open_loop = 1;
+			continue;
+		} else if (!strcmp(a, "--no-pairs")) {
+			o->e.no_pairs = 1;
 			continue;
 		}
 		if (!v)

@@ -97,6 +97,8 @@ typedef struct hil_explain_opts {
 				  stop searching for further effects (1.2) */
 	double min_score;      /* a candidate scoring below this is not fitted (40) */
 	int top_k;             /* candidates fitted per round (3) */
+	int no_pairs;          /* 1: never search again with pairs of candidates fitted
+				  jointly (hil/explain/README.md, step 8: pairs) */
 	int max_effects;       /* rounds (3) */
 	int threads;           /* simulation threads (2) */
 	int order_seed;        /* != 0: visit the table in an order shuffled by it */
@@ -145,6 +147,8 @@ typedef struct hil_explain_cand {
 	int accepted;
 	int revisit;           /* an accepted term fitted again, jointly with parameters it had
 				  left at their defaults: accepted, it updates that effect */
+	int pair;              /* two of the round's candidates fitted jointly (term "A+B"):
+				  accepted, both join the model as effects */
 	/* A significant candidate judged channel by channel, on all the data:
 	 * each channel's RMS in noise units (r->ch's order) under the current
 	 * model and at the candidate's fit.  It trades when it takes a channel
@@ -175,6 +179,8 @@ typedef struct hil_explain_effect {
 	double ch_before[HIL_EXPLAIN_MAX_CH], ch_after[HIL_EXPLAIN_MAX_CH];
 	int edge_k;                     /* a value at the edge of its range (-1: none) */
 	int refit_round;                /* > 0: fitted again there with more of its parameters */
+	char joint[64];                 /* fitted jointly with this term as a pair ("": alone);
+					  the held-out figures and channels are the pair's */
 	double refit_gain_pct;          /* the held-out error that removed [%] */
 } hil_explain_effect;
 
@@ -250,7 +256,16 @@ typedef struct hil_explain_result {
 	char screened[HIL_EXPLAIN_MAX_EFFECTS][64];
 	size_t screen_sims;
 	double screen_seconds;
+	/* the search again with pairs (opts.no_pairs clear), where the first
+	 * one, term by term, left a channel past its limit: its outcome, the
+	 * first search's verdict and reason, and the simulations of the one
+	 * not kept (in n_sims too) */
+	int pair_search;                /* HIL_EXPLAIN_PAIRS_* */
+	char first_reason[256];
+	size_t pair_sims;
 } hil_explain_result;
+
+enum { HIL_EXPLAIN_PAIRS_NO = 0, HIL_EXPLAIN_PAIRS_KEPT_FIRST = 1, HIL_EXPLAIN_PAIRS_TAKEN = 2 };
 
 /* Analyse d against c's plant.  0, or <0 with err naming why. */
 int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *o,

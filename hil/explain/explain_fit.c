@@ -40,9 +40,9 @@ static void term_model(const fitp *f, const double *z, model *m)
 {
 	*m = *f->base;
 	for (size_t k = 0; k < f->t->np; k++) {
-		const plant_ext_param *p = &f->t->d->params[f->t->pi[k]];
+		const plant_ext_param *p = ex_tpar(f->t, k);
 		char nm[96];
-		ex_pname(f->t->d, (size_t)f->t->pi[k], nm, sizeof nm);
+		ex_pname(ex_tdesc(f->t, k), (size_t)f->t->pi[k], nm, sizeof nm);
 		ex_model_set(m, nm, p->lo + (p->hi - p->lo) * clamp01(z[k]));
 	}
 }
@@ -73,7 +73,7 @@ static int fit_df(const gsl_vector *zv, void *arg, gsl_matrix *J)
 		 * delay in a 0.2 s range), never below 1e-4 of the range; in closed
 		 * loop never below 1 % of it: the controller reads whole encoder
 		 * counts, so a tiny step moves the model in steps, not smoothly */
-		const plant_ext_param *p = &f->t->d->params[f->t->pi[k]];
+		const plant_ext_param *p = ex_tpar(f->t, k);
 		double zn = (f->t->value0[k] - p->lo) / (p->hi - p->lo);
 		double hk = fmax(f->x->closed ? 0.01 : 1e-4, 0.03 * fabs(clamp01(z[k]) - zn));
 		h[k] = clamp01(z[k]) + hk <= 1 ? hk : -hk;
@@ -328,7 +328,7 @@ static void *fold_thread(void *arg)
 static void cross_validate(ctx *x, const model *cur, const term *t, double *z, double *sdz,
 			   double *sse_ext, double infl)
 {
-	if (t->np == 1 && t->d->params[t->pi[0]].smooth != PLANT_EXT_SMOOTH) {
+	if (t->np == 1 && ex_tpar(t, 0)->smooth != PLANT_EXT_SMOOTH) {
 		grid_fit(x, cur, t, z, sdz, sse_ext, infl);
 		return;
 	}
@@ -337,7 +337,7 @@ static void cross_validate(ctx *x, const model *cur, const term *t, double *z, d
 	for (size_t b = 0; b < nb; b++)
 		even[b] = (b % 2) == 0, odd[b] = (b % 2) == 1;
 	for (size_t k = 0; k < t->np; k++)
-		z[k] = to_unit(&t->d->params[t->pi[k]], t->start[k]);
+		z[k] = to_unit(ex_tpar(t, k), t->start[k]);
 	fit(x, cur, t, NULL, z, 20, sdz, infl);
 	/* A non-smooth parameter's start comes from a grid with the others held
 	 * where the current model has them, so a change of a smooth one can be
@@ -349,11 +349,11 @@ static void cross_validate(ctx *x, const model *cur, const term *t, double *z, d
 	 * two on all the data is kept. */
 	int ns = 0;
 	for (size_t k = 0; k < t->np; k++)
-		ns |= t->d->params[t->pi[k]].smooth != PLANT_EXT_SMOOTH;
+		ns |= ex_tpar(t, k)->smooth != PLANT_EXT_SMOOTH;
 	if (ns && t->np > 1 && !t->confirm) {   /* a screen's fit made that choice */
 		double z2[HIL_EXPLAIN_MAX_PARAMS], sd2[HIL_EXPLAIN_MAX_PARAMS];
 		for (size_t k = 0; k < t->np; k++)
-			z2[k] = to_unit(&t->d->params[t->pi[k]], t->value0[k]);
+			z2[k] = to_unit(ex_tpar(t, k), t->value0[k]);
 		fit(x, cur, t, NULL, z2, 20, sd2, infl);
 		model m2[2];
 		fitp f2 = {.x = x, .base = cur, .t = t};
@@ -494,7 +494,7 @@ static void judge_channels(ctx *x, const model *cur, const term *t, const double
 static void judge_values(const term *t, hil_explain_cand *cd)
 {
 	for (size_t k = 0; k < t->np; k++) {
-		const plant_ext_param *p = &t->d->params[t->pi[k]];
+		const plant_ext_param *p = ex_tpar(t, k);
 		int narrow = p->plaus_lo < p->plaus_hi;
 		double lo = narrow ? p->plaus_lo : p->lo, hi = narrow ? p->plaus_hi : p->hi;
 		double v = cd->p[k].value, tol = 1e-3 * (hi - lo);
@@ -509,17 +509,25 @@ static void judge_values(const term *t, hil_explain_cand *cd)
 	}
 }
 
+void ex_tname(const term *t, char *buf, size_t n)
+{
+	if (t->d2)
+		snprintf(buf, n, "%s+%s", t->d->name, t->d2->name);
+	else
+		snprintf(buf, n, "%s", t->d->name);
+}
+
 /* Fit candidate t (cross-validated) and fill cd: its held-out error against
  * the current model's per-block error bse_base, the sign-flip p-value, the
  * fitted values (z, sdz: unit scale); a significant one is judged channel
  * by channel against cr and for the plausibility of its values. */
 void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, const double *bse_base,
 		      const chref *cr, int round, const hil_explain_opts *o, hil_explain_cand *cd, double *z,
-		      double *sdz)
+		      double *sdz, double *bse)
 {
 	double sse_ext[MAX_BLOCKS];
 	double tf0 = ex_now_s();
-	snprintf(cd->term, sizeof cd->term, "%s", t->d->name);
+	ex_tname(t, cd->term, sizeof cd->term);
 	cd->round = round, cd->score = t->score, cd->p_value = 1;
 	cross_validate(x, cur, t, z, sdz, sse_ext, infl);
 	/* parameters that did nothing where the term was scored may matter at
@@ -529,7 +537,7 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 	if (t->dead && t->np < HIL_EXPLAIN_MAX_PARAMS) {
 		term t2 = *t;
 		for (size_t k = 0; k < t->np; k++)
-			t2.start[k] = from_unit(&t->d->params[t->pi[k]], z[k]);
+			t2.start[k] = from_unit(ex_tpar(t, k), z[k]);
 		for (size_t k = 0; k < t->d->n_params && k < 32 && t2.np < HIL_EXPLAIN_MAX_PARAMS; k++) {
 			if (!(t->dead & (1u << k)))
 				continue;
@@ -559,7 +567,7 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 	}
 	/* its time alone: the simulations of fits side by side share one count (below) */
 	if (o->progress)
-		fprintf(o->progress, "explain: round %d: fitted %s in %.1f s\n", round, t->d->name,
+		fprintf(o->progress, "explain: round %d: fitted %s in %.1f s\n", round, cd->term,
 			ex_now_s() - tf0);
 	double dlt[MAX_BLOCKS], sb = 0, se = 0;
 	for (size_t b = 0; b < x->n_blocks; b++)
@@ -568,10 +576,12 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 	cd->sse_base = sb, cd->sse_ext = se;
 	cd->gain = sb > 0 ? 1 - se / sb : 0;
 	cd->p_value = ex_signflip_p(dlt, x->n_blocks);
+	if (bse)
+		memcpy(bse, sse_ext, x->n_blocks * sizeof *bse);
 	cd->n_params = t->np;
 	for (size_t k = 0; k < t->np; k++) {
-		const plant_ext_param *p = &t->d->params[t->pi[k]];
-		ex_pname(t->d, (size_t)t->pi[k], cd->p[k].name, sizeof cd->p[k].name);
+		const plant_ext_param *p = ex_tpar(t, k);
+		ex_pname(ex_tdesc(t, k), (size_t)t->pi[k], cd->p[k].name, sizeof cd->p[k].name);
 		snprintf(cd->p[k].unit, sizeof cd->p[k].unit, "%s", p->unit);
 		cd->p[k].value = from_unit(p, z[k]);
 		cd->p[k].sd = sdz[k] * (p->hi - p->lo);
@@ -588,7 +598,8 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 static void *fit_thread(void *arg)
 {
 	fitjob *j = arg;
-	ex_fit_candidate(j->x, j->cur, j->t, j->infl, j->bse_base, j->cr, j->round, j->o, j->cd, j->z, j->sdz);
+	ex_fit_candidate(j->x, j->cur, j->t, j->infl, j->bse_base, j->cr, j->round, j->o, j->cd, j->z, j->sdz,
+			 j->bse);
 	return NULL;
 }
 

@@ -91,7 +91,22 @@ typedef struct term {
 	int revisit;   /* an accepted term: new parameters and its fitted ones, jointly */
 	unsigned dead; /* smooth parameters (bit k: d->params[k]) that did nothing where
 			  the term was scored (a film's slack width while its gain is 0) */
+	/* a pair fitted jointly as one candidate: parameters n1 on are d2's */
+	const plant_ext_desc *d2;
+	size_t n1;
 } term;
+
+/* The table entry parameter k of t belongs to, and the parameter. */
+static inline const plant_ext_desc *ex_tdesc(const term *t, size_t k)
+{
+	return t->d2 && k >= t->n1 ? t->d2 : t->d;
+}
+static inline const plant_ext_param *ex_tpar(const term *t, size_t k)
+{
+	return &ex_tdesc(t, k)->params[t->pi[k]];
+}
+/* Its name: TERM, or TERM+TERM2 for a pair. */
+void ex_tname(const term *t, char *buf, size_t n);
 
 /* The current model's channels, for judging a candidate channel by channel. */
 typedef struct chref {
@@ -113,6 +128,7 @@ typedef struct fitjob {
 	hil_explain_cand *cd;
 	size_t term_i, cand_i;
 	double z[HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_PARAMS];
+	double bse[MAX_BLOCKS];   /* held-out SSE of each block at the fit */
 } fitjob;
 
 /* ---------------------------------------------- replay (explain_sim.c) */
@@ -180,11 +196,12 @@ void ex_score_all(ctx *x, const model *cur, const double *r0, const plant_ext_de
  * state (again: fitted anew after a term was accepted). */
 void ex_fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_explain_opts *o, int again);
 /* Fit candidate t (cross-validated) and fill cd: held-out error, p-value,
- * the fitted values (z, sdz: unit scale); a significant one judged channel
- * by channel against cr (the current model's) and for plausibility. */
+ * the fitted values (z, sdz: unit scale), each block's held-out SSE (bse,
+ * may be NULL); a significant one judged channel by channel against cr (the
+ * current model's) and for plausibility. */
 void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, const double *bse_base,
 		      const chref *cr, int round, const hil_explain_opts *o, hil_explain_cand *cd, double *z,
-		      double *sdz);
+		      double *sdz, double *bse);
 /* The jobs side by side; each one's answer is its own alone. */
 void ex_run_fits(fitjob *jobs, size_t n);
 

@@ -220,6 +220,12 @@ void hil_explain_print_json(FILE *f, const hil_explain_result *r, const hil_data
 		}
 		fprintf(f, "], \"confirmed\": %zu}", r->n_confirmed);
 	}
+	if (r->pair_search) {   /* searched again with pairs (only then) */
+		fprintf(f, ",\n \"pair_search\": {\"taken\": %s, \"first_reason\": ",
+			r->pair_search == HIL_EXPLAIN_PAIRS_TAKEN ? "true" : "false");
+		jstr(f, r->first_reason);
+		fprintf(f, ", \"simulations_not_kept\": %zu}", r->pair_sims);
+	}
 	const hil_explain_cand *big = big_unaccepted(r);
 	fputs(",\n \"largest_gain_not_accepted\": ", f);
 	if (big) {
@@ -280,6 +286,10 @@ void hil_explain_print_json(FILE *f, const hil_explain_result *r, const hil_data
 		jnum(f, e->p_value);
 		if (e->n_ch)
 			jchannels(f, r, e->n_ch, e->ch_before, e->ch_after);
+		if (e->joint[0]) {
+			fputs(", \"fitted_with\": ", f);
+			jstr(f, e->joint);
+		}
 		if (e->refit_round > 0) {
 			fprintf(f, ", \"refit_round\": %d, \"refit_gain_pct\": ", e->refit_round);
 			jnum(f, e->refit_gain_pct);
@@ -318,8 +328,8 @@ void hil_explain_print_json(FILE *f, const hil_explain_result *r, const hil_data
 				jstr(f, c->p[c->edge_k].name);
 			}
 		}
-		fprintf(f, ", \"accepted\": %s%s}", c->accepted ? "true" : "false",
-			c->revisit ? ", \"revisit\": true" : "");
+		fprintf(f, ", \"accepted\": %s%s%s}", c->accepted ? "true" : "false",
+			c->revisit ? ", \"revisit\": true" : "", c->pair ? ", \"pair\": true" : "");
 	}
 	fputs("],\n \"channels\": [", f);
 	for (size_t i = 0; i < r->n_ch; i++) {
@@ -453,6 +463,9 @@ void hil_explain_print_summary(FILE *f, const hil_config *c, const hil_explain_r
 				*unit_str(e->p[k].unit) ? " " : "", unit_str(e->p[k].unit));
 		fprintf(f, "    held-out RMS %.3f -> %.3f x noise (%.1f %% of the error removed), p = %.2g\n",
 			e->rms_before, e->rms_after, e->gain_pct, e->p_value);
+		if (e->joint[0])
+			fprintf(f, "    fitted jointly with %s: the figures are the pair's (neither alone was "
+				   "enough)\n", e->joint);
 		if (e->refit_round > 0)
 			fprintf(f, "    fitted again in round %d with more of its parameters (held-out error -%.1f %%)\n",
 				e->refit_round, e->refit_gain_pct);
@@ -474,6 +487,12 @@ void hil_explain_print_summary(FILE *f, const hil_config *c, const hil_explain_r
 		fprintf(f, "%s; %zu confirmed on the whole record\n", r->n_screened ? "" : "no term",
 			r->n_confirmed);
 	}
+	if (r->pair_search == HIL_EXPLAIN_PAIRS_TAKEN)
+		fprintf(f, "searched again with pairs: term by term, %s; with pairs every channel is within its "
+			   "limit (%zu simulations of the first search)\n", r->first_reason, r->pair_sims);
+	else if (r->pair_search)
+		fprintf(f, "searched again with pairs: no pair brought every channel within its limit; the "
+			   "answer above is the search term by term (%zu simulations with pairs)\n", r->pair_sims);
 	fprintf(f, "%zu simulations in %.1f s%s\n", r->n_sims, r->seconds,
 		r->screen_s > 0 ? " on the whole record" : "");
 }
@@ -620,10 +639,15 @@ int hil_explain_write_report(const char *dir, const hil_config *c, const char *d
 		for (size_t i = 0; i < r->n_eff; i++) {
 			const hil_explain_effect *e = &r->eff[i];
 			for (size_t k = 0; k < e->n_params; k++)
-				fprintf(f, "| %s | %s | %.5g %s | %.2g | %.3f | %.3f | %.1f %% | %.2g |\n",
-					k ? "" : e->term, e->p[k].name, e->p[k].value, unit_str(e->p[k].unit), e->p[k].sd,
+				fprintf(f, "| %s%s%s%s | %s | %.5g %s | %.2g | %.3f | %.3f | %.1f %% | %.2g |\n",
+					k ? "" : e->term, !k && e->joint[0] ? " (jointly with " : "",
+					k ? "" : e->joint, !k && e->joint[0] ? ")" : "", e->p[k].name, e->p[k].value, unit_str(e->p[k].unit), e->p[k].sd,
 					e->rms_before, e->rms_after, e->gain_pct, e->p_value);
 		}
+		for (size_t i = 0; i < r->n_eff; i++)
+			if (r->eff[i].joint[0] && strcmp(r->eff[i].term, r->eff[i].joint) < 0)
+				fprintf(f, "\n%s and %s were fitted jointly, as a pair: neither alone was enough; "
+					   "the held-out figures are the pair's.\n", r->eff[i].term, r->eff[i].joint);
 		fputs("\nRMS in units of the sensor noise, on the blocks each fit did not see.\n"
 		      "The extended config is `extended.yaml`.\n\n", f);
 	}

@@ -96,8 +96,64 @@ static hil_explain_result *screen(const hil_config *c, const hil_data *d, const 
 	return pre;
 }
 
-int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *oin,
-		    hil_explain_result *r, char *err, size_t errn)
+/* The model with these fitted values: the hidden state fitted again, the
+ * new model's own impacts left out (compared from here on without them),
+ * predc simulated.  0, or -1 when the model failed. */
+static int model_take(ctx *x, const hil_config *c, model *cur, const hil_explain_param *p, size_t np,
+		      hil_explain_result *r, const hil_explain_opts *o, double *pred0, double *predc)
+{
+	for (size_t k = 0; k < np; k++)
+		ex_model_set(cur, p[k].name, p[k].value);
+	if (x->n_init && c->ops->hidden_state && c->ops->set_hidden)
+		ex_fit_hidden(x, cur, r, o, 1);
+	ex_leave_out_impacts(x, cur, 1, r, pred0);
+	r->n_obs = x->n_obs;
+	return ex_simulate(x, cur, predc) ? -1 : 0;
+}
+
+/* A new effect of term d from its accepted candidate cd: d's parameters of
+ * cd (all of them for a term alone; of a pair, those named D.), the held-out
+ * figures and channels cd's; joint names the pair's other term. */
+static hil_explain_effect *effect_add(hil_explain_result *r, const hil_explain_cand *cd, const plant_ext_desc *d,
+				      const char *joint)
+{
+	hil_explain_effect *e = &r->eff[r->n_eff++];
+	memset(e, 0, sizeof *e);
+	snprintf(e->term, sizeof e->term, "%s", d->name);
+	snprintf(e->doc, sizeof e->doc, "%s", d->doc);
+	snprintf(e->joint, sizeof e->joint, "%s", joint ? joint : "");
+	size_t ln = strlen(d->name);
+	e->edge_k = -1;
+	for (size_t k = 0; k < cd->n_params && e->n_params < HIL_EXPLAIN_MAX_PARAMS; k++) {
+		if (joint && (strncmp(cd->p[k].name, d->name, ln) || cd->p[k].name[ln] != '.'))
+			continue;
+		if (cd->edge_k == (int)k)
+			e->edge_k = (int)e->n_params;
+		e->p[e->n_params++] = cd->p[k];
+	}
+	e->rms_before = sqrt(cd->sse_base / (double)r->n_obs);
+	e->rms_after = sqrt(cd->sse_ext / (double)r->n_obs);
+	e->gain_pct = 100 * cd->gain;
+	e->p_value = cd->p_value;
+	e->n_ch = cd->n_ch;
+	memcpy(e->ch_before, cd->ch_before, sizeof e->ch_before);
+	memcpy(e->ch_after, cd->ch_after, sizeof e->ch_after);
+	return e;
+}
+
+/* A significant candidate that leaves some channel past its limit (as
+ * judged channel by channel against cr). */
+static int leaves_off(const hil_explain_cand *cd, const chref *cr)
+{
+	for (size_t ch = 0; ch < cd->n_ch && ch < cr->n_ch; ch++)
+		if (cd->ch_after[ch] > cr->lim[ch])
+			return 1;
+	return 0;
+}
+
+/* One search: the rounds, term by term, and with pairs (below) where pairs. */
+static int search(const hil_config *c, const hil_data *d, const hil_explain_opts *oin, int pairs,
+		  hil_explain_result *r, char *err, size_t errn)
 {
 	hil_explain_opts o;
 	if (oin)
@@ -191,7 +247,7 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		}
 		int best = -1;
 		double best_gain = 0, best_z[HIL_EXPLAIN_MAX_PARAMS], best_sd[HIL_EXPLAIN_MAX_PARAMS];
-		size_t best_cand = 0;
+		size_t best_cand = 0, best_j = 0;
 		/* a long record: its first screen_s seconds analysed first, and what
 		 * that accepted confirmed here, one term a round, before any term is
 		 * scored on the whole record */
@@ -227,7 +283,7 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 						    "whole record\n", round, se->term, o.screen_s);
 			hil_explain_cand *cd = &r->cand[r->n_cand++];
 			double z[HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_PARAMS];
-			ex_fit_candidate(&x, &cur, t, infl, bse_base, &cr, round, &o, cd, z, sdz);
+			ex_fit_candidate(&x, &cur, t, infl, bse_base, &cr, round, &o, cd, z, sdz, NULL);
 			if (cd->p_value < o.alpha && cd->gain > o.min_gain && !cd->refused) {
 				best = (int)i, best_gain = cd->gain, best_cand = r->n_cand - 1;
 				memcpy(best_z, z, sizeof z);
@@ -306,8 +362,102 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 					cd->p_value);
 			if (cd->p_value < o.alpha && cd->gain > o.min_gain && cd->gain > best_gain && !cd->refused) {
 				best = (int)jobs[j].term_i, best_gain = cd->gain, best_cand = jobs[j].cand_i;
+				best_j = j;
 				memcpy(best_z, jobs[j].z, sizeof best_z);
 				memcpy(best_sd, jobs[j].sdz, sizeof best_sd);
+			}
+		}
+		/* pairs: two effects on one channel (the fish's gyro reads both a
+		 * bias and its added mass) leave each term alone a misfit that
+		 * helps some blocks and hurts others, so neither is significant,
+		 * or the wrong one wins the round.  Where no candidate was
+		 * accepted, or the best leaves a channel past its limit, the
+		 * round's fitted new candidates that helped (up to three, by
+		 * gain; none refused as implausible) are paired and each pair
+		 * fitted jointly from its members' fits.  A pair is taken only
+		 * when significant and judged as any candidate is, better than the
+		 * best alone, and better than it on the held-out blocks by the
+		 * sign-flip null too. */
+		if (pairs && nj >= 2 && r->n_eff + 2 <= HIL_EXPLAIN_MAX_EFFECTS &&
+		    (best < 0 || leaves_off(&r->cand[best_cand], &cr))) {
+			size_t mem[3], nm = 0;
+			for (size_t j = 0; j < nj; j++) {
+				const hil_explain_cand *cj = jobs[j].cd;
+				if (!cj->fitted || used[jobs[j].term_i] || cj->gain <= 0 ||
+				    cj->refused == HIL_EXPLAIN_REFUSED_IMPLAUSIBLE)
+					continue;
+				size_t q = nm < 3 ? nm++ : 3;
+				while (q > 0 && jobs[mem[q - 1]].cd->gain < cj->gain) {
+					if (q < 3)
+						mem[q] = mem[q - 1];
+					q--;
+				}
+				if (q < 3)
+					mem[q] = j;
+			}
+			term pt[3];
+			fitjob pj[3];
+			size_t npr = 0, pb[3];
+			for (size_t a = 0; a < nm; a++)
+				for (size_t b = a + 1; b < nm && npr < 3 && r->n_cand < HIL_EXPLAIN_MAX_CANDS; b++) {
+					const fitjob *ja = &jobs[mem[a]], *jb = &jobs[mem[b]];
+					const term *ta = ja->t, *tb = jb->t;
+					if (ta->np + tb->np > HIL_EXPLAIN_MAX_PARAMS)
+						continue;
+					term *t = &pt[npr];
+					memset(t, 0, sizeof *t);
+					t->d = ta->d, t->d2 = tb->d, t->n1 = ta->np;
+					for (size_t k = 0; k < ta->np; k++) {
+						t->pi[t->np] = ta->pi[k], t->value0[t->np] = ta->value0[k];
+						t->start[t->np++] = ja->cd->p[k].value;
+					}
+					for (size_t k = 0; k < tb->np; k++) {
+						t->pi[t->np] = tb->pi[k], t->value0[t->np] = tb->value0[k];
+						t->start[t->np++] = jb->cd->p[k].value;
+					}
+					t->score = ta->score + tb->score;
+					hil_explain_cand *cd = &r->cand[r->n_cand++];
+					ex_tname(t, cd->term, sizeof cd->term);
+					cd->round = round, cd->score = t->score, cd->p_value = 1, cd->pair = 1;
+					if (o.progress)
+						fprintf(o.progress, "explain: round %d: fitting %s jointly (%s)\n", round,
+							cd->term, best < 0 ? "no term alone is significant"
+									   : "the best alone leaves a channel off its noise");
+					pj[npr] = (fitjob){.x = &x, .cur = &cur, .t = t, .infl = infl, .bse_base = bse_base,
+							   .cr = &cr, .round = round, .o = &o, .cd = cd, .term_i = ja->term_i,
+							   .cand_i = r->n_cand - 1};
+					pb[npr++] = jb->term_i;
+				}
+			ex_run_fits(pj, npr);
+			int bp = -1;
+			for (size_t q = 0; q < npr; q++) {
+				const hil_explain_cand *cq = pj[q].cd;
+				if (!(cq->p_value < o.alpha && cq->gain > o.min_gain && !cq->refused && cq->gain > best_gain))
+					continue;
+				if (best >= 0) {   /* better than the best alone, block by block */
+					double dl[MAX_BLOCKS];
+					for (size_t b = 0; b < x.n_blocks; b++)
+						dl[b] = jobs[best_j].bse[b] - pj[q].bse[b];
+					if (ex_signflip_p(dl, x.n_blocks) >= o.alpha)
+						continue;
+				}
+				if (bp < 0 || cq->gain > pj[bp].cd->gain)
+					bp = (int)q;
+			}
+			if (bp >= 0) {
+				hil_explain_cand *cq = pj[bp].cd;
+				cq->accepted = 1;
+				used[pj[bp].term_i] = used[pb[bp]] = 1;
+				r->n_obs = x.n_obs;
+				effect_add(r, cq, pt[bp].d, pt[bp].d2->name);
+				effect_add(r, cq, pt[bp].d2, pt[bp].d->name);
+				if (model_take(&x, c, &cur, cq->p, cq->n_params, r, &o, pred0, predc))
+					break;
+				if (o.progress)
+					fprintf(o.progress, "explain: round %d: accepted %s and %s jointly (held-out error "
+							    "-%.1f %%, p = %.2g)\n",
+						round, pt[bp].d->name, pt[bp].d2->name, 100 * cq->gain, cq->p_value);
+				continue;
 			}
 		}
 		}
@@ -338,13 +488,7 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 				if (cd->n_ch && e->n_ch == cd->n_ch)   /* each channel after it, as it now stands */
 					memcpy(e->ch_after, cd->ch_after, sizeof e->ch_after);
 			}
-			for (size_t k = 0; k < cd->n_params; k++)
-				ex_model_set(&cur, cd->p[k].name, cd->p[k].value);
-			if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
-				ex_fit_hidden(&x, &cur, r, &o, 1);
-			ex_leave_out_impacts(&x, &cur, 1, r, pred0);
-			r->n_obs = x.n_obs;
-			if (ex_simulate(&x, &cur, predc))
+			if (model_take(&x, c, &cur, cd->p, cd->n_params, r, &o, pred0, predc))
 				break;
 			if (o.progress)
 				fprintf(o.progress, "explain: round %d: %s fitted again with more of its parameters "
@@ -353,27 +497,9 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 			continue;
 		}
 		used[best] = 1;
-		hil_explain_effect *e = &r->eff[r->n_eff++];
-		memcpy(e->term, cd->term, sizeof e->term);
-		snprintf(e->doc, sizeof e->doc, "%s", terms[best].d->doc);
-		e->n_params = cd->n_params;
-		memcpy(e->p, cd->p, sizeof e->p);
-		e->rms_before = sqrt(cd->sse_base / (double)x.n_obs);
-		e->rms_after = sqrt(cd->sse_ext / (double)x.n_obs);
-		e->gain_pct = 100 * cd->gain;
-		e->p_value = cd->p_value;
-		e->n_ch = cd->n_ch;
-		memcpy(e->ch_before, cd->ch_before, sizeof e->ch_before);
-		memcpy(e->ch_after, cd->ch_after, sizeof e->ch_after);
-		e->edge_k = cd->edge_k;
-		for (size_t k = 0; k < e->n_params; k++)
-			ex_model_set(&cur, e->p[k].name, e->p[k].value);
-		if (x.n_init && c->ops->hidden_state && c->ops->set_hidden)
-			ex_fit_hidden(&x, &cur, r, &o, 1);
-		/* the new model's own impacts: compared from here on without them */
-		ex_leave_out_impacts(&x, &cur, 1, r, pred0);
 		r->n_obs = x.n_obs;
-		if (ex_simulate(&x, &cur, predc))
+		hil_explain_effect *e = effect_add(r, cd, terms[best].d, NULL);
+		if (model_take(&x, c, &cur, e->p, e->n_params, r, &o, pred0, predc))
 			break;
 		if (o.progress)
 			fprintf(o.progress, "explain: round %d: accepted %s (held-out error -%.1f %%, p = %.2g)\n",
@@ -456,6 +582,47 @@ out:
 	if (rc)
 		hil_explain_free(r);
 	return rc;
+}
+
+/* The search term by term; where it leaves a channel past its limit, the
+ * search again with pairs, kept only when that one brings every channel
+ * within its limit. */
+int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_opts *oin,
+		    hil_explain_result *r, char *err, size_t errn)
+{
+	hil_explain_opts o;
+	if (oin)
+		o = *oin;
+	else
+		hil_explain_opts_default(&o);
+	int rc = search(c, d, &o, 0, r, err, errn);
+	if (rc || o.no_pairs || r->verdict != HIL_EXPLAIN_UNEXPLAINED)
+		return rc;
+	hil_explain_result *r2 = calloc(1, sizeof *r2);
+	char err2[256];
+	if (!r2)
+		return 0;
+	if (o.progress)
+		fprintf(o.progress, "explain: %s: searched again, pairs of candidates fitted jointly where no "
+				    "term alone is enough\n", r->reason);
+	if (search(c, d, &o, 1, r2, err2, sizeof err2)) {
+		free(r2);
+		return 0;
+	}
+	int taken = r2->verdict == HIL_EXPLAIN_EFFECT;
+	hil_explain_result *keep = taken ? r2 : r, *drop = taken ? r : r2;
+	keep->pair_search = taken ? HIL_EXPLAIN_PAIRS_TAKEN : HIL_EXPLAIN_PAIRS_KEPT_FIRST;
+	snprintf(keep->first_reason, sizeof keep->first_reason, "%s", r->reason);
+	keep->pair_sims = drop->n_sims;
+	keep->n_sims += drop->n_sims, keep->seconds += drop->seconds;
+	if (o.progress)
+		fprintf(o.progress, "explain: with pairs: %s (%s)%s\n", hil_explain_verdict_name(r2->verdict),
+			r2->reason, taken ? ": taken" : ": the first search's answer stands");
+	hil_explain_free(drop);
+	if (taken)
+		*r = *r2;
+	free(r2);
+	return 0;
 }
 
 void hil_explain_free(hil_explain_result *r)

@@ -35,7 +35,8 @@
 # shuffled library, closed-loop replay, the fish, the pivot), 3 (robot D:
 # the passive tail both ways, its CAN log, sparse rows, the panel-fidelity
 # record) or 4 (a parameter dead at the neutral, a trade refused, a fit past
-# its plausible range, a large effect reached)
+# its plausible range, two effects on one channel fitted as a pair, a large
+# effect reached)
 # runs a part of it, so that the parts run side by side; none runs all.
 set -u
 HIL=$1
@@ -463,6 +464,36 @@ grep -q '"verdict": "unexplained"' "$W/wk.json" && grep -q '"refused": "implausi
 	grep -q '"reason": "[^"]*wake_memory would remove [0-9]* % of the error but was refused: a fitted value past its plausible range' "$W/wk.json" \
 	&& pass "a fit past its plausible range (a wake memory of 0.05 s) is refused: unexplained, and the reason names it" \
 	|| fail "implausible wake: $(grep -o '"verdict": "[a-z]*", "reason": "[^"]*"' "$W/wk.json")"
+# two effects on the one gyro (hil/explain/README.md, step 8, pairs): an added
+# mass 25 % up and a gyro bias of 0.03 rad/s each take a share of the other
+# when fitted alone (held-out gains 0.56 and 0.41 at p 0.010 and 0.025: not
+# significant), so without pairs the record is unexplained; fitted jointly,
+# both are named, each within 5 %, each effect fitted_with the other
+sed -e "s|^  params:.*|  params: {gyro_noise.sd_radps: 0.0074, sensor.i_noise_a: 0.0149, sensor.ar1: 0.37}|" \
+    -e "s|^  variant:.*|  variant: A|" -e "s|^  dbc: \([^ ]*\).*|  dbc: $ROOT/configs/\1|" "$ROOT/configs/fish.yaml" > "$W/fishP.yaml"
+printf '0 mode=sine amp=887 nu=5.793\n2.00 mode=burst omega=656 t_on=0.45 t_off=0.32\n' > "$W/pair.sched"
+"$HIL" simulate "$W/fishP.yaml" --schedule "$W/pair.sched" --seed 1011 --duration 4 \
+	--set added_mass.scale=1.25 --set gyro_bias.body_radps=0.03 --out "$W/pr" 2>/dev/null || fail "simulate pair"
+"$HIL" explain --config "$W/fishP.yaml" --data "$W/pr" --json --quiet > "$W/pr.json" 2>/dev/null
+"$HIL" explain --config "$W/fishP.yaml" --data "$W/pr" --json --quiet --no-pairs > "$W/pr0.json" 2>/dev/null
+pr=$(python3 - "$W/pr.json" "$W/pr0.json" <<'PY'
+import json, sys
+d, d0 = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+e = {x['name']: x for x in d['effects']}
+am = e.get('added_mass', {}).get('params', {}).get('added_mass.scale', 0)
+gb = e.get('gyro_bias', {}).get('params', {}).get('gyro_bias.body_radps', 0)
+pair = [c for c in d['candidates'] if c.get('pair') and c['accepted']]
+ok = (d['verdict'] == 'effect' and len(e) == 2 and abs(am / 1.25 - 1) < 0.05 and abs(gb / 0.03 - 1) < 0.05
+      and e['added_mass'].get('fitted_with') == 'gyro_bias' and e['gyro_bias'].get('fitted_with') == 'added_mass'
+      and len(pair) == 1 and pair[0]['name'] in ('added_mass+gyro_bias', 'gyro_bias+added_mass')
+      and d.get('pair_search', {}).get('taken') is True
+      and d0['verdict'] == 'unexplained' and not any(c.get('pair') for c in d0['candidates']))
+print(('ok ' if ok else 'bad ') + f"added mass {am:.4g}, bias {gb:.4g}; without pairs {d0['verdict']}")
+PY
+)
+[ "${pr%% *}" = ok ] \
+	&& pass "two effects on one gyro, neither significant alone: fitted as a pair, ${pr#ok }" \
+	|| fail "pair: $pr"
 # a centre of buoyancy 25 mm aft (in the +-30 mm range, 200+ x the noise):
 # from the neutral the fit stopped at a fifth of it; the coarse scan of the
 # range starts it where it is
