@@ -151,9 +151,22 @@ static int leaves_off(const hil_explain_cand *cd, const chref *cr)
 	return 0;
 }
 
-/* One search: the rounds, term by term, and with pairs (below) where pairs. */
+/* Round 1's scores and fits on the whole record, from the base model: the
+ * same in both searches (everything is deterministic), so the second takes
+ * them from the first instead of simulating them again. */
+typedef struct round1 {
+	int have;
+	size_t n_cand0, n_cand, nj;    /* candidates before and after; fits */
+	term terms[HIL_EXPLAIN_MAX_CANDS];
+	hil_explain_cand cand[HIL_EXPLAIN_MAX_CANDS];
+	double z[HIL_EXPLAIN_MAX_CANDS][HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_CANDS][HIL_EXPLAIN_MAX_PARAMS];
+	double bse[HIL_EXPLAIN_MAX_CANDS][MAX_BLOCKS];
+} round1;
+
+/* One search: the rounds, term by term, and with pairs (below) where pairs;
+ * m (may be NULL) keeps round 1 (the first search) or gives it (the second). */
 static int search(const hil_config *c, const hil_data *d, const hil_explain_opts *oin, int pairs,
-		  hil_explain_result *r, char *err, size_t errn)
+		  round1 *m, hil_explain_result *r, char *err, size_t errn)
 {
 	hil_explain_opts o;
 	if (oin)
@@ -308,11 +321,15 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 				round, sqrt(ss_cur / (double)x.n_obs), nt,
 				coarse ? " (and each range coarsely: the residual is far above the noise)" : "");
 		double ts0 = ex_now_s();
-		size_t ns0 = x.n_sims;
-		ex_score_all(&x, &cur, r0, tab, nt, used, terms, o.min_score / 4, coarse);
+		size_t ns0 = x.n_sims, n_cand0 = r->n_cand;
+		int memo_in = pairs && m && m->have && round == 1 && m->n_cand0 == n_cand0;
+		if (memo_in)
+			memcpy(terms, m->terms, sizeof terms);
+		else
+			ex_score_all(&x, &cur, r0, tab, nt, used, terms, o.min_score / 4, coarse);
 		if (o.progress)
-			fprintf(o.progress, "explain: round %d: scored: %zu simulations in %.1f s\n", round,
-				x.n_sims - ns0, ex_now_s() - ts0);
+			fprintf(o.progress, "explain: round %d: scored: %zu simulations in %.1f s%s\n", round,
+				x.n_sims - ns0, ex_now_s() - ts0, memo_in ? " (the first search's round 1)" : "");
 		/* rank: score, then name (so the table's order never decides a tie) */
 		size_t idx[HIL_EXPLAIN_MAX_CANDS], ni = 0;
 		for (size_t i = 0; i < nt; i++)
@@ -350,10 +367,30 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 		}
 		double tj0 = ex_now_s();
 		size_t nj0 = x.n_sims;
-		ex_run_fits(jobs, nj);
+		if (memo_in && m->nj == nj && m->n_cand == r->n_cand) {
+			for (size_t j = 0; j < nj; j++) {
+				memcpy(jobs[j].z, m->z[j], sizeof jobs[j].z);
+				memcpy(jobs[j].sdz, m->sdz[j], sizeof jobs[j].sdz);
+				memcpy(jobs[j].bse, m->bse[j], sizeof jobs[j].bse);
+			}
+			memcpy(&r->cand[n_cand0], &m->cand[n_cand0], (r->n_cand - n_cand0) * sizeof r->cand[0]);
+		} else {
+			ex_run_fits(jobs, nj);
+		}
+		if (!pairs && m && round == 1) {   /* kept for the second search */
+			m->have = 1, m->n_cand0 = n_cand0, m->n_cand = r->n_cand, m->nj = nj;
+			memcpy(m->terms, terms, sizeof terms);
+			memcpy(m->cand, r->cand, r->n_cand * sizeof r->cand[0]);
+			for (size_t j = 0; j < nj; j++) {
+				memcpy(m->z[j], jobs[j].z, sizeof jobs[j].z);
+				memcpy(m->sdz[j], jobs[j].sdz, sizeof jobs[j].sdz);
+				memcpy(m->bse[j], jobs[j].bse, sizeof jobs[j].bse);
+			}
+		}
 		if (o.progress && nj)
 			fprintf(o.progress, "explain: round %d: %zu candidate(s) fitted side by side: %zu simulations in "
-					    "%.1f s\n", round, nj, x.n_sims - nj0, ex_now_s() - tj0);
+					    "%.1f s%s\n", round, nj, x.n_sims - nj0, ex_now_s() - tj0,
+				memo_in ? " (the first search's fits)" : "");
 		for (size_t j = 0; j < nj; j++) {
 			const hil_explain_cand *cd = jobs[j].cd;
 			if (cd->refused && o.progress)
@@ -595,17 +632,24 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		o = *oin;
 	else
 		hil_explain_opts_default(&o);
-	int rc = search(c, d, &o, 0, r, err, errn);
-	if (rc || o.no_pairs || r->verdict != HIL_EXPLAIN_UNEXPLAINED)
+	round1 *m = o.no_pairs ? NULL : calloc(1, sizeof *m);
+	int rc = search(c, d, &o, 0, m, r, err, errn);
+	if (rc || o.no_pairs || r->verdict != HIL_EXPLAIN_UNEXPLAINED) {
+		free(m);
 		return rc;
+	}
 	hil_explain_result *r2 = calloc(1, sizeof *r2);
 	char err2[256];
-	if (!r2)
+	if (!r2) {
+		free(m);
 		return 0;
+	}
 	if (o.progress)
 		fprintf(o.progress, "explain: %s: searched again, pairs of candidates fitted jointly where no "
 				    "term alone is enough\n", r->reason);
-	if (search(c, d, &o, 1, r2, err2, sizeof err2)) {
+	int rc2 = search(c, d, &o, 1, m, r2, err2, sizeof err2);
+	free(m);
+	if (rc2) {
 		free(r2);
 		return 0;
 	}
