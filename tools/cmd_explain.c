@@ -57,12 +57,12 @@ static const char help_text[] =
 	"a residual far above the noise scans each range coarsely first.  Accepted\n"
 	"terms join the model and the search repeats; where it ends unexplained it\n"
 	"is run again with each round's best paired and fitted jointly (two effects\n"
-	"on one channel), and kept if that explains the record.  A residual that stays above\n"
-	"the noise is reported unexplained, never forced onto the nearest term; the\n"
-	"candidate that came closest (the largest gain not accepted) is named beside\n"
-	"it.  Command channels sampled less often than their message comes (a\n"
-	"data.csv slower than the commands) are warned about: the replay cannot\n"
-	"hold commands the data do not have.\n"
+	"on one channel), and kept if that explains the record.  A residual that\n"
+	"stays above the noise is reported unexplained, never forced onto the\n"
+	"nearest term; the candidate that came closest (the largest gain not\n"
+	"accepted) is named beside it.  Command channels sampled less often than\n"
+	"their message comes (a data.csv slower than the commands) are warned\n"
+	"about: the replay cannot hold commands the data do not have.\n"
 	"\n";
 
 static const char help_opts[] =

@@ -170,9 +170,9 @@ static size_t best_point(double (*bs)[MAX_BLOCKS], size_t n, size_t nb)
 static void grid_fit(ctx *x, const model *cur, const term *t, double *z, double *sdz, double *sse_ext,
 		     double infl)
 {
-	const plant_ext_param *p = &t->d->params[t->pi[0]];
+	const plant_ext_param *p = ex_tpar(t, 0);
 	char nm[96];
-	ex_pname(t->d, (size_t)t->pi[0], nm, sizeof nm);
+	ex_pname(ex_tdesc(t, 0), (size_t)t->pi[0], nm, sizeof nm);
 	static __thread double v[RG_MAX], bs[RG_MAX][MAX_BLOCKS];
 	size_t n = 0, nb = x->n_blocks;
 	int passes = 3;
@@ -534,7 +534,7 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 	 * its fit (a film's slack width once its gain is off 0): the term is
 	 * fitted again with them, from the fit, and kept if it does better on
 	 * the blocks it did not see */
-	if (t->dead && t->np < HIL_EXPLAIN_MAX_PARAMS) {
+	if (t->dead && !t->d2 && t->np < HIL_EXPLAIN_MAX_PARAMS) {   /* a term alone */
 		term t2 = *t;
 		for (size_t k = 0; k < t->np; k++)
 			t2.start[k] = from_unit(ex_tpar(t, k), z[k]);

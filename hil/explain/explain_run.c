@@ -73,6 +73,7 @@ static hil_explain_result *screen(const hil_config *c, const hil_data *d, const 
 {
 	hil_explain_opts so = *o;
 	so.screen_s = 0, so.duration_s = o->screen_s, so.progress = NULL;
+	so.no_pairs = 1;   /* its terms are confirmed one by one: a pair's members alone would fail */
 	hil_explain_result *pre = calloc(1, sizeof *pre);
 	char err[256];
 	if (o->progress)
@@ -322,7 +323,8 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 				coarse ? " (and each range coarsely: the residual is far above the noise)" : "");
 		double ts0 = ex_now_s();
 		size_t ns0 = x.n_sims, n_cand0 = r->n_cand;
-		int memo_in = pairs && m && m->have && round == 1 && m->n_cand0 == n_cand0;
+		int memo_in = pairs && m && m->have && round == 1 && m->n_cand0 == n_cand0 &&
+			      !memcmp(r->cand, m->cand, n_cand0 * sizeof r->cand[0]);
 		if (memo_in)
 			memcpy(terms, m->terms, sizeof terms);
 		else
@@ -367,6 +369,8 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 		}
 		double tj0 = ex_now_s();
 		size_t nj0 = x.n_sims;
+		for (size_t i = n_cand0; memo_in && i < r->n_cand; i++)   /* the same candidates, ranked alike */
+			memo_in = !strcmp(r->cand[i].term, m->cand[i].term) && r->cand[i].score == m->cand[i].score;
 		if (memo_in && m->nj == nj && m->n_cand == r->n_cand) {
 			for (size_t j = 0; j < nj; j++) {
 				memcpy(jobs[j].z, m->z[j], sizeof jobs[j].z);
@@ -642,6 +646,8 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 	char err2[256];
 	if (!r2) {
 		free(m);
+		r->pair_search = HIL_EXPLAIN_PAIRS_KEPT_FIRST;
+		snprintf(r->first_reason, sizeof r->first_reason, "%s", r->reason);
 		return 0;
 	}
 	if (o.progress)
@@ -649,7 +655,11 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 				    "term alone is enough\n", r->reason);
 	int rc2 = search(c, d, &o, 1, m, r2, err2, sizeof err2);
 	free(m);
-	if (rc2) {
+	if (rc2) {   /* the first search's answer stands, and says so */
+		if (o.progress)
+			fprintf(o.progress, "explain: the search with pairs failed: %s\n", err2);
+		r->pair_search = HIL_EXPLAIN_PAIRS_KEPT_FIRST;
+		snprintf(r->first_reason, sizeof r->first_reason, "%s", r->reason);
 		free(r2);
 		return 0;
 	}
