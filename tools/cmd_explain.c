@@ -97,7 +97,7 @@ static const char help_opts[] =
 	"                      and tested on all its blocks before anything is scored\n"
 	"                      there; where the confirmed terms leave a channel off\n"
 	"                      its noise the whole record is searched as without it\n"
-	"                      (default 10; 0: always the whole record at once)\n"
+	"                      (default 5; 0: always the whole record at once)\n"
 	"  --rate HZ           thin the measured samples to at most HZ (default 100)\n"
 	"  --blocks N          cross-validation blocks, even, 4..20 (default 16)\n"
 	"  --alpha A           significance of a held-out gain (default 0.01)\n"

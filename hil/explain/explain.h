@@ -115,7 +115,7 @@ typedef struct hil_explain_opts {
 	int bridge_stale;      /* the record is the bridge's own (its syncs are in it): a
 				  command the bridge found stale drives its ports as the
 				  config's stale response did (hil_replay_in_opts) */
-	double screen_s;       /* > 0 (10, default): a record longer than twice this is
+	double screen_s;       /* > 0 (5, default): a record longer than twice this is
 				  screened first: the whole analysis runs on its first
 				  screen_s seconds, and what it accepts is confirmed on
 				  the whole record (a fit from the screen's values, the

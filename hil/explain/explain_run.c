@@ -54,7 +54,7 @@ void hil_explain_opts_default(hil_explain_opts *o)
 		.restart_s = -1,
 		.max_effects = 3,
 		.threads = 2,
-		.screen_s = 10,
+		.screen_s = 5,
 	};
 }
 
