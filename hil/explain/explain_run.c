@@ -152,22 +152,25 @@ static int leaves_off(const hil_explain_cand *cd, const chref *cr)
 	return 0;
 }
 
-/* Round 1's scores and fits on the whole record, from the base model: the
- * same in both searches (everything is deterministic), so the second takes
- * them from the first instead of simulating them again. */
-typedef struct round1 {
+/* A round's scores and fits on the whole record.  The second search
+ * retraces the first until it takes a pair (everything is deterministic):
+ * up to there each round's singles are the first search's, taken from
+ * here instead of simulated again; only the pairs are new. */
+#define MEMO_ROUNDS 8
+typedef struct rmemo {
 	int have;
-	size_t n_cand0, n_cand, nj;    /* candidates before and after; fits */
-	term terms[HIL_EXPLAIN_MAX_CANDS];
+	size_t nc, nj;                 /* the round's candidates alone; fits */
+	term scored[HIL_EXPLAIN_MAX_CANDS], terms[HIL_EXPLAIN_MAX_CANDS];   /* as scored; as fitted */
 	hil_explain_cand cand[HIL_EXPLAIN_MAX_CANDS];
 	double z[HIL_EXPLAIN_MAX_CANDS][HIL_EXPLAIN_MAX_PARAMS], sdz[HIL_EXPLAIN_MAX_CANDS][HIL_EXPLAIN_MAX_PARAMS];
 	double bse[HIL_EXPLAIN_MAX_CANDS][MAX_BLOCKS];
-} round1;
+} rmemo;
 
 /* One search: the rounds, term by term, and with pairs (below) where pairs;
- * m (may be NULL) keeps round 1 (the first search) or gives it (the second). */
+ * mm (MEMO_ROUNDS of them, or NULL) keeps the rounds (the first search) or
+ * gives them (the second, until it takes a pair). */
 static int search(const hil_config *c, const hil_data *d, const hil_explain_opts *oin, int pairs,
-		  round1 *m, hil_explain_result *r, char *err, size_t errn)
+		  rmemo *mm, hil_explain_result *r, char *err, size_t errn)
 {
 	hil_explain_opts o;
 	if (oin)
@@ -232,6 +235,7 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 	size_t nt = ex_table(&x, &o, tab);
 	int used[HIL_EXPLAIN_MAX_CANDS] = {0};
 	int n_refit = 0;   /* accepted terms fitted again (a round each, at most two) */
+	int diverged = 0;  /* a pair taken: the rounds from here are this search's own */
 	term terms[HIL_EXPLAIN_MAX_CANDS];
 	for (int round = 1; round <= o.max_effects + n_refit && r->n_eff < HIL_EXPLAIN_MAX_EFFECTS; round++) {
 		double ss_cur = ex_resid(&x, predc, r0, NULL);
@@ -323,15 +327,17 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 				coarse ? " (and each range coarsely: the residual is far above the noise)" : "");
 		double ts0 = ex_now_s();
 		size_t ns0 = x.n_sims, n_cand0 = r->n_cand;
-		int memo_in = pairs && m && m->have && round == 1 && m->n_cand0 == n_cand0 &&
-			      !memcmp(r->cand, m->cand, n_cand0 * sizeof r->cand[0]);
+		rmemo *m = mm && round <= MEMO_ROUNDS ? &mm[round - 1] : NULL;
+		int memo_in = pairs && m && m->have && !diverged;
 		if (memo_in)
-			memcpy(terms, m->terms, sizeof terms);
+			memcpy(terms, m->scored, sizeof terms);
 		else
 			ex_score_all(&x, &cur, r0, tab, nt, used, terms, o.min_score / 4, coarse);
+		if (!pairs && m)
+			memcpy(m->scored, terms, sizeof terms);
 		if (o.progress)
 			fprintf(o.progress, "explain: round %d: scored: %zu simulations in %.1f s%s\n", round,
-				x.n_sims - ns0, ex_now_s() - ts0, memo_in ? " (the first search's round 1)" : "");
+				x.n_sims - ns0, ex_now_s() - ts0, memo_in ? " (the first search's)" : "");
 		/* rank: score, then name (so the table's order never decides a tie) */
 		size_t idx[HIL_EXPLAIN_MAX_CANDS], ni = 0;
 		for (size_t i = 0; i < nt; i++)
@@ -369,22 +375,26 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 		}
 		double tj0 = ex_now_s();
 		size_t nj0 = x.n_sims;
-		for (size_t i = n_cand0; memo_in && i < r->n_cand; i++)   /* the same candidates, ranked alike */
-			memo_in = !strcmp(r->cand[i].term, m->cand[i].term) && r->cand[i].score == m->cand[i].score;
-		if (memo_in && m->nj == nj && m->n_cand == r->n_cand) {
+		/* the same candidates, ranked alike, and as many fitted */
+		memo_in = memo_in && m->nj == nj && m->nc == r->n_cand - n_cand0;
+		for (size_t i = 0; memo_in && i < m->nc; i++)
+			memo_in = !strcmp(r->cand[n_cand0 + i].term, m->cand[i].term) &&
+				  r->cand[n_cand0 + i].score == m->cand[i].score;
+		if (memo_in) {
+			memcpy(terms, m->terms, sizeof terms);   /* as fitted (a dead parameter's refit) */
 			for (size_t j = 0; j < nj; j++) {
 				memcpy(jobs[j].z, m->z[j], sizeof jobs[j].z);
 				memcpy(jobs[j].sdz, m->sdz[j], sizeof jobs[j].sdz);
 				memcpy(jobs[j].bse, m->bse[j], sizeof jobs[j].bse);
 			}
-			memcpy(&r->cand[n_cand0], &m->cand[n_cand0], (r->n_cand - n_cand0) * sizeof r->cand[0]);
+			memcpy(&r->cand[n_cand0], m->cand, m->nc * sizeof r->cand[0]);
 		} else {
 			ex_run_fits(jobs, nj);
 		}
-		if (!pairs && m && round == 1) {   /* kept for the second search */
-			m->have = 1, m->n_cand0 = n_cand0, m->n_cand = r->n_cand, m->nj = nj;
+		if (!pairs && m) {   /* kept for the second search */
+			m->have = 1, m->nc = r->n_cand - n_cand0, m->nj = nj;
 			memcpy(m->terms, terms, sizeof terms);
-			memcpy(m->cand, r->cand, r->n_cand * sizeof r->cand[0]);
+			memcpy(m->cand, &r->cand[n_cand0], m->nc * sizeof r->cand[0]);
 			for (size_t j = 0; j < nj; j++) {
 				memcpy(m->z[j], jobs[j].z, sizeof jobs[j].z);
 				memcpy(m->sdz[j], jobs[j].sdz, sizeof jobs[j].sdz);
@@ -488,6 +498,7 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 			if (bp >= 0) {
 				hil_explain_cand *cq = pj[bp].cd;
 				cq->accepted = 1;
+				diverged = 1;
 				used[pj[bp].term_i] = used[pb[bp]] = 1;
 				r->n_obs = x.n_obs;
 				effect_add(r, cq, pt[bp].d, pt[bp].d2->name);
@@ -636,7 +647,7 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		o = *oin;
 	else
 		hil_explain_opts_default(&o);
-	round1 *m = o.no_pairs ? NULL : calloc(1, sizeof *m);
+	rmemo *m = o.no_pairs ? NULL : calloc(MEMO_ROUNDS, sizeof *m);
 	int rc = search(c, d, &o, 0, m, r, err, errn);
 	if (rc || o.no_pairs || r->verdict != HIL_EXPLAIN_UNEXPLAINED) {
 		free(m);
