@@ -488,11 +488,12 @@ void hil_explain_print_summary(FILE *f, const hil_config *c, const hil_explain_r
 			r->n_confirmed);
 	}
 	if (r->pair_search == HIL_EXPLAIN_PAIRS_TAKEN)
-		fprintf(f, "searched again with pairs: term by term, %s; with pairs every channel is within its "
-			   "limit (%zu simulations of the first search)\n", r->first_reason, r->pair_sims);
+		fprintf(f, "searched again with pairs: term by term, %s; with pairs every channel is within half "
+			   "its limit's margin (%zu simulations of the first search)\n", r->first_reason, r->pair_sims);
 	else if (r->pair_search)
-		fprintf(f, "searched again with pairs: no pair brought every channel within its limit; the "
-			   "answer above is the search term by term (%zu simulations with pairs)\n", r->pair_sims);
+		fprintf(f, "searched again with pairs: no pair brought every channel within half its limit's "
+			   "margin; the answer above is the search term by term (%zu simulations with pairs)\n",
+			r->pair_sims);
 	fprintf(f, "%zu simulations in %.1f s%s\n", r->n_sims, r->seconds,
 		r->screen_s > 0 ? " on the whole record" : "");
 }

@@ -674,7 +674,16 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		free(r2);
 		return 0;
 	}
+	/* kept only where it explains the record plainly: every channel within
+	 * half its limit's margin of its noise (1 + 2.5 SE, or 1.075).  The
+	 * second search tries many more models (three pairs a round), and a pair
+	 * can bend to an effect outside the library: a fish pushed by a yaw
+	 * torque no term models was taken for a wake and a gyro bias, its gyro
+	 * left at 1.15 x its noise (its limit 1.19), where the true pairs leave
+	 * 0.99-1.03 x */
 	int taken = r2->verdict == HIL_EXPLAIN_EFFECT;
+	for (size_t ch = 0; taken && ch < r2->n_ch; ch++)
+		taken = r2->ch[ch].ratio_final <= 1 + 0.5 * (r2->ch[ch].limit - 1);
 	hil_explain_result *keep = taken ? r2 : r, *drop = taken ? r : r2;
 	keep->pair_search = taken ? HIL_EXPLAIN_PAIRS_TAKEN : HIL_EXPLAIN_PAIRS_KEPT_FIRST;
 	snprintf(keep->first_reason, sizeof keep->first_reason, "%s", r->reason);
@@ -682,7 +691,10 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 	keep->n_sims += drop->n_sims, keep->seconds += drop->seconds;
 	if (o.progress)
 		fprintf(o.progress, "explain: with pairs: %s (%s)%s\n", hil_explain_verdict_name(r2->verdict),
-			r2->reason, taken ? ": taken" : ": the first search's answer stands");
+			r2->reason, taken ? ": taken"
+			: r2->verdict == HIL_EXPLAIN_EFFECT ? ", but not every channel within half its limit's margin: "
+							      "the first search's answer stands"
+							    : ": the first search's answer stands");
 	hil_explain_free(drop);
 	if (taken)
 		*r = *r2;

@@ -1255,7 +1255,10 @@ int main(int argc, char **argv)
 	outcome *res = calloc(n, sizeof *res);
 	if (!res)
 		return 1;
-	mkdir(o.work, 0777);
+	if (mkdir(o.work, 0777) && errno != EEXIST) {   /* not a MISS per case: the run cannot start */
+		fprintf(stderr, "hidden_effect: --work %s: %s\n", o.work, strerror(errno));
+		return 2;
+	}
 	struct timespec t0, t1;
 	clock_gettime(CLOCK_MONOTONIC, &t0);
 	/* J worker processes that take the next case from a counter they share

@@ -26,14 +26,12 @@ if get_option('b_sanitize') == 'none'
   # at once, a term's other parameters, values near the ends of its range,
   # and sensor faults no term models, which must come out unexplained.  Two
   # seeds a class: ten would add 20 minutes of both cores to the suite
-  # (hil/explain/README.md, "More classes").  The fish's two pairs are left
-  # out (--except): the engine misses them today, each term alone not
-  # significant beside the other (issue 26), measured there, not asserted.
+  # (hil/explain/README.md, "More classes").  The fish's two pairs (two
+  # effects on its one gyro) are found by the search again with pairs.
   test('hidden_effect_more', hidden_effect,
     args: ['--hil', hil_exe, '--configs', meson.project_source_root() / 'configs',
            '--work', meson.current_build_dir() / 'hidden_more', '--seeds', '2', '--jobs', '2', '--duration', '4',
-           '--classes', 'new', '--shuffle-every', '10',
-           '--except', 'fish/added_mass+gyro_bias,fish/wake_memory+gyro_bias'],
+           '--classes', 'new', '--shuffle-every', '10'],
     suite: 'explain', timeout: 1200, is_parallel: false)
 endif
 # in four parts that run side by side (under ASan the first three took 260 s).
