@@ -429,7 +429,7 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 		 * when significant and judged as any candidate is, better than the
 		 * best alone, and better than it on the held-out blocks by the
 		 * sign-flip null too. */
-		if (pairs && nj >= 2 && r->n_eff + 2 <= HIL_EXPLAIN_MAX_EFFECTS &&
+		if (pairs && round == 1 && nj >= 2 && r->n_eff + 2 <= HIL_EXPLAIN_MAX_EFFECTS &&
 		    (best < 0 || leaves_off(&r->cand[best_cand], &cr))) {
 			size_t mem[3], nm = 0;
 			for (size_t j = 0; j < nj; j++) {
@@ -512,6 +512,13 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 				continue;
 			}
 		}
+		}
+		/* pairs are tried in round 1, from the base model, where two
+		 * effects on one channel hide each other; none taken there, this
+		 * search would only retrace the first: it ends */
+		if (pairs && !diverged) {
+			rc = 1;
+			goto out;
 		}
 		if (best < 0)
 			break;
@@ -667,10 +674,14 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 	int rc2 = search(c, d, &o, 1, m, r2, err2, sizeof err2);
 	free(m);
 	if (rc2) {   /* the first search's answer stands, and says so */
-		if (o.progress)
+		if (o.progress && rc2 == 1)
+			fprintf(o.progress, "explain: no pair taken in round 1: the first search's answer stands\n");
+		else if (o.progress)
 			fprintf(o.progress, "explain: the search with pairs failed: %s\n", err2);
 		r->pair_search = HIL_EXPLAIN_PAIRS_KEPT_FIRST;
 		snprintf(r->first_reason, sizeof r->first_reason, "%s", r->reason);
+		r->pair_sims = r2->n_sims;
+		r->n_sims += r2->n_sims, r->seconds += r2->seconds;
 		free(r2);
 		return 0;
 	}
