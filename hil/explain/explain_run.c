@@ -155,8 +155,9 @@ static int leaves_off(const hil_explain_cand *cd, const chref *cr)
 /* A round's scores and fits on the whole record.  The second search
  * retraces the first until it takes a pair (everything is deterministic):
  * up to there each round's singles are the first search's, taken from
- * here instead of simulated again; only the pairs are new. */
-#define MEMO_ROUNDS 8
+ * here instead of simulated again; only the pairs are new.  It tries pairs
+ * in round 1 alone and ends there when it takes none: one round kept. */
+#define MEMO_ROUNDS 1
 typedef struct rmemo {
 	int have;
 	size_t nc, nj;                 /* the round's candidates alone; fits */
