@@ -435,7 +435,10 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 			size_t mem[3], nm = 0;
 			for (size_t j = 0; j < nj; j++) {
 				const hil_explain_cand *cj = jobs[j].cd;
-				if (!cj->fitted || used[jobs[j].term_i] || cj->gain <= 0 ||
+				int lattice = 0;   /* a delay is fitted on its tick lattice, not by slopes */
+				for (size_t k = 0; k < jobs[j].t->np; k++)
+					lattice |= ex_tpar(jobs[j].t, k)->smooth == PLANT_EXT_DELAY;
+				if (!cj->fitted || used[jobs[j].term_i] || cj->gain <= 0 || lattice ||
 				    cj->refused == HIL_EXPLAIN_REFUSED_IMPLAUSIBLE)
 					continue;
 				size_t q = nm < 3 ? nm++ : 3;
