@@ -425,7 +425,7 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 		 * or the wrong one wins the round.  Where no candidate was
 		 * accepted, or the best leaves a channel past its limit, the
 		 * round's fitted new candidates that helped (up to three, by
-		 * gain; none refused as implausible) are paired and each pair
+		 * gain; none refused, none a delay) are paired and each pair
 		 * fitted jointly from its members' fits.  A pair is taken only
 		 * when significant and judged as any candidate is, better than the
 		 * best alone, and better than it on the held-out blocks by the
@@ -438,8 +438,7 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 				int lattice = 0;   /* a delay is fitted on its tick lattice, not by slopes */
 				for (size_t k = 0; k < jobs[j].t->np; k++)
 					lattice |= ex_tpar(jobs[j].t, k)->smooth == PLANT_EXT_DELAY;
-				if (!cj->fitted || used[jobs[j].term_i] || cj->gain <= 0 || lattice ||
-				    cj->refused == HIL_EXPLAIN_REFUSED_IMPLAUSIBLE)
+				if (!cj->fitted || used[jobs[j].term_i] || cj->gain <= 0 || lattice || cj->refused)
 					continue;
 				size_t q = nm < 3 ? nm++ : 3;
 				while (q > 0 && jobs[mem[q - 1]].cd->gain < cj->gain) {
