@@ -3,12 +3,17 @@
  * cmd_bench_can.c - benchmarks of the CAN layer that print figures:
  *   hil bench codec  - encode+decode rate over a catalog's messages;
  *   hil bench vcan   - sustained paced send/receive on one interface, each
- *                      frame numbered so that every loss is seen.
+ *                      frame numbered so that every loss is seen;
+ *   hil bench calls  - what the bus's system calls cost, one at a time: an
+ *                      empty receive, a poll, frames sent and received, a
+ *                      round trip between two threads (lockstep's unit).
  */
 #include "can.h"
 #include "hil_cmd.h"
 
 #include <errno.h>
+#include <sys/socket.h>
+#include <unistd.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
@@ -253,5 +258,221 @@ int cmd_bench_vcan(int argc, char **argv)
 	can_sock_close(&rx.sock);
 	free(rx.seen);
 	(void)retries;
+	return lost ? HIL_EXIT_RUNTIME : HIL_EXIT_OK;
+}
+
+/* ---------------------------------------------------------------- calls */
+
+static const char calls_help[] =
+	"usage: hil bench calls [--iface IF] [--n N] [--spin-us U] [--json]\n"
+	"\n"
+	"What the bus costs a tick, one call at a time, through the same can_sock\n"
+	"calls the bridge makes: on a socket pair of the bridge's kind (SOCK_SEQPACKET,\n"
+	"as `hil test` and `hil bench loop` give a board; no CAN needed), or with\n"
+	"--iface IF on a CAN interface (two sockets on it; vcan0 in the sandbox).\n"
+	"Each figure is the median of 5 rounds of N calls (default 20000), in us:\n"
+	"  recv, empty    a receive with nothing waiting (the bridge's every tick)\n"
+	"  poll(0)        a readiness check that does not sleep (a spin's step)\n"
+	"  send+recv K    K frames sent in one call and received, per frame (K 1, 3, 8)\n"
+	"  round trip     one frame to a second thread and one back, the sender\n"
+	"                 sleeping in poll for the answer, and polling for up to\n"
+	"                 --spin-us first (default 50: loop.lockstep_spin_us), as a\n"
+	"                 lockstep sync and its answer are\n"
+	"A lockstep tick of a config costs at least its plant step, its frames\n"
+	"(send+recv each), and a round trip a sync period on top.\n";
+
+typedef struct echo_ctx {
+	can_sock s;
+	atomic_long spin_ns;   /* the echo's own polling before it sleeps */
+	atomic_int stop;
+} echo_ctx;
+
+static void *echo_thread(void *arg)
+{
+	echo_ctx *e = arg;
+	can_msg f;
+	while (!atomic_load(&e->stop)) {
+		if (can_sock_wait_spin(&e->s, 50, atomic_load(&e->spin_ns)) <= 0)
+			continue;
+		while (can_sock_recv(&e->s, &f) == 1)
+			can_sock_send(&e->s, &f);
+	}
+	return NULL;
+}
+
+static int cmp_d(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return (x > y) - (x < y);
+}
+
+static void pair_sock(can_sock *s, int fd)
+{
+	memset(s, 0, sizeof *s);
+	s->fd = fd;
+	s->link_up = 1;
+	snprintf(s->ifname, sizeof s->ifname, "pair");
+	can_sock_opts_default(&s->opts);
+	s->opts.tx_policy = CAN_TX_QUEUE;
+}
+
+enum { C_RECV, C_POLL, C_SR1, C_SR3, C_SR8, C_RT_SLEEP, C_RT_SPIN, C_N };
+
+/* One round of n calls of kind k: us a call (a frame for send+recv). */
+static double calls_round(int k, can_sock *a, can_sock *b, echo_ctx *e, long spin_ns, int n,
+			  uint64_t *lost)
+{
+	can_msg f[8], g;
+	int rc[8];
+	for (int i = 0; i < 8; i++)
+		f[i] = (can_msg){.id = 0x7A5, .len = 8};
+	int per = k == C_SR3 ? 3 : k == C_SR8 ? 8 : 1;
+	int64_t t0 = mono_ns();
+	for (int i = 0; i < n; i++) {
+		switch (k) {
+		case C_RECV:
+			can_sock_recv(b, &g);
+			break;
+		case C_POLL:
+			can_sock_wait(b, 0);
+			break;
+		case C_SR1:
+		case C_SR3:
+		case C_SR8:
+			memcpy(f[0].data, &i, sizeof i);
+			can_sock_send_many(a, f, (size_t)per, rc);
+			{
+				int got = 0;
+				for (int tries = 0; got < per && tries < 100000; tries++)
+					got += can_sock_recv(b, &g) == 1;
+				*lost += (uint64_t)(per - got);
+			}
+			break;
+		default: /* a round trip through the echo thread */
+			memcpy(f[0].data, &i, sizeof i);
+			can_sock_send(a, &f[0]);
+			for (;;) {
+				if (can_sock_recv(a, &g) == 1)
+					break;
+				if (can_sock_wait_spin(a, 1000, k == C_RT_SPIN ? spin_ns : 0) <= 0) {
+					(*lost)++;   /* no answer within a second */
+					break;
+				}
+			}
+			break;
+		}
+	}
+	(void)e;
+	return (double)(mono_ns() - t0) * 1e-3 / n / per;
+}
+
+int cmd_bench_calls(int argc, char **argv)
+{
+	if (has_flag(argc, argv, "--help")) {
+		fputs(calls_help, stdout);
+		return HIL_EXIT_OK;
+	}
+	for (int i = 1; i < argc; i++) {
+		const char *a = argv[i];
+		int val = !strcmp(a, "--iface") || !strcmp(a, "--n") || !strcmp(a, "--spin-us");
+		if (val && i + 1 < argc) {
+			i++;
+			continue;
+		}
+		if (!strcmp(a, "--json"))
+			continue;
+		fprintf(stderr, "%s: %s: %s (see --help)\n", argv[0], a,
+			val ? "needs a value" : "unknown option");
+		return HIL_EXIT_BADINPUT;
+	}
+	const char *iface = opt_value(argc, argv, "--iface");
+	const char *nv = opt_value(argc, argv, "--n"), *sv = opt_value(argc, argv, "--spin-us");
+	char *end = NULL;
+	long n = nv ? strtol(nv, &end, 10) : 20000;
+	if (nv && (*end || n < 100 || n > 100000000)) {
+		fprintf(stderr, "%s: --n %s: a whole number of calls from 100 to 100000000\n", argv[0], nv);
+		return HIL_EXIT_BADINPUT;
+	}
+	double spin_us = sv ? strtod(sv, &end) : 50;
+	if (sv && (*end || !(spin_us >= 0 && spin_us <= 100000))) {
+		fprintf(stderr, "%s: --spin-us %s: from 0 to 100000 us\n", argv[0], sv);
+		return HIL_EXIT_BADINPUT;
+	}
+	long spin_ns = (long)(spin_us * 1e3);
+	/* a: the sender (the bridge's side); b: its peer for the one-thread
+	 * figures; the echo thread answers a's frames for the round trips */
+	static can_sock a, b;
+	static echo_ctx e;
+	memset(&e, 0, sizeof e);
+	int rc = 0;
+	if (iface) {
+		rc = open_bench(&a, iface, CAN_TX_QUEUE);
+		if (!rc)
+			rc = open_bench(&b, iface, CAN_TX_QUEUE);
+		if (rc) {
+			fprintf(stderr, "%s: cannot open %s: %s\n", argv[0], iface, strerror(-rc));
+			return HIL_EXIT_RUNTIME;
+		}
+	} else {
+		int sv2[2];
+		if (socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_NONBLOCK, 0, sv2)) {
+			fprintf(stderr, "%s: socketpair: %s\n", argv[0], strerror(errno));
+			return HIL_EXIT_RUNTIME;
+		}
+		pair_sock(&a, sv2[0]);
+		pair_sock(&b, sv2[1]);
+	}
+	static const char *names[C_N] = {"recv, empty", "poll(0)", "send+recv 1", "send+recv 3",
+					 "send+recv 8", "round trip, sleeping", "round trip, polling first"};
+	double med[C_N], lo[C_N], hi[C_N];
+	pthread_t th;
+	int echo = 0;
+	uint64_t lost = 0;   /* frames sent and never received: the figures are void */
+	for (int k = 0; k < C_N; k++) {
+		if (k == C_RT_SLEEP) {   /* from here b belongs to the echo thread */
+			e.s = b;
+			pthread_create(&th, NULL, echo_thread, &e);
+			echo = 1;
+		}
+		atomic_store(&e.spin_ns, k == C_RT_SPIN ? spin_ns : 0);   /* both sides alike */
+		double r[5];
+		int nk = k >= C_RT_SLEEP ? (int)(n / 4 > 100 ? n / 4 : 100) : (int)n;
+		for (int j = 0; j < 5; j++)
+			r[j] = calls_round(k, &a, &b, &e, spin_ns, nk, &lost);
+		qsort(r, 5, sizeof r[0], cmp_d);
+		med[k] = r[2], lo[k] = r[0], hi[k] = r[4];
+	}
+	if (echo) {
+		atomic_store(&e.stop, 1);
+		pthread_join(th, NULL);
+	}
+	const char *bus = iface ? iface : "socket pair";
+	if (has_flag(argc, argv, "--json")) {
+		printf("{\"bus\":\"%s\",\"n\":%ld,\"spin_us\":%g", bus, n, spin_us);
+		static const char *keys[C_N] = {"recv_empty_us", "poll0_us", "send_recv_1_us", "send_recv_3_us",
+						"send_recv_8_us", "round_trip_sleep_us", "round_trip_spin_us"};
+		for (int k = 0; k < C_N; k++)
+			printf(",\"%s\":%.3f", keys[k], med[k]);
+		printf("}\n");
+	} else {
+		printf("bus calls on %s, the median of 5 rounds (min-max), us:\n", bus);
+		for (int k = 0; k < C_N; k++)
+			printf("  %-28s %8.3f  (%.3f-%.3f)%s\n", names[k], med[k], lo[k], hi[k],
+			       k >= C_SR1 && k <= C_SR8 ? "  a frame" : "");
+		printf("(round trip, polling first: up to %g us on each side)\n", spin_us);
+	}
+	if (lost)
+		fprintf(stderr, "%s: %llu frames sent were never received: the figures above do not hold\n",
+			argv[0], (unsigned long long)lost);
+	if (iface) {
+		can_sock_close(&a);
+		if (!echo)
+			can_sock_close(&b);
+		else
+			can_sock_close(&e.s);
+	} else {
+		close(a.fd);
+		close(echo ? e.s.fd : b.fd);
+	}
 	return lost ? HIL_EXIT_RUNTIME : HIL_EXIT_OK;
 }

@@ -20,6 +20,7 @@ HIL_CMD("plot", cmd_plot, "SVG plots of a recording's state.csv")
 HIL_CMD("bench loop", cmd_bench_loop, "measure the loop: wake-up latency beside cyclictest, compute time, lockstep speed")
 HIL_CMD("bench codec", cmd_bench_codec, "measure DBC encode+decode rate on a catalog")
 HIL_CMD("bench vcan", cmd_bench_vcan, "measure sustained loss-free send/receive on a CAN interface")
+HIL_CMD("bench calls", cmd_bench_calls, "measure what the bus's system calls cost: a receive, a poll, a frame, a round trip")
 #include "manta/commands.h"
 #include "fish/commands.h"
 HIL_CMD("monitor", cmd_monitor, "subscribe to a bridge's DDS topics: live view, CSV or JSON lines")

@@ -3,7 +3,8 @@
 # hil bench loop's output, not its figures (those are a benchmark's): at the
 # config's rate and at --rate 10000 each figure is labelled with the rate it
 # ran at, the rounds alternate, and --json is valid JSON with null where a
-# figure is missing (no cyclictest), never a bare nan.
+# figure is missing (no cyclictest), never a bare nan; hil bench calls the
+# same way.
 # usage: test_bench_loop.sh HIL SOURCE_ROOT
 set -u
 HIL=$(realpath "$1")
@@ -26,5 +27,23 @@ txt=$("$HIL" bench loop --seconds 0.4 --rounds 2 --no-cyclictest --rate 10000 --
 echo "$txt" | grep -q "at 10000 Hz, 2 alternating rounds" && echo "$txt" | grep -q "of the 100 us tick" ||
 	{ echo "FAIL the text at 10 kHz: $txt"; fails=$((fails + 1)); }
 "$HIL" bench loop --rate 5 > /dev/null 2>&1; [ $? = 2 ] || { echo "FAIL --rate 5 accepted"; fails=$((fails + 1)); }
+# hil bench calls: every figure there, finite and positive, in JSON and text,
+# exit 0 (every frame sent was received: else it says so and exits 1); bad
+# options refused with exit 2
+out=$("$HIL" bench calls --n 200 --spin-us 20 --json 2> /dev/null) || { echo "FAIL bench calls exit $?"; fails=$((fails + 1)); }
+python3 - "$out" <<'PY' || { echo "FAIL bench calls --json: $out"; fails=$((fails + 1)); }
+import json, math, sys
+j = json.loads(sys.argv[1])
+assert j['bus'] == 'socket pair' and j['n'] == 200 and j['spin_us'] == 20, j
+for k in ('recv_empty_us', 'poll0_us', 'send_recv_1_us', 'send_recv_3_us', 'send_recv_8_us',
+          'round_trip_sleep_us', 'round_trip_spin_us'):
+    assert math.isfinite(j[k]) and 0 < j[k] < 1e5, (k, j)
+PY
+txt=$("$HIL" bench calls --n 200 2>&1)
+echo "$txt" | grep -q "round trip, polling first" && echo "$txt" | grep -q "up to 50 us on each side" ||
+	{ echo "FAIL bench calls text: $txt"; fails=$((fails + 1)); }
+for bad in "--n 5" "--spin-us -1" "--spin-us 2e5" "--bogus" "--n"; do
+	"$HIL" bench calls $bad > /dev/null 2>&1; [ $? = 2 ] || { echo "FAIL bench calls $bad accepted"; fails=$((fails + 1)); }
+done
 echo "bench loop output: $fails failure(s)"
 [ $fails = 0 ]
