@@ -32,6 +32,7 @@ static const char usage[] =
 	"                   [--rate HZ] [--blocks N] [--alpha A] [--limit X]\n"
 	"                   [--threads N] [--shuffle SEED] [--no-initial-state]\n"
 	"                   [--schedule FILE] [--open-loop] [--restart S] [--no-pairs]\n"
+	"                   [--max-terms N]\n"
 	"                   [--quiet]\n";
 
 static const char help_text[] =
@@ -124,6 +125,10 @@ static const char help_opts[] =
 /* the rest of the help (one literal would pass the 4095 characters C17
  * compilers must take) */
 static const char help_opts2[] =
+	"  --max-terms N       accept at most N terms of the library (default 3); 0:\n"
+	"                      the base model's diagnosis alone (each channel's\n"
+	"                      residual against its noise, the initial state), no\n"
+	"                      search: quick, and the verdict none or unexplained\n"
 	"  --no-pairs          no second search with pairs (by default, a record the\n"
 	"                      search term by term leaves unexplained is searched\n"
 	"                      again: where no term alone is significant or the best\n"
@@ -202,6 +207,12 @@ static int parse(int argc, char **argv, ex_opts *o)
 			o->out_config = v;
 		else if (!strcmp(a, "--schedule"))
 			o->schedule = v;
+		else if (!strcmp(a, "--max-terms")) {
+			_Static_assert(HIL_EXPLAIN_MAX_EFFECTS == 4, "the message below names the bound");
+			if (hil_cmd_num(v, 0, HIL_EXPLAIN_MAX_EFFECTS, &x) || x != floor(x))
+				return bad(a, v, "expected a whole number from 0 to 4");
+			o->e.max_effects = (int)x;
+		}
 		else if (!strcmp(a, "--duration")) {
 			if (hil_cmd_num(v, 1e-3, 1e6, &o->e.duration_s))
 				return bad(a, v, "expected seconds > 0");

@@ -602,6 +602,7 @@ static int search(const hil_config *c, const hil_data *d, const hil_explain_opts
 		snprintf(r->reason, sizeof r->reason,
 			 "%s stays at %.2f x its noise after %s (its limit %.2f)%s", h->port, h->ratio_final,
 			 r->n_eff ? "the accepted terms"
+				  : o.max_effects < 1 ? "the base model (no term searched for: at most 0 terms)"
 				  : rf ? "the base model (no term of the library fits within its limits)"
 				       : "the base model (no term of the library fits)",
 			 h->limit, why);
@@ -657,6 +658,8 @@ int hil_explain_run(const hil_config *c, const hil_data *d, const hil_explain_op
 		o = *oin;
 	else
 		hil_explain_opts_default(&o);
+	if (o.max_effects < 2)   /* a pair is two terms */
+		o.no_pairs = 1;
 	rmemo *m = o.no_pairs ? NULL : calloc(MEMO_ROUNDS, sizeof *m);
 	int rc = search(c, d, &o, 0, m, r, err, errn);
 	if (rc || o.no_pairs || r->verdict != HIL_EXPLAIN_UNEXPLAINED) {

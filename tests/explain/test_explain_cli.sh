@@ -304,10 +304,11 @@ grep -q "warning: --state-rate 100: MotorCmd_Wheel comes every 5 ms" "$W/sparse_
 fi
 
 if want 1; then
-# a record that starts mid-run: the plant starts from the measured state
+# a record that starts mid-run: the plant starts from the measured state (the
+# base model's diagnosis is what this asks about: --max-terms 0, no search)
 awk -F, 'NR == 1 || $1 >= 2.0' "$W/b/data.csv" > "$W/mid.csv"
-"$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --json --quiet > "$W/mid.json" 2>/dev/null
-"$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --json --quiet --no-initial-state \
+"$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --json --quiet --max-terms 0 > "$W/mid.json" 2>/dev/null
+"$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --json --quiet --no-initial-state --max-terms 0 \
 	> "$W/mid0.json" 2>/dev/null
 rb=$(grep -o '"rms_base": [0-9.e+-]*' "$W/mid.json" | head -1 | sed 's/.*: //')
 rb0=$(grep -o '"rms_base": [0-9.e+-]*' "$W/mid0.json" | head -1 | sed 's/.*: //')
@@ -316,6 +317,13 @@ grep -q '"initial_state": {"enc_counts.L1"' "$W/mid.json" && pass "initial state
 awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && a < 2 && b > 10 * a) }' \
 	&& pass "mid-run start: base residual $rb x noise from the measured state, $rb0 without" \
 	|| fail "mid-run start: base residual $rb with, $rb0 without the measured state"
+# --max-terms 0: the diagnosis alone, one simulation, and said so
+grep -q '"simulations": 1,' "$W/mid.json" && grep -q '"verdict": "unexplained"' "$W/mid.json" &&
+	grep -q 'no term searched for: at most 0 terms' "$W/mid.json" && grep -q '"candidates": \[\]' "$W/mid.json" &&
+	"$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --max-terms 5 > /dev/null 2> "$W/mt.err"
+[ $? = 2 ] && grep -q -- "--max-terms: '5': expected a whole number from 0 to 4" "$W/mt.err" \
+	&& pass "--max-terms 0: the base model's diagnosis alone, in one simulation; 5 refused" \
+	|| fail "--max-terms: $(grep -o '"simulations": [0-9]*' "$W/mid.json") $(grep -o '"verdict": "[a-z]*"' "$W/mid.json") $(head -c 300 "$W/mt.err")"
 fi
 
 if want 2; then
