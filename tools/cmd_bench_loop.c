@@ -43,7 +43,8 @@ static const char help[] =
 	"tick), every figure labelled with the rate it ran at; then for each config\n"
 	"(default manta and fish) the lockstep real-time factor: simulated over wall\n"
 	"time, as fast as the responder allows.  --json: one JSON object (null where\n"
-	"a figure is missing, e.g. without cyclictest).  Run as root for SCHED_FIFO\n"
+	"a figure is missing, e.g. without cyclictest; guest_halt_poll_ns, a KVM\n"
+	"guest's halt polling, null elsewhere).  Run as root for SCHED_FIFO\n"
 	"and mlockall.\n"
 	"\n"
 	"  --dds   then run the realtime case in N rounds (--rounds, default 10) of\n"
@@ -56,6 +57,29 @@ static const char help[] =
 	"  --isolate  the loop alone on CPU 1, everything else (DDS threads, the\n"
 	"          recorder, the monitor, the responder) on CPU 0, as a real-time\n"
 	"          bench is set up; cyclictest then runs on CPU 1 too (-a 1)\n";
+
+/* The guest's halt polling where the idle driver is cpuidle-haltpoll (a
+ * KVM guest): ns, or -1 where there is none. */
+static long halt_poll_ns(void)
+{
+	char drv[32] = "";
+	long ns = -1;
+	FILE *f = fopen("/sys/devices/system/cpu/cpuidle/current_driver", "r");
+	if (f) {
+		if (!fgets(drv, sizeof drv, f))
+			drv[0] = 0;
+		fclose(f);
+	}
+	if (strncmp(drv, "haltpoll", 8))
+		return -1;
+	f = fopen("/sys/module/haltpoll/parameters/guest_halt_poll_ns", "r");
+	if (f) {
+		if (fscanf(f, "%ld", &ns) != 1)
+			ns = -1;
+		fclose(f);
+	}
+	return ns;
+}
 
 typedef struct responder {
 	int fd;
@@ -571,7 +595,15 @@ int cmd_bench_loop(int argc, char **argv)
 			printf("lockstep %s: 10 s simulated in %.2f s wall = %.1fx real time (%llu timeouts)\n", cfg,
 			       ls.wall_s, rtf, (unsigned long long)ls.st.lockstep_timeouts);
 	}
+	/* a KVM guest whose idle CPUs halt at once: every wake-up of a sleeping
+	 * thread (the loop's each tick, lockstep's two a round trip) goes
+	 * through the hypervisor (docs/bench.md, "Time") */
+	long hp = halt_poll_ns();
 	if (json)
-		printf("}\n");
+		printf(",\"guest_halt_poll_ns\":%s%ld}\n", hp < 0 ? "null" : "", hp < 0 ? 0 : hp);
+	else if (hp == 0)
+		printf("host: a virtual machine whose idle CPUs halt without polling (cpuidle haltpoll,\n"
+		       "  guest_halt_poll_ns 0): each wake-up costs a trip through the hypervisor; see\n"
+		       "  docs/bench.md (\"Time\") and `hil bench calls`\n");
 	return HIL_EXIT_OK;
 }

@@ -21,6 +21,8 @@ assert j['rate_hz'] == float(sys.argv[1]) and j['rounds'] == 2, j
 assert j['ticks'] == round(0.4 * j['rate_hz']), j
 assert j['cyclictest_p99_us'] is None and j['ratio_p99'] is None and j['wake_p99_us'] > 0, j
 assert j['lockstep_0']['rtf'] > 1, j
+hp = j['guest_halt_poll_ns']   # a KVM guest's halt polling, null elsewhere
+assert hp is None or (isinstance(hp, int) and hp >= 0), j
 PY
 done
 txt=$("$HIL" bench loop --seconds 0.4 --rounds 2 --no-cyclictest --rate 10000 --configs configs/manta.yaml 2>&1)
