@@ -6,7 +6,10 @@
  *   bench_manta [seconds-of-simulated-time, default 10]
  *
  * Runs the 1.0 Hz / 45 deg forward swim with the reference controller at the
- * 1 kHz tick, at the default strip count and at a few others.
+ * 1 kHz tick, at the default strip count and at a few others; then the
+ * default's step one at a time after a sleep of 0, 100 and 1000 us (as the
+ * loop at 10 kHz and 1 kHz sleeps between ticks), SCHED_FIFO where allowed:
+ * what the caches a sleep leaves cold cost a step (p50, p99, p99.9).
  */
 #include "manta/manta_exp.h"
 
@@ -14,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sched.h>
 
 static double now_s(void)
 {
@@ -69,6 +73,51 @@ static void bench(int strips, double sim_s, int is_default)
 	       sim_s / tw);
 }
 
+static int cmp_i64(const void *a, const void *b)
+{
+	long long x = *(const long long *)a, y = *(const long long *)b;
+	return (x > y) - (x < y);
+}
+
+/* n steps of the default swim, each after sleeping until the next period_us
+ * (0: none): the step's own time's percentiles. */
+static void after_sleep(long period_us, int n)
+{
+	static manta_state s;
+	static long long d[20000];
+	manta_params p;
+	manta_inputs u;
+	manta_ctrl c;
+	manta_params_default(&p);
+	manta_init(&s, &p, 0.75);
+	manta_ctrl_init(&c);
+	memset(&u, 0, sizeof u);
+	u.servo_cmd_rad[MANTA_B1] = s.servo_rad[MANTA_B1];
+	u.servo_cmd_rad[MANTA_B2] = s.servo_rad[MANTA_B2];
+	n = n > 20000 ? 20000 : n;
+	double w[2] = {6.283185307179586, 6.283185307179586}, phi[4];
+	struct timespec next;
+	clock_gettime(CLOCK_MONOTONIC, &next);
+	for (int k = 0; k < n; k++) {
+		if (period_us > 0) {
+			next.tv_nsec += period_us * 1000;
+			while (next.tv_nsec >= 1000000000)
+				next.tv_nsec -= 1000000000, next.tv_sec++;
+			clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
+		}
+		double t = k * 1e-3;
+		phi[0] = phi[2] = w[0] * t + 0.7853981633974483;
+		phi[1] = phi[3] = w[0] * t;
+		manta_ctrl_update(&c, &p, &s.y, phi, w, 1e-3, &u);
+		double a = now_s();
+		manta_step(&s, &u, 1e-3);
+		d[k] = (long long)((now_s() - a) * 1e9);
+	}
+	qsort(d, (size_t)n, sizeof d[0], cmp_i64);
+	printf("a step after sleeping %4ld us: p50 %6.2f us, p99 %6.2f us, p99.9 %6.2f us (%d steps)\n", period_us,
+	       d[n / 2] * 1e-3, d[(int)(0.99 * n)] * 1e-3, d[(int)(0.999 * n)] * 1e-3, n);
+}
+
 int main(int argc, char **argv)
 {
 	double sim_s = argc > 1 ? atof(argv[1]) : 10.0;
@@ -78,5 +127,11 @@ int main(int argc, char **argv)
 	static const int others[] = {4, 16, 32};
 	for (int i = 0; i < 3; i++)
 		bench(others[i], sim_s / 2, 0);
+	struct sched_param sp = {.sched_priority = 80};
+	int fifo = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
+	printf("%s\n", fifo ? "SCHED_FIFO 80:" : "(no SCHED_FIFO: not root; the figures below include other tasks' time)");
+	static const long periods[] = {0, 100, 1000};
+	for (int i = 0; i < 3; i++)
+		after_sleep(periods[i], periods[i] >= 1000 ? 5000 : 20000);
 	return 0;
 }
