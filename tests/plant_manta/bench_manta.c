@@ -26,32 +26,49 @@ static double now_s(void)
 	return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
+/* The 1.0 Hz / 45 deg forward swim under the reference controller. */
+typedef struct swim {
+	manta_state s;
+	manta_params p;
+	manta_inputs u;
+	manta_ctrl c;
+	long k;
+} swim;
+
+static void swim_init(swim *w, int strips)
+{
+	memset(w, 0, sizeof *w);
+	manta_params_default(&w->p);
+	if (strips > 0)
+		w->p.fin.n_strips = strips;
+	manta_init(&w->s, &w->p, 0.75);
+	manta_ctrl_init(&w->c);
+	w->u.servo_cmd_rad[MANTA_B1] = w->s.servo_rad[MANTA_B1];
+	w->u.servo_cmd_rad[MANTA_B2] = w->s.servo_rad[MANTA_B2];
+}
+
+/* The controller's tick, then the plant's step: the step's own seconds. */
+static double swim_tick(swim *w)
+{
+	double om[2] = {6.283185307179586, 6.283185307179586};
+	double t = (double)w->k++ * 1e-3, phi[4];
+	phi[0] = phi[2] = om[0] * t + 0.7853981633974483;
+	phi[1] = phi[3] = om[0] * t;
+	manta_ctrl_update(&w->c, &w->p, &w->s.y, phi, om, 1e-3, &w->u);
+	double a = now_s();
+	manta_step(&w->s, &w->u, 1e-3);
+	return now_s() - a;
+}
+
 /* One free-running swim: wall time of the plant steps and of the whole loop. */
 static void bench_once(int strips, double sim_s, double *t_plant_s, double *wall_s)
 {
-	static manta_state s;
-	manta_params p;
-	manta_inputs u = {0};
-	manta_ctrl c;
-	manta_params_default(&p);
-	p.fin.n_strips = strips;
-	manta_init(&s, &p, 0.75);
-	manta_ctrl_init(&c);
-	memset(&u, 0, sizeof u);
-	u.servo_cmd_rad[MANTA_B1] = s.servo_rad[MANTA_B1];
-	u.servo_cmd_rad[MANTA_B2] = s.servo_rad[MANTA_B2];
+	static swim w;
+	swim_init(&w, strips);
 	long n = (long)(sim_s * 1000);
-	double w[2] = {6.283185307179586, 6.283185307179586}, phi[4], t_plant = 0;
-	double t0 = now_s();
-	for (long k = 0; k < n; k++) {
-		double t = k * 1e-3;
-		phi[0] = phi[2] = w[0] * t + 0.7853981633974483;
-		phi[1] = phi[3] = w[0] * t;
-		manta_ctrl_update(&c, &p, &s.y, phi, w, 1e-3, &u);
-		double a = now_s();
-		manta_step(&s, &u, 1e-3);
-		t_plant += now_s() - a;
-	}
+	double t_plant = 0, t0 = now_s();
+	for (long k = 0; k < n; k++)
+		t_plant += swim_tick(&w);
 	*wall_s = now_s() - t0;
 	*t_plant_s = t_plant;
 }
@@ -83,19 +100,10 @@ static int cmp_i64(const void *a, const void *b)
  * (0: none): the step's own time's percentiles. */
 static void after_sleep(long period_us, int n)
 {
-	static manta_state s;
+	static swim w;
 	static long long d[20000];
-	manta_params p;
-	manta_inputs u;
-	manta_ctrl c;
-	manta_params_default(&p);
-	manta_init(&s, &p, 0.75);
-	manta_ctrl_init(&c);
-	memset(&u, 0, sizeof u);
-	u.servo_cmd_rad[MANTA_B1] = s.servo_rad[MANTA_B1];
-	u.servo_cmd_rad[MANTA_B2] = s.servo_rad[MANTA_B2];
+	swim_init(&w, 0);
 	n = n > 20000 ? 20000 : n;
-	double w[2] = {6.283185307179586, 6.283185307179586}, phi[4];
 	struct timespec next;
 	clock_gettime(CLOCK_MONOTONIC, &next);
 	for (int k = 0; k < n; k++) {
@@ -105,13 +113,7 @@ static void after_sleep(long period_us, int n)
 				next.tv_nsec -= 1000000000, next.tv_sec++;
 			clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
 		}
-		double t = k * 1e-3;
-		phi[0] = phi[2] = w[0] * t + 0.7853981633974483;
-		phi[1] = phi[3] = w[0] * t;
-		manta_ctrl_update(&c, &p, &s.y, phi, w, 1e-3, &u);
-		double a = now_s();
-		manta_step(&s, &u, 1e-3);
-		d[k] = (long long)((now_s() - a) * 1e9);
+		d[k] = (long long)(swim_tick(&w) * 1e9);
 	}
 	qsort(d, (size_t)n, sizeof d[0], cmp_i64);
 	printf("a step after sleeping %4ld us: p50 %6.2f us, p99 %6.2f us, p99.9 %6.2f us (%d steps)\n", period_us,
