@@ -599,8 +599,10 @@ int cmd_bench_loop(int argc, char **argv)
 	 * thread (the loop's each tick, lockstep's two a round trip) goes
 	 * through the hypervisor (docs/bench.md, "Time") */
 	long hp = halt_poll_ns();
-	if (json)
-		printf(",\"guest_halt_poll_ns\":%s%ld}\n", hp < 0 ? "null" : "", hp < 0 ? 0 : hp);
+	if (json && hp < 0)
+		printf(",\"guest_halt_poll_ns\":null}\n");
+	else if (json)
+		printf(",\"guest_halt_poll_ns\":%ld}\n", hp);
 	else if (hp == 0)
 		printf("host: a virtual machine whose idle CPUs halt without polling (cpuidle haltpoll,\n"
 		       "  guest_halt_poll_ns 0): each wake-up costs a trip through the hypervisor; see\n"
