@@ -17,20 +17,104 @@
 
 #include "hil_replay.h"
 
+/* A noisy reading's value at its first sample j: the intercept of a
+ * straight line through its first samples, as many (2^k, 4 to 64, within
+ * 0.1 s) as a line still fits to their noise (residual RMS at most 1.5
+ * noise SDs), with n the samples taken; the sample itself (n = 1) where even
+ * 4 do not (a motor current, a crank rate: they move within milliseconds). */
+static double start_value(const hil_data_chan *dc, size_t j, double sigma, size_t *n_used)
+{
+	double best = dc->v[j];
+	*n_used = 1;
+	if (!(sigma > 0))
+		return best;
+	for (size_t w = 4; w <= 64 && j + w <= dc->n && dc->t_s[j + w - 1] - dc->t_s[j] <= 0.1; w *= 2) {
+		double st = 0, sv = 0, stt = 0, stv = 0;
+		size_t k;
+		for (k = j; k < j + w && isfinite(dc->v[k]); k++) {
+			double tt = dc->t_s[k] - dc->t_s[j];
+			st += tt, sv += dc->v[k], stt += tt * tt, stv += tt * dc->v[k];
+		}
+		if (k < j + w)
+			break;
+		double n = (double)w, den = n * stt - st * st;
+		if (!(den > 0))
+			break;
+		double b = (n * stv - st * sv) / den, a = (sv - b * st) / n, sse = 0;
+		for (k = j; k < j + w; k++) {
+			double e = dc->v[k] - a - b * (dc->t_s[k] - dc->t_s[j]);
+			sse += e * e;
+		}
+		if (sqrt(sse / (n - 2)) > 1.5 * sigma)
+			break;
+		best = a, *n_used = w;
+	}
+	return best;
+}
+
+/* Which outputs some term of the library moves at the start itself, before
+ * any step (a sensor's bias: the depth gauge's): a reading there that is off
+ * the plant's start may be that term's effect as well as the state's, and
+ * is judged as one sample against 5 noise SDs, as always. */
+static void term_moved(ctx *x, const double *y0, unsigned char *moved)
+{
+	const hil_plant_ops *ops = x->ops;
+	memset(moved, 0, ops->n_out);
+	size_t nt = 0;
+	const plant_ext_desc *tab = ops->extensions ? ops->extensions(&nt) : NULL;
+	const char *names[HIL_MAX_PARAMS + 1];
+	double vals[HIL_MAX_PARAMS + 1];
+	size_t nb = x->c->n_params < HIL_MAX_PARAMS ? x->c->n_params : HIL_MAX_PARAMS;
+	for (size_t i = 0; i < nb; i++)
+		names[i] = x->c->param_name[i], vals[i] = x->c->param_value[i];
+	for (size_t i = 0; i < nt; i++) {
+		if (&tab[i] == ops->hidden_state || tab[i].noise_only)
+			continue;
+		for (size_t k = 0; k < tab[i].n_params; k++) {
+			const plant_ext_param *pp = &tab[i].params[k];
+			char nm[96];
+			ex_pname(&tab[i], k, nm, sizeof nm);
+			/* halfway to the farther end of its range */
+			double v = pp->hi - pp->neutral > pp->neutral - pp->lo ? 0.5 * (pp->neutral + pp->hi)
+									     : 0.5 * (pp->neutral + pp->lo);
+			names[nb] = nm, vals[nb] = v;
+			void *pl = NULL;
+			char err[128];
+			if (ops->create(&pl, x->c->variant[0] ? x->c->variant : NULL, x->c->seed, nb + 1, names, vals,
+					err, sizeof err))
+				continue;
+			double y[128];
+			ops->noise_off(pl);
+			ops->outputs(pl, y);
+			for (size_t p = 0; p < ops->n_out; p++)
+				moved[p] |= !(fabs(y[p] - y0[p]) <= 1e-9 * (1 + fabs(y0[p])));
+			ops->destroy(pl);
+		}
+	}
+}
+
 /* Where the record starts: each output port the plant can start from (its
- * own channel or a bound frame signal) whose sample at the first tick differs
- * from the plant's own start by more than 5 noise SDs (1e-6 for a reading
- * without noise).  One sample, not a mean: a motor current or a crank rate
- * moves within milliseconds.  A record that starts where the plant starts
- * leaves the plant as it is. */
+ * own channel or a bound frame signal) whose value at the first tick differs
+ * from the plant's own start by more than 5 SDs of what the record says of
+ * it: a noisy reading's start value from a line through its first samples
+ * (start_value: of n samples, an SD of sigma sqrt(2 (2n - 1) / (n (n + 1))),
+ * about 2 sigma / sqrt(n)), a noiseless one's first sample (1e-6).  One noisy
+ * sample against 5 SDs of its noise left a mid-run manta record's heading 3.9
+ * SDs off for the whole replay, where no term could take it back.  A reading
+ * a term moves at the start (term_moved) is judged by its first sample
+ * against 5 noise SDs: set from a biased depth gauge, the initial depth would
+ * hide the bias.  A record that starts where the plant starts leaves the
+ * plant as it is. */
 static void initial_state(ctx *x, const hil_data *d, const double *sd, hil_explain_result *r)
 {
 	const hil_plant_ops *ops = x->ops;
 	double y0[128];
 	double ys[128];
+	unsigned char moved_by_term[128];
 	ops->noise_off(x->plant0);
 	ops->outputs(x->plant0, y0);
 	memcpy(ys, y0, ops->n_out * sizeof *ys);
+	term_moved(x, y0, moved_by_term);
 	for (size_t p = 0; p < ops->n_out && x->n_init < HIL_EXPLAIN_MAX_INIT; p++) {
 		double sc, of;
 		int ch = hil_replay_source(x->c, d, ops->out[p].name, 0, &sc, &of);
@@ -42,8 +126,11 @@ static void initial_state(ctx *x, const hil_data *d, const double *sd, hil_expla
 			j++;
 		if (j == dc->n || dc->t_s[j] > x->t0 + 0.5 * x->dt)
 			continue;   /* no sample at the start: the plant's own start stands */
-		double v = dc->v[j] * sc + of, sigma = sd[p];
-		double tol = sigma > 0 ? 5 * sigma : 1e-6 * (1 + fabs(v));
+		double sigma = sd[p];
+		size_t nu = 1;
+		double v = (moved_by_term[p] || sc == 0 ? dc->v[j] : start_value(dc, j, sigma / fabs(sc), &nu)) * sc + of;
+		double fn = (double)nu;
+		double tol = sigma > 0 ? 5 * sigma * sqrt(2 * (2 * fn - 1) / (fn * (fn + 1))) : 1e-6 * (1 + fabs(v));
 		if (!(fabs(v - y0[p]) > tol) || ops->set_output(x->plant0, p, v))
 			continue;
 		x->init_port[x->n_init] = (uint32_t)p, x->init_v[x->n_init++] = v;
@@ -56,6 +143,31 @@ static void initial_state(ctx *x, const hil_data *d, const double *sd, hil_expla
 		moved |= !(fabs(y0[p] - ys[p]) <= 1e-9 * (1 + fabs(ys[p])));
 	if (!moved)
 		x->n_init = 0;
+	/* a record that starts elsewhere (mid-run): the plant's own start says
+	 * nothing of it, so every noisy reading no term moves is set from its
+	 * start value, however near the plant's (a roll 0.5 noise SDs off,
+	 * unseen in the roll reading, left a lateral accelerometer a bias's
+	 * worth off for the whole replay) */
+	for (size_t p = 0; moved && p < ops->n_out && x->n_init < HIL_EXPLAIN_MAX_INIT; p++) {
+		double sc, of;
+		int ch = hil_replay_source(x->c, d, ops->out[p].name, 0, &sc, &of);
+		if (ch < 0 || !(sd[p] > 0) || moved_by_term[p] || sc == 0)
+			continue;
+		int done = 0;
+		for (size_t i = 0; i < x->n_init && !done; i++)
+			done = x->init_port[i] == (uint32_t)p;
+		const hil_data_chan *dc = &d->ch[ch];
+		size_t j = 0, nu;
+		while (j < dc->n && dc->t_s[j] < x->t0 - 1e-9)
+			j++;
+		if (done || j == dc->n || dc->t_s[j] > x->t0 + 0.5 * x->dt)
+			continue;
+		double v = start_value(dc, j, sd[p] / fabs(sc), &nu) * sc + of;
+		if (nu < 4 || ops->set_output(x->plant0, p, v))
+			continue;   /* a fast reading (one sample) is left to the plant */
+		x->init_port[x->n_init] = (uint32_t)p, x->init_v[x->n_init++] = v;
+		ops->outputs(x->plant0, y0);
+	}
 	r->n_init = x->n_init;
 	for (size_t i = 0; i < x->n_init; i++) {
 		snprintf(r->init_port[i], sizeof r->init_port[i], "%s", ops->out[x->init_port[i]].name);

@@ -314,16 +314,22 @@ rb=$(grep -o '"rms_base": [0-9.e+-]*' "$W/mid.json" | head -1 | sed 's/.*: //')
 rb0=$(grep -o '"rms_base": [0-9.e+-]*' "$W/mid0.json" | head -1 | sed 's/.*: //')
 grep -q '"initial_state": {"enc_counts.L1"' "$W/mid.json" && pass "initial state from the record" \
 	|| fail "no initial state in $(grep -o '"initial_state": {[^}]*}' "$W/mid.json" | head -c 200)"
-awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && a < 2 && b > 10 * a) }' \
-	&& pass "mid-run start: base residual $rb x noise from the measured state, $rb0 without" \
-	|| fail "mid-run start: base residual $rb with, $rb0 without the measured state"
-# --max-terms 0: the diagnosis alone, one simulation, and said so
-grep -q '"simulations": 1,' "$W/mid.json" && grep -q '"verdict": "unexplained"' "$W/mid.json" &&
-	grep -q 'no term searched for: at most 0 terms' "$W/mid.json" && grep -q '"candidates": \[\]' "$W/mid.json" &&
+# every reading the record starts from set (the heading, the roll within
+# their noise too): the base model leaves every channel at its noise (the
+# 4 ms delay of this record acts on its first seconds, cut off here)
+awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && a < 1.15 && b > 10 * a) }' &&
+	grep -q '"verdict": "none"' "$W/mid.json" && grep -q '"att.roll"' "$W/mid.json" \
+	&& pass "mid-run start: base residual $rb x noise from the measured state, $rb0 without; verdict none" \
+	|| fail "mid-run start: base residual $rb with, $rb0 without the measured state; $(grep -o '"verdict": "[a-z]*"' "$W/mid.json")"
+# --max-terms 0: the diagnosis alone, one simulation, and said so (the whole
+# record, which the delay leaves off its noise)
+"$HIL" explain --config "$W/base.yaml" --data "$W/b" --json --quiet --max-terms 0 > "$W/mt0.json" 2>/dev/null
+grep -q '"simulations": 1,' "$W/mt0.json" && grep -q '"verdict": "unexplained"' "$W/mt0.json" &&
+	grep -q 'no term searched for: at most 0 terms' "$W/mt0.json" && grep -q '"candidates": \[\]' "$W/mt0.json" &&
 	"$HIL" explain --config "$W/base.yaml" --data "$W/mid.csv" --max-terms 5 > /dev/null 2> "$W/mt.err"
 [ $? = 2 ] && grep -q -- "--max-terms: '5': expected a whole number from 0 to 4" "$W/mt.err" \
 	&& pass "--max-terms 0: the base model's diagnosis alone, in one simulation; 5 refused" \
-	|| fail "--max-terms: $(grep -o '"simulations": [0-9]*' "$W/mid.json") $(grep -o '"verdict": "[a-z]*"' "$W/mid.json") $(head -c 300 "$W/mt.err")"
+	|| fail "--max-terms: $(grep -o '"simulations": [0-9]*' "$W/mt0.json") $(grep -o '"verdict": "[a-z]*"' "$W/mt0.json") $(head -c 300 "$W/mt.err")"
 fi
 
 if want 2; then
