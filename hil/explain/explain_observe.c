@@ -52,6 +52,39 @@ static double start_value(const hil_data_chan *dc, size_t j, double sigma, size_
 	return best;
 }
 
+/* The noise's correlation from one sample to the next of a channel whose
+ * noise SD is sigma, from the whole channel: its successive differences
+ * hold 2 sigma^2 (1 - rho) of noise (and, at a tick's interval, next to
+ * nothing of a slow reading's own motion), so rho = 1 - mean(dv^2) /
+ * (2 sigma^2), in [0, 0.95].  Coloured noise (a filtered sensor: the
+ * hidden-effect records draw rho up to 0.9) makes a line through the first
+ * samples as uncertain as far fewer of them: n (1 - rho) / (1 + rho). */
+static double noise_rho(const hil_data_chan *dc, double sigma)
+{
+	double s2 = 0;
+	size_t n = 0;
+	for (size_t k = 1; k < dc->n; k++)
+		if (isfinite(dc->v[k]) && isfinite(dc->v[k - 1])) {
+			double dv = dc->v[k] - dc->v[k - 1];
+			s2 += dv * dv, n++;
+		}
+	if (!n || !(sigma > 0))
+		return 0;
+	double rho = 1 - s2 / (double)n / (2 * sigma * sigma);
+	return rho > 0.95 ? 0.95 : rho > 0 ? rho : 0;
+}
+
+/* 5 SDs of a noisy reading's start value from nu samples of noise with
+ * SD sigma and correlation rho (the intercept of a line through nu
+ * independent samples has an SD of sigma sqrt(2 (2n - 1) / (n (n + 1)))). */
+static double start_tol(double sigma, size_t nu, double rho)
+{
+	double n = (double)nu * (1 - rho) / (1 + rho);
+	if (n < 1)
+		n = 1;
+	return 5 * sigma * sqrt(2 * (2 * n - 1) / (n * (n + 1)));
+}
+
 /* Which outputs some term of the library moves at the start itself, before
  * any step (a sensor's bias: the depth gauge's): a reading there that is off
  * the plant's start may be that term's effect as well as the state's, and
@@ -98,7 +131,8 @@ static void term_moved(ctx *x, const double *y0, unsigned char *moved)
  * from the plant's own start by more than 5 SDs of what the record says of
  * it: a noisy reading's start value from a line through its first samples
  * (start_value: of n samples, an SD of sigma sqrt(2 (2n - 1) / (n (n + 1))),
- * about 2 sigma / sqrt(n)), a noiseless one's first sample (1e-6).  One noisy
+ * about 2 sigma / sqrt(n), n made fewer by the noise's colour: start_tol),
+ * a noiseless one's first sample (1e-6).  One noisy
  * sample against 5 SDs of its noise left a mid-run manta record's heading 3.9
  * SDs off for the whole replay, where no term could take it back.  A reading
  * a term moves at the start (term_moved) is judged by its first sample
@@ -129,8 +163,8 @@ static void initial_state(ctx *x, const hil_data *d, const double *sd, hil_expla
 		double sigma = sd[p];
 		size_t nu = 1;
 		double v = (moved_by_term[p] || sc == 0 ? dc->v[j] : start_value(dc, j, sigma / fabs(sc), &nu)) * sc + of;
-		double fn = (double)nu;
-		double tol = sigma > 0 ? 5 * sigma * sqrt(2 * (2 * fn - 1) / (fn * (fn + 1))) : 1e-6 * (1 + fabs(v));
+		double tol = sigma > 0 ? start_tol(sigma, nu, nu > 1 ? noise_rho(dc, sigma / fabs(sc)) : 0)
+				       : 1e-6 * (1 + fabs(v));
 		if (!(fabs(v - y0[p]) > tol) || ops->set_output(x->plant0, p, v))
 			continue;
 		x->init_port[x->n_init] = (uint32_t)p, x->init_v[x->n_init++] = v;

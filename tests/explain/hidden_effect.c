@@ -45,10 +45,16 @@
  *     turns the manta over): the term named, within 20 %;
  *   - sensor faults no term models, made in the generated data.csv (a
  *     scale error, a channel late by some ticks, a coarse quantization),
- *     sized to the target SNR from the record: right when "unexplained".
- * Their seeds are first + 100000 + class + n_new * i, so that the old
- * table's classes draw exactly what they drew before; the sensor faults
- * are left out under --can-log (they change a data.csv).  --class
+ *     sized to the target SNR from the record: right when "unexplained";
+ *   - records that start mid-run (1-3 s of the run simulated and cut off,
+ *     the stamps kept): none, a buoyancy, an accelerometer bias (manta),
+ *     none and an added mass (fish), sized on the record as it is cut.
+ * Their seeds are first + 100000 + class + 28 * i (the mid-run ones
+ * first + 200000 + class + 5 * i), so that the old table's classes draw
+ * exactly what they drew before; the sensor faults are left out under
+ * --can-log (they change a data.csv), the mid-run records under --can-log
+ * and --no-commands (a controller's schedule cannot join a record
+ * mid-run).  --class
  * ROBOT/NAME runs a class of either table; --except ROBOT/NAME,... leaves
  * classes out (the ones the engine is known to miss, named in the meson
  * test that runs the rest).
@@ -106,6 +112,8 @@ typedef struct hmore {
 	double fixed_lo, fixed_hi;
 	int post;              /* HC_SENSOR: SENSOR_SCALE, SENSOR_SHIFT or SENSOR_STEP */
 	const char *chan[6];   /* HC_SENSOR: the record's channel changed, one of these */
+	int midrun;            /* the record starts mid-run: 1-3 s of the run simulated
+				  and cut off before it (a bench log started mid-mission) */
 } hmore;
 
 /* How a class of the second table hides its effect: one parameter sized
@@ -218,8 +226,26 @@ static const hmore more[] = {
 	 .chan = {"gyro.body", "motor_i.Wheel"}},
 	{.h = {.robot = "fish", .name = "decoy"}, .label = "quantized", .mode = HC_SENSOR, .post = SENSOR_STEP,
 	 .chan = {"gyro.body", "motor_i.Wheel"}},
+	/* records that start mid-run, the robot already swimming: the engine
+	 * must take the state it starts from off the record (no effect: none,
+	 * not terms that make up for a wrong start), and find an effect there
+	 * too; a sensor bias beside it, which moves the readings it starts
+	 * from.  Their seeds a block of their own (MID_SEED), so that the rows
+	 * above draw what they drew. */
+	{.h = {.robot = "manta", .name = "none"}, .label = "none@midrun", .midrun = 1},
+	{.h = {.robot = "manta", .name = "buoyancy", .param = "buoyancy.cb_x_m", .ref = 0.002, .kind = 0,
+	       .alt = "buoyancy.cb_y_m", .alt_ref = 0.002},
+	 .label = "buoyancy@midrun", .midrun = 1},
+	{.h = {.robot = "manta", .name = "sensor_bias", .param = "sensor_bias.acc_x_mps2", .ref = 0.02, .kind = 0,
+	       .alt = "sensor_bias.acc_y_mps2", .alt_ref = 0.02},
+	 .label = "sensor_bias@midrun", .midrun = 1},
+	{.h = {.robot = "fish", .name = "none"}, .label = "none@midrun", .midrun = 1},
+	{.h = {.robot = "fish", .name = "added_mass", .param = "added_mass.scale", .ref = 0.3, .kind = 3, .base = 1},
+	 .label = "added_mass@midrun", .midrun = 1},
 };
 #define N_MORE (sizeof more / sizeof more[0])
+#define N_MORE_OLD 28    /* more[]'s rows before the mid-run ones: their seeds' stride */
+#define MID_SEED 200000
 #define N_ALL (N_CLASSES + N_MORE)
 #define MORE_SEED 100000
 
@@ -465,6 +491,10 @@ static double edge_value(const char *robot, const char *param, double base, doub
 	return base + frac * (end - base);
 }
 
+static double g_cut_s;   /* the case's record starts this far into the run (0: at its start) */
+
+static int cut_start(const char *dir, double t0);
+
 static int simulate(const opts *o, const char *base, const char *sched, int seed, const hset *st,
 		    const char *dir)
 {
@@ -473,12 +503,47 @@ static int simulate(const opts *o, const char *base, const char *sched, int seed
 		snprintf(set + l, sizeof set - l, "%s--set %s=%.9g", i ? " " : "", st->name[i], st->v[i]);
 	snprintf(cmd, sizeof cmd,
 		 "'%s' simulate '%s' --schedule '%s' --seed %d --duration %g %s %s --out '%s' 2>&1",
-		 o->hil, base, sched, seed, o->duration, o->can_log ? "--form a" : "--state-rate 1000", set,
-		 dir);
+		 o->hil, base, sched, seed, o->duration + g_cut_s, o->can_log ? "--form a" : "--state-rate 1000",
+		 set, dir);
 	char out[2048];
 	int rc = run(cmd, out, sizeof out);
 	if (rc)
 		fprintf(stderr, "hidden_effect: %s\n%s", cmd, out);
+	if (!rc && g_cut_s > 0 && cut_start(dir, g_cut_s)) {
+		fprintf(stderr, "hidden_effect: cannot cut %s/data.csv at %g s\n", dir, g_cut_s);
+		rc = -1;
+	}
+	return rc;
+}
+
+/* dir/data.csv from t0 on: its header and the rows stamped t0 or later,
+ * each as it was (the stamps are not moved: a log started mid-run). */
+static int cut_start(const char *dir, double t0)
+{
+	char path[1100], tmp[1200], *ln = NULL;
+	size_t cap = 0;
+	snprintf(path, sizeof path, "%s/data.csv", dir);
+	snprintf(tmp, sizeof tmp, "%s/data.csv.tmp", dir);
+	FILE *in = fopen(path, "r"), *out = in ? fopen(tmp, "w") : NULL;
+	int rc = -1;
+	long kept = 0;
+	if (!out)
+		goto done;
+	if (getline(&ln, &cap, in) < 0)
+		goto done;
+	fputs(ln, out);
+	while (getline(&ln, &cap, in) >= 0)
+		if (strtod(ln, NULL) >= t0 - 1e-9)
+			fputs(ln, out), kept++;
+	rc = ferror(in) || kept < 2 ? -1 : 0;
+done:
+	free(ln);
+	if (out && fclose(out))
+		rc = -1;
+	if (in)
+		fclose(in);
+	if (!rc && rename(tmp, path))
+		rc = -1;
 	return rc;
 }
 
@@ -921,6 +986,7 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 		urand(&g);
 	memset(r, 0, sizeof *r);
 	r->seed = seed, r->cls = ci;
+	g_cut_s = 0;   /* a worker runs case after case */
 	struct timespec t0, t1;
 	clock_gettime(CLOCK_MONOTONIC, &t0);
 	char dir[1024], base[1100], sched[1100], data[1100];
@@ -962,6 +1028,8 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 		frac = 0.6 + 0.35 * urand(&g);
 		fixed_v = x->fixed_lo + (x->fixed_hi - x->fixed_lo) * urand(&g);
 		u_chan = urand(&g);
+		if (x->midrun)
+			g_cut_s = 0.001 * round(1000 * (1 + 2 * urand(&g)));   /* whole ticks */
 		if (param && (h->kind == 3 || x->mode == HC_EDGE))
 			base_v = plant_value(h->robot, variant, param);
 		if (x->param2 && x->kind2 == 3)
@@ -976,11 +1044,12 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 		return;
 	if (!strcmp(h->robot, "fish")) {   /* a sine of the wheel, then bursts */
 		fprintf(sf, "# drawn from seed %d\n0 mode=sine amp=%.0f nu=%.3f\n", seed, amp, nu);
-		fprintf(sf, "%.2f mode=burst omega=%.0f t_on=%.2f t_off=%.2f\n", o->duration / 2, omega, on, off);
+		fprintf(sf, "%.2f mode=burst omega=%.0f t_on=%.2f t_off=%.2f\n", g_cut_s + o->duration / 2, omega,
+			on, off);
 	} else {
 		fprintf(sf, "# drawn from seed %d\n0 f=%.3f beta_l=%.1f beta_r=%.1f psi_m=%.1f psi_b=%.0f\n", seed,
 			f, beta, beta, psi_m, psi_b);
-		fprintf(sf, "%.2f beta_l=%.1f beta_r=%.1f\n", o->duration / 2, beta + turn, beta - turn);
+		fprintf(sf, "%.2f beta_l=%.1f beta_r=%.1f\n", g_cut_s + o->duration / 2, beta + turn, beta - turn);
 	}
 	fclose(sf);
 	/* scale the effect to the target residual signal-to-noise ratio */
@@ -1120,6 +1189,8 @@ static void run_case(const opts *o, int seed, int ci, outcome *r)
 		snprintf(pre, sizeof pre, "%.0f %% of the way from %.4g to the range's end; ", 100 * frac, base_v);
 	else if (x->mode == HC_SENSOR && x->post == SENSOR_STEP)
 		snprintf(pre, sizeof pre, "a step of %.1f noise SDs; ", v / sd_chan);
+	else if (x->midrun)
+		snprintf(pre, sizeof pre, "the record from %.3f s; ", g_cut_s);
 	if (!strcmp(h->robot, "fish"))
 		snprintf(r->note, sizeof r->note, "%srobot %c; snr %.2f in %s; noise x%.2f, ar1 %.2f; sine %.0f deg/s at %.1f rad/s",
 			 pre, variant,
@@ -1219,7 +1290,7 @@ int main(int argc, char **argv)
 		return 2;
 	setvbuf(stdout, NULL, _IOLBF, 0);
 	size_t n = 0;
-	int seeds[4096], cls[4096], skipped = 0;
+	int seeds[4096], cls[4096], skipped = 0, skipped_mid = 0;
 	for (int i = 0; i < o.seeds; i++)
 		for (size_t c = 0; c < N_ALL && n < 4096; c++) {
 			const hclass *h = class_at((int)c);
@@ -1235,13 +1306,24 @@ int main(int argc, char **argv)
 				skipped++;
 				continue;
 			}
-			seeds[n] = c < N_CLASSES ? o.first + (int)c + (int)N_CLASSES * i
-						 : o.first + MORE_SEED + (int)(c - N_CLASSES) + (int)N_MORE * i;
+			/* a record cut from a data.csv; a controller's schedule
+			 * replayed from its own start could not join it mid-run */
+			if (more_of((int)c)->midrun && (o.can_log || o.no_commands)) {
+				skipped_mid++;
+				continue;
+			}
+			int m = (int)(c - N_CLASSES);
+			seeds[n] = c < N_CLASSES  ? o.first + (int)c + (int)N_CLASSES * i
+				   : m < N_MORE_OLD ? o.first + MORE_SEED + m + N_MORE_OLD * i
+						    : o.first + MID_SEED + (m - N_MORE_OLD) + ((int)N_MORE - N_MORE_OLD) * i;
 			cls[n++] = (int)c;
 		}
 	if (skipped)
 		fprintf(stderr, "hidden_effect: %d cases of sensor faults left out: they change a data.csv, "
 				"and --can-log records a can.log\n", skipped);
+	if (skipped_mid)
+		fprintf(stderr, "hidden_effect: %d cases of records started mid-run left out: they are cut from "
+				"a data.csv with its commands (not with --can-log or --no-commands)\n", skipped_mid);
 	/* the decoys first: their analysis runs every round (no term settles
 	 * them), 3-5 x a named effect's, and one of them left for last kept a
 	 * worker busy for half a minute after the other had finished */

@@ -24,7 +24,8 @@ if get_option('b_sanitize') == 'none'
   # the classes of --classes new, a table of their own with seeds of their
   # own (the two tests above draw exactly what they drew before): two terms
   # at once, a term's other parameters, values near the ends of its range,
-  # and sensor faults no term models, which must come out unexplained.  Two
+  # sensor faults no term models, which must come out unexplained, and
+  # records that start mid-run (none must be none, an effect found).  Two
   # seeds a class: ten would add 20 minutes of both cores to the suite
   # (hil/explain/README.md, "More classes").  The fish's two pairs (two
   # effects on its one gyro) are found by the search again with pairs.
