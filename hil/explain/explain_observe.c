@@ -424,6 +424,25 @@ int ex_observe(ctx *x, const hil_data *d, const hil_explain_opts *o, hil_explain
 	x->n_obs = n;
 	if (o->initial_state && ops->set_output)
 		initial_state(x, d, sd, r);
+	if (x->n_init) {
+		/* a record the plant is started from (mid-run): its first tick's
+		 * readings are what the start put there, or what the plant has not
+		 * computed before a step (the specific force an accelerometer
+		 * reads: 26 noise SDs off at the first tick of a mid-run manta
+		 * record, which alone took the channel to 1.56 x its noise over
+		 * 4 s), not a prediction; they are left out */
+		size_t m = 0;
+		for (size_t i = 0; i < n; i++) {
+			if (x->tick[i] == 0) {
+				r->ch[x->chan[i]].n--;
+				continue;
+			}
+			x->tick[m] = x->tick[i], x->port[m] = x->port[i], x->chan[m] = x->chan[i];
+			x->block[m] = x->block[i], x->y[m] = x->y[i], x->w[m] = x->w[i];
+			m++;
+		}
+		n = x->n_obs = m;
+	}
 	if (restarts(x, d, o, sd, r))
 		return -ENOMEM;
 	if (!n) {
