@@ -26,7 +26,7 @@ if get_option('b_sanitize') == 'none'
   # at once, a term's other parameters, values near the ends of its range,
   # sensor faults no term models, which must come out unexplained, and
   # records that start mid-run (none must be none, an effect found; the
-  # manta's three are left out, below).  Two
+  # manta's buoyancy left out, below).  Two
   # seeds a class: ten would add 20 minutes of both cores to the suite
   # (hil/explain/README.md, "More classes").  The fish's two pairs (two
   # effects on its one gyro) are found by the search again with pairs.
@@ -34,9 +34,9 @@ if get_option('b_sanitize') == 'none'
     args: ['--hil', hil_exe, '--configs', meson.project_source_root() / 'configs',
            '--work', meson.current_build_dir() / 'hidden_more', '--seeds', '2', '--jobs', '2', '--duration', '4',
            '--classes', 'new', '--shuffle-every', '10',
-           # known misses: a mid-run manta record's heading and heave left a
-           # little off from its first samples (hil/explain/README.md)
-           '--except', 'manta/none@midrun,manta/buoyancy@midrun,manta/sensor_bias@midrun'],
+           # a known miss: a mid-run manta record's heading started a noise
+           # SD off, which no term can move (hil/explain/README.md)
+           '--except', 'manta/buoyancy@midrun'],
     suite: 'explain', timeout: 1200, is_parallel: false)
 endif
 # in four parts that run side by side (under ASan the first three took 260 s).
