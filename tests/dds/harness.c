@@ -81,7 +81,12 @@ static void *producer_main(void *arg)
 				hil_dds_push_event(p->d, p->tick0 + k, HIL_DDS_EV_FAULT, what);
 				p->events++;
 			}
-			hil_histo_add(&p->push, now_ns() - t0);
+			int64_t dt = now_ns() - t0;
+			hil_histo_add(&p->push, dt);
+			if (stall_tick >= 0 && k > stall_tick && k <= stall_tick + (int64_t)(p->stall_s * p->rate_hz))
+				hil_histo_add(&p->push_stalled, dt);
+			if (dt > 2000000)
+				p->push_slow++;
 		}
 		if (k == stall_tick)
 			hil_dds_test_stall(p->d, p->stall_s);

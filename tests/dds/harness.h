@@ -26,6 +26,8 @@ typedef struct producer {
 	int fifo;                /* SCHED_FIFO was granted */
 	uint64_t ticks, events, overruns;
 	hil_histo wake, push;    /* [ns] */
+	hil_histo push_stalled;  /* [ns] the pushes while the publisher stalls */
+	uint64_t push_slow;      /* pushes over 2 ms */
 } producer;
 
 /* Run the producer in its own thread to the end; 0 or -errno. */

@@ -20,7 +20,17 @@
 #include <string.h>
 #include <unistd.h>
 
-#define PUSH_MAX_NS 2000000 /* a push that took 2 ms would mean a stall */
+/* What "the producer never stalls" means, in wall time.  A push that waited
+ * on the publisher would wait on every tick the publisher is held (2 s in
+ * the stall test; a reliable write to a dead reader blocks up to Cyclone's
+ * max_blocking_time, 100 ms, in the kill test), so the p99 of the pushes
+ * shows it: it must stay under 2 ms.  One push alone may be held off by the
+ * host (a busy CI virtual machine held this SCHED_FIFO thread's wake-ups
+ * 1.7 ms and one push 2.6 ms, the push itself 17 us at p99), so the max is
+ * bounded by 20 ms: ten times that, a fifth of the shortest block a wait on
+ * the publisher would show. */
+#define PUSH_P99_NS 2000000
+#define PUSH_MAX_NS 20000000
 
 static int g_fail;
 
@@ -238,6 +248,7 @@ static int t_kill(run *r)
 	hil_dds_stop(r->d, &rep);
 	report("kill", &p, &rep);
 	CHECK(st == 128 + 9, "monitor was not killed (status %d)", st);
+	CHECK(hil_histo_pct(&p.push, 0.99) < PUSH_P99_NS, "push p99 %.1f us", (double)hil_histo_pct(&p.push, 0.99) * 1e-3);
 	CHECK(p.push.max_ns < PUSH_MAX_NS, "max push %.1f us", (double)p.push.max_ns * 1e-3);
 	CHECK(rep.pushed == p.ticks, "pushed %llu of %llu", (unsigned long long)rep.pushed, (unsigned long long)p.ticks);
 	CHECK(rep.dropped == 0, "ring dropped %llu with a live publisher", (unsigned long long)rep.dropped);
@@ -262,6 +273,12 @@ static int t_stall(run *r)
 	double got = summary_field(r->out, "state", "received");
 	printf("  2 s publisher stall, ring of 256: dropped %llu (expected about 1750), received %.0f\n",
 	       (unsigned long long)rep.dropped, got);
+	printf("  pushes while the publisher stalled: %llu, p99/max %.2f/%.2f us; pushes over 2 ms in the run: %llu\n",
+	       (unsigned long long)p.push_stalled.n, (double)hil_histo_pct(&p.push_stalled, 0.99) * 1e-3,
+	       (double)p.push_stalled.max_ns * 1e-3, (unsigned long long)p.push_slow);
+	CHECK(p.push_stalled.n >= 1900, "only %llu pushes during the stall", (unsigned long long)p.push_stalled.n);
+	CHECK(hil_histo_pct(&p.push_stalled, 0.99) < PUSH_P99_NS, "push p99 while stalled %.1f us",
+	      (double)hil_histo_pct(&p.push_stalled, 0.99) * 1e-3);
 	CHECK(p.push.max_ns < PUSH_MAX_NS, "max push %.1f us", (double)p.push.max_ns * 1e-3);
 	CHECK(rep.dropped >= 1500 && rep.dropped <= 2000, "ring dropped %llu", (unsigned long long)rep.dropped);
 	CHECK(rep.published[HIL_DDS_STATE] + rep.dropped == rep.pushed, "published %llu + dropped %llu != pushed %llu",
