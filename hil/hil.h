@@ -72,6 +72,25 @@ typedef struct hil_plant_ops {
 	 * sets state k before the first step.  NULL: none. */
 	const plant_ext_desc *hidden_state;
 	int (*set_hidden)(void *plant, size_t k, double v);
+	/* Port k is the rate of another port's reading (the manta's crank rate:
+	 * of its crank angle, or of its encoder's counts): the i-th such source
+	 * (i = 0, 1, ...: the best first), its port returned and in *scale
+	 * k's units per unit of the source per second; -1 when there is none.
+	 * A record that starts mid-run is started from the slope of the
+	 * source's first noiseless samples, not from k's own first reading (a
+	 * count difference over one tick, off by up to half a count a tick:
+	 * 0.67 rad/s of a 6.6 rad/s crank, whose phase then stays off).  NULL:
+	 * none. */
+	int (*rate_source)(const void *plant, size_t k, size_t i, double *scale);
+	/* The output port that reads hidden state k itself (the manta's
+	 * attitude: its start, which the readings' first samples say only
+	 * roughly).  Such states are fitted on those ports' readings alone, and
+	 * with each candidate term jointly: fitted on every reading on the base
+	 * model, a roll's start took up an accelerometer's bias, and fitted on
+	 * its own reading but held there, a centre of buoyancy's roll.  -1 or
+	 * NULL: every reading, and again after each accepted term (a state no
+	 * port reads: the fish's wake). */
+	int (*hidden_port)(const void *plant, size_t k);
 	/* The value of parameter TERM.PARAM in this plant (its default, or what
 	 * create set).  0, or -ENOENT. */
 	int (*get_param)(const void *plant, const char *name, double *v);

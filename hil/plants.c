@@ -272,6 +272,56 @@ static int manta_set_output(void *plant, size_t k, double v)
 	return 0;
 }
 
+/* The attitude's start on a record that starts mid-run, as offsets from
+ * where the readings' first samples put it.  An attitude reading with
+ * 3-6 mrad of noise says its start to about a noise SD over the 64 ms a
+ * line through its first samples may take; the heading, which no force
+ * depends on, then stays off by that for the whole replay (a mid-run manta
+ * record with no effect in it left its heading 1.2-1.34 x its noise, over
+ * the 1.18 limit: `unexplained` or a term made up for it), so the engine
+ * fits the start over the whole record, with each model, as it does the
+ * fish's wake. */
+static const plant_ext_param manta_hidden_p[] = {
+	{"roll_rad", "rad", 0.0, -0.05, 0.05, 1, 0, 0},
+	{"pitch_rad", "rad", 0.0, -0.05, 0.05, 1, 0, 0},
+	{"yaw_rad", "rad", 0.0, -0.05, 0.05, 1, 0, 0},
+};
+static const plant_ext_desc manta_hidden = {
+	"initial", "the attitude at the record's start, beyond what the readings' first samples say of it: "
+	"roll, pitch and yaw offsets",
+	3, manta_hidden_p, 0};
+
+static int manta_set_hidden(void *plant, size_t k, double v)
+{
+	manta_state *s = plant;
+	if (k > 2 || !isfinite(v))
+		return -EINVAL;
+	double rpy[3];
+	memcpy(rpy, s->y.rpy_rad, sizeof rpy);
+	rpy[k] += v;
+	manta_set_rpy(s, rpy);
+	manta_refresh(s);
+	return 0;
+}
+
+/* A crank's rate: the slope of its angle (a record's truth), else of its
+ * encoder's counts (hil.h). */
+static int manta_rate_source(const void *plant, size_t k, size_t i, double *scale)
+{
+	const manta_state *s = plant;
+	if (k < MO_VEL || k >= MO_VEL + MANTA_N_MOTORS || i > 1)
+		return -1;
+	*scale = i == 0 ? 1.0 : 2 * PI / s->p.motor.enc_cpr;
+	return (int)(i == 0 ? MO_CRANK + (k - MO_VEL) : MO_ENC + (k - MO_VEL));
+}
+
+/* Each offset judged on its own attitude reading (hil.h). */
+static int manta_hidden_port(const void *plant, size_t k)
+{
+	(void)plant;
+	return k > 2 ? -1 : (int)(MO_ATT + k);
+}
+
 static int manta_get_param(const void *plant, const char *name, double *v)
 {
 	return manta_ext_get(&((const manta_state *)plant)->p, name, v);
@@ -302,6 +352,10 @@ static const hil_plant_ops manta_ops = {
 	.effort = manta_effort,
 	.set_param = manta_set_param,
 	.set_output = manta_set_output,
+	.hidden_state = &manta_hidden,
+	.set_hidden = manta_set_hidden,
+	.hidden_port = manta_hidden_port,
+	.rate_source = manta_rate_source,
 	.noise_off = manta_noise_off,
 	.coast_prefix = "motor_v.",
 	.mode_prefix = "motor_mode.",

@@ -25,6 +25,7 @@ typedef struct fitp {
 	const model *base;
 	const term *t;
 	const unsigned char *mask;
+	const unsigned char *omask;  /* observations weighed (NULL: all) */
 	double *pred;             /* at last_z when have_last */
 	double *predj[HIL_EXPLAIN_MAX_PARAMS];
 	int have_last;
@@ -54,6 +55,9 @@ static int fit_f(const gsl_vector *zv, void *arg, gsl_vector *fv)
 	term_model(f, zv->data, &m);
 	ex_simulate(f->x, &m, f->pred);
 	ex_resid(f->x, f->pred, fv->data, f->mask);
+	for (size_t i = 0; f->omask && i < f->x->n_obs; i++)
+		if (!f->omask[i])
+			fv->data[i] = 0;
 	f->have_last = 1;
 	memcpy(f->last_z, zv->data, f->t->np * sizeof *f->last_z);
 	return GSL_SUCCESS;
@@ -87,7 +91,7 @@ static int fit_df(const gsl_vector *zv, void *arg, gsl_matrix *J)
 	preds[np] = f->pred;
 	ex_run_batch(f->x, ms, np + !fresh, preds, rc);
 	for (size_t i = 0; i < f->x->n_obs; i++) {
-		int on = !f->mask || f->mask[f->x->block[i]];
+		int on = (!f->mask || f->mask[f->x->block[i]]) && (!f->omask || f->omask[i]);
 		for (size_t k = 0; k < np; k++) {
 			double d = on ? -(preds[k][i] - f->pred[i]) * f->x->w[i] / h[k] : 0;
 			gsl_matrix_set(J, i, k, isfinite(d) ? d : 0);
@@ -98,11 +102,11 @@ static int fit_df(const gsl_vector *zv, void *arg, gsl_matrix *J)
 
 /* Fit t's parameters over the blocks in mask from z (in/out, unit scale);
  * sd (may be NULL) gets standard errors in unit scale. */
-static void fit(ctx *x, const model *base, const term *t, const unsigned char *mask, double *z,
-		int maxiter, double *sd, double infl)
+static void fit_obs(ctx *x, const model *base, const term *t, const unsigned char *mask,
+		    const unsigned char *omask, double *z, int maxiter, double *sd, double infl)
 {
 	size_t n = x->n_obs, p = t->np;
-	fitp f = {.x = x, .base = base, .t = t, .mask = mask};
+	fitp f = {.x = x, .base = base, .t = t, .mask = mask, .omask = omask};
 	f.pred = malloc(n * sizeof *f.pred);
 	for (size_t k = 0; k < p; k++)
 		f.predj[k] = malloc(n * sizeof *f.predj[k]);
@@ -124,7 +128,7 @@ static void fit(ctx *x, const model *base, const term *t, const unsigned char *m
 			double chi2, dof = 0;
 			gsl_blas_ddot(fr, fr, &chi2);
 			for (size_t i = 0; i < n; i++)
-				dof += !mask || mask[x->block[i]];
+				dof += (!mask || mask[x->block[i]]) && (!omask || omask[i]);
 			int crc = gsl_multifit_nlinear_covar(J, 0.0, cov);
 			double s2 = chi2 / fmax(1, dof - (double)p) * infl;
 			for (size_t k = 0; k < p; k++)   /* a Jacobian of rank 0: no standard error */
@@ -137,6 +141,12 @@ static void fit(ctx *x, const model *base, const term *t, const unsigned char *m
 	free(f.pred);
 	for (size_t k = 0; k < p; k++)
 		free(f.predj[k]);
+}
+
+static void fit(ctx *x, const model *base, const term *t, const unsigned char *mask, double *z,
+		int maxiter, double *sd, double infl)
+{
+	fit_obs(x, base, t, mask, NULL, z, maxiter, sd, infl);
 }
 
 static double to_unit(const plant_ext_param *p, double v)
@@ -425,7 +435,27 @@ void ex_fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_explain_
 		t.start[k] = t.value0[k] = v0;
 		z[k] = to_unit(&hd->params[k], v0);
 	}
-	fit(x, cur, &t, NULL, z, 20, sd, 1);
+	/* states ports read: judged on those ports' readings alone, over the
+	 * whole record, and fitted with every candidate from here on (hil.h) */
+	unsigned char *om = NULL;
+	int rp[HIL_EXPLAIN_MAX_PARAMS], by_port = x->ops->hidden_port != NULL;
+	for (size_t k = 0; by_port && k < t.np; k++)
+		by_port = (rp[k] = x->ops->hidden_port(x->plant0, k)) >= 0;
+	if (by_port && (om = calloc(x->n_obs, 1))) {
+		size_t n_on = 0;
+		for (size_t i = 0; i < x->n_obs; i++) {
+			for (size_t k = 0; k < t.np; k++)
+				om[i] |= x->port[i] == (uint32_t)rp[k];
+			n_on += om[i];
+		}
+		if (n_on < 4 * t.np) {   /* too few readings to say it: all of them */
+			free(om);
+			om = NULL;
+		}
+	}
+	x->joint_hidden = om != NULL;
+	fit_obs(x, cur, &t, NULL, om, z, 20, sd, 1);
+	free(om);
 	for (size_t k = 0; k < t.np; k++) {
 		char nm[96];
 		double v = from_unit(&hd->params[k], z[k]);
@@ -436,7 +466,7 @@ void ex_fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_explain_
 				if (!strcmp(r->init_port[i], nm))
 					r->init_v[i] = v;
 			if (o->progress)
-				fprintf(o->progress, "explain: the unmeasured initial state %s = %.4g %s (fitted "
+				fprintf(o->progress, "explain: the initial state %s = %.4g %s (fitted "
 						    "again with the accepted terms)\n", nm, v, hd->params[k].unit);
 			continue;
 		}
@@ -445,7 +475,7 @@ void ex_fit_hidden(ctx *x, model *cur, hil_explain_result *r, const hil_explain_
 			r->init_v[r->n_init++] = v;
 		}
 		if (o->progress)
-			fprintf(o->progress, "explain: the unmeasured initial state %s = %.4g %s (fitted)\n", nm, v,
+			fprintf(o->progress, "explain: the initial state %s = %.4g %s (fitted)\n", nm, v,
 				hd->params[k].unit);
 	}
 }
@@ -521,6 +551,32 @@ void ex_tname(const term *t, char *buf, size_t n)
  * the current model's per-block error bse_base, the sign-flip p-value, the
  * fitted values (z, sdz: unit scale); a significant one is judged channel
  * by channel against cr and for the plausibility of its values. */
+/* t with the plant's hidden initial state appended (x->joint_hidden): the
+ * start, fitted on the current model, is fitted again with the term, so a
+ * term is weighed against the current model at its own best start (one
+ * held at the current model's start had taken up part of the effect).  A
+ * term of a non-smooth parameter (a delay, a saturation: grids) is fitted
+ * at the current model's start.  t itself, or a, filled. */
+static const term *with_hidden(const ctx *x, const model *cur, const term *t, term *a)
+{
+	const plant_ext_desc *hd = x->ops->hidden_state;
+	if (!x->joint_hidden || !hd || t->dh || t->np + hd->n_params > HIL_EXPLAIN_MAX_PARAMS)
+		return t;
+	for (size_t k = 0; k < t->np; k++)
+		if (ex_tpar(t, k)->smooth != PLANT_EXT_SMOOTH)
+			return t;
+	*a = *t;
+	a->dh = hd, a->nh = hd->n_params;
+	for (size_t k = 0; k < hd->n_params; k++) {
+		char nm[96];
+		ex_pname(hd, k, nm, sizeof nm);
+		a->pi[a->np] = (int)k;
+		a->value0[a->np] = a->start[a->np] = ex_current(x, cur, nm, hd->params[k].neutral);
+		a->np++;
+	}
+	return a;
+}
+
 void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, const double *bse_base,
 		      const chref *cr, int round, const hil_explain_opts *o, hil_explain_cand *cd, double *z,
 		      double *sdz, double *bse)
@@ -529,7 +585,9 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 	double tf0 = ex_now_s();
 	ex_tname(t, cd->term, sizeof cd->term);
 	cd->round = round, cd->score = t->score, cd->p_value = 1;
-	cross_validate(x, cur, t, z, sdz, sse_ext, infl);
+	term ta;
+	const term *tf = with_hidden(x, cur, t, &ta);
+	cross_validate(x, cur, tf, z, sdz, sse_ext, infl);
 	/* parameters that did nothing where the term was scored may matter at
 	 * its fit (a film's slack width once its gain is off 0): the term is
 	 * fitted again with them, from the fit, and kept if it does better on
@@ -550,11 +608,14 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 		t2.dead = 0;
 		if (t2.np > t->np) {
 			double z2[HIL_EXPLAIN_MAX_PARAMS], sd2[HIL_EXPLAIN_MAX_PARAMS], sse2[MAX_BLOCKS], s1 = 0, s2 = 0;
-			cross_validate(x, cur, &t2, z2, sd2, sse2, infl);
+			term t2a;
+			const term *t2f = with_hidden(x, cur, &t2, &t2a);
+			cross_validate(x, cur, t2f, z2, sd2, sse2, infl);
 			for (size_t b = 0; b < x->n_blocks; b++)
 				s1 += sse_ext[b], s2 += sse2[b];
 			if (s2 < s1) {
 				*(term *)t = t2;   /* the job's own copy: its parameters are now these */
+				tf = t2f == &t2a ? with_hidden(x, cur, t, &ta) : t;
 				memcpy(z, z2, sizeof z2);
 				memcpy(sdz, sd2, sizeof sd2);
 				memcpy(sse_ext, sse2, sizeof sse2);
@@ -591,7 +652,7 @@ void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, cons
 	if (cd->p_value < o->alpha && cd->gain > o->min_gain) {
 		judge_values(t, cd);
 		if (cr)
-			judge_channels(x, cur, t, z, cr, cd);
+			judge_channels(x, cur, tf, z, cr, cd);
 	}
 }
 

@@ -71,6 +71,7 @@ typedef struct ctx {
 	size_t n_rev;            /* restart events, sorted by tick: each port at its own */
 	uint32_t *rev_tick, *rev_i; /* sample nearest each restart time */
 	double *rev_v;
+	int joint_hidden;        /* the hidden state is fitted with every candidate */
 	uint32_t *ev_tick;       /* non-NULL: ex_simulate_u appends the steps the state jumped in */
 	size_t n_ev;
 } ctx;
@@ -94,12 +95,16 @@ typedef struct term {
 	/* a pair fitted jointly as one candidate: parameters n1 on are d2's */
 	const plant_ext_desc *d2;
 	size_t n1;
+	/* the plant's hidden initial state fitted with it: its last nh
+	 * parameters are dh's (ex_fit_candidate) */
+	const plant_ext_desc *dh;
+	size_t nh;
 } term;
 
 /* The table entry parameter k of t belongs to, and the parameter. */
 static inline const plant_ext_desc *ex_tdesc(const term *t, size_t k)
 {
-	return t->d2 && k >= t->n1 ? t->d2 : t->d;
+	return t->dh && k + t->nh >= t->np ? t->dh : t->d2 && k >= t->n1 ? t->d2 : t->d;
 }
 static inline const plant_ext_param *ex_tpar(const term *t, size_t k)
 {

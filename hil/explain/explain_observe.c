@@ -126,6 +126,81 @@ static void term_moved(ctx *x, const double *y0, unsigned char *moved)
 	}
 }
 
+static double quantum(const hil_data_chan *dc);
+
+/* Port p's value at the record's start as the slope of its rate source's
+ * first noiseless samples (hil.h): a parabola through its first 5 samples,
+ * its slope at the start, or where the source is quantized (encoder counts)
+ * through those within 64 ms.  A crank's angle gives the rate as it is; its
+ * counts (a quantum of 1.3 mrad) to a median 0.014 rad/s off the angle's
+ * slope at a 6.3 rad/s crank (linear over 20 ms: 0.017; a parabola over
+ * 10 ms: 0.08), the line through the count differences that are the rate's
+ * own reading (each off by up to half a count a tick, 0.67 rad/s) to about
+ * the same.  0, or -1: no source. */
+static int rate_start(const ctx *x, const hil_data *d, const double *sd, size_t p, double *v)
+{
+	const hil_plant_ops *ops = x->ops;
+	double scale;
+	int src;
+	for (size_t i = 0; (src = ops->rate_source(x->plant0, p, i, &scale)) >= 0; i++) {
+		double sc, of;
+		int ch = src < (int)ops->n_out && !(sd[src] > 0)
+				 ? hil_replay_source(x->c, d, ops->out[src].name, 0, &sc, &of) : -1;
+		if (ch < 0)
+			continue;
+		const hil_data_chan *dc = &d->ch[ch];
+		size_t j = 0;
+		while (j < dc->n && dc->t_s[j] < x->t0 - 1e-9)
+			j++;
+		if (j == dc->n || dc->t_s[j] > x->t0 + 0.5 * x->dt)
+			continue;
+		/* least squares v = a + b t + c t^2, t from the first sample */
+		double m[3][4] = {{0}};
+		size_t n = 0;
+		size_t n_max = quantum(dc) > 0 ? 65 : 5;
+		for (size_t k = j; k < dc->n && n < n_max && dc->t_s[k] - dc->t_s[j] <= 0.064 + 1e-9 && isfinite(dc->v[k]);
+		     k++, n++) {
+			double t = dc->t_s[k] - dc->t_s[j], b[3] = {1, t, t * t};
+			for (int r = 0; r < 3; r++) {
+				for (int c = 0; c < 3; c++)
+					m[r][c] += b[r] * b[c];
+				m[r][3] += b[r] * dc->v[k];
+			}
+		}
+		if (n < 5)
+			continue;
+		/* Gauss-Jordan with partial pivoting on the 3 x 3 normal equations */
+		int ok = 1;
+		for (int c = 0; c < 3 && ok; c++) {
+			int piv = c;
+			for (int r = c + 1; r < 3; r++)
+				if (fabs(m[r][c]) > fabs(m[piv][c]))
+					piv = r;
+			if (!(fabs(m[piv][c]) > 0)) {
+				ok = 0;
+				break;
+			}
+			for (int k = 0; k < 4; k++) {
+				double tmp = m[c][k];
+				m[c][k] = m[piv][k], m[piv][k] = tmp;
+			}
+			for (int r = 0; r < 3; r++) {
+				if (r == c)
+					continue;
+				double f = m[r][c] / m[c][c];
+				for (int k = c; k < 4; k++)
+					m[r][k] -= f * m[c][k];
+			}
+		}
+		if (!ok)
+			continue;
+		double slope = m[1][3] / m[1][1];   /* in the channel's units a second */
+		*v = slope * sc * scale;
+		return isfinite(*v) ? 0 : -1;
+	}
+	return -1;
+}
+
 /* Where the record starts: each output port the plant can start from (its
  * own channel or a bound frame signal) whose value at the first tick differs
  * from the plant's own start by more than 5 SDs of what the record says of
@@ -200,6 +275,22 @@ static void initial_state(ctx *x, const hil_data *d, const double *sd, hil_expla
 		if (nu < 4 || ops->set_output(x->plant0, p, v))
 			continue;   /* a fast reading (one sample) is left to the plant */
 		x->init_port[x->n_init] = (uint32_t)p, x->init_v[x->n_init++] = v;
+		ops->outputs(x->plant0, y0);
+	}
+	/* a rate whose reading is a count difference over one tick: from the
+	 * slope of its source's first samples instead (hil.h, rate_source) */
+	for (size_t p = 0; moved && ops->rate_source && p < ops->n_out; p++) {
+		double v;
+		if (rate_start(x, d, sd, p, &v))
+			continue;
+		size_t i = 0;
+		while (i < x->n_init && x->init_port[i] != (uint32_t)p)
+			i++;
+		if (i == HIL_EXPLAIN_MAX_INIT || ops->set_output(x->plant0, p, v))
+			continue;
+		x->init_port[i] = (uint32_t)p, x->init_v[i] = v;
+		if (i == x->n_init)
+			x->n_init++;
 		ops->outputs(x->plant0, y0);
 	}
 	r->n_init = x->n_init;

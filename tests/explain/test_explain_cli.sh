@@ -315,12 +315,37 @@ rb0=$(grep -o '"rms_base": [0-9.e+-]*' "$W/mid0.json" | head -1 | sed 's/.*: //'
 grep -q '"initial_state": {"enc_counts.L1"' "$W/mid.json" && pass "initial state from the record" \
 	|| fail "no initial state in $(grep -o '"initial_state": {[^}]*}' "$W/mid.json" | head -c 200)"
 # every reading the record starts from set (the heading, the roll within
-# their noise too): the base model leaves every channel at its noise (the
-# 4 ms delay of this record acts on its first seconds, cut off here)
+# their noise too) and the attitude's start fitted on its readings
+# (initial.*): the base model leaves every channel at its noise (the 4 ms
+# delay of this record acts on its first seconds, cut off here)
 awk -v a="$rb" -v b="$rb0" 'BEGIN { exit !(a > 0 && a < 1.15 && b > 10 * a) }' &&
 	grep -q '"verdict": "none"' "$W/mid.json" && grep -q '"att.roll"' "$W/mid.json" \
+	&& grep -q '"initial.roll_rad"' "$W/mid.json" && grep -q '"initial.yaw_rad"' "$W/mid.json" \
 	&& pass "mid-run start: base residual $rb x noise from the measured state, $rb0 without; verdict none" \
 	|| fail "mid-run start: base residual $rb with, $rb0 without the measured state; $(grep -o '"verdict": "[a-z]*"' "$W/mid.json")"
+# the replay from a mid-run start follows the plant as it ran: a record with a
+# thousandth of the config's noise, cut 1.5 s in, replays at its own noise
+# (1.08 x) from the measured state: each crank's rate from the slope of its
+# angle's first samples (not from its reading, a count difference over a
+# tick: 121 x this noise that way); from the encoder counts alone (a bench
+# log), at 59 x it, six hundredths of the config's noise (87 x from the
+# reading)
+sed -e "s|^  params:.*|  params: {sensor.acc_bias_sd_mps2: 0, sensor.gyro_bias_sd_radps: 0, sensor.acc_noise_mps2: 2e-5, sensor.gyro_noise_radps: 2e-6, sensor.p_noise_pa: 0.02, sensor.att_noise_rad: 3e-6, sensor.i_noise_a: 1e-5}|" \
+	"$W/base.yaml" > "$W/quiet.yaml"
+"$HIL" simulate "$W/quiet.yaml" --schedule "$SCHED" --seed 5 --duration 4.5 --state-rate 1000 --out "$W/q" \
+	2>/dev/null || fail "simulate the quiet record"
+awk -F, 'NR == 1 || $1 >= 1.5 - 1e-9' "$W/q/data.csv" > "$W/qmid.csv"
+# the same without the crank angles (a bench log's encoder counts only)
+awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i !~ /^crank\./) k[++n] = i } NR == 1 || $1 >= 1.5 - 1e-9 {
+	s = $k[1]; for (i = 2; i <= n; i++) s = s "," $k[i]; print s }' "$W/q/data.csv" > "$W/qmidc.csv"
+"$HIL" explain --config "$W/quiet.yaml" --data "$W/qmid.csv" --json --quiet --max-terms 0 > "$W/qmid.json" 2>/dev/null
+"$HIL" explain --config "$W/quiet.yaml" --data "$W/qmidc.csv" --json --quiet --max-terms 0 > "$W/qmidc.json" 2>/dev/null
+qworst() { grep -o '"ratio_base": [0-9.e+-]*' "$1" | sed 's/.*: //' | sort -g | tail -1; }
+qa=$(qworst "$W/qmid.json"); qc=$(qworst "$W/qmidc.json")
+awk -v a="$qa" -v c="$qc" 'BEGIN { exit !(a > 0 && a < 3 && c > 0 && c < 80) }' \
+	&& ! grep -q crank "$W/qmidc.csv" && grep -q '"enc_vel.L1"' "$W/qmid.json" \
+	&& pass "mid-run replay of a quiet record: worst channel $qa x its noise (a thousandth of the config's), $qc from counts alone" \
+	|| fail "mid-run replay of a quiet record: worst channel '$qa', '$qc' from counts alone x its noise (limits 3, 80)"
 # --max-terms 0: the diagnosis alone, one simulation, and said so (the whole
 # record, which the delay leaves off its noise)
 "$HIL" explain --config "$W/base.yaml" --data "$W/b" --json --quiet --max-terms 0 > "$W/mt0.json" 2>/dev/null
