@@ -25,18 +25,14 @@ if get_option('b_sanitize') == 'none'
   # own (the two tests above draw exactly what they drew before): two terms
   # at once, a term's other parameters, values near the ends of its range,
   # sensor faults no term models, which must come out unexplained, and
-  # records that start mid-run (none must be none, an effect found; the
-  # manta's buoyancy left out, below).  Two
+  # records that start mid-run (none must be none, an effect found).  Two
   # seeds a class: ten would add 20 minutes of both cores to the suite
   # (hil/explain/README.md, "More classes").  The fish's two pairs (two
   # effects on its one gyro) are found by the search again with pairs.
   test('hidden_effect_more', hidden_effect,
     args: ['--hil', hil_exe, '--configs', meson.project_source_root() / 'configs',
            '--work', meson.current_build_dir() / 'hidden_more', '--seeds', '2', '--jobs', '2', '--duration', '4',
-           '--classes', 'new', '--shuffle-every', '10',
-           # a known miss: a mid-run manta record's heading started a noise
-           # SD off, which no term can move (hil/explain/README.md)
-           '--except', 'manta/buoyancy@midrun'],
+           '--classes', 'new', '--shuffle-every', '10'],
     suite: 'explain', timeout: 1200, is_parallel: false)
 endif
 # in four parts that run side by side (under ASan the first three took 260 s).
