@@ -11,6 +11,7 @@
 #include "explain_internal.h"
 
 #include <errno.h>
+#include <gsl/gsl_multifit.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -128,6 +129,17 @@ static void term_moved(ctx *x, const double *y0, unsigned char *moved)
 
 static double quantum(const hil_data_chan *dc);
 
+/* The index of dc's first sample at the replay's first tick (within half a
+ * tick of it) in *j; -1 when the channel has none there. */
+static int sample_at_start(const ctx *x, const hil_data_chan *dc, size_t *j)
+{
+	size_t k = 0;
+	while (k < dc->n && dc->t_s[k] < x->t0 - 1e-9)
+		k++;
+	*j = k;
+	return k == dc->n || dc->t_s[k] > x->t0 + 0.5 * x->dt ? -1 : 0;
+}
+
 /* Port p's value at the record's start as the slope of its rate source's
  * first noiseless samples (hil.h): a parabola through its first 5 samples,
  * its slope at the start, or where the source is quantized (encoder counts)
@@ -149,54 +161,33 @@ static int rate_start(const ctx *x, const hil_data *d, const double *sd, size_t 
 		if (ch < 0)
 			continue;
 		const hil_data_chan *dc = &d->ch[ch];
-		size_t j = 0;
-		while (j < dc->n && dc->t_s[j] < x->t0 - 1e-9)
-			j++;
-		if (j == dc->n || dc->t_s[j] > x->t0 + 0.5 * x->dt)
+		size_t j, n = 0, n_max = quantum(dc) > 0 ? 65 : 5;
+		if (sample_at_start(x, dc, &j))
 			continue;
-		/* least squares v = a + b t + c t^2, t from the first sample */
-		double m[3][4] = {{0}};
-		size_t n = 0;
-		size_t n_max = quantum(dc) > 0 ? 65 : 5;
-		for (size_t k = j; k < dc->n && n < n_max && dc->t_s[k] - dc->t_s[j] <= 0.064 + 1e-9 && isfinite(dc->v[k]);
-		     k++, n++) {
-			double t = dc->t_s[k] - dc->t_s[j], b[3] = {1, t, t * t};
-			for (int r = 0; r < 3; r++) {
-				for (int c = 0; c < 3; c++)
-					m[r][c] += b[r] * b[c];
-				m[r][3] += b[r] * dc->v[k];
-			}
-		}
+		while (j + n < dc->n && n < n_max && dc->t_s[j + n] - dc->t_s[j] <= 0.064 + 1e-9 &&
+		       isfinite(dc->v[j + n]))
+			n++;
 		if (n < 5)
 			continue;
-		/* Gauss-Jordan with partial pivoting on the 3 x 3 normal equations */
-		int ok = 1;
-		for (int c = 0; c < 3 && ok; c++) {
-			int piv = c;
-			for (int r = c + 1; r < 3; r++)
-				if (fabs(m[r][c]) > fabs(m[piv][c]))
-					piv = r;
-			if (!(fabs(m[piv][c]) > 0)) {
-				ok = 0;
-				break;
+		/* least squares v = c0 + c1 t + c2 t^2, t from the first sample (GSL) */
+		gsl_matrix *X = gsl_matrix_alloc(n, 3), *cov = gsl_matrix_alloc(3, 3);
+		gsl_vector *y = gsl_vector_alloc(n), *c = gsl_vector_alloc(3);
+		gsl_multifit_linear_workspace *w = gsl_multifit_linear_alloc(n, 3);
+		double chisq, slope = NAN;
+		if (X && cov && y && c && w) {
+			for (size_t k = 0; k < n; k++) {
+				double t = dc->t_s[j + k] - dc->t_s[j];
+				gsl_matrix_set(X, k, 0, 1), gsl_matrix_set(X, k, 1, t), gsl_matrix_set(X, k, 2, t * t);
+				gsl_vector_set(y, k, dc->v[j + k]);
 			}
-			for (int k = 0; k < 4; k++) {
-				double tmp = m[c][k];
-				m[c][k] = m[piv][k], m[piv][k] = tmp;
-			}
-			for (int r = 0; r < 3; r++) {
-				if (r == c)
-					continue;
-				double f = m[r][c] / m[c][c];
-				for (int k = c; k < 4; k++)
-					m[r][k] -= f * m[c][k];
-			}
+			if (!gsl_multifit_linear(X, y, c, cov, &chisq, w))
+				slope = gsl_vector_get(c, 1);   /* in the channel's units a second */
 		}
-		if (!ok)
-			continue;
-		double slope = m[1][3] / m[1][1];   /* in the channel's units a second */
+		gsl_matrix_free(X), gsl_matrix_free(cov), gsl_vector_free(y), gsl_vector_free(c);
+		gsl_multifit_linear_free(w);
 		*v = slope * sc * scale;
-		return isfinite(*v) ? 0 : -1;
+		if (isfinite(*v))
+			return 0;
 	}
 	return -1;
 }
@@ -230,10 +221,8 @@ static void initial_state(ctx *x, const hil_data *d, const double *sd, hil_expla
 		if (ch < 0)
 			continue;
 		const hil_data_chan *dc = &d->ch[ch];
-		size_t j = 0;
-		while (j < dc->n && dc->t_s[j] < x->t0 - 1e-9)
-			j++;
-		if (j == dc->n || dc->t_s[j] > x->t0 + 0.5 * x->dt)
+		size_t j;
+		if (sample_at_start(x, dc, &j))
 			continue;   /* no sample at the start: the plant's own start stands */
 		double sigma = sd[p];
 		size_t nu = 1;
@@ -266,10 +255,8 @@ static void initial_state(ctx *x, const hil_data *d, const double *sd, hil_expla
 		for (size_t i = 0; i < x->n_init && !done; i++)
 			done = x->init_port[i] == (uint32_t)p;
 		const hil_data_chan *dc = &d->ch[ch];
-		size_t j = 0, nu;
-		while (j < dc->n && dc->t_s[j] < x->t0 - 1e-9)
-			j++;
-		if (done || j == dc->n || dc->t_s[j] > x->t0 + 0.5 * x->dt)
+		size_t j, nu;
+		if (done || sample_at_start(x, dc, &j))
 			continue;
 		double v = start_value(dc, j, sd[p] / fabs(sc), &nu) * sc + of;
 		if (nu < 4 || ops->set_output(x->plant0, p, v))
