@@ -198,7 +198,7 @@ static int load_bus(cctx *x, const ynode *root, const char *dir)
 static int load_loop(cctx *x, const ynode *root)
 {
 	static const char *const keys[] = {"mode", "rate_hz", "overrun", "cpu", "seed", "duration_s",
-					   "lockstep_timeout_s", "lockstep_spin_us", "miss_budget", NULL};
+					   "lockstep_timeout_s", "lockstep_spin_us", "wake_spin_us", "miss_budget", NULL};
 	static const char *const modes[] = {"realtime", "lockstep", "replay", NULL};
 	static const char *const overruns[] = {"skip", "catch_up", NULL};
 	const ynode *l = ymap_get(root, "loop");
@@ -223,6 +223,12 @@ static int load_loop(cctx *x, const ynode *root)
 			     &c->lockstep_timeout_s, 0.001, 3600);
 	if (!rc)
 		rc = get_num(x, l, "lockstep_spin_us", "loop.lockstep_spin_us", &c->lockstep_spin_us, 0, 100000);
+	if (!rc)
+		rc = get_num(x, l, "wake_spin_us", "loop.wake_spin_us", &c->wake_spin_us, 0, 100000);
+	if (!rc && c->wake_spin_us > 0 && c->rate_hz > 0 && c->wake_spin_us >= 1e6 / c->rate_hz)
+		rc = bad(x, ymap_get(l, "wake_spin_us"),
+			 "loop.wake_spin_us: %g is not less than the tick (%g us at %g Hz): the loop would never sleep",
+			 c->wake_spin_us, 1e6 / c->rate_hz, c->rate_hz);
 	if (!rc)
 		rc = get_num(x, l, "miss_budget", "loop.miss_budget", &c->miss_budget, 0, 1);
 	c->mode = (hil_mode)mode;

@@ -198,6 +198,7 @@ typedef struct hil_config {
 	hil_stale_resp stale_resp;
 	double lockstep_timeout_s;   /* lockstep: wait this long for tick N's commands */
 	double lockstep_spin_us;     /* lockstep: poll without sleeping this long first (0: off) */
+	double wake_spin_us;         /* realtime: sleep to this long before each tick, then spin (0: off) */
 	double miss_budget;          /* realtime: the share of ticks that may miss their
 					deadline before the run is not a valid real-time run */
 	double state_rate_hz;        /* state CSV rate */

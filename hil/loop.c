@@ -642,6 +642,27 @@ static void sleep_abs(int64_t t)
 		;
 }
 
+/* The tick's start at t: asleep until spin_ns before it, then reading the
+ * clock until it comes (loop.wake_spin_us).  A wake-up then costs what the
+ * sleep's own lateness leaves past the margin, not the whole of it, and the
+ * loop's code and data are still in the caches when the tick starts; the
+ * price is the margin's CPU time every tick.  The time read at the end. */
+static int64_t wait_tick(int64_t t, int64_t spin_ns)
+{
+	if (spin_ns <= 0) {
+		sleep_abs(t);
+		return now_ns(CLOCK_MONOTONIC);
+	}
+	sleep_abs(t - spin_ns);
+	int64_t n;
+	while ((n = now_ns(CLOCK_MONOTONIC)) < t && !g_stop) {
+#if defined(__x86_64__) || defined(__i386__)
+		__builtin_ia32_pause();
+#endif
+	}
+	return n;
+}
+
 /* ---------------------------------------------------------------- run */
 
 static void record_state(bridge *b, int64_t tick)
@@ -788,11 +809,11 @@ static void run_loop(bridge *b, atomic_llong *progress)
 	clock_offset(b);   /* for the stamps of what comes before the first tick */
 	if (c->mode == HIL_LOCKSTEP)
 		wait_lockstep(b, 0);
+	int64_t spin_ns = c->mode == HIL_REALTIME ? (int64_t)(c->wake_spin_us * 1e3) : 0;
 	for (int64_t k = 0; k < b->n_ticks && !g_stop; k++) {
 		int64_t c0;
 		if (c->mode == HIL_REALTIME) {
-			sleep_abs(next);
-			c0 = now_ns(CLOCK_MONOTONIC);
+			c0 = wait_tick(next, spin_ns);
 			hil_histo_add(&b->st->wake, c0 - next);
 			receive(b);
 		} else {

@@ -28,7 +28,7 @@
 
 static const char help[] =
 	"usage: hil bench loop [--seconds S] [--rate HZ] [--rounds N] [--configs A.yaml,B.yaml]\n"
-	"                      [--no-cyclictest] [--dds] [--isolate] [--json]\n"
+	"                      [--spin-us US] [--no-cyclictest] [--dds] [--isolate] [--json]\n"
 	"\n"
 	"Runs the bridge in realtime mode on the first config (default\n"
 	"configs/manta.yaml) at its loop rate, or at --rate HZ (a copy of the config\n"
@@ -54,6 +54,10 @@ static const char help[] =
 	"          (ABBA), so a shared host's slow drifts fall on both alike; prints\n"
 	"          both wake-up p99s pooled and their ratio, and the median and range\n"
 	"          of the rounds' own ratios\n"
+	"  --spin-us US  the realtime case with loop.wake_spin_us at US (a copy of\n"
+	"          the config): the bridge sleeps to US before each tick and spins\n"
+	"          the rest, so a wake-up costs only the sleep's lateness past US,\n"
+	"          at the price of US of CPU a tick (wake_spin_us in the JSON)\n"
 	"  --isolate  the loop alone on CPU 1, everything else (DDS threads, the\n"
 	"          recorder, the monitor, the responder) on CPU 0, as a real-time\n"
 	"          bench is set up; cyclictest then runs on CPU 1 too (-a 1)\n";
@@ -321,9 +325,10 @@ static void jnum(double v, const char *fmt)
 		printf("null");
 }
 
-/* The config at another loop rate: a copy with loop.rate_hz replaced and
- * its catalog's path made absolute, in dir. */
-static int config_at_rate(const char *cfg, double hz, const char *dir, char *out, size_t n)
+/* The config at another loop rate: a copy with loop.rate_hz replaced (and
+ * loop.wake_spin_us, spin_us >= 0) and its catalog's path made absolute, in
+ * dir. */
+static int config_at_rate(const char *cfg, double hz, double spin_us, const char *dir, char *out, size_t n)
 {
 	FILE *in = fopen(cfg, "r");
 	if (!in)
@@ -349,7 +354,11 @@ static int config_at_rate(const char *cfg, double hz, const char *dir, char *out
 			fprintf(o, "  dbc: %s/%s\n", src, path);
 		} else if (!strncmp(line, "  rate_hz:", 10)) {
 			fprintf(o, "  rate_hz: %g\n", hz);
+			if (spin_us >= 0)
+				fprintf(o, "  wake_spin_us: %g\n", spin_us);
 			seen = 1;
+		} else if (spin_us >= 0 && !strncmp(line, "  wake_spin_us:", 15)) {
+			continue;   /* given above */
 		} else {
 			fputs(line, o);
 		}
@@ -376,7 +385,7 @@ int cmd_bench_loop(int argc, char **argv)
 	double seconds = 30;
 	const char *configs = "configs/manta.yaml,configs/fish.yaml";
 	int use_cyc = 1, json = 0, dds = 0, isolate = 0, rounds = 10;
-	double rate = 0;
+	double rate = 0, spin = -1;
 	for (int i = 1; i < argc; i++) {
 		if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
 			fputs(help, stdout);
@@ -398,6 +407,12 @@ int cmd_bench_loop(int argc, char **argv)
 				fprintf(stderr, "%s: --rate '%s': a loop rate in Hz, 10..20000\n", argv[0], argv[i]);
 				return HIL_EXIT_BADINPUT;
 			}
+		} else if (!strcmp(argv[i], "--spin-us") && i + 1 < argc) {
+			if (hil_cmd_num(argv[++i], 0, 100000, &spin)) {
+				fprintf(stderr, "%s: --spin-us '%s': microseconds, 0..100000, less than the tick\n", argv[0],
+					argv[i]);
+				return HIL_EXIT_BADINPUT;
+			}
 		} else if (!strcmp(argv[i], "--rounds") && i + 1 < argc) {
 			double v;
 			if (hil_cmd_num(argv[++i], 1, 1000, &v) || v != floor(v)) {
@@ -417,24 +432,33 @@ int cmd_bench_loop(int argc, char **argv)
 	/* at another rate: a copy of the config with its loop.rate_hz */
 	char tmpd[] = "/tmp/hil-bench-cfg-XXXXXX", cfg_rate[PATH_MAX];
 	const char *rcfg = first;
-	double hz = rate;
-	if (rate > 0) {
-		int rc2 = mkdtemp(tmpd) ? config_at_rate(first, rate, tmpd, cfg_rate, sizeof cfg_rate) : -errno;
-		if (rc2) {
-			fprintf(stderr, "%s: --rate: cannot make %s at %g Hz (%s)\n", argv[0], first, rate,
-				rc2 == -ENOENT ? "it has no loop.rate_hz line" : strerror(-rc2));
-			return HIL_EXIT_RUNTIME;
-		}
-		rcfg = cfg_rate;
-	} else {
+	double hz = rate, spun = 0;
+	{
 		static hil_config c0;
 		hil_cdiag d0;
 		if (hil_config_load(first, &c0, &d0)) {
 			fprintf(stderr, "%s:%d:%d: error: %s\n", d0.file, d0.line, d0.col, d0.msg);
 			return HIL_EXIT_BADINPUT;
 		}
-		hz = c0.rate_hz;
+		if (!(rate > 0))
+			hz = c0.rate_hz;
+		spun = c0.wake_spin_us;
 		hil_config_free(&c0);
+	}
+	if (spin >= 0 && spin >= 1e6 / hz) {
+		fprintf(stderr, "%s: --spin-us %g: not less than the tick (%g us at %g Hz)\n", argv[0], spin, 1e6 / hz, hz);
+		return HIL_EXIT_BADINPUT;
+	}
+	if (rate > 0 || spin >= 0) {
+		int rc2 = mkdtemp(tmpd) ? config_at_rate(first, hz, spin, tmpd, cfg_rate, sizeof cfg_rate) : -errno;
+		if (rc2) {
+			fprintf(stderr, "%s: --rate/--spin-us: cannot make %s at %g Hz (%s)\n", argv[0], first, hz,
+				rc2 == -ENOENT ? "it has no loop.rate_hz line" : strerror(-rc2));
+			return HIL_EXIT_RUNTIME;
+		}
+		rcfg = cfg_rate;
+		if (spin >= 0)
+			spun = spin;
 	}
 	/* The bridge and cyclictest each alone, in alternating rounds (bridge,
 	 * cyclictest, cyclictest, bridge, ...): both SCHED_FIFO on the same
@@ -488,9 +512,9 @@ int cmd_bench_loop(int argc, char **argv)
 		cmax = NAN;
 	double tick_us = 1e6 / hz;
 	if (json) {
-		printf("{\"config\":\"%s\",\"rate_hz\":%g,\"rounds\":%d,\"seconds\":%.1f,\"ticks\":%llu,"
-		       "\"overruns\":%llu,\"wake_p50_us\":", first, hz, rounds, seconds, (unsigned long long)ticks,
-		       (unsigned long long)overruns);
+		printf("{\"config\":\"%s\",\"rate_hz\":%g,\"wake_spin_us\":%g,\"rounds\":%d,\"seconds\":%.1f,"
+		       "\"ticks\":%llu,\"overruns\":%llu,\"wake_p50_us\":", first, hz, spun, rounds, seconds,
+		       (unsigned long long)ticks, (unsigned long long)overruns);
 		jnum(w50, "%.1f");
 		printf(",\"wake_p99_us\":");
 		jnum(w99, "%.1f");
@@ -515,6 +539,8 @@ int cmd_bench_loop(int argc, char **argv)
 		printf(",\"round_ratio_max\":");
 		jnum(n_ratio ? ratio[n_ratio - 1] : NAN, "%.3f");
 	} else {
+		if (spun > 0)
+			printf("(the bridge sleeps to %g us before each tick and spins the rest: loop.wake_spin_us)\n", spun);
 		printf("realtime %s at %g Hz, %d alternating rounds of %.1f s (the bridge and cyclictest each alone):\n"
 		       "  bridge:     wake-up p50 %.1f us, p99 %.1f us, max %.1f us; compute p99 %.1f us (%.0f %% of the "
 		       "%.0f us tick); overruns %llu of %llu ticks; responder answered %llu syncs\n",
@@ -527,7 +553,7 @@ int cmd_bench_loop(int argc, char **argv)
 		else
 			printf("  cyclictest: not run%s\n", use_cyc ? " (not installed, or no summary: apt-get install rt-tests)" : "");
 	}
-	if (rate > 0) {
+	if (rate > 0 || spin >= 0) {
 		char cmd[128];
 		snprintf(cmd, sizeof cmd, "rm -rf %s", tmpd);
 		if (system(cmd) != 0)

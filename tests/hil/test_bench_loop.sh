@@ -29,6 +29,30 @@ txt=$("$HIL" bench loop --seconds 0.4 --rounds 2 --no-cyclictest --rate 10000 --
 echo "$txt" | grep -q "at 10000 Hz, 2 alternating rounds" && echo "$txt" | grep -q "of the 100 us tick" ||
 	{ echo "FAIL the text at 10 kHz: $txt"; fails=$((fails + 1)); }
 "$HIL" bench loop --rate 5 > /dev/null 2>&1; [ $? = 2 ] || { echo "FAIL --rate 5 accepted"; fails=$((fails + 1)); }
+# loop.wake_spin_us (--spin-us): asleep to 200 us before each 1 ms tick, then
+# spinning: said in the JSON and the text, and the median tick starts within
+# that margin (its sleep that late at the median would be no real-time host);
+# a margin not under the tick refused, by the bench and by the config (its
+# file, line and key)
+out=$("$HIL" bench loop --seconds 0.4 --rounds 2 --no-cyclictest --json --configs configs/manta.yaml \
+	--spin-us 200 2> /dev/null)
+python3 - "$out" <<'PY' || { echo "FAIL --spin-us 200 --json: $out"; fails=$((fails + 1)); }
+import json, sys
+j = json.loads(sys.argv[1])
+assert j['wake_spin_us'] == 200 and j['rate_hz'] == 1000 and j['ticks'] == 400, j
+assert 0 <= j['wake_p50_us'] < 200, j
+PY
+"$HIL" bench loop --seconds 0.4 --rounds 2 --no-cyclictest --configs configs/manta.yaml --spin-us 50 2>&1 |
+	grep -q "sleeps to 50 us before each tick and spins the rest" || { echo "FAIL --spin-us text"; fails=$((fails + 1)); }
+"$HIL" bench loop --rate 10000 --spin-us 100 > /dev/null 2>&1; [ $? = 2 ] ||
+	{ echo "FAIL --spin-us 100 at 10 kHz accepted"; fails=$((fails + 1)); }
+T=$(mktemp -d)
+sed "s|^  lockstep_timeout_s:.*|&\n  wake_spin_us: 1000|; s|^  dbc: \([^ ]*\).*|  dbc: $PWD/configs/\1|" configs/manta.yaml > "$T/spin.yaml"
+line=$(grep -n "wake_spin_us" "$T/spin.yaml" | cut -d: -f1)
+msg=$("$HIL" run "$T/spin.yaml" --check 2>&1); rc=$?
+[ $rc = 2 ] && echo "$msg" | grep -q "spin.yaml:$line:.*loop.wake_spin_us: 1000 is not less than the tick (1000 us at 1000 Hz)" ||
+	{ echo "FAIL loop.wake_spin_us: 1000 at 1 kHz: exit $rc, $msg"; fails=$((fails + 1)); }
+rm -rf "$T"
 # hil bench calls: every figure there, finite and positive, in JSON and text,
 # exit 0 (every frame sent was received: else it says so and exits 1); bad
 # options refused with exit 2
