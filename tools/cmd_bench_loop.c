@@ -28,7 +28,8 @@
 
 static const char help[] =
 	"usage: hil bench loop [--seconds S] [--rate HZ] [--rounds N] [--configs A.yaml,B.yaml]\n"
-	"                      [--spin-us US] [--no-cyclictest] [--dds] [--isolate] [--json]\n"
+	"                      [--spin-us US] [--board-polls] [--no-cyclictest] [--dds]\n"
+	"                      [--isolate] [--json]\n"
 	"\n"
 	"Runs the bridge in realtime mode on the first config (default\n"
 	"configs/manta.yaml) at its loop rate, or at --rate HZ (a copy of the config\n"
@@ -58,6 +59,11 @@ static const char help[] =
 	"          the config): the bridge sleeps to US before each tick and spins\n"
 	"          the rest, so a wake-up costs only the sleep's lateness past US,\n"
 	"          at the price of US of CPU a tick (wake_spin_us in the JSON)\n"
+	"  --board-polls  the responder polls its socket in the realtime case\n"
+	"          instead of sleeping on it: each frame the loop sends to a\n"
+	"          sleeping thread of this machine wakes it, and a KVM guest pays\n"
+	"          for that wake-up (an IPI) in the loop's own time, which a board\n"
+	"          on its own machine never costs it (board_polls in the JSON)\n"
 	"  --isolate  the loop alone on CPU 1, everything else (DDS threads, the\n"
 	"          recorder, the monitor, the responder) on CPU 0, as a real-time\n"
 	"          bench is set up; cyclictest then runs on CPU 1 too (-a 1)\n";
@@ -89,8 +95,11 @@ typedef struct responder {
 	int fd;
 	const hil_config *c;
 	atomic_int stop;
+	int polls;               /* poll the socket instead of sleeping on it */
 	uint64_t answered;
 } responder;
+
+static int g_board_polls;   /* --board-polls */
 
 /* Answer each PlantSync(N) with every command frame, Tick = N. */
 static void answer(responder *r, can_sock *s, int64_t tick, uint8_t alive)
@@ -129,8 +138,13 @@ static void *responder_thread(void *arg)
 	const can_sigdef *ts = &sync->sigs[r->c->sync_tick_sig];
 	uint8_t alive = 0;
 	while (!atomic_load(&r->stop)) {
-		if (can_sock_wait(&s, 50) <= 0)
+		if (can_sock_wait(&s, r->polls ? 0 : 50) <= 0) {
+#if defined(__x86_64__) || defined(__i386__)
+			if (r->polls)
+				__builtin_ia32_pause();
+#endif
 			continue;
+		}
 		can_msg f;
 		while (can_sock_recv(&s, &f) == 1) {
 			uint64_t raw;
@@ -192,8 +206,21 @@ static int run_once(const char *cfg, hil_mode mode, double seconds, int dds, int
 	memset(&r, 0, sizeof r);
 	r.fd = sv[1];
 	r.c = &c;
+	r.polls = g_board_polls && mode == HIL_REALTIME;
 	pthread_t th;
-	pthread_create(&th, NULL, responder_thread, &r);
+	/* a polling board runs as an ordinary thread (not the FIFO priority the
+	 * caller may have taken from an earlier run): it takes a CPU, not the
+	 * other threads' turns on it */
+	pthread_attr_t ta;
+	pthread_attr_init(&ta);
+	if (r.polls) {
+		struct sched_param sp0 = {.sched_priority = 0};
+		pthread_attr_setinheritsched(&ta, PTHREAD_EXPLICIT_SCHED);
+		pthread_attr_setschedpolicy(&ta, SCHED_OTHER);
+		pthread_attr_setschedparam(&ta, &sp0);
+	}
+	pthread_create(&th, &ta, responder_thread, &r);
+	pthread_attr_destroy(&ta);
 	char dir[] = "/tmp/hil-bench-XXXXXX";
 	if (!mkdtemp(dir)) {
 		hil_config_free(&c);
@@ -407,6 +434,8 @@ int cmd_bench_loop(int argc, char **argv)
 				fprintf(stderr, "%s: --rate '%s': a loop rate in Hz, 10..20000\n", argv[0], argv[i]);
 				return HIL_EXIT_BADINPUT;
 			}
+		} else if (!strcmp(argv[i], "--board-polls")) {
+			g_board_polls = 1;
 		} else if (!strcmp(argv[i], "--spin-us") && i + 1 < argc) {
 			if (hil_cmd_num(argv[++i], 0, 100000, &spin)) {
 				fprintf(stderr, "%s: --spin-us '%s': microseconds, 0..100000, less than the tick\n", argv[0],
@@ -513,7 +542,8 @@ int cmd_bench_loop(int argc, char **argv)
 	double tick_us = 1e6 / hz;
 	if (json) {
 		printf("{\"config\":\"%s\",\"rate_hz\":%g,\"wake_spin_us\":%g,\"rounds\":%d,\"seconds\":%.1f,"
-		       "\"ticks\":%llu,\"overruns\":%llu,\"wake_p50_us\":", first, hz, spun, rounds, seconds,
+		       "\"board_polls\":%s,\"ticks\":%llu,\"overruns\":%llu,\"wake_p50_us\":", first, hz, spun, rounds, seconds,
+		       g_board_polls ? "true" : "false",
 		       (unsigned long long)ticks, (unsigned long long)overruns);
 		jnum(w50, "%.1f");
 		printf(",\"wake_p99_us\":");
@@ -541,6 +571,8 @@ int cmd_bench_loop(int argc, char **argv)
 	} else {
 		if (spun > 0)
 			printf("(the bridge sleeps to %g us before each tick and spins the rest: loop.wake_spin_us)\n", spun);
+		if (g_board_polls)
+			printf("(the responder polls its socket: no wake-up of it costs the loop's time)\n");
 		printf("realtime %s at %g Hz, %d alternating rounds of %.1f s (the bridge and cyclictest each alone):\n"
 		       "  bridge:     wake-up p50 %.1f us, p99 %.1f us, max %.1f us; compute p99 %.1f us (%.0f %% of the "
 		       "%.0f us tick); overruns %llu of %llu ticks; responder answered %llu syncs\n",
