@@ -40,7 +40,15 @@ python3 - "$out" <<'PY' || { echo "FAIL --spin-us 200 --json: $out"; fails=$((fa
 import json, sys
 j = json.loads(sys.argv[1])
 assert j['wake_spin_us'] == 200 and j['rate_hz'] == 1000 and j['ticks'] == 400, j
-assert 0 <= j['wake_p50_us'] < 200, j
+assert 0 <= j['wake_p50_us'] < 200 and j['board_polls'] is False, j
+PY
+# --board-polls: the stand-in board polls (said in the JSON), every sync still answered
+out=$("$HIL" bench loop --seconds 0.4 --rounds 2 --no-cyclictest --json --configs configs/manta.yaml \
+	--board-polls 2> /dev/null)
+python3 - "$out" <<'PY' || { echo "FAIL --board-polls --json: $out"; fails=$((fails + 1)); }
+import json, sys
+j = json.loads(sys.argv[1])
+assert j['board_polls'] is True and j['ticks'] == 400 and j['overruns'] < 400, j
 PY
 "$HIL" bench loop --seconds 0.4 --rounds 2 --no-cyclictest --configs configs/manta.yaml --spin-us 50 2>&1 |
 	grep -q "sleeps to 50 us before each tick and spins the rest" || { echo "FAIL --spin-us text"; fails=$((fails + 1)); }
