@@ -78,8 +78,8 @@ typedef struct hil_plant_ops {
 	 * k's units per unit of the source per second; -1 when there is none.
 	 * A record that starts mid-run is started from the slope of the
 	 * source's first noiseless samples, not from k's own first reading (a
-	 * count difference over one tick, off by up to half a count a tick:
-	 * 0.67 rad/s of a 6.6 rad/s crank, whose phase then stays off).  NULL:
+	 * count difference over one tick, an SD of up to half a count a tick:
+	 * 0.67 rad/s of a 6.3 rad/s crank, whose phase then stays off).  NULL:
 	 * none. */
 	int (*rate_source)(const void *plant, size_t k, size_t i, double *scale);
 	/* The output port that reads hidden state k itself (the manta's

@@ -144,11 +144,11 @@ static int sample_at_start(const ctx *x, const hil_data_chan *dc, size_t *j)
  * first noiseless samples (hil.h): a parabola through its first 5 samples,
  * its slope at the start, or where the source is quantized (encoder counts)
  * through those within 64 ms.  A crank's angle gives the rate as it is; its
- * counts (a quantum of 1.3 mrad) to a median 0.014 rad/s off the angle's
- * slope at a 6.3 rad/s crank (linear over 20 ms: 0.017; a parabola over
- * 10 ms: 0.08), the line through the count differences that are the rate's
- * own reading (each off by up to half a count a tick, 0.67 rad/s) to about
- * the same.  0, or -1: no source. */
+ * counts (a quantum of 1.34 mrad) to a median 0.0064 rad/s off the angle's
+ * slope at a 6.3 rad/s crank, 92 starts (a line over 20 ms: 0.011; a
+ * parabola over 10 ms: 0.089), where the rate's own reading, a count
+ * difference over a tick (an SD of up to half a count, 0.67 rad/s), is a
+ * median 0.43 rad/s off.  0, or -1: no source. */
 static int rate_start(const ctx *x, const hil_data *d, const double *sd, size_t p, double *v)
 {
 	const hil_plant_ops *ops = x->ops;
