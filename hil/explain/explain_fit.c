@@ -547,10 +547,6 @@ void ex_tname(const term *t, char *buf, size_t n)
 		snprintf(buf, n, "%s", t->d->name);
 }
 
-/* Fit candidate t (cross-validated) and fill cd: its held-out error against
- * the current model's per-block error bse_base, the sign-flip p-value, the
- * fitted values (z, sdz: unit scale); a significant one is judged channel
- * by channel against cr and for the plausibility of its values. */
 /* t with the plant's hidden initial state appended (x->joint_hidden): the
  * start, fitted on the current model, is fitted again with the term, so a
  * term is weighed against the current model at its own best start (one
@@ -577,6 +573,10 @@ static const term *with_hidden(const ctx *x, const model *cur, const term *t, te
 	return a;
 }
 
+/* Fit candidate t (cross-validated) and fill cd: its held-out error against
+ * the current model's per-block error bse_base, the sign-flip p-value, the
+ * fitted values (z, sdz: unit scale); a significant one is judged channel
+ * by channel against cr and for the plausibility of its values. */
 void ex_fit_candidate(ctx *x, const model *cur, const term *t, double infl, const double *bse_base,
 		      const chref *cr, int round, const hil_explain_opts *o, hil_explain_cand *cd, double *z,
 		      double *sdz, double *bse)
